@@ -1,0 +1,221 @@
+// gloam: the command-line front end. Subcommands: render (and, in later issues, reference,
+// compare, bake). Errors in input or options print one line naming the file or option and exit
+// with status 2; no output file is written unless the frame rendered.
+#include <tbb/global_control.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "apps/options.h"
+#include "core/error.h"
+#include "core/timing.h"
+#include "io/io.h"
+#include "raster/raster.h"
+#include "scene/builtin.h"
+#include "simd/simd.h"
+
+namespace gloam {
+namespace {
+
+const char* kUsage =
+    "gloam: a SIMD-first CPU renderer of Quantum Break's lighting pipeline.\n"
+    "\n"
+    "usage: gloam <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  render     rasterize a scene into a G-buffer; write EXR layers and PNG previews\n"
+    "\n"
+    "Run 'gloam render --help' for the options of a command.\n";
+
+const char* kRenderUsage =
+    "usage: gloam render [SCENE] [options]\n"
+    "\n"
+    "SCENE is a .gltf/.glb/.obj file (a cameras.json beside it adds cameras), or a built-in:\n"
+    "  room (the default: a room with a window, a skylight, boxes, a sphere, a glossy floor),\n"
+    "  sphere-on-plane, mesh:N, soup:N:A, quads:K, quadsb:K (performance.md test scenes).\n"
+    "\n"
+    "options:\n"
+    "  --camera NAME|INDEX  camera of the scene (default: its first)\n"
+    "  --size WxH           image size in pixels, 1..8192 each (default 1280x720)\n"
+    "  --threads N          worker threads (default: all cores); the output does not depend on N\n"
+    "  --isa ISA            best|avx3|avx2|sse4|scalar: SIMD target (default best); same output\n"
+    "  --out FILE.exr       multi-layer EXR of every G-buffer plane (default out/gloam.exr)\n"
+    "  --png FILE.png       albedo preview; FILE-depth.png and FILE-normal.png beside it\n"
+    "                       (default out/gloam.png)\n"
+    "  --no-output          write no image (for timing)\n"
+    "  --stats FILE.json    per-pass times, settings and checksums as JSON\n"
+    "  --frames N           render N times and report the last frame's times (default 1)\n"
+    "  --depth-only         rasterize depth only (shadow-map mode)\n"
+    "  --quiet              print nothing but errors\n"
+    "\n"
+    "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
+    "albedo.R/G/B (linear), roughness, metalness, materialId, instanceId, primitiveId, coverage.\n";
+
+struct Checksums {
+  double covered = 0, sumNormalZ = 0, sumDepth = 0;
+};
+
+Checksums ComputeChecksums(const GBuffer& gb) {
+  // Row partials summed in row order: a fixed order, so the sums are reproducible.
+  Checksums c;
+  uint64_t covered = 0;
+  for (int y = 0; y < gb.height; ++y) {
+    double nz = 0, d = 0;
+    for (int x = 0; x < gb.width; ++x) {
+      if (!gb.coverage.at(x, y)) continue;
+      ++covered;
+      nz += gb.normalZ.at(x, y);
+      d += gb.depth.at(x, y);
+    }
+    c.sumNormalZ += nz;
+    c.sumDepth += d;
+  }
+  c.covered = double(covered) / (double(gb.width) * gb.height);
+  return c;
+}
+
+std::string SiblingPng(const std::string& png, const std::string& suffix) {
+  std::filesystem::path p(png);
+  return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
+
+int Render(const std::vector<std::string>& args) {
+  std::string sceneSpec, cameraName, outExr = "out/gloam.exr", outPng = "out/gloam.png", statsPath;
+  int width = 1280, height = 720, threads = 0, frames = 1;
+  Isa isa = Isa::Best;
+  bool noOutput = false, quiet = false;
+  RasterOptions ropts;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw InputError(a, "needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kRenderUsage, stdout);
+      return 0;
+    } else if (a == "--camera") cameraName = value();
+    else if (a == "--size") cli::ParseSize(a, value(), &width, &height);
+    else if (a == "--threads") threads = cli::ParseThreads(a, value());
+    else if (a == "--isa") isa = cli::ParseIsaOption(a, value());
+    else if (a == "--out") outExr = value();
+    else if (a == "--png") outPng = value();
+    else if (a == "--stats") statsPath = value();
+    else if (a == "--frames") frames = cli::ParseThreads(a, value());
+    else if (a == "--no-output") noOutput = true;
+    else if (a == "--depth-only") ropts.depthOnly = true;
+    else if (a == "--quiet") quiet = true;
+    else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam render --help)");
+    else if (sceneSpec.empty()) sceneSpec = a;
+    else throw InputError(a, "only one scene may be given (already have '" + sceneSpec + "')");
+  }
+  if (!SelectIsa(isa))
+    throw InputError("--isa", "this CPU or build cannot run the requested target; available: " + SupportedTargetNames());
+  std::unique_ptr<tbb::global_control> threadLimit;
+  if (threads > 0)
+    threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+  const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+
+  PassTimes loadTimes;
+  Scene scene;
+  {
+    ScopedPassTimer t(&loadTimes, "load scene");
+    scene = MakeOrLoadScene(sceneSpec, width, height);
+  }
+  const Camera camera = cli::PickCamera(scene, "--camera", cameraName);
+  const FrameContext frame = FrameContext::Make(camera, width, height);
+  Rasterizer rasterizer;
+  GBuffer gbuffer;
+  RasterStats stats;
+  PassTimes times;
+  for (int f = 0; f < frames; ++f) {
+    times = PassTimes();
+    rasterizer.Render(scene, frame, ropts, gbuffer, &stats, &times);
+  }
+  PassTimes writeTimes;
+  if (!noOutput) {
+    for (const std::string& p : {outExr, outPng}) {
+      const auto dir = std::filesystem::path(p).parent_path();
+      std::error_code ec;
+      if (!dir.empty()) std::filesystem::create_directories(dir, ec);
+    }
+    ScopedPassTimer t(&writeTimes, "write images");
+    WriteGBufferExr(outExr, gbuffer);
+    WriteAlbedoPng(outPng, gbuffer);
+    WriteDepthPng(SiblingPng(outPng, "-depth"), gbuffer);
+    WriteNormalPng(SiblingPng(outPng, "-normal"), gbuffer);
+  }
+  const Checksums sums = ComputeChecksums(gbuffer);
+  if (!quiet) {
+    std::printf("scene %s, camera '%s', %dx%d, %d threads, SIMD %s\n", scene.name.c_str(), camera.name.c_str(),
+                width, height, threadsUsed, CurrentTargetName().c_str());
+    std::printf("%llu instances drawn (%llu culled), %llu triangles in, %llu set up (%llu clipped), %llu fragments passed\n",
+                (unsigned long long)stats.instancesDrawn, (unsigned long long)stats.instancesCulled,
+                (unsigned long long)stats.trianglesIn, (unsigned long long)stats.trianglesSetUp,
+                (unsigned long long)stats.trianglesClipped, (unsigned long long)stats.fragmentsPassed);
+    std::printf("covered %.4f, sum normal.z %.3f\n\n", sums.covered, sums.sumNormalZ);
+    std::printf("load: %.1f ms\n%s", loadTimes.Total(), times.Table().c_str());
+    if (!noOutput)
+      std::printf("write: %.1f ms -> %s, %s (+ -depth, -normal)\n", writeTimes.Total(), outExr.c_str(), outPng.c_str());
+  }
+  if (!statsPath.empty()) {
+    nlohmann::json j;
+    j["scene"] = scene.name;
+    j["camera"] = camera.name;
+    j["width"] = width;
+    j["height"] = height;
+    j["threads"] = threadsUsed;
+    j["isa"] = CurrentTargetName();
+    j["frames"] = frames;
+    j["depth_only"] = ropts.depthOnly;
+    j["load_ms"] = loadTimes.Total();
+    for (const PassTime& p : times.entries()) j["passes_ms"][p.pass] = p.milliseconds;
+    j["frame_ms"] = times.Total();
+    j["stats"] = {{"instances_drawn", stats.instancesDrawn}, {"instances_culled", stats.instancesCulled},
+                  {"triangles_in", stats.trianglesIn}, {"triangles_set_up", stats.trianglesSetUp},
+                  {"triangles_clipped", stats.trianglesClipped}, {"bin_entries", stats.binEntries},
+                  {"fragments_passed", stats.fragmentsPassed}};
+    j["checksums"] = {{"covered", sums.covered}, {"sum_normal_z", sums.sumNormalZ}, {"sum_depth", sums.sumDepth}};
+    const std::string tmp = statsPath + ".tmp";
+    {
+      std::ofstream out(tmp);
+      if (!out) throw InputError(statsPath, "cannot write the stats file");
+      out << j.dump(2) << "\n";
+      if (!out) throw InputError(statsPath, "cannot write the stats file");
+    }
+    std::filesystem::rename(tmp, statsPath);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace gloam
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+      std::fputs(gloam::kUsage, args.empty() ? stderr : stdout);
+      return args.empty() ? 2 : 0;
+    }
+    const std::string cmd = args[0];
+    args.erase(args.begin());
+    if (cmd == "render") return gloam::Render(args);
+    std::fprintf(stderr, "gloam: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
+    return 2;
+  } catch (const gloam::InputError& e) {
+    std::fprintf(stderr, "gloam: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "gloam: error: out of memory\n");
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gloam: error: %s\n", e.what());
+    return 3;
+  }
+}

@@ -1,0 +1,18 @@
+// Parsing of the option values the command-line tools share. Each parser throws InputError
+// naming the option and the bad value.
+#pragma once
+#include <string>
+
+#include "scene/scene.h"
+#include "simd/simd.h"
+
+namespace gloam::cli {
+
+void ParseSize(const std::string& option, const std::string& text, int* width, int* height);
+int ParseThreads(const std::string& option, const std::string& text);
+Isa ParseIsaOption(const std::string& option, const std::string& text);
+// A camera by name or index into scene.cameras; "" picks the first (or a default view of the
+// scene's bounds when it has none).
+Camera PickCamera(const Scene& scene, const std::string& option, const std::string& text);
+
+}  // namespace gloam::cli

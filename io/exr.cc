@@ -1,0 +1,191 @@
+// EXR files through OpenEXR 3.1. Writing hands OpenEXR the planes' own memory with their row
+// stride (no copy); the file goes through a std::ofstream we own so that errors OpenEXR hits while
+// finishing the file in its destructor (which it swallows) still show up as a failed stream.
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStdIO.h>
+
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+
+#include "core/error.h"
+#include "io/atomic_write.h"
+#include "io/io.h"
+
+namespace gloam {
+namespace {
+
+// Images larger than this per side are refused on reading: a corrupt header must not make us
+// allocate terabytes. 64k x 64k is far beyond any frame Gloam renders or compares.
+constexpr int64_t kMaxReadSide = 1 << 16;
+
+template <typename T>
+Imf::Slice SliceOf(Imf::PixelType type, const Plane<T>& plane, const Imath::Box2i& dataWindow) {
+  // Slice::Make computes the base pointer for a data window not at the origin without forming an
+  // out-of-range pointer ourselves.
+  return Imf::Slice::Make(type, plane.data(), dataWindow, sizeof(T), sizeof(T) * size_t(plane.rowStride()));
+}
+
+// Opens `path` for reading and checks what every reader needs: it exists, it is an image we can
+// hold, every channel is full resolution.
+struct OpenedExr {
+  std::unique_ptr<Imf::InputFile> file;
+  Imath::Box2i dw;
+  int width = 0, height = 0;
+};
+
+OpenedExr OpenExr(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(path, "file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "not a regular file");
+  OpenedExr r;
+  r.file = std::make_unique<Imf::InputFile>(path.c_str());
+  r.dw = r.file->header().dataWindow();
+  const int64_t w = int64_t(r.dw.max.x) - r.dw.min.x + 1, h = int64_t(r.dw.max.y) - r.dw.min.y + 1;
+  if (w <= 0 || h <= 0 || w > kMaxReadSide || h > kMaxReadSide)
+    throw InputError(path, "unsupported data window " + std::to_string(w) + " x " + std::to_string(h));
+  r.width = int(w);
+  r.height = int(h);
+  for (auto it = r.file->header().channels().begin(); it != r.file->header().channels().end(); ++it) {
+    if (it.channel().xSampling != 1 || it.channel().ySampling != 1)
+      throw InputError(path, std::string("channel ") + it.name() + " is subsampled (not supported)");
+  }
+  return r;
+}
+
+// Reads the pixels of the slices inserted in `fb`, refusing files whose pixel data is incomplete
+// (OpenEXR would otherwise leave the missing lines at the fill value).
+void ReadPixels(const std::string& path, OpenedExr& exr, const Imf::FrameBuffer& fb) {
+  if (!exr.file->isComplete()) throw InputError(path, "incomplete pixel data (truncated file?)");
+  exr.file->setFrameBuffer(fb);
+  exr.file->readPixels(exr.dw.min.y, exr.dw.max.y);
+}
+
+// Wraps OpenEXR (Iex::BaseExc derives from std::exception) and allocation failures into
+// InputError naming the file.
+template <class Fn>
+auto WithInputErrors(const std::string& path, Fn&& fn) -> decltype(fn()) {
+  try {
+    return fn();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path, e.what());
+  }
+}
+
+}  // namespace
+
+void WriteExr(const std::string& path, const std::vector<ExrLayer>& layers) {
+  if (layers.empty()) throw InputError(path, "no channels to write");
+  int width = -1, height = -1;
+  std::set<std::string> names;
+  for (const ExrLayer& l : layers) {
+    if (l.name.empty()) throw InputError(path, "empty channel name");
+    if (!names.insert(l.name).second) throw InputError(path, "duplicate channel " + l.name);
+    if ((l.plane == nullptr) == (l.planeU32 == nullptr))
+      throw InputError(path, "channel " + l.name + " must have exactly one plane");
+    const int w = l.plane ? l.plane->width() : l.planeU32->width();
+    const int h = l.plane ? l.plane->height() : l.planeU32->height();
+    if (width < 0) {
+      width = w;
+      height = h;
+    } else if (w != width || h != height) {
+      throw InputError(path, "channel " + l.name + " is " + std::to_string(w) + " x " + std::to_string(h) +
+                                 ", others are " + std::to_string(width) + " x " + std::to_string(height));
+    }
+  }
+  if (width <= 0 || height <= 0) throw InputError(path, "empty image (EXR needs at least 1 x 1)");
+
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  Imf::FrameBuffer fb;
+  const Imath::Box2i& dw = header.dataWindow();
+  for (const ExrLayer& l : layers) {
+    if (l.plane) {
+      header.channels().insert(l.name, Imf::Channel(Imf::FLOAT));
+      fb.insert(l.name, SliceOf(Imf::FLOAT, *l.plane, dw));
+    } else {
+      header.channels().insert(l.name, Imf::Channel(Imf::UINT));
+      fb.insert(l.name, SliceOf(Imf::UINT, *l.planeU32, dw));
+    }
+  }
+
+  io_detail::WriteAtomically(path, [&](const std::string& temp) {
+    std::ofstream os(temp, std::ios::binary | std::ios::trunc);
+    if (!os) throw InputError(path, "cannot create " + temp + ": " + io_detail::ErrnoText(errno));
+    {
+      Imf::StdOFStream stream(os, temp.c_str());
+      Imf::OutputFile file(stream, header);
+      file.setFrameBuffer(fb);
+      file.writePixels(height);
+    }  // the destructor writes the line offset table
+    os.close();
+    if (os.fail()) throw InputError(path, "write failed (disk full?)");
+  });
+}
+
+void WriteGBufferExr(const std::string& path, const GBuffer& g) {
+  // coverage is uint8 in the G-buffer; EXR has no 8-bit type, so it is widened to float 0/1.
+  Plane<float> coverage(g.width, g.height);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) coverage.at(x, y) = g.coverage.at(x, y) ? 1.0f : 0.0f;
+  const std::vector<ExrLayer> layers = {
+      {"depth", &g.depth},          {"normal.X", &g.normalX},     {"normal.Y", &g.normalY},
+      {"normal.Z", &g.normalZ},     {"albedo.R", &g.albedoR},     {"albedo.G", &g.albedoG},
+      {"albedo.B", &g.albedoB},     {"roughness", &g.roughness},  {"metalness", &g.metalness},
+      {"materialId", nullptr, &g.materialId}, {"instanceId", nullptr, &g.instanceId},
+      {"primitiveId", nullptr, &g.primitiveId}, {"coverage", &coverage},
+  };
+  WriteExr(path, layers);
+}
+
+const Plane<float>* ExrImage::Find(const std::string& name) const {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return &planes[i];
+  return nullptr;
+}
+
+ExrImage ReadExr(const std::string& path) {
+  return WithInputErrors(path, [&] {
+    OpenedExr exr = OpenExr(path);
+    ExrImage image;
+    image.width = exr.width;
+    image.height = exr.height;
+    const Imf::ChannelList& channels = exr.file->header().channels();
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+      image.names.emplace_back(it.name());
+      image.planes.emplace_back(exr.width, exr.height);
+    }
+    if (image.names.empty()) throw InputError(path, "no channels");
+    // Slices are inserted after all planes exist: the vector must not reallocate under them.
+    // OpenEXR converts HALF and UINT channels to the FLOAT slices.
+    Imf::FrameBuffer fb;
+    for (size_t i = 0; i < image.names.size(); ++i)
+      fb.insert(image.names[i], SliceOf(Imf::FLOAT, image.planes[i], exr.dw));
+    ReadPixels(path, exr, fb);
+    return image;
+  });
+}
+
+Plane<uint32_t> ReadExrUint(const std::string& path, const std::string& channel) {
+  return WithInputErrors(path, [&] {
+    OpenedExr exr = OpenExr(path);
+    const Imf::Channel* c = exr.file->header().channels().findChannel(channel);
+    if (!c) throw InputError(path, "no channel " + channel);
+    if (c->type != Imf::UINT) throw InputError(path, "channel " + channel + " is not UINT");
+    Plane<uint32_t> plane(exr.width, exr.height);
+    Imf::FrameBuffer fb;
+    fb.insert(channel, SliceOf(Imf::UINT, plane, exr.dw));
+    ReadPixels(path, exr, fb);
+    return plane;
+  });
+}
+
+}  // namespace gloam

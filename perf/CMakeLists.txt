@@ -1,0 +1,7 @@
+add_executable(gloam_bench_frame bench_frame.cc)
+target_link_libraries(gloam_bench_frame PRIVATE gloam_cli gloam_raster gloam_scene gloam_simd gloam_warnings
+                                                nlohmann_json::nlohmann_json TBB::tbb)
+
+add_executable(gloam_raster_bench raster_bench.cc)
+target_link_libraries(gloam_raster_bench PRIVATE gloam_raster gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
+target_compile_definitions(gloam_raster_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")

@@ -1,0 +1,334 @@
+// SIMD kernels of the rasterizer, written once and compiled for every Highway target.
+// Each has a scalar twin (setup.cc for the transform, raster_ref.cc for the tile kernel) with
+// the same operations in the same order, so all targets give identical bits (simd/simd.h).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "raster/kernels.cc"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include "core/color.h"
+#include "raster/kernels.h"
+#include "simd/math-inl.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace gloam::raster::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU = hn::RebindToUnsigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using MF = hn::Mask<DF>;
+
+void TransformVerticesImpl(const Mesh& mesh, const float* m, uint32_t begin, uint32_t end,
+                           const Viewport& vp, FrameVertices& out, uint32_t outOffset) {
+  const DF df;
+  const DI di;
+  const size_t N = hn::Lanes(df);
+  VF mv[16];
+  for (int k = 0; k < 16; ++k) mv[k] = hn::Set(df, m[k]);
+  const VF half = hn::Set(df, 0.5f), one = hn::Set(df, 1.0f), zero = hn::Zero(df);
+  const VF fw = hn::Set(df, vp.fw), fh = hn::Set(df, vp.fh), s256 = hn::Set(df, 256.0f);
+  const VF gx = hn::Set(df, vp.guardX), gy = hn::Set(df, vp.guardY);
+  uint32_t i = begin;
+  HWY_ALIGN int32_t codes[64];  // >= lanes of any target
+  for (; i + N <= end; i += N) {
+    const VF x = hn::LoadU(df, &mesh.px[i]), y = hn::LoadU(df, &mesh.py[i]), z = hn::LoadU(df, &mesh.pz[i]);
+    VF c[4];
+    for (int r = 0; r < 4; ++r)
+      c[r] = hn::Add(hn::Add(hn::Add(hn::Mul(mv[r], x), hn::Mul(mv[4 + r], y)), hn::Mul(mv[8 + r], z)), mv[12 + r]);
+    const VF gxw = hn::Mul(gx, c[3]), gyw = hn::Mul(gy, c[3]);
+    const MF near = hn::Or(hn::Gt(c[2], c[3]), hn::Not(hn::Gt(c[3], zero)));
+    VI code = hn::IfThenElseZero(hn::RebindMask(di, near), hn::Set(di, kOutNear));
+    code = hn::Or(code, hn::IfThenElseZero(hn::RebindMask(di, hn::Lt(c[2], zero)), hn::Set(di, kOutFar)));
+    code = hn::Or(code, hn::IfThenElseZero(hn::RebindMask(di, hn::Gt(c[0], gxw)), hn::Set(di, kOutRight)));
+    code = hn::Or(code, hn::IfThenElseZero(hn::RebindMask(di, hn::Lt(c[0], hn::Neg(gxw))), hn::Set(di, kOutLeft)));
+    code = hn::Or(code, hn::IfThenElseZero(hn::RebindMask(di, hn::Gt(c[1], gyw)), hn::Set(di, kOutTop)));
+    code = hn::Or(code, hn::IfThenElseZero(hn::RebindMask(di, hn::Lt(c[1], hn::Neg(gyw))), hn::Set(di, kOutBottom)));
+    const MF inside = hn::RebindMask(df, hn::Eq(code, hn::Zero(di)));
+    const VF ndcX = hn::Div(c[0], c[3]), ndcY = hn::Div(c[1], c[3]);
+    const VF sx = hn::Mul(hn::Add(hn::Mul(ndcX, half), half), fw);
+    const VF sy = hn::Mul(hn::Sub(half, hn::Mul(ndcY, half)), fh);
+    // Lanes outside a clip plane may hold inf/NaN; zero them before the integer conversion.
+    const VF fxs = hn::IfThenElseZero(inside, hn::Floor(hn::Add(hn::Mul(sx, s256), half)));
+    const VF fys = hn::IfThenElseZero(inside, hn::Floor(hn::Add(hn::Mul(sy, s256), half)));
+    const size_t o = size_t(outOffset) + i;
+    hn::StoreU(c[0], df, &out.cx[o]);
+    hn::StoreU(c[1], df, &out.cy[o]);
+    hn::StoreU(c[2], df, &out.cz[o]);
+    hn::StoreU(c[3], df, &out.cw[o]);
+    hn::StoreU(hn::Div(c[2], c[3]), df, &out.depth[o]);
+    hn::StoreU(hn::Div(one, c[3]), df, &out.invW[o]);
+    hn::StoreU(hn::ConvertTo(di, fxs), di, &out.X[o]);
+    hn::StoreU(hn::ConvertTo(di, fys), di, &out.Y[o]);
+    hn::Store(code, di, codes);
+    for (size_t k = 0; k < N; ++k) out.outcode[o + k] = uint8_t(codes[k]);
+  }
+  for (; i < end; ++i) {  // tail: the scalar twin
+    float c[4];
+    TransformPoint(m, mesh.px[i], mesh.py[i], mesh.pz[i], c);
+    const size_t o = size_t(outOffset) + i;
+    out.cx[o] = c[0];
+    out.cy[o] = c[1];
+    out.cz[o] = c[2];
+    out.cw[o] = c[3];
+    out.depth[o] = c[2] / c[3];
+    out.invW[o] = 1.0f / c[3];
+    out.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+    if (out.outcode[o] == 0) {
+      const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
+      out.X[o] = s.X;
+      out.Y[o] = s.Y;
+    } else {
+      out.X[o] = out.Y[o] = 0;
+    }
+  }
+}
+
+// Plane evaluation v = (c + a fx) + b fy (fixed_point.h).
+HWY_INLINE VF EvalPlane(const float* p, VF fx, VF fy) {
+  const DF df;
+  return hn::Add(hn::Add(hn::Set(df, p[0]), hn::Mul(hn::Set(df, p[1]), fx)), hn::Mul(hn::Set(df, p[2]), fy));
+}
+
+HWY_INLINE VF Lerp(VF a, VF b, VF t) { return hn::Add(a, hn::Mul(t, hn::Sub(b, a))); }
+HWY_INLINE VF Interp(float a0, float d1, float d2, VF b1, VF b2) {
+  const DF df;
+  return hn::Add(hn::Add(hn::Set(df, a0), hn::Mul(b1, hn::Set(df, d1))), hn::Mul(b2, hn::Set(df, d2)));
+}
+
+// Wraps a texture coordinate into [0, 1] per the sampler mode.
+HWY_INLINE VF WrapCoord(VF u, WrapMode mode) {
+  const DF df;
+  if (mode == WrapMode::Repeat) return hn::Sub(u, hn::Floor(u));
+  if (mode == WrapMode::ClampToEdge) return hn::Min(hn::Max(u, hn::Zero(df)), hn::Set(df, 1.0f));
+  const VF two = hn::Set(df, 2.0f), one = hn::Set(df, 1.0f);
+  const VF t = hn::Sub(u, hn::Mul(two, hn::Floor(hn::Mul(u, hn::Set(df, 0.5f)))));
+  return hn::IfThenElse(hn::Gt(t, one), hn::Sub(two, t), t);
+}
+
+// Texel coordinates x0, x1 = x0 + 1 and weight of x1 along one axis of a level of size `size`.
+HWY_INLINE void AxisTexels(VF uw, VI size, WrapMode mode, VI* x0, VI* x1, VF* frac) {
+  const DF df;
+  const DI di;
+  const VF x = hn::Sub(hn::Mul(uw, hn::ConvertTo(df, size)), hn::Set(df, 0.5f));
+  const VF xf = hn::Floor(x);
+  *frac = hn::Sub(x, xf);
+  VI a = hn::ConvertTo(di, xf);
+  VI b = hn::Add(a, hn::Set(di, 1));
+  if (mode == WrapMode::Repeat) {
+    a = hn::IfThenElse(hn::Lt(a, hn::Zero(di)), hn::Add(a, size), a);
+    b = hn::IfThenElse(hn::Gt(b, hn::Sub(size, hn::Set(di, 1))), hn::Sub(b, size), b);
+  } else {
+    a = hn::Max(a, hn::Zero(di));
+    b = hn::Min(b, hn::Sub(size, hn::Set(di, 1)));
+  }
+  *x0 = a;
+  *x1 = b;
+}
+
+HWY_INLINE void Fetch(const TexView& t, VI index, VF rgba[4]) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const auto texel = hn::BitCast(du, hn::GatherIndex(di, reinterpret_cast<const int32_t*>(t.texels), index));
+  const auto mask = hn::Set(du, 0xFFu);
+  const VI c0 = hn::BitCast(di, hn::And(texel, mask));
+  const VI c1 = hn::BitCast(di, hn::And(hn::ShiftRight<8>(texel), mask));
+  const VI c2 = hn::BitCast(di, hn::And(hn::ShiftRight<16>(texel), mask));
+  const VI c3 = hn::BitCast(di, hn::ShiftRight<24>(texel));
+  if (t.srgb) {
+    const float* lut = SrgbToLinearTable();
+    rgba[0] = hn::GatherIndex(df, lut, c0);
+    rgba[1] = hn::GatherIndex(df, lut, c1);
+    rgba[2] = hn::GatherIndex(df, lut, c2);
+  } else {
+    const VF s = hn::Set(df, 255.0f);
+    rgba[0] = hn::Div(hn::ConvertTo(df, c0), s);
+    rgba[1] = hn::Div(hn::ConvertTo(df, c1), s);
+    rgba[2] = hn::Div(hn::ConvertTo(df, c2), s);
+  }
+  rgba[3] = hn::Div(hn::ConvertTo(df, c3), hn::Set(df, 255.0f));
+}
+
+HWY_INLINE void Bilinear(const TexView& t, VI level, VF su, VF sv, VF rgba[4]) {
+  const DI di;
+  const VI w = hn::GatherIndex(di, t.width, level), h = hn::GatherIndex(di, t.height, level);
+  const VI off = hn::GatherIndex(di, t.offset, level);
+  VI x0, x1, y0, y1;
+  VF fx, fy;
+  AxisTexels(su, w, t.wrapS, &x0, &x1, &fx);
+  AxisTexels(sv, h, t.wrapT, &y0, &y1, &fy);
+  const VI row0 = hn::Add(off, hn::Mul(y0, w)), row1 = hn::Add(off, hn::Mul(y1, w));
+  VF c00[4], c10[4], c01[4], c11[4];
+  Fetch(t, hn::Add(row0, x0), c00);
+  Fetch(t, hn::Add(row0, x1), c10);
+  Fetch(t, hn::Add(row1, x0), c01);
+  Fetch(t, hn::Add(row1, x1), c11);
+  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(Lerp(c00[k], c10[k], fx), Lerp(c01[k], c11[k], fx), fy);
+}
+
+// Trilinear sample; LOD from the screen-space uv derivatives (largest axis, in level-0 texels).
+HWY_INLINE void SampleTrilinear(const TexView& t, VF u, VF v, VF dudx, VF dvdx, VF dudy, VF dvdy, VF rgba[4]) {
+  const DF df;
+  const DI di;
+  const VF tw = hn::Set(df, t.widthF[0]), th = hn::Set(df, t.heightF[0]);
+  const VF ax = hn::Mul(dudx, tw), ay = hn::Mul(dvdx, th), bx = hn::Mul(dudy, tw), by = hn::Mul(dvdy, th);
+  VF rho2 = hn::Max(hn::Add(hn::Mul(ax, ax), hn::Mul(ay, ay)), hn::Add(hn::Mul(bx, bx), hn::Mul(by, by)));
+  rho2 = hn::Max(rho2, hn::Set(df, 1e-30f));
+  rho2 = hn::Min(rho2, hn::Set(df, 1e30f));
+  VF lod = hn::Mul(hn::Set(df, 0.5f), gloam::HWY_NAMESPACE::Log2(df, rho2));
+  lod = hn::Min(hn::Max(lod, hn::Zero(df)), hn::Set(df, float(t.levels - 1)));
+  const VF l0f = hn::Floor(lod);
+  const VF frac = hn::Sub(lod, l0f);
+  const VI l0 = hn::ConvertTo(di, l0f);
+  const VI l1 = hn::Min(hn::Add(l0, hn::Set(di, 1)), hn::Set(di, t.levels - 1));
+  const VF su = WrapCoord(u, t.wrapS), sv = WrapCoord(v, t.wrapT);
+  VF a[4], b[4];
+  Bilinear(t, l0, su, sv, a);
+  Bilinear(t, l1, su, sv, b);
+  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(a[k], b[k], frac);
+}
+
+uint64_t RasterizeTileImpl(const TileJob& job) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const int N = int(hn::Lanes(df));
+  const GBufferView& gb = job.gb;
+  const VI iota = hn::Iota(di, 0);
+  uint64_t passed = 0;
+  for (size_t c = 0; c < job.chunkCount; ++c) {
+    const ChunkBins& bins = job.chunks[c];
+    const uint32_t eBegin = bins.tileStart[job.tileIndex], eEnd = bins.tileStart[job.tileIndex + 1];
+    for (uint32_t e = eBegin; e < eEnd; ++e) {
+      const TriSetup& t = bins.tris[bins.entries[e]];
+      const int xs = std::max(t.x0, job.x0), xe = std::min(t.x1, job.x1 - 1);
+      const int ys = std::max(t.y0, job.y0), ye = std::min(t.y1, job.y1 - 1);
+      if (xs > xe || ys > ye) continue;
+      const int bx0 = job.x0 + (xs - job.x0) / kBlockWidth * kBlockWidth;
+      const int by0 = job.y0 + (ys - job.y0) / kBlockHeight * kBlockHeight;
+      VI aIota[3];
+      for (int i = 0; i < 3; ++i) aIota[i] = hn::Mul(hn::Set(di, t.A[i]), iota);
+      ShadeConst sc;
+      bool scReady = false;
+      const DrawInfo& draw = job.draws[t.draw];
+      for (int by = by0; by <= ye; by += kBlockHeight) {
+        const int rows = std::min(kBlockHeight, gb.height - by);
+        for (int bx = bx0; bx <= xe; bx += kBlockWidth) {
+          // Trivial reject / accept per edge over the block's 16 x 4 pixel centres.
+          bool partial[3];
+          int32_t ec[3];
+          bool reject = false;
+          for (int i = 0; i < 3; ++i) {
+            const int64_t corner = int64_t(t.A[i]) * bx + int64_t(t.B[i]) * by + t.Q[i];
+            const int64_t sx = int64_t(t.A[i]) * (kBlockWidth - 1), sy = int64_t(t.B[i]) * (kBlockHeight - 1);
+            const int64_t emax = corner + std::max<int64_t>(0, sx) + std::max<int64_t>(0, sy);
+            const int64_t emin = corner + std::min<int64_t>(0, sx) + std::min<int64_t>(0, sy);
+            if (emax < 0) reject = true;
+            partial[i] = emin < 0;
+            ec[i] = partial[i] ? int32_t(corner) : 0;
+          }
+          if (reject) continue;
+          for (int r = 0; r < rows; ++r) {
+            const int py = by + r;
+            float* depthRow = gb.depth + size_t(py) * gb.strideF;
+            const VF fy = hn::Set(df, float(py - t.y0));
+            for (int j = 0; j < kBlockWidth; j += N) {
+              const int px = bx + j;
+              if (px >= gb.width) break;
+              auto cover = hn::FirstN(di, size_t(std::min(N, gb.width - px)));
+              for (int i = 0; i < 3; ++i) {
+                if (!partial[i]) continue;
+                const VI ev = hn::Add(hn::Set(di, ec[i] + t.A[i] * j + t.B[i] * r), aIota[i]);
+                cover = hn::And(cover, hn::Gt(ev, hn::Set(di, -1)));  // ev >= 0
+              }
+              MF pass = hn::RebindMask(df, cover);
+              if (hn::AllFalse(df, pass)) continue;
+              const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), iota));
+              const VF z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
+              const VF zOld = hn::Load(df, depthRow + px);
+              pass = hn::And(pass, hn::Gt(z, zOld));
+              if (hn::AllFalse(df, pass)) continue;
+              const size_t o = size_t(py) * gb.strideF + px;
+              if (job.depthOnly) {
+                hn::BlendedStore(z, pass, df, depthRow + px);
+                passed += hn::CountTrue(df, pass);
+                continue;
+              }
+              if (!scReady) {
+                ComputeShadeConst(t, draw, &sc);
+                scReady = true;
+              }
+              const VF w = EvalPlane(t.plane[kPlaneW], fx, fy);
+              const VF invW = hn::Div(hn::Set(df, 1.0f), w);
+              const VF b1 = hn::Mul(EvalPlane(t.plane[kPlaneP1], fx, fy), invW);
+              const VF b2 = hn::Mul(EvalPlane(t.plane[kPlaneP2], fx, fy), invW);
+              VF albedo[3];
+              for (int k = 0; k < 3; ++k) albedo[k] = hn::Set(df, sc.base[k]);
+              if (sc.hasColor)
+                for (int k = 0; k < 3; ++k) albedo[k] = hn::Mul(albedo[k], Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], b1, b2));
+              if (sc.tex) {
+                // Lanes that failed coverage or depth extrapolate the planes and may hold inf/NaN:
+                // zero them so every gather index stays inside the texture.
+                const VF u = hn::IfThenElseZero(pass, Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], b1, b2));
+                const VF v = hn::IfThenElseZero(pass, Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], b1, b2));
+                const VF iw = hn::IfThenElseZero(pass, invW);
+                const VF dudx = hn::Mul(hn::Sub(hn::Set(df, sc.dUdx), hn::Mul(u, hn::Set(df, sc.dWdx))), iw);
+                const VF dudy = hn::Mul(hn::Sub(hn::Set(df, sc.dUdy), hn::Mul(u, hn::Set(df, sc.dWdy))), iw);
+                const VF dvdx = hn::Mul(hn::Sub(hn::Set(df, sc.dVdx), hn::Mul(v, hn::Set(df, sc.dWdx))), iw);
+                const VF dvdy = hn::Mul(hn::Sub(hn::Set(df, sc.dVdy), hn::Mul(v, hn::Set(df, sc.dWdy))), iw);
+                VF rgba[4];
+                SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
+                for (int k = 0; k < 3; ++k) albedo[k] = hn::Mul(albedo[k], rgba[k]);
+                if (sc.alphaMask) {
+                  const VF alpha = hn::Mul(hn::Set(df, sc.base[3]), rgba[3]);
+                  pass = hn::And(pass, hn::Ge(alpha, hn::Set(df, sc.alphaCutoff)));
+                  if (hn::AllFalse(df, pass)) continue;
+                }
+              }
+              VF n[3];
+              for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
+              const VF len2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
+              VF inv = hn::IfThenElseZero(hn::Gt(len2, hn::Zero(df)), hn::Div(hn::Set(df, 1.0f), hn::Sqrt(len2)));
+              if (sc.backFace) inv = hn::Neg(inv);
+              hn::BlendedStore(z, pass, df, depthRow + px);
+              hn::BlendedStore(hn::Mul(n[0], inv), pass, df, gb.nx + o);
+              hn::BlendedStore(hn::Mul(n[1], inv), pass, df, gb.ny + o);
+              hn::BlendedStore(hn::Mul(n[2], inv), pass, df, gb.nz + o);
+              hn::BlendedStore(albedo[0], pass, df, gb.ar + o);
+              hn::BlendedStore(albedo[1], pass, df, gb.ag + o);
+              hn::BlendedStore(albedo[2], pass, df, gb.ab + o);
+              hn::BlendedStore(hn::Set(df, sc.roughness), pass, df, gb.rough + o);
+              hn::BlendedStore(hn::Set(df, sc.metalness), pass, df, gb.metal + o);
+              const auto passU = hn::RebindMask(du, pass);
+              const size_t ou = size_t(py) * gb.strideU + px;
+              hn::BlendedStore(hn::Set(du, sc.materialId), passU, du, gb.mat + ou);
+              hn::BlendedStore(hn::Set(du, sc.instanceId), passU, du, gb.inst + ou);
+              hn::BlendedStore(hn::Set(du, sc.primitiveId), passU, du, gb.prim + ou);
+              passed += hn::CountTrue(df, pass);
+            }
+          }
+        }
+      }
+    }
+  }
+  return passed;
+}
+
+}  // namespace gloam::raster::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace gloam::raster {
+HWY_EXPORT(TransformVerticesImpl);
+HWY_EXPORT(RasterizeTileImpl);
+
+void TransformVertices(const Mesh& mesh, const float* clipFromObject, uint32_t begin, uint32_t end,
+                       const Viewport& vp, FrameVertices& out, uint32_t outOffset) {
+  HWY_DYNAMIC_DISPATCH(TransformVerticesImpl)(mesh, clipFromObject, begin, end, vp, out, outOffset);
+}
+uint64_t RasterizeTile(const TileJob& job) { return HWY_DYNAMIC_DISPATCH(RasterizeTileImpl)(job); }
+}  // namespace gloam::raster
+#endif

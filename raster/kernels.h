@@ -1,0 +1,44 @@
+// Internal to raster/: the SIMD kernels (raster/kernels.cc, compiled for every target) and the
+// data they read. Dispatch happens once per stage in raster.cc.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "raster/setup.h"
+
+namespace gloam::raster {
+
+// Bins of one triangle chunk: its set-up triangles and, per tile, the indices of those touching
+// it (entries[tileStart[t] .. tileStart[t + 1]) in submission order).
+struct ChunkBins {
+  std::vector<TriSetup> tris;
+  std::vector<uint32_t> tileStart;
+  std::vector<uint32_t> entries;
+  SetupCounters counters;
+};
+
+// Raw plane pointers of the G-buffer, shared by all tiles (each writes only its own rect).
+struct GBufferView {
+  int width = 0, height = 0;
+  int strideF = 0, strideU = 0;  // row strides of float and uint32 planes, in elements
+  float *depth, *nx, *ny, *nz, *ar, *ag, *ab, *rough, *metal;
+  uint32_t *mat, *inst, *prim;
+};
+
+struct TileJob {
+  int tileIndex = 0;
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixel rect [x0, x1) x [y0, y1)
+  const ChunkBins* chunks = nullptr;
+  size_t chunkCount = 0;
+  const DrawInfo* draws = nullptr;
+  GBufferView gb;
+  bool depthOnly = false;
+};
+
+// Transforms vertices [begin, end) of `mesh` by clipFromObject into out at outOffset + i.
+void TransformVertices(const Mesh& mesh, const float* clipFromObject, uint32_t begin, uint32_t end,
+                       const Viewport& vp, FrameVertices& out, uint32_t outOffset);
+// Rasterizes every binned triangle touching the tile; returns the fragments that passed.
+uint64_t RasterizeTile(const TileJob& job);
+
+}  // namespace gloam::raster

@@ -1,0 +1,172 @@
+// Frame orchestration: draws -> vertex transform -> setup + binning per chunk -> tiles.
+// Work is split into units whose boundaries do not depend on the thread count (draw vertex
+// ranges, fixed-size triangle chunks, tiles), and every output has one writer, so the G-buffer is
+// identical for any number of threads.
+#include "raster/raster.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "raster/kernels.h"
+
+namespace gloam {
+using namespace raster;
+
+namespace {
+constexpr uint32_t kChunkTriangles = 4096;
+constexpr uint32_t kTransformBatch = 16384;
+}  // namespace
+
+struct Rasterizer::Impl {
+  std::vector<TexView> texViews;
+  std::vector<std::vector<uint32_t>> texStorage;
+  std::vector<const void*> texKey;  // identity of the scene textures the views were built from
+  std::vector<DrawInfo> draws;
+  FrameVertices verts;
+  std::vector<ChunkBins> chunks;
+  std::vector<uint64_t> tileFragments;
+
+  void UpdateTextures(const Scene& scene) {
+    std::vector<const void*> key;
+    for (const Texture& t : scene.textures) key.push_back(t.mips.empty() ? nullptr : t.mips[0].texels.data());
+    if (key == texKey && texViews.size() == scene.textures.size()) return;
+    BuildTexViews(scene, texViews, texStorage);
+    texKey = std::move(key);
+  }
+};
+
+Rasterizer::Rasterizer() : impl_(std::make_unique<Impl>()) {}
+Rasterizer::~Rasterizer() = default;
+
+void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                        GBuffer& gbuffer, RasterStats* statsOut, PassTimes* times) {
+  GLOAM_CHECK(frame.width > 0 && frame.height > 0 && frame.width <= kMaxImageSize && frame.height <= kMaxImageSize);
+  Impl& m = *impl_;
+  RasterStats stats;
+  const Viewport vp = Viewport::Make(frame.width, frame.height);
+  {
+    ScopedPassTimer timer(times, "raster.clear");
+    if (gbuffer.width != frame.width || gbuffer.height != frame.height) gbuffer.Allocate(frame.width, frame.height);
+    gbuffer.Clear();
+  }
+  {
+    ScopedPassTimer timer(times, "raster.transform");
+    m.UpdateTextures(scene);
+    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled);
+    stats.instancesDrawn = m.draws.size();
+    size_t vertexCount = 0;
+    struct Batch {
+      uint32_t draw, begin, end;
+    };
+    std::vector<Batch> batches;
+    for (uint32_t d = 0; d < m.draws.size(); ++d) {
+      const uint32_t n = m.draws[d].mesh->vertexCount();
+      for (uint32_t b = 0; b < n; b += kTransformBatch) batches.push_back({d, b, std::min(n, b + kTransformBatch)});
+      vertexCount += n;
+      stats.trianglesIn += m.draws[d].mesh->triangleCount();
+    }
+    m.verts.Resize(vertexCount);
+    tbb::parallel_for(size_t(0), batches.size(), [&](size_t i) {
+      const Batch& b = batches[i];
+      const DrawInfo& d = m.draws[b.draw];
+      TransformVertices(*d.mesh, d.clipFromObject, b.begin, b.end, vp, m.verts, d.vertexOffset);
+    });
+  }
+  const int tilesX = (frame.width + kTileSize - 1) / kTileSize;
+  const int tilesY = (frame.height + kTileSize - 1) / kTileSize;
+  const int tileCount = tilesX * tilesY;
+  {
+    ScopedPassTimer timer(times, "raster.setup+bin");
+    // Chunks: fixed ranges of the global triangle sequence (draw order, then triangle order).
+    std::vector<uint64_t> drawFirstTri(m.draws.size() + 1, 0);
+    for (size_t d = 0; d < m.draws.size(); ++d)
+      drawFirstTri[d + 1] = drawFirstTri[d] + m.draws[d].mesh->triangleCount();
+    const uint64_t totalTris = drawFirstTri.back();
+    const size_t chunkCount = size_t((totalTris + kChunkTriangles - 1) / kChunkTriangles);
+    if (m.chunks.size() < chunkCount) m.chunks.resize(chunkCount);
+    tbb::parallel_for(size_t(0), chunkCount, [&](size_t c) {
+      ChunkBins& bins = m.chunks[c];
+      bins.tris.clear();
+      bins.counters = {};
+      const uint64_t first = uint64_t(c) * kChunkTriangles, last = std::min(totalTris, first + kChunkTriangles);
+      size_t d = size_t(std::upper_bound(drawFirstTri.begin(), drawFirstTri.end(), first) - drawFirstTri.begin()) - 1;
+      for (uint64_t g = first; g < last;) {
+        while (drawFirstTri[d + 1] <= g) ++d;
+        const DrawInfo& draw = m.draws[d];
+        const uint32_t* idx = draw.mesh->indices.data();
+        const uint64_t end = std::min(last, drawFirstTri[d + 1]);
+        for (; g < end; ++g) {
+          const uint32_t prim = uint32_t(g - drawFirstTri[d]);
+          const uint32_t o = draw.vertexOffset;
+          SetupTriangle(m.verts, o + idx[3 * prim], o + idx[3 * prim + 1], o + idx[3 * prim + 2], draw,
+                        uint32_t(d), prim, vp, bins.tris, bins.counters);
+        }
+      }
+      // Counting sort of (triangle, tile) pairs by tile, keeping triangle order within a tile.
+      bins.tileStart.assign(size_t(tileCount) + 1, 0);
+      for (const TriSetup& t : bins.tris)
+        for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
+          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) ++bins.tileStart[ty * tilesX + tx + 1];
+      for (int t = 0; t < tileCount; ++t) bins.tileStart[t + 1] += bins.tileStart[t];
+      bins.entries.resize(bins.tileStart[tileCount]);
+      std::vector<uint32_t> cursor(bins.tileStart.begin(), bins.tileStart.end() - 1);
+      for (uint32_t i = 0; i < bins.tris.size(); ++i) {
+        const TriSetup& t = bins.tris[i];
+        for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
+          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) bins.entries[cursor[ty * tilesX + tx]++] = i;
+      }
+    });
+    for (size_t c = 0; c < chunkCount; ++c) {
+      stats.trianglesClipped += m.chunks[c].counters.clipped;
+      stats.trianglesSetUp += m.chunks[c].counters.setUp;
+      stats.binEntries += m.chunks[c].entries.size();
+    }
+    m.chunks.resize(chunkCount);
+  }
+  {
+    ScopedPassTimer timer(times, options.depthOnly ? "raster.tiles(depth)" : "raster.tiles");
+    GBufferView gv;
+    gv.width = gbuffer.width;
+    gv.height = gbuffer.height;
+    gv.strideF = gbuffer.depth.rowStride();
+    gv.strideU = gbuffer.materialId.rowStride();
+    gv.depth = gbuffer.depth.data();
+    gv.nx = gbuffer.normalX.data();
+    gv.ny = gbuffer.normalY.data();
+    gv.nz = gbuffer.normalZ.data();
+    gv.ar = gbuffer.albedoR.data();
+    gv.ag = gbuffer.albedoG.data();
+    gv.ab = gbuffer.albedoB.data();
+    gv.rough = gbuffer.roughness.data();
+    gv.metal = gbuffer.metalness.data();
+    gv.mat = gbuffer.materialId.data();
+    gv.inst = gbuffer.instanceId.data();
+    gv.prim = gbuffer.primitiveId.data();
+    m.tileFragments.assign(size_t(tileCount), 0);
+    tbb::parallel_for(0, tileCount, [&](int tile) {
+      TileJob job;
+      job.tileIndex = tile;
+      job.x0 = (tile % tilesX) * kTileSize;
+      job.y0 = (tile / tilesX) * kTileSize;
+      job.x1 = std::min(frame.width, job.x0 + kTileSize);
+      job.y1 = std::min(frame.height, job.y0 + kTileSize);
+      job.chunks = m.chunks.data();
+      job.chunkCount = m.chunks.size();
+      job.draws = m.draws.data();
+      job.gb = gv;
+      job.depthOnly = options.depthOnly;
+      m.tileFragments[tile] = RasterizeTile(job);
+      for (int y = job.y0; y < job.y1; ++y) {
+        const float* d = gbuffer.depth.row(y);
+        uint8_t* cov = gbuffer.coverage.row(y);
+        for (int x = job.x0; x < job.x1; ++x) cov[x] = d[x] > 0.0f ? 1 : 0;
+      }
+    });
+    for (uint64_t f : m.tileFragments) stats.fragmentsPassed += f;
+  }
+  if (statsOut) *statsOut = stats;
+}
+
+}  // namespace gloam

@@ -1,0 +1,60 @@
+// The rasterizer: scene + frame -> G-buffer.
+//
+// Pipeline: per-instance frustum culling; SIMD vertex transform to clip space (SoA); per triangle
+// chunk (a fixed 2048 triangles of one instance, independent of the thread count) triangle setup
+// (homogeneous clipping against near/far and a guard band, snapping, culling, edge and plane
+// equations) and binning into 64x64 tiles, bins indexed [tile][chunk]; then per tile (one owner)
+// the SIMD kernel walks the chunks' bins in chunk order: 16x4 blocks with trivial accept/reject,
+// early depth test, perspective-correct attributes, trilinear textures, alpha cut-out, G-buffer
+// writes. Output bits do not depend on the thread count or the SIMD target.
+//
+// Conventions: see core/gbuffer.h (planes, depth), core/camera.h (clip space),
+// raster/fixed_point.h (precision, fill rule). Thread safety: one Rasterizer per frame in flight;
+// Render uses oneTBB inside the calling thread's task arena.
+#pragma once
+#include <cstdint>
+#include <memory>
+
+#include "core/camera.h"
+#include "core/gbuffer.h"
+#include "core/timing.h"
+#include "scene/scene.h"
+
+namespace gloam {
+
+struct RasterOptions {
+  bool depthOnly = false;  // write depth (and coverage) only, e.g. for shadow maps
+};
+
+// Counts that prove what work was done; identical for any thread count and target.
+struct RasterStats {
+  uint64_t instancesDrawn = 0, instancesCulled = 0;
+  uint64_t trianglesIn = 0;       // triangles of the drawn instances
+  uint64_t trianglesClipped = 0;  // triangles that needed homogeneous clipping
+  uint64_t trianglesSetUp = 0;    // (sub-)triangles binned after culling
+  uint64_t binEntries = 0;        // (triangle, tile) pairs
+  uint64_t fragmentsPassed = 0;   // pixel writes that passed the depth (and alpha) test
+};
+
+class Rasterizer {
+ public:
+  Rasterizer();
+  ~Rasterizer();
+  // Clears `gbuffer` (allocating it at frame.width x frame.height if needed) and renders `scene`.
+  // `times`, when given, receives the time of each stage. The scene must be valid (ValidateScene).
+  void Render(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+              GBuffer& gbuffer, RasterStats* stats = nullptr, PassTimes* times = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The slow, obviously correct scalar reference: every triangle in order, every pixel of its
+// bounding box, the int64 edge function E(P) > 0 or top-left == 0 test of fixed_point.h, the same
+// shading formulas written as plain scalar code. Single-threaded. Shares with Rasterizer only the
+// per-triangle setup (clipping, snapping, plane equations), which tests check on their own.
+void RasterizeReference(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                        GBuffer& gbuffer, RasterStats* stats = nullptr);
+
+}  // namespace gloam

@@ -1,0 +1,195 @@
+// The scalar reference rasterizer (raster.h). Deliberately naive: no bins, no tiles, no blocks,
+// no SIMD; coverage straight from the int64 edge function definition. Its shading formulas are
+// the scalar twins of kernels.cc, operation for operation, so tests can demand identical bits.
+#include <algorithm>
+#include <cmath>
+
+#include "core/color.h"
+#include "raster/raster.h"
+#include "raster/setup.h"
+#include "simd/math_scalar.h"
+
+namespace gloam {
+using namespace raster;
+
+namespace {
+
+float EvalPlane(const float* p, float fx, float fy) { return (p[0] + p[1] * fx) + p[2] * fy; }
+float Lerp(float a, float b, float t) { return a + t * (b - a); }
+float Interp(float a0, float d1, float d2, float b1, float b2) { return (a0 + b1 * d1) + b2 * d2; }
+
+float WrapCoord(float u, WrapMode mode) {
+  if (mode == WrapMode::Repeat) return u - std::floor(u);
+  if (mode == WrapMode::ClampToEdge) return std::min(std::max(u, 0.0f), 1.0f);
+  const float t = u - 2.0f * std::floor(u * 0.5f);
+  return t > 1.0f ? 2.0f - t : t;
+}
+
+void AxisTexels(float uw, int32_t size, WrapMode mode, int32_t* x0, int32_t* x1, float* frac) {
+  const float x = uw * float(size) - 0.5f;
+  const float xf = std::floor(x);
+  *frac = x - xf;
+  int32_t a = int32_t(xf), b = a + 1;
+  if (mode == WrapMode::Repeat) {
+    if (a < 0) a += size;
+    if (b >= size) b -= size;
+  } else {
+    a = std::max(a, 0);
+    b = std::min(b, size - 1);
+  }
+  *x0 = a;
+  *x1 = b;
+}
+
+void Fetch(const TexView& t, int32_t index, float rgba[4]) {
+  const uint32_t texel = t.texels[index];
+  const uint32_t c[4] = {texel & 0xFF, (texel >> 8) & 0xFF, (texel >> 16) & 0xFF, texel >> 24};
+  for (int k = 0; k < 3; ++k) rgba[k] = t.srgb ? SrgbToLinear(uint8_t(c[k])) : float(int32_t(c[k])) / 255.0f;
+  rgba[3] = float(int32_t(c[3])) / 255.0f;
+}
+
+void Bilinear(const TexView& t, int level, float su, float sv, float rgba[4]) {
+  const int32_t w = t.width[level], h = t.height[level], off = t.offset[level];
+  int32_t x0, x1, y0, y1;
+  float fx, fy;
+  AxisTexels(su, w, t.wrapS, &x0, &x1, &fx);
+  AxisTexels(sv, h, t.wrapT, &y0, &y1, &fy);
+  float c00[4], c10[4], c01[4], c11[4];
+  Fetch(t, off + y0 * w + x0, c00);
+  Fetch(t, off + y0 * w + x1, c10);
+  Fetch(t, off + y1 * w + x0, c01);
+  Fetch(t, off + y1 * w + x1, c11);
+  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(Lerp(c00[k], c10[k], fx), Lerp(c01[k], c11[k], fx), fy);
+}
+
+void SampleTrilinear(const TexView& t, float u, float v, float dudx, float dvdx, float dudy, float dvdy,
+                     float rgba[4]) {
+  const float ax = dudx * t.widthF[0], ay = dvdx * t.heightF[0];
+  const float bx = dudy * t.widthF[0], by = dvdy * t.heightF[0];
+  const float ra = ax * ax + ay * ay, rb = bx * bx + by * by;
+  // Operands are finite here (the SIMD kernel zeroes lanes that are not written).
+  float rho2 = ra > rb ? ra : rb;
+  rho2 = rho2 > 1e-30f ? rho2 : 1e-30f;
+  rho2 = rho2 < 1e30f ? rho2 : 1e30f;
+  float lod = 0.5f * scalar::Log2(rho2);
+  lod = std::min(std::max(lod, 0.0f), float(t.levels - 1));
+  const float l0f = std::floor(lod);
+  const float frac = lod - l0f;
+  const int l0 = int(l0f), l1 = std::min(l0 + 1, t.levels - 1);
+  const float su = WrapCoord(u, t.wrapS), sv = WrapCoord(v, t.wrapT);
+  float a[4], b[4];
+  Bilinear(t, l0, su, sv, a);
+  Bilinear(t, l1, su, sv, b);
+  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(a[k], b[k], frac);
+}
+
+}  // namespace
+
+void RasterizeReference(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                        GBuffer& gb, RasterStats* statsOut) {
+  RasterStats stats;
+  const Viewport vp = Viewport::Make(frame.width, frame.height);
+  if (gb.width != frame.width || gb.height != frame.height) gb.Allocate(frame.width, frame.height);
+  gb.Clear();
+  std::vector<TexView> texViews;
+  std::vector<std::vector<uint32_t>> texStorage;
+  BuildTexViews(scene, texViews, texStorage);
+  std::vector<DrawInfo> draws;
+  BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled);
+  stats.instancesDrawn = draws.size();
+  FrameVertices verts;
+  size_t total = 0;
+  for (const DrawInfo& d : draws) total += d.mesh->vertexCount();
+  verts.Resize(total);
+  for (const DrawInfo& d : draws) {
+    const Mesh& mesh = *d.mesh;
+    for (uint32_t i = 0; i < mesh.vertexCount(); ++i) {
+      float c[4];
+      TransformPoint(d.clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
+      const size_t o = d.vertexOffset + i;
+      verts.cx[o] = c[0];
+      verts.cy[o] = c[1];
+      verts.cz[o] = c[2];
+      verts.cw[o] = c[3];
+      verts.depth[o] = c[2] / c[3];
+      verts.invW[o] = 1.0f / c[3];
+      verts.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+      const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
+      verts.X[o] = verts.outcode[o] == 0 ? s.X : 0;
+      verts.Y[o] = verts.outcode[o] == 0 ? s.Y : 0;
+    }
+  }
+  std::vector<TriSetup> tris;
+  SetupCounters counters;
+  for (uint32_t di = 0; di < draws.size(); ++di) {
+    const DrawInfo& draw = draws[di];
+    const Mesh& mesh = *draw.mesh;
+    stats.trianglesIn += mesh.triangleCount();
+    for (uint32_t prim = 0; prim < mesh.triangleCount(); ++prim) {
+      tris.clear();
+      const uint32_t o = draw.vertexOffset;
+      SetupTriangle(verts, o + mesh.indices[3 * prim], o + mesh.indices[3 * prim + 1], o + mesh.indices[3 * prim + 2],
+                    draw, di, prim, vp, tris, counters);
+      for (const TriSetup& t : tris) {
+        ShadeConst sc;
+        ComputeShadeConst(t, draw, &sc);
+        for (int py = t.y0; py <= t.y1; ++py) {
+          for (int px = t.x0; px <= t.x1; ++px) {
+            const bool inside = CoversPixel(t, px, py);
+            if (!inside) continue;
+            const float fx = float(px - t.x0), fy = float(py - t.y0);
+            const float z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
+            if (!(z > gb.depth.at(px, py))) continue;
+            if (options.depthOnly) {
+              gb.depth.at(px, py) = z;
+              gb.coverage.at(px, py) = 1;
+              ++stats.fragmentsPassed;
+              continue;
+            }
+            const float w = EvalPlane(t.plane[kPlaneW], fx, fy);
+            const float invW = 1.0f / w;
+            const float b1 = EvalPlane(t.plane[kPlaneP1], fx, fy) * invW;
+            const float b2 = EvalPlane(t.plane[kPlaneP2], fx, fy) * invW;
+            float albedo[3] = {sc.base[0], sc.base[1], sc.base[2]};
+            if (sc.hasColor)
+              for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], b1, b2);
+            if (sc.tex) {
+              const float u = Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], b1, b2);
+              const float v = Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], b1, b2);
+              const float dudx = (sc.dUdx - u * sc.dWdx) * invW, dudy = (sc.dUdy - u * sc.dWdy) * invW;
+              const float dvdx = (sc.dVdx - v * sc.dWdx) * invW, dvdy = (sc.dVdy - v * sc.dWdy) * invW;
+              float rgba[4];
+              SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
+              for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * rgba[k];
+              if (sc.alphaMask && !(sc.base[3] * rgba[3] >= sc.alphaCutoff)) continue;
+            }
+            float n[3];
+            for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
+            const float len2 = (n[0] * n[0] + n[1] * n[1]) + n[2] * n[2];
+            float inv = len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
+            if (sc.backFace) inv = -inv;
+            gb.depth.at(px, py) = z;
+            gb.normalX.at(px, py) = n[0] * inv;
+            gb.normalY.at(px, py) = n[1] * inv;
+            gb.normalZ.at(px, py) = n[2] * inv;
+            gb.albedoR.at(px, py) = albedo[0];
+            gb.albedoG.at(px, py) = albedo[1];
+            gb.albedoB.at(px, py) = albedo[2];
+            gb.roughness.at(px, py) = sc.roughness;
+            gb.metalness.at(px, py) = sc.metalness;
+            gb.materialId.at(px, py) = sc.materialId;
+            gb.instanceId.at(px, py) = sc.instanceId;
+            gb.primitiveId.at(px, py) = sc.primitiveId;
+            gb.coverage.at(px, py) = 1;
+            ++stats.fragmentsPassed;
+          }
+        }
+      }
+    }
+  }
+  stats.trianglesClipped = counters.clipped;
+  stats.trianglesSetUp = counters.setUp;
+  if (statsOut) *statsOut = stats;
+}
+
+}  // namespace gloam

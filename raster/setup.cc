@@ -1,0 +1,373 @@
+// Per-triangle setup shared by the binned rasterizer and the reference. See setup.h and
+// fixed_point.h for the formats; every float expression here is evaluated once per triangle.
+#include "raster/setup.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace gloam::raster {
+
+Viewport Viewport::Make(int width, int height) {
+  Viewport vp;
+  vp.width = width;
+  vp.height = height;
+  vp.fw = float(width);
+  vp.fh = float(height);
+  vp.guardX = 1.0f + 2.0f * float(kGuardBandPixels) / vp.fw;
+  vp.guardY = 1.0f + 2.0f * float(kGuardBandPixels) / vp.fh;
+  return vp;
+}
+
+void FrameVertices::Resize(size_t n) {
+  for (auto* v : {&cx, &cy, &cz, &cw, &depth, &invW}) v->resize(n);
+  X.resize(n);
+  Y.resize(n);
+  outcode.resize(n);
+}
+
+uint8_t Outcode(float x, float y, float z, float w, const Viewport& vp) {
+  const float gxw = vp.guardX * w, gyw = vp.guardY * w;
+  uint8_t code = 0;
+  if (z > w || !(w > 0.0f)) code |= kOutNear;
+  if (z < 0.0f) code |= kOutFar;
+  if (x > gxw) code |= kOutRight;
+  if (x < -gxw) code |= kOutLeft;
+  if (y > gyw) code |= kOutTop;
+  if (y < -gyw) code |= kOutBottom;
+  return code;
+}
+
+ScreenVertex ProjectToScreen(const ClipVertex& v, const Viewport& vp) {
+  ScreenVertex s;
+  const float ndcX = v.x / v.w, ndcY = v.y / v.w;
+  const float sx = (ndcX * 0.5f + 0.5f) * vp.fw;
+  const float sy = (0.5f - ndcY * 0.5f) * vp.fh;
+  s.X = int32_t(std::floor(sx * 256.0f + 0.5f));
+  s.Y = int32_t(std::floor(sy * 256.0f + 0.5f));
+  s.depth = v.z / v.w;
+  s.invW = 1.0f / v.w;
+  s.b1 = v.b1;
+  s.b2 = v.b2;
+  return s;
+}
+
+void TransformPoint(const float* m, float x, float y, float z, float out[4]) {
+  for (int r = 0; r < 4; ++r) out[r] = ((m[r] * x + m[4 + r] * y) + m[8 + r] * z) + m[12 + r];
+}
+
+namespace {
+
+// Signed distance of a clip vertex to clip plane `bit` (inside >= 0); matches Outcode's tests.
+float PlaneDistance(const ClipVertex& v, int bit, const Viewport& vp) {
+  switch (bit) {
+    case kOutNear: return v.w - v.z;
+    case kOutFar: return v.z;
+    case kOutRight: return vp.guardX * v.w - v.x;
+    case kOutLeft: return vp.guardX * v.w + v.x;
+    case kOutTop: return vp.guardY * v.w - v.y;
+    default: return vp.guardY * v.w + v.y;
+  }
+}
+
+bool Less(const ClipVertex& a, const ClipVertex& b) {
+  const float ka[6] = {a.x, a.y, a.z, a.w, a.b1, a.b2}, kb[6] = {b.x, b.y, b.z, b.w, b.b1, b.b2};
+  for (int i = 0; i < 6; ++i)
+    if (ka[i] != kb[i]) return ka[i] < kb[i];
+  return false;
+}
+
+// The point where segment PQ crosses plane `bit`, computed from the canonically first endpoint so
+// two triangles sharing the edge get the identical point whichever way they walk it.
+ClipVertex Intersect(const ClipVertex& p, const ClipVertex& q, int bit, const Viewport& vp) {
+  const ClipVertex& a = Less(p, q) ? p : q;
+  const ClipVertex& b = Less(p, q) ? q : p;
+  const float da = PlaneDistance(a, bit, vp), db = PlaneDistance(b, bit, vp);
+  const float t = da / (da - db);
+  ClipVertex r;
+  r.x = a.x + t * (b.x - a.x);
+  r.y = a.y + t * (b.y - a.y);
+  r.z = a.z + t * (b.z - a.z);
+  r.w = a.w + t * (b.w - a.w);
+  r.b1 = a.b1 + t * (b.b1 - a.b1);
+  r.b2 = a.b2 + t * (b.b2 - a.b2);
+  return r;
+}
+
+int64_t CeilDiv256(int64_t v) { return -FloorDiv256(-v); }
+
+void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, const DrawInfo& draw,
+                         uint32_t drawIndex, uint32_t prim, const Viewport& vp,
+                         std::vector<TriSetup>& out, SetupCounters& counters) {
+  int64_t det = int64_t(v1.X - v0.X) * (v2.Y - v0.Y) - int64_t(v2.X - v0.X) * (v1.Y - v0.Y);
+  if (det == 0) return;
+  // glTF front faces are counter-clockwise in NDC (y up), i.e. det < 0 in y-down screen space;
+  // a mirroring instance transform flips that.
+  const bool front = (det < 0) != draw.mirrored;
+  if (!front && draw.cullBackFaces) return;
+  if (det < 0) {
+    std::swap(v1, v2);
+    det = -det;
+  }
+  const int32_t minX = std::min({v0.X, v1.X, v2.X}), maxX = std::max({v0.X, v1.X, v2.X});
+  const int32_t minY = std::min({v0.Y, v1.Y, v2.Y}), maxY = std::max({v0.Y, v1.Y, v2.Y});
+  const int64_t px0 = std::max<int64_t>(0, CeilDiv256(int64_t(minX) - 128));
+  const int64_t px1 = std::min<int64_t>(vp.width - 1, FloorDiv256(int64_t(maxX) - 128));
+  const int64_t py0 = std::max<int64_t>(0, CeilDiv256(int64_t(minY) - 128));
+  const int64_t py1 = std::min<int64_t>(vp.height - 1, FloorDiv256(int64_t(maxY) - 128));
+  if (px0 > px1 || py0 > py1) return;  // covers no pixel centre
+
+  TriSetup t;
+  const ScreenVertex* v[3] = {&v0, &v1, &v2};
+  for (int i = 0; i < 3; ++i) {
+    t.X[i] = v[i]->X;
+    t.Y[i] = v[i]->Y;
+    const ScreenVertex& a = *v[(i + 1) % 3];
+    const ScreenVertex& b = *v[(i + 2) % 3];
+    const int64_t dx = int64_t(b.X) - a.X, dy = int64_t(b.Y) - a.Y;
+    const bool topLeft = (dy == 0 && dx > 0) || dy < 0;
+    const int64_t k = dx * (128 - int64_t(a.Y)) - dy * (128 - int64_t(a.X));
+    t.A[i] = int32_t(-dy);
+    t.B[i] = int32_t(dx);
+    t.Q[i] = FloorDiv256(k - (topLeft ? 0 : 1));
+  }
+  t.x0 = int32_t(px0);
+  t.y0 = int32_t(py0);
+  t.x1 = int32_t(px1);
+  t.y1 = int32_t(py1);
+
+  // Plane equations in double, stored as float at the bounding box's first pixel centre.
+  const double x0 = v0.X / 256.0, y0 = v0.Y / 256.0;
+  const double dx1 = (v1.X - v0.X) / 256.0, dy1 = (v1.Y - v0.Y) / 256.0;
+  const double dx2 = (v2.X - v0.X) / 256.0, dy2 = (v2.Y - v0.Y) / 256.0;
+  const double detPx = double(det) / 65536.0;
+  const double refX = double(px0) + 0.5 - x0, refY = double(py0) + 0.5 - y0;
+  auto plane = [&](double a0, double a1, double a2, float* p) {
+    const double dv1 = a1 - a0, dv2 = a2 - a0;
+    const double gx = (dv1 * dy2 - dv2 * dy1) / detPx;
+    const double gy = (dx1 * dv2 - dx2 * dv1) / detPx;
+    p[0] = float(a0 + gx * refX + gy * refY);
+    p[1] = float(gx);
+    p[2] = float(gy);
+  };
+  plane(v0.depth, v1.depth, v2.depth, t.plane[kPlaneDepth]);
+  plane(v0.invW, v1.invW, v2.invW, t.plane[kPlaneW]);
+  plane(double(v0.b1) * v0.invW, double(v1.b1) * v1.invW, double(v2.b1) * v2.invW, t.plane[kPlaneP1]);
+  plane(double(v0.b2) * v0.invW, double(v1.b2) * v1.invW, double(v2.b2) * v2.invW, t.plane[kPlaneP2]);
+  t.draw = drawIndex;
+  t.prim = prim;
+  t.flags = front ? 0 : kTriBackFace;
+  out.push_back(t);
+  ++counters.setUp;
+}
+
+}  // namespace
+
+void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_t i2,
+                   const DrawInfo& draw, uint32_t drawIndex, uint32_t prim, const Viewport& vp,
+                   std::vector<TriSetup>& out, SetupCounters& counters) {
+  const uint8_t o0 = verts.outcode[i0], o1 = verts.outcode[i1], o2 = verts.outcode[i2];
+  if ((o0 & o1 & o2) != 0) return;  // entirely outside one plane
+  const uint32_t idx[3] = {i0, i1, i2};
+  if ((o0 | o1 | o2) == 0) {
+    ScreenVertex s[3];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = idx[k];
+      s[k] = {verts.X[i], verts.Y[i], verts.depth[i], verts.invW[i], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
+    }
+    SetupScreenTriangle(s[0], s[1], s[2], draw, drawIndex, prim, vp, out, counters);
+    return;
+  }
+  // Sutherland-Hodgman in homogeneous clip space against the planes some vertex is outside of,
+  // in a fixed plane order. The polygon keeps the triangle's winding; it is emitted as a fan.
+  ++counters.clipped;
+  ClipVertex poly[2][12];
+  int n = 3;
+  for (int k = 0; k < 3; ++k) {
+    const uint32_t i = idx[k];
+    poly[0][k] = {verts.cx[i], verts.cy[i], verts.cz[i], verts.cw[i], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
+  }
+  int cur = 0;
+  const uint8_t planes = o0 | o1 | o2;
+  for (int bit = 1; bit <= kOutBottom; bit <<= 1) {
+    if (!(planes & bit)) continue;
+    const ClipVertex* in = poly[cur];
+    ClipVertex* outPoly = poly[cur ^ 1];
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+      const ClipVertex& p = in[k];
+      const ClipVertex& q = in[(k + 1) % n];
+      const bool pin = PlaneDistance(p, bit, vp) >= 0.0f, qin = PlaneDistance(q, bit, vp) >= 0.0f;
+      if (pin) outPoly[m++] = p;
+      if (pin != qin) outPoly[m++] = Intersect(p, q, bit, vp);
+    }
+    n = m;
+    cur ^= 1;
+    if (n < 3) return;
+  }
+  ScreenVertex s[12];
+  for (int k = 0; k < n; ++k) {
+    if (!(poly[cur][k].w > 0.0f)) return;
+    s[k] = ProjectToScreen(poly[cur][k], vp);
+  }
+  for (int k = 1; k + 1 < n; ++k) SetupScreenTriangle(s[0], s[k], s[k + 1], draw, drawIndex, prim, vp, out, counters);
+}
+
+bool CoversPixel(const TriSetup& t, int px, int py) {
+  const int64_t PX = 256 * int64_t(px) + 128, PY = 256 * int64_t(py) + 128;
+  for (int i = 0; i < 3; ++i) {
+    const int64_t ax = t.X[(i + 1) % 3], ay = t.Y[(i + 1) % 3];
+    const int64_t dx = t.X[(i + 2) % 3] - ax, dy = t.Y[(i + 2) % 3] - ay;
+    const int64_t e = dx * (PY - ay) - dy * (PX - ax);
+    const bool topLeft = (dy == 0 && dx > 0) || dy < 0;
+    if (!(e > 0 || (e == 0 && topLeft))) return false;
+  }
+  return true;
+}
+
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s) {
+  const Mesh& mesh = *draw.mesh;
+  const uint32_t* tri = &mesh.indices[size_t(t.prim) * 3];
+  const float* nm = draw.worldNormalFromObject;
+  float n[3][3];
+  for (int k = 0; k < 3; ++k) {
+    const uint32_t i = tri[k];
+    const float ox = mesh.nx[i], oy = mesh.ny[i], oz = mesh.nz[i];
+    float w[3];
+    for (int r = 0; r < 3; ++r) w[r] = (nm[r] * ox + nm[3 + r] * oy) + nm[6 + r] * oz;
+    const float len = std::sqrt((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
+    const float inv = len > 0.0f ? 1.0f / len : 0.0f;
+    for (int r = 0; r < 3; ++r) n[k][r] = w[r] * inv;
+  }
+  for (int r = 0; r < 3; ++r) {
+    s->n0[r] = n[0][r];
+    s->nd1[r] = n[1][r] - n[0][r];
+    s->nd2[r] = n[2][r] - n[0][r];
+  }
+  s->hasUv = !mesh.u.empty();
+  if (s->hasUv) {
+    const float u[3] = {mesh.u[tri[0]], mesh.u[tri[1]], mesh.u[tri[2]]};
+    const float v[3] = {mesh.v[tri[0]], mesh.v[tri[1]], mesh.v[tri[2]]};
+    s->uv0[0] = u[0];
+    s->uv0[1] = v[0];
+    s->uvd1[0] = u[1] - u[0];
+    s->uvd1[1] = v[1] - v[0];
+    s->uvd2[0] = u[2] - u[0];
+    s->uvd2[1] = v[2] - v[0];
+  } else {
+    for (float* p : {s->uv0, s->uvd1, s->uvd2}) p[0] = p[1] = 0.0f;
+  }
+  s->hasColor = !mesh.cr.empty();
+  if (s->hasColor) {
+    const std::vector<float>* ch[3] = {&mesh.cr, &mesh.cg, &mesh.cb};
+    for (int r = 0; r < 3; ++r) {
+      const float a = (*ch[r])[tri[0]], b = (*ch[r])[tri[1]], c = (*ch[r])[tri[2]];
+      s->c0[r] = a;
+      s->cd1[r] = b - a;
+      s->cd2[r] = c - a;
+    }
+  } else {
+    for (int r = 0; r < 3; ++r) s->c0[r] = 1.0f, s->cd1[r] = s->cd2[r] = 0.0f;
+  }
+  const float* pw = t.plane[kPlaneW];
+  const float* p1 = t.plane[kPlaneP1];
+  const float* p2 = t.plane[kPlaneP2];
+  s->dWdx = pw[1];
+  s->dWdy = pw[2];
+  s->dUdx = (s->uv0[0] * pw[1] + s->uvd1[0] * p1[1]) + s->uvd2[0] * p2[1];
+  s->dUdy = (s->uv0[0] * pw[2] + s->uvd1[0] * p1[2]) + s->uvd2[0] * p2[2];
+  s->dVdx = (s->uv0[1] * pw[1] + s->uvd1[1] * p1[1]) + s->uvd2[1] * p2[1];
+  s->dVdy = (s->uv0[1] * pw[2] + s->uvd1[1] * p1[2]) + s->uvd2[1] * p2[2];
+  const Material& mat = *draw.material;
+  for (int r = 0; r < 4; ++r) s->base[r] = mat.baseColorFactor[r];
+  s->roughness = mat.roughness;
+  s->metalness = mat.metallic;
+  s->alphaMask = mat.alphaMode == AlphaMode::Mask;
+  s->alphaCutoff = mat.alphaCutoff;
+  s->tex = s->hasUv ? draw.baseColor : nullptr;
+  s->backFace = (t.flags & kTriBackFace) != 0;
+  s->materialId = draw.materialIndex;
+  s->instanceId = draw.instance;
+  s->primitiveId = t.prim;
+}
+
+void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
+                   std::vector<std::vector<uint32_t>>& storage) {
+  views.assign(scene.textures.size(), TexView{});
+  storage.resize(scene.textures.size());
+  for (size_t i = 0; i < scene.textures.size(); ++i) {
+    const Texture& tex = scene.textures[i];
+    TexView& v = views[i];
+    std::vector<uint32_t>& all = storage[i];
+    all.clear();
+    v.levels = int(std::min<size_t>(tex.mips.size(), 16));
+    for (int l = 0; l < v.levels; ++l) {
+      const TextureMip& m = tex.mips[l];
+      v.offset[l] = int32_t(all.size());
+      v.width[l] = m.width;
+      v.height[l] = m.height;
+      v.widthF[l] = float(m.width);
+      v.heightF[l] = float(m.height);
+      all.insert(all.end(), m.texels.begin(), m.texels.end());
+    }
+    v.texels = all.data();
+    v.srgb = tex.srgb;
+    v.wrapS = tex.wrapS;
+    v.wrapT = tex.wrapT;
+    if (v.levels == 0) v.texels = nullptr;
+  }
+}
+
+void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
+                std::vector<DrawInfo>& draws, uint64_t* culled) {
+  draws.clear();
+  uint64_t culledCount = 0;
+  uint32_t vertexOffset = 0;
+  for (uint32_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const Mesh& mesh = scene.meshes[inst.mesh];
+    if (mesh.triangleCount() == 0) continue;
+    const dmat4 clipFromObject = frame.clipFromWorld * inst.worldFromObject;
+    // Frustum culling: all 8 corners of the object-space box outside one clip plane.
+    uint32_t allOut = 0x3F;
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec4 p = clipFromObject * glm::dvec4(c & 1 ? mesh.bounds.hi.x : mesh.bounds.lo.x,
+                                                      c & 2 ? mesh.bounds.hi.y : mesh.bounds.lo.y,
+                                                      c & 4 ? mesh.bounds.hi.z : mesh.bounds.lo.z, 1.0);
+      uint32_t code = 0;
+      if (p.z > p.w) code |= 1;
+      if (p.z < 0) code |= 2;
+      if (p.x > p.w) code |= 4;
+      if (p.x < -p.w) code |= 8;
+      if (p.y > p.w) code |= 16;
+      if (p.y < -p.w) code |= 32;
+      allOut &= code;
+    }
+    if (allOut) {
+      ++culledCount;
+      continue;
+    }
+    DrawInfo d;
+    d.instance = i;
+    d.mesh = &mesh;
+    d.materialIndex = mesh.material;
+    d.material = &scene.materials[mesh.material];
+    d.cullBackFaces = !d.material->doubleSided;
+    d.baseColor = d.material->baseColorTexture >= 0 && texViews[d.material->baseColorTexture].texels
+                      ? &texViews[d.material->baseColorTexture]
+                      : nullptr;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) d.clipFromObject[c * 4 + r] = float(clipFromObject[c][r]);
+    const glm::dmat3 m3(inst.worldFromObject);
+    const glm::dmat3 nrm = glm::transpose(glm::inverse(m3));
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) d.worldNormalFromObject[c * 3 + r] = float(nrm[c][r]);
+    d.mirrored = glm::determinant(m3) < 0;
+    d.vertexOffset = vertexOffset;
+    vertexOffset += mesh.vertexCount();
+    draws.push_back(d);
+  }
+  if (culled) *culled = culledCount;
+}
+
+}  // namespace gloam::raster

@@ -1,0 +1,135 @@
+// Internal to raster/: the per-frame draw list, vertex arrays, and the per-triangle setup shared
+// by the binned SIMD rasterizer and the scalar reference (clipping, snapping, culling, edge and
+// plane equations, per-triangle shading constants). Scalar code; runs once per triangle.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "raster/fixed_point.h"
+#include "scene/scene.h"
+
+namespace gloam::raster {
+
+// Clip-space outcode bits: a vertex is outside a plane when its bit is set.
+enum : uint8_t {
+  kOutNear = 1,   // z > w, or w <= 0 (depth > 1: in front of the near plane)
+  kOutFar = 2,    // z < 0 (depth < 0)
+  kOutRight = 4,  // x > gx w   (guard band, gx = 1 + 2 kGuardBandPixels / width)
+  kOutLeft = 8,   // x < -gx w
+  kOutTop = 16,   // y > gy w
+  kOutBottom = 32 // y < -gy w
+};
+
+struct Viewport {
+  int width = 0, height = 0;
+  float fw = 0, fh = 0;          // width, height as float
+  float guardX = 0, guardY = 0;  // gx, gy above
+  static Viewport Make(int width, int height);
+};
+
+// A texture as the kernels read it: all mip levels in one texel array.
+struct TexView {
+  const uint32_t* texels = nullptr;  // RGBA8, level l starts at offset[l]
+  int levels = 0;
+  int32_t offset[16] = {}, width[16] = {}, height[16] = {};
+  float widthF[16] = {}, heightF[16] = {};
+  bool srgb = true;
+  WrapMode wrapS = WrapMode::Repeat, wrapT = WrapMode::Repeat;
+};
+
+// One visible instance of the frame.
+struct DrawInfo {
+  uint32_t instance = 0, materialIndex = 0;
+  const Mesh* mesh = nullptr;
+  const Material* material = nullptr;
+  const TexView* baseColor = nullptr;  // nullptr: no texture
+  float clipFromObject[16];            // column-major
+  float worldNormalFromObject[9];      // column-major inverse transpose of worldFromObject's 3x3
+  bool mirrored = false;               // det(worldFromObject) < 0: winding flips
+  bool cullBackFaces = true;
+  uint32_t vertexOffset = 0;           // first vertex in FrameVertices
+};
+
+// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0.
+struct FrameVertices {
+  std::vector<float> cx, cy, cz, cw;
+  std::vector<float> depth, invW;
+  std::vector<int32_t> X, Y;
+  std::vector<uint8_t> outcode;
+  void Resize(size_t n);
+};
+
+// A vertex in clip space with its barycentric coordinates in the original triangle.
+struct ClipVertex {
+  float x, y, z, w, b1, b2;
+};
+// A snapped screen-space vertex.
+struct ScreenVertex {
+  int32_t X, Y;
+  float depth, invW, b1, b2;
+};
+
+// Scalar twin of the transform kernel's projection (same operations, same order).
+uint8_t Outcode(float x, float y, float z, float w, const Viewport& vp);
+ScreenVertex ProjectToScreen(const ClipVertex& v, const Viewport& vp);
+// Scalar twin of the transform kernel: clip = clipFromObject * (x, y, z, 1).
+void TransformPoint(const float* m, float x, float y, float z, float out[4]);
+
+enum : uint32_t { kTriBackFace = 1 };
+
+// A set-up (sub-)triangle, oriented det > 0. Planes: depth, W = 1/w, P1 = b1/w, P2 = b2/w, each
+// {c, a, b} with v = (c + a fx) + b fy, fx = px - x0, fy = py - y0 (fixed_point.h).
+struct TriSetup {
+  int32_t X[3], Y[3];  // the snapped vertices, oriented (kept for the reference rasterizer)
+  int32_t A[3], B[3];  // edge i is opposite vertex i; E'_i = A px + B py + Q
+  int64_t Q[3];
+  int32_t x0, y0, x1, y1;  // inclusive pixel bounding box, inside the viewport
+  float plane[4][3];
+  uint32_t draw, prim, flags;
+};
+enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
+
+struct SetupCounters {
+  uint64_t clipped = 0, setUp = 0;
+};
+
+// Sets up triangle `prim` of draw `drawIndex` (vertex indices i0..i2 into `verts`, relative to
+// the draw's vertexOffset already added), clipping when needed, and appends 0..7 TriSetups to
+// `out` in order.
+void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_t i2,
+                   const DrawInfo& draw, uint32_t drawIndex, uint32_t prim, const Viewport& vp,
+                   std::vector<TriSetup>& out, SetupCounters& counters);
+
+// The definition of coverage (fixed_point.h), straight from the snapped vertices in int64: the
+// reference rasterizer uses it, and tests check the SIMD kernel's E' = A px + B py + Q form
+// against it.
+bool CoversPixel(const TriSetup& t, int px, int py);
+
+// Per-triangle constants of the shading formulas (normals, uvs, colours, material), shared by
+// the SIMD kernel and the reference. Attribute k is interpolated as (a0 + b1 d1) + b2 d2 with the
+// perspective-correct barycentrics b1 = P1 / W, b2 = P2 / W of the original triangle.
+struct ShadeConst {
+  float n0[3], nd1[3], nd2[3];
+  bool hasUv = false, hasColor = false, backFace = false;
+  float uv0[2], uvd1[2], uvd2[2];
+  float c0[3], cd1[3], cd2[3];
+  // Screen-space derivatives of U = u W and V = v W (linear in screen space), for texture LOD:
+  // du/dx = (dUdx - u dWdx) / W.
+  float dUdx, dUdy, dVdx, dVdy, dWdx, dWdy;
+  float base[4];  // base colour factor
+  float roughness, metalness, alphaCutoff;
+  bool alphaMask = false;
+  const TexView* tex = nullptr;
+  uint32_t materialId, instanceId, primitiveId;
+};
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s);
+
+// Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
+// offsets. `texViews` must outlive the draws (one per scene texture).
+void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
+                std::vector<DrawInfo>& draws, uint64_t* culled);
+void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
+                   std::vector<std::vector<uint32_t>>& storage);
+
+}  // namespace gloam::raster

@@ -1,0 +1,37 @@
+// LoadScene: picks the loader by extension, adds the cameras.json beside the file, validates.
+// Nothing half-loaded escapes: every step throws InputError before the scene is returned.
+#include "scene/load.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <system_error>
+
+#include "core/error.h"
+
+namespace gloam {
+
+Scene LoadScene(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".gltf" && ext != ".glb" && ext != ".obj")
+    throw InputError(path, "unknown scene file extension \"" + p.extension().string() +
+                               "\" (expected .gltf, .glb or .obj)");
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec))
+    throw InputError(path, fs::exists(p, ec) ? "not a regular file" : "file not found");
+
+  Scene scene = ext == ".obj" ? LoadObj(path) : LoadGltf(path);
+  scene.name = path;
+
+  const fs::path cameras = p.parent_path() / "cameras.json";
+  if (fs::is_regular_file(cameras, ec)) LoadCamerasJson(cameras.string(), scene);
+
+  ValidateScene(scene, path);
+  return scene;
+}
+
+}  // namespace gloam

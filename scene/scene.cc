@@ -1,0 +1,336 @@
+// Scene utilities: counts, validation, normal generation, bounds and mip chains.
+//
+// Conventions: see scene/scene.h. Validation computes in double so that the 1e7 m world-space limit
+// is tested on exact transformed positions, not on float-rounded ones. Mip levels are filtered
+// from the previous level's unquantized linear values, so rounding does not accumulate down the
+// chain; every sum is written in a fixed order (no FMA, see cmake/GloamFlags.cmake), so the result
+// is the same bits on every machine.
+#include "scene/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/color.h"
+#include "core/error.h"
+
+namespace gloam {
+
+uint64_t Scene::InstancedTriangleCount() const {
+  uint64_t n = 0;
+  for (const Instance& inst : instances)
+    if (inst.mesh < meshes.size()) n += meshes[inst.mesh].triangleCount();
+  return n;
+}
+
+uint64_t Scene::UniqueTriangleCount() const {
+  uint64_t n = 0;
+  for (const Mesh& m : meshes) n += m.triangleCount();
+  return n;
+}
+
+namespace {
+
+constexpr double kMaxWorldDistance = 1e7;   // metres, scene.h
+constexpr float kUnitNormalTolerance = 1e-3f;
+
+bool Finite(const dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
+std::string MeshLabel(const Scene& scene, size_t i) {
+  std::string s = "mesh " + std::to_string(i);
+  if (!scene.meshes[i].name.empty()) s += " (\"" + scene.meshes[i].name + "\")";
+  return s;
+}
+
+void ValidateMesh(const Scene& scene, size_t mi, const std::string& where) {
+  const Mesh& m = scene.meshes[mi];
+  const size_t n = m.px.size();
+  const std::string label = MeshLabel(scene, mi);
+  if (m.py.size() != n || m.pz.size() != n)
+    throw InputError(where, label + ": position streams have different lengths");
+  if (m.nx.size() != n || m.ny.size() != n || m.nz.size() != n)
+    throw InputError(where, label + ": normal streams do not match the vertex count " +
+                                std::to_string(n));
+  if (!(m.u.empty() && m.v.empty()) && (m.u.size() != n || m.v.size() != n))
+    throw InputError(where, label + ": uv streams do not match the vertex count " +
+                                std::to_string(n));
+  if (!(m.cr.empty() && m.cg.empty() && m.cb.empty()) &&
+      (m.cr.size() != n || m.cg.size() != n || m.cb.size() != n))
+    throw InputError(where, label + ": colour streams do not match the vertex count " +
+                                std::to_string(n));
+  if (n > 0xFFFFFFFFull) throw InputError(where, label + ": more than 2^32 vertices");
+  if (m.indices.size() % 3 != 0)
+    throw InputError(where, label + ": index count " + std::to_string(m.indices.size()) +
+                                " is not a multiple of 3");
+  for (size_t i = 0; i < m.indices.size(); ++i)
+    if (m.indices[i] >= n)
+      throw InputError(where, label + ": index " + std::to_string(i) + " = " +
+                                  std::to_string(m.indices[i]) + " >= vertex count " +
+                                  std::to_string(n));
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(m.px[i]) || !std::isfinite(m.py[i]) || !std::isfinite(m.pz[i]))
+      throw InputError(where, label + ": vertex " + std::to_string(i) +
+                                  " has a non-finite position");
+    const float len = std::sqrt(m.nx[i] * m.nx[i] + m.ny[i] * m.ny[i] + m.nz[i] * m.nz[i]);
+    if (!(std::fabs(len - 1.0f) <= kUnitNormalTolerance))
+      throw InputError(where, label + ": vertex " + std::to_string(i) +
+                                  " has a normal of length " + std::to_string(len) +
+                                  " (must be unit)");
+  }
+  for (size_t i = 0; i < m.u.size(); ++i)
+    if (!std::isfinite(m.u[i]) || !std::isfinite(m.v[i]))
+      throw InputError(where, label + ": vertex " + std::to_string(i) + " has a non-finite uv");
+  for (size_t i = 0; i < m.cr.size(); ++i)
+    if (!std::isfinite(m.cr[i]) || !std::isfinite(m.cg[i]) || !std::isfinite(m.cb[i]))
+      throw InputError(where, label + ": vertex " + std::to_string(i) +
+                                  " has a non-finite colour");
+  if (m.material >= scene.materials.size())
+    throw InputError(where, label + ": material " + std::to_string(m.material) +
+                                " does not exist (" + std::to_string(scene.materials.size()) +
+                                " materials)");
+}
+
+// The farthest point of a transformed box is one of its 8 transformed corners (distance is
+// convex), so testing corners is exact for "every vertex within the limit" whenever it passes;
+// only when a corner fails are the vertices themselves tested, to name the real offender.
+struct BoxD {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+};
+
+BoxD MeshBox(const Mesh& m) {
+  BoxD b;
+  for (size_t i = 0; i < m.px.size(); ++i) {
+    const double p[3] = {m.px[i], m.py[i], m.pz[i]};
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = std::min(b.lo[a], p[a]);
+      b.hi[a] = std::max(b.hi[a], p[a]);
+    }
+  }
+  return b;
+}
+
+void ValidateInstanceExtent(const Scene& scene, size_t ii, const BoxD& box,
+                            const std::string& where) {
+  const Instance& inst = scene.instances[ii];
+  const Mesh& m = scene.meshes[inst.mesh];
+  if (m.px.empty()) return;
+  const double* lo = box.lo;
+  const double* hi = box.hi;
+  const dmat4& w = inst.worldFromObject;
+  auto worldDistance = [&](double x, double y, double z) {
+    const glm::dvec4 p = w * glm::dvec4(x, y, z, 1.0);
+    return std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
+  };
+  bool cornersInside = true;
+  for (int c = 0; c < 8 && cornersInside; ++c) {
+    const double d = worldDistance((c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
+                                   (c & 4) ? hi[2] : lo[2]);
+    if (!(d <= kMaxWorldDistance)) cornersInside = false;
+  }
+  if (cornersInside) return;
+  for (size_t i = 0; i < m.px.size(); ++i) {
+    const double d = worldDistance(m.px[i], m.py[i], m.pz[i]);
+    if (!(d <= kMaxWorldDistance))
+      throw InputError(where, "instance " + std::to_string(ii) +
+                                  (inst.name.empty() ? "" : " (\"" + inst.name + "\")") + " of " +
+                                  MeshLabel(scene, inst.mesh) + ": vertex " + std::to_string(i) +
+                                  " lies " + std::to_string(d) +
+                                  " m from the origin in world space (limit 1e7 m)");
+  }
+}
+
+void ValidateTexture(const Texture& t, size_t ti, const std::string& where) {
+  const std::string label =
+      "texture " + std::to_string(ti) + (t.name.empty() ? "" : " (\"" + t.name + "\")");
+  if (t.mips.empty()) throw InputError(where, label + ": has no image");
+  int w = t.mips[0].width, h = t.mips[0].height;
+  if (w <= 0 || h <= 0) throw InputError(where, label + ": empty image");
+  for (size_t l = 0; l < t.mips.size(); ++l) {
+    const TextureMip& mip = t.mips[l];
+    if (mip.width != w || mip.height != h)
+      throw InputError(where, label + ": mip " + std::to_string(l) + " has the wrong size");
+    if (mip.texels.size() != size_t(w) * size_t(h))
+      throw InputError(where, label + ": mip " + std::to_string(l) + " has the wrong texel count");
+    if (w == 1 && h == 1) {
+      if (l + 1 != t.mips.size())
+        throw InputError(where, label + ": mips continue past 1x1");
+      return;
+    }
+    w = std::max(1, w / 2);
+    h = std::max(1, h / 2);
+  }
+  throw InputError(where, label + ": mip chain does not reach 1x1");
+}
+
+}  // namespace
+
+void ValidateScene(const Scene& scene, const std::string& where) {
+  for (size_t i = 0; i < scene.meshes.size(); ++i) ValidateMesh(scene, i, where);
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    const Material& mat = scene.materials[i];
+    if (mat.baseColorTexture >= 0 && size_t(mat.baseColorTexture) >= scene.textures.size())
+      throw InputError(where, "material " + std::to_string(i) + " (\"" + mat.name +
+                                  "\"): texture " + std::to_string(mat.baseColorTexture) +
+                                  " does not exist");
+    if (mat.baseColorTexture < -1)
+      throw InputError(where, "material " + std::to_string(i) + ": negative texture index");
+    const float f[] = {mat.baseColorFactor.x, mat.baseColorFactor.y, mat.baseColorFactor.z,
+                       mat.baseColorFactor.w, mat.metallic, mat.roughness, mat.emissive.x,
+                       mat.emissive.y, mat.emissive.z, mat.alphaCutoff};
+    for (float x : f)
+      if (!std::isfinite(x))
+        throw InputError(where, "material " + std::to_string(i) + " (\"" + mat.name +
+                                    "\"): non-finite factor");
+  }
+  for (size_t i = 0; i < scene.textures.size(); ++i) ValidateTexture(scene.textures[i], i, where);
+  std::vector<BoxD> boxes(scene.meshes.size());
+  for (size_t i = 0; i < scene.meshes.size(); ++i) boxes[i] = MeshBox(scene.meshes[i]);
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    if (inst.mesh >= scene.meshes.size())
+      throw InputError(where, "instance " + std::to_string(i) + ": mesh " +
+                                  std::to_string(inst.mesh) + " does not exist");
+    if (!Finite(inst.worldFromObject))
+      throw InputError(where, "instance " + std::to_string(i) + " (\"" + inst.name +
+                                  "\"): non-finite transform");
+    ValidateInstanceExtent(scene, i, boxes[inst.mesh], where);
+  }
+  for (const Camera& cam : scene.cameras) {
+    const std::string label = "camera \"" + cam.name + "\"";
+    if (!Finite(cam.worldFromView) || !Finite(cam.clipFromWorldGiven))
+      throw InputError(where, label + ": non-finite matrix");
+    if (cam.projection == Camera::Projection::Perspective &&
+        !(cam.vfovRadians > 0.0 && cam.vfovRadians < 3.14159265358979323846))
+      throw InputError(where, label + ": vertical field of view out of (0, 180) degrees");
+    if (cam.projection != Camera::Projection::Matrix &&
+        (!(cam.zNear > 0.0) || !std::isfinite(cam.zNear)))
+      throw InputError(where, label + ": zNear must be > 0");
+    if (cam.projection == Camera::Projection::Orthographic &&
+        (!(cam.zFar > cam.zNear) || !std::isfinite(cam.zFar) || !(cam.ymag > 0.0) ||
+         !std::isfinite(cam.ymag) || !(cam.xmag > 0.0) || !std::isfinite(cam.xmag)))
+      throw InputError(where, label + ": orthographic extents must be > 0 and zFar > zNear");
+    if (!(cam.aspect >= 0.0) || !std::isfinite(cam.aspect))
+      throw InputError(where, label + ": aspect must be >= 0");
+  }
+  if (scene.sun) {
+    const Sun& s = *scene.sun;
+    const float len = glm::length(s.directionToSun);
+    if (!(std::fabs(len - 1.0f) <= kUnitNormalTolerance))
+      throw InputError(where, "sun: direction is not a unit vector");
+    if (!std::isfinite(s.radiance.x) || !std::isfinite(s.radiance.y) ||
+        !std::isfinite(s.radiance.z) || !(s.radiance.x >= 0) || !(s.radiance.y >= 0) ||
+        !(s.radiance.z >= 0))
+      throw InputError(where, "sun: radiance must be finite and >= 0");
+    if (!(s.angularDiameterRadians > 0.0f) || !(s.angularDiameterRadians < 3.14159265f))
+      throw InputError(where, "sun: angular diameter out of (0, pi)");
+  }
+}
+
+void GenerateMissingNormals(Mesh& mesh) {
+  if (!mesh.nx.empty()) return;
+  const size_t n = mesh.px.size();
+  // Accumulated in double: the cross product of the two edges is twice the triangle's area along
+  // its normal, so summing it weights every face by its area.
+  std::vector<double> ax(n, 0.0), ay(n, 0.0), az(n, 0.0);
+  for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const uint32_t i0 = mesh.indices[t], i1 = mesh.indices[t + 1], i2 = mesh.indices[t + 2];
+    if (i0 >= n || i1 >= n || i2 >= n) continue;  // ValidateScene reports it
+    const double e1x = double(mesh.px[i1]) - mesh.px[i0], e1y = double(mesh.py[i1]) - mesh.py[i0],
+                 e1z = double(mesh.pz[i1]) - mesh.pz[i0];
+    const double e2x = double(mesh.px[i2]) - mesh.px[i0], e2y = double(mesh.py[i2]) - mesh.py[i0],
+                 e2z = double(mesh.pz[i2]) - mesh.pz[i0];
+    const double cx = e1y * e2z - e1z * e2y;
+    const double cy = e1z * e2x - e1x * e2z;
+    const double cz = e1x * e2y - e1y * e2x;
+    for (uint32_t i : {i0, i1, i2}) {
+      ax[i] += cx;
+      ay[i] += cy;
+      az[i] += cz;
+    }
+  }
+  mesh.nx.resize(n);
+  mesh.ny.resize(n);
+  mesh.nz.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double len = std::sqrt(ax[i] * ax[i] + ay[i] * ay[i] + az[i] * az[i]);
+    if (len > 0.0 && std::isfinite(len)) {
+      mesh.nx[i] = float(ax[i] / len);
+      mesh.ny[i] = float(ay[i] / len);
+      mesh.nz[i] = float(az[i] / len);
+    } else {
+      // Unused or only in degenerate triangles: any unit vector keeps the contract.
+      mesh.nx[i] = 0.0f;
+      mesh.ny[i] = 1.0f;
+      mesh.nz[i] = 0.0f;
+    }
+  }
+}
+
+void ComputeBounds(Mesh& mesh) {
+  mesh.bounds = Bounds3{};
+  for (size_t i = 0; i < mesh.px.size(); ++i)
+    mesh.bounds.Extend(vec3(mesh.px[i], mesh.py[i], mesh.pz[i]));
+}
+
+void BuildMipChain(Texture& texture) {
+  if (texture.mips.empty()) return;
+  texture.mips.resize(1);
+  const TextureMip& base = texture.mips[0];
+  int w = base.width, h = base.height;
+  if (w <= 0 || h <= 0 || base.texels.size() != size_t(w) * size_t(h)) return;
+
+  // Linear RGBA of the current level, 4 floats per texel.
+  std::vector<float> cur(size_t(w) * size_t(h) * 4);
+  const float* toLinear = SrgbToLinearTable();
+  for (size_t i = 0; i < base.texels.size(); ++i) {
+    const uint32_t t = base.texels[i];
+    for (int c = 0; c < 4; ++c) {
+      const uint8_t code = uint8_t(t >> (8 * c));
+      cur[4 * i + c] = (texture.srgb && c < 3) ? toLinear[code] : float(code) * (1.0f / 255.0f);
+    }
+  }
+  auto encodeLinear = [](float x) -> uint32_t {
+    if (!(x > 0.0f)) return 0;
+    if (x >= 1.0f) return 255;
+    return uint32_t(std::floor(x * 255.0f + 0.5f));
+  };
+
+  while (w > 1 || h > 1) {
+    const int nw = std::max(1, w / 2), nh = std::max(1, h / 2);
+    // A dimension of 1 stays 1: both taps then read the same row or column.
+    const int dx = w > 1 ? 1 : 0, dy = h > 1 ? 1 : 0;
+    std::vector<float> next(size_t(nw) * size_t(nh) * 4);
+    TextureMip mip;
+    mip.width = nw;
+    mip.height = nh;
+    mip.texels.resize(size_t(nw) * size_t(nh));
+    for (int y = 0; y < nh; ++y) {
+      const size_t r0 = size_t(2 * y) * size_t(w), r1 = size_t(2 * y + dy) * size_t(w);
+      for (int x = 0; x < nw; ++x) {
+        const size_t x0 = size_t(2 * x), x1 = size_t(2 * x + dx);
+        const size_t o = (size_t(y) * size_t(nw) + size_t(x)) * 4;
+        uint32_t packed = 0;
+        for (int c = 0; c < 4; ++c) {
+          const float a = cur[(r0 + x0) * 4 + c], b = cur[(r0 + x1) * 4 + c];
+          const float d = cur[(r1 + x0) * 4 + c], e = cur[(r1 + x1) * 4 + c];
+          const float v = ((a + b) + (d + e)) * 0.25f;
+          next[o + c] = v;
+          const uint32_t code = (texture.srgb && c < 3) ? LinearToSrgb(v) : encodeLinear(v);
+          packed |= code << (8 * c);
+        }
+        mip.texels[size_t(y) * size_t(nw) + size_t(x)] = packed;
+      }
+    }
+    texture.mips.push_back(std::move(mip));
+    cur.swap(next);
+    w = nw;
+    h = nh;
+  }
+}
+
+}  // namespace gloam

@@ -1,0 +1,111 @@
+// Scene: the immutable per-frame input. Built by the loaders (glTF, OBJ), the built-in scene and
+// the parametric test scenes; read by the rasterizer (and later by the baker and the reference).
+//
+// Conventions
+// - World space: right-handed, +Y up, metres (glTF frame). Object space: the mesh's own frame;
+//   Instance::worldFromObject takes it to world space.
+// - Meshes store positions, normals and uvs as separate SoA streams (one float array per
+//   component), indices as uint32 triangles (3 per triangle). Normals are unit length (the loaders
+//   generate missing ones: area-weighted face normals averaged per vertex). uv may be empty (a
+//   mesh without TEXCOORD_0): then the texture is not sampled (uv = 0). color (RGB, linear) may be
+//   empty: white.
+// - Triangles are counter-clockwise when seen from their front side (glTF rule).
+// - Instancing: several Instances may share one Mesh; the mesh data is never duplicated.
+//   Each mesh has one material (a glTF mesh with k primitives becomes k Meshes).
+// - Textures are RGBA8 with every mip level down to 1x1 made at load. `srgb` says whether texel
+//   values are sRGB-encoded (glTF base colour textures are); the sampler decodes them to linear.
+// Thread safety: immutable after loading; any number of threads may read it.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/math.h"
+
+namespace gloam {
+
+enum class WrapMode : uint8_t { Repeat, ClampToEdge, MirroredRepeat };
+
+struct TextureMip {
+  int width = 0, height = 0;
+  std::vector<uint32_t> texels;  // RGBA8, R in the lowest byte, rows top to bottom, no padding
+};
+
+struct Texture {
+  std::string name;  // the file or glTF image name, for error messages
+  bool srgb = true;
+  WrapMode wrapS = WrapMode::Repeat, wrapT = WrapMode::Repeat;
+  std::vector<TextureMip> mips;  // mips[0] is the full image; each next level halves, to 1x1
+};
+
+enum class AlphaMode : uint8_t { Opaque, Mask, Blend };
+
+struct Material {
+  std::string name;
+  vec4 baseColorFactor{1.0f};       // linear RGBA
+  int baseColorTexture = -1;        // index into Scene::textures, or -1
+  float metallic = 1.0f;            // glTF defaults
+  float roughness = 1.0f;
+  vec3 emissive{0.0f};              // linear radiance factor
+  AlphaMode alphaMode = AlphaMode::Opaque;
+  float alphaCutoff = 0.5f;         // Mask: texels with alpha < cutoff are discarded
+  bool doubleSided = false;         // false: back faces are culled
+};
+
+struct Mesh {
+  std::string name;
+  std::vector<float> px, py, pz;  // positions, object space
+  std::vector<float> nx, ny, nz;  // unit normals, object space
+  std::vector<float> u, v;        // TEXCOORD_0 (glTF convention: v = 0 at the image's top row)
+  std::vector<float> cr, cg, cb;  // optional vertex colour, linear
+  std::vector<uint32_t> indices;  // 3 per triangle, each < vertexCount()
+  uint32_t material = 0;          // index into Scene::materials
+  Bounds3 bounds;                 // object-space bounds of the positions
+
+  uint32_t vertexCount() const { return uint32_t(px.size()); }
+  uint32_t triangleCount() const { return uint32_t(indices.size() / 3); }
+};
+
+struct Instance {
+  uint32_t mesh = 0;
+  dmat4 worldFromObject{1.0};
+  std::string name;  // the glTF node's name, if any
+};
+
+// Sun and sky as given by a cameras.json (see ../shared/scenes/*/cameras.json); used by the
+// lighting passes of later issues. Absent when the scene has none.
+struct Sun {
+  vec3 directionToSun{0, 1, 0};  // world space, unit
+  vec3 radiance{0.0f};           // linear RGB
+  float angularDiameterRadians = 0.0093f;
+};
+
+struct Scene {
+  std::string name;  // the file it came from, or the built-in scene's name
+  std::vector<Mesh> meshes;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<Instance> instances;
+  std::vector<Camera> cameras;  // from the file and from cameras.json beside it
+  std::optional<Sun> sun;
+
+  uint64_t InstancedTriangleCount() const;
+  uint64_t UniqueTriangleCount() const;
+};
+
+// Checks what every consumer relies on: indices in range, finite positions no farther than 1e7 m
+// from the origin in world space, unit normals, material and texture indices in range, instances
+// referring to existing meshes. Throws InputError(where, ...) on the first problem.
+void ValidateScene(const Scene& scene, const std::string& where);
+
+// Generates area-weighted vertex normals where a mesh has none (nx empty).
+void GenerateMissingNormals(Mesh& mesh);
+// Recomputes Mesh::bounds from the positions.
+void ComputeBounds(Mesh& mesh);
+// Builds mips[1..] from mips[0] with a 2x2 box filter in linear space (sRGB decoded and
+// re-encoded when srgb); odd sizes round down, to 1x1.
+void BuildMipChain(Texture& texture);
+
+}  // namespace gloam

@@ -1,0 +1,313 @@
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfTiledOutputFile.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Imath/half.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <limits>
+#include <map>
+
+#include "core/error.h"
+#include "io/io.h"
+#include "tests/test_support.h"
+
+namespace gloam {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A deterministic hash, so every pixel of every plane holds a different value.
+uint32_t Hash(uint32_t a) {
+  a ^= a >> 16;
+  a *= 0x7feb352dU;
+  a ^= a >> 15;
+  a *= 0x846ca68bU;
+  a ^= a >> 16;
+  return a;
+}
+
+// A G-buffer whose planes hold distinct values: finite floats of every magnitude, plus the special
+// values a bit-exact format must keep (signed zero, denormal, infinities, NaN with a payload), ids
+// above 2^24 (not exact as float) and kNoId.
+GBuffer MakeTestGBuffer(int w, int h) {
+  GBuffer g;
+  g.Allocate(w, h);
+  g.Clear();
+  uint32_t plane = 0;
+  for (Plane<float>* p : g.floatPlanes()) {
+    ++plane;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const uint32_t bits = Hash(plane * 100003u + uint32_t(y * w + x));
+        // Keep exponents away from all-ones except for the deliberate specials below.
+        float v = std::bit_cast<float>((bits & 0x807FFFFFu) | ((bits % 250u + 2u) << 23));
+        p->at(x, y) = v;
+      }
+  }
+  g.depth.at(0, 0) = -0.0f;
+  g.depth.at(1, 0) = std::numeric_limits<float>::denorm_min();
+  g.normalX.at(2, 0) = std::numeric_limits<float>::infinity();
+  g.normalY.at(3, 0) = -std::numeric_limits<float>::infinity();
+  g.albedoR.at(4, 0) = std::bit_cast<float>(0x7FC12345u);  // quiet NaN with a payload
+  uint32_t idPlane = 0;
+  for (Plane<uint32_t>* p : g.idPlanes()) {
+    ++idPlane;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) p->at(x, y) = Hash(idPlane * 7919u + uint32_t(y * w + x)) | 0x01000001u;
+  }
+  g.materialId.at(0, 0) = kNoId;
+  g.instanceId.at(1, 1) = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) g.coverage.at(x, y) = uint8_t((x + y) % 3 != 0);
+  return g;
+}
+
+bool SameBits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+
+std::vector<std::string> FilesIn(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    return std::string("WRONG TYPE: ") + e.what();
+  }
+  return "NO ERROR";
+}
+
+const std::vector<std::string> kGBufferLayers = {
+    "depth",    "normal.X",  "normal.Y",   "normal.Z",   "albedo.R",    "albedo.G",   "albedo.B",
+    "roughness", "metalness", "materialId", "instanceId", "primitiveId", "coverage"};
+
+// 21 x 7: the row stride (32 floats) differs from the width, so a writer ignoring the stride fails.
+constexpr int kW = 21, kH = 7;
+
+TEST(Exr, GBufferRoundTripIsBitExact) {
+  const fs::path dir = test::ScratchDir("exr_roundtrip");
+  const GBuffer g = MakeTestGBuffer(kW, kH);
+  ASSERT_NE(g.depth.rowStride(), kW);
+  const std::string path = (dir / "gbuffer.exr").string();
+  WriteGBufferExr(path, g);
+  EXPECT_EQ(FilesIn(dir), std::vector<std::string>{"gbuffer.exr"});  // no temp file left
+
+  const ExrImage img = ReadExr(path);
+  EXPECT_EQ(img.width, kW);
+  EXPECT_EQ(img.height, kH);
+  std::vector<std::string> names = img.names, expected = kGBufferLayers;
+  std::sort(names.begin(), names.end());
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(names, expected);
+
+  GBuffer& gm = const_cast<GBuffer&>(g);
+  const std::array<const char*, 9> floatNames = {"depth",    "normal.X", "normal.Y",  "normal.Z", "albedo.R",
+                                                 "albedo.G", "albedo.B", "roughness", "metalness"};
+  auto floatPlanes = gm.floatPlanes();
+  for (size_t i = 0; i < floatNames.size(); ++i) {
+    const Plane<float>* p = img.Find(floatNames[i]);
+    ASSERT_NE(p, nullptr) << floatNames[i];
+    int mismatches = 0;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) mismatches += !SameBits(p->at(x, y), floatPlanes[i]->at(x, y));
+    EXPECT_EQ(mismatches, 0) << floatNames[i];
+  }
+  EXPECT_TRUE(SameBits(img.Find("depth")->at(0, 0), -0.0f));
+  EXPECT_EQ(std::bit_cast<uint32_t>(img.Find("albedo.R")->at(4, 0)), 0x7FC12345u);
+
+  const std::array<const char*, 3> idNames = {"materialId", "instanceId", "primitiveId"};
+  auto idPlanes = gm.idPlanes();
+  for (size_t i = 0; i < idNames.size(); ++i) {
+    const Plane<uint32_t> exact = ReadExrUint(path, idNames[i]);
+    const Plane<float>* asFloat = img.Find(idNames[i]);
+    ASSERT_NE(asFloat, nullptr);
+    int mismatches = 0, floatMismatches = 0;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        mismatches += exact.at(x, y) != idPlanes[i]->at(x, y);
+        floatMismatches += asFloat->at(x, y) != float(idPlanes[i]->at(x, y));
+      }
+    EXPECT_EQ(mismatches, 0) << idNames[i];
+    EXPECT_EQ(floatMismatches, 0) << idNames[i];
+  }
+  EXPECT_EQ(ReadExrUint(path, "materialId").at(0, 0), kNoId);
+
+  const Plane<float>* cov = img.Find("coverage");
+  ASSERT_NE(cov, nullptr);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) EXPECT_EQ(cov->at(x, y), (x + y) % 3 != 0 ? 1.0f : 0.0f);
+
+  // What is in the file, seen by OpenEXR itself: scanline, ZIP, FLOAT / UINT channels.
+  Imf::InputFile file(path.c_str());
+  EXPECT_FALSE(file.header().hasTileDescription());
+  EXPECT_EQ(file.header().compression(), Imf::ZIP_COMPRESSION);
+  for (const std::string& n : kGBufferLayers) {
+    const Imf::Channel* c = file.header().channels().findChannel(n);
+    ASSERT_NE(c, nullptr) << n;
+    const bool isId = n == "materialId" || n == "instanceId" || n == "primitiveId";
+    EXPECT_EQ(c->type, isId ? Imf::UINT : Imf::FLOAT) << n;
+  }
+}
+
+TEST(Exr, WriteIsDeterministicAndOverwrites) {
+  const fs::path dir = test::ScratchDir("exr_determinism");
+  const GBuffer g = MakeTestGBuffer(kW, kH);
+  const std::string a = (dir / "a.exr").string(), b = (dir / "b.exr").string();
+  WriteGBufferExr(a, g);
+  std::ofstream(b) << "old content";
+  WriteGBufferExr(b, g);  // replaces the existing file
+  auto bytes = [](const std::string& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_EQ(bytes(a), bytes(b));
+  EXPECT_GT(bytes(a).size(), 100u);
+}
+
+TEST(Exr, ReadsTiledHalfFilesWithOffsetWindow) {
+  // ReadExr serves `gloam compare` on files from other tools: tiled, HALF, data window off the origin.
+  const fs::path dir = test::ScratchDir("exr_tiled");
+  const std::string path = (dir / "tiled.exr").string();
+  const Imath::Box2i display({0, 0}, {19, 9}), data({3, 2}, {12, 6});  // 10 x 5 pixels
+  Imf::Header header(display, data);
+  header.channels().insert("Y", Imf::Channel(Imf::HALF));
+  header.channels().insert("id", Imf::Channel(Imf::UINT));
+  header.setTileDescription(Imf::TileDescription(4, 4, Imf::ONE_LEVEL));
+  const int w = 10, h = 5;
+  std::vector<Imath::half> y(w * h);
+  std::vector<uint32_t> id(w * h);
+  for (int i = 0; i < w * h; ++i) {
+    y[i] = Imath::half(0.25f * float(i));  // multiples of 1/4 up to 12.25: exact in half
+    id[i] = uint32_t(1000 + i);
+  }
+  {
+    Imf::TiledOutputFile out(path.c_str(), header);
+    Imf::FrameBuffer fb;
+    fb.insert("Y", Imf::Slice::Make(Imf::HALF, y.data(), data, sizeof(Imath::half), sizeof(Imath::half) * w));
+    fb.insert("id", Imf::Slice::Make(Imf::UINT, id.data(), data, sizeof(uint32_t), sizeof(uint32_t) * w));
+    out.setFrameBuffer(fb);
+    out.writeTiles(0, out.numXTiles() - 1, 0, out.numYTiles() - 1);
+  }
+  const ExrImage img = ReadExr(path);
+  ASSERT_EQ(img.width, w);
+  ASSERT_EQ(img.height, h);
+  ASSERT_NE(img.Find("Y"), nullptr);
+  ASSERT_NE(img.Find("id"), nullptr);
+  for (int yy = 0; yy < h; ++yy)
+    for (int x = 0; x < w; ++x) {
+      EXPECT_EQ(img.Find("Y")->at(x, yy), 0.25f * float(yy * w + x));
+      EXPECT_EQ(img.Find("id")->at(x, yy), float(1000 + yy * w + x));
+    }
+  EXPECT_EQ(ReadExrUint(path, "id").at(9, 4), 1049u);
+  EXPECT_NE(ErrorOf([&] { ReadExrUint(path, "Y"); }).find("not UINT"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadExrUint(path, "nope"); }).find("no channel nope"), std::string::npos);
+}
+
+TEST(Exr, WriteIntoMissingFolderFailsNamingThePath) {
+  const fs::path dir = test::ScratchDir("exr_missing_folder");
+  const GBuffer g = MakeTestGBuffer(4, 3);
+  const std::string path = (dir / "no-such-folder" / "out.exr").string();
+  const std::string err = ErrorOf([&] { WriteGBufferExr(path, g); });
+  EXPECT_EQ(err.rfind(path + ": ", 0), 0u) << err;
+  EXPECT_TRUE(FilesIn(dir).empty());
+  // A "folder" that is a regular file: fails the same way even for root.
+  std::ofstream(dir / "file") << "x";
+  const std::string underFile = (dir / "file" / "out.exr").string();
+  const std::string err2 = ErrorOf([&] { WriteGBufferExr(underFile, g); });
+  EXPECT_EQ(err2.rfind(underFile + ": ", 0), 0u) << err2;
+  EXPECT_EQ(FilesIn(dir), std::vector<std::string>{"file"});
+}
+
+TEST(Exr, WriteIntoUnwritableFolderFails) {
+  const fs::path dir = test::ScratchDir("exr_readonly");
+  fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
+  const GBuffer g = MakeTestGBuffer(4, 3);
+  const std::string path = (dir / "out.exr").string();
+  const bool isRoot = ::geteuid() == 0;  // root ignores the permission bits
+  const std::string err = ErrorOf([&] { WriteGBufferExr(path, g); });
+  fs::permissions(dir, fs::perms::owner_all);
+  if (isRoot) GTEST_SKIP() << "running as root: folder permissions are not enforced";
+  EXPECT_EQ(err.rfind(path + ": ", 0), 0u) << err;
+  EXPECT_TRUE(FilesIn(dir).empty());
+}
+
+TEST(Exr, FailedRenameLeavesNoTempFile) {
+  // The target is an existing non-empty folder: the temp file is complete but cannot be renamed
+  // over it. The error must name the path and the temp file must be gone.
+  const fs::path dir = test::ScratchDir("exr_rename_fails");
+  fs::create_directories(dir / "out.exr" / "inside");
+  const GBuffer g = MakeTestGBuffer(4, 3);
+  const std::string path = (dir / "out.exr").string();
+  const std::string err = ErrorOf([&] { WriteGBufferExr(path, g); });
+  EXPECT_EQ(err.rfind(path + ": ", 0), 0u) << err;
+  EXPECT_EQ(FilesIn(dir), std::vector<std::string>{"out.exr"});
+  EXPECT_TRUE(fs::is_directory(dir / "out.exr" / "inside"));
+}
+
+TEST(Exr, MismatchedPlaneSizesFail) {
+  const fs::path dir = test::ScratchDir("exr_mismatch");
+  Plane<float> a(8, 4), b(8, 5);
+  Plane<uint32_t> c(7, 4);
+  const std::string path = (dir / "x.exr").string();
+  std::string err = ErrorOf([&] { WriteExr(path, {{"a", &a}, {"b", &b}}); });
+  EXPECT_EQ(err.rfind(path + ": ", 0), 0u) << err;
+  EXPECT_NE(err.find("8 x 5"), std::string::npos) << err;
+  err = ErrorOf([&] { WriteExr(path, {{"a", &a}, {"c", nullptr, &c}}); });
+  EXPECT_NE(err.find("7 x 4"), std::string::npos) << err;
+  EXPECT_NE(ErrorOf([&] { WriteExr(path, {{"a", &a}, {"a", &a}}); }).find("duplicate"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { WriteExr(path, {{"a", &a, &c}}); }).find("exactly one"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { WriteExr(path, {}); }).find("no channels"), std::string::npos);
+  EXPECT_TRUE(FilesIn(dir).empty());
+}
+
+TEST(Exr, ReadErrorsNameTheFile) {
+  const fs::path dir = test::ScratchDir("exr_read_errors");
+  const GBuffer g = MakeTestGBuffer(64, 40);
+  const std::string good = (dir / "good.exr").string();
+  WriteGBufferExr(good, g);
+  std::ifstream in(good, std::ios::binary);
+  const std::vector<char> bytes(std::istreambuf_iterator<char>(in), {});
+  ASSERT_GT(bytes.size(), 2000u);
+
+  auto writeBytes = [&](const std::string& name, size_t n) {
+    const std::string p = (dir / name).string();
+    std::ofstream(p, std::ios::binary).write(bytes.data(), std::streamsize(n));
+    return p;
+  };
+  // Cut inside the pixel data (header intact), inside the header, and right after the magic.
+  for (const auto& [name, n] : std::map<std::string, size_t>{
+           {"half.exr", bytes.size() / 2}, {"last-byte.exr", bytes.size() - 1}, {"header.exr", 40}, {"magic.exr", 4}}) {
+    const std::string p = writeBytes(name, n);
+    const std::string err = ErrorOf([&] { ReadExr(p); });
+    EXPECT_EQ(err.rfind(p + ": ", 0), 0u) << name << ": " << err;
+    const std::string errU = ErrorOf([&] { ReadExrUint(p, "materialId"); });
+    EXPECT_EQ(errU.rfind(p + ": ", 0), 0u) << name << ": " << errU;
+  }
+  const std::string garbage = (dir / "garbage.exr").string();
+  std::ofstream(garbage) << "this is not an EXR file at all, just some text";
+  EXPECT_EQ(ErrorOf([&] { ReadExr(garbage); }).rfind(garbage + ": ", 0), 0u);
+
+  const std::string missing = (dir / "missing.exr").string();
+  EXPECT_EQ(ErrorOf([&] { ReadExr(missing); }), missing + ": file not found");
+  EXPECT_EQ(ErrorOf([&] { ReadExr(dir.string()); }), dir.string() + ": not a regular file");
+}
+
+}  // namespace
+}  // namespace gloam
