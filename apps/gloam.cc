@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
     const std::string cmd = args[0];
     args.erase(args.begin());
     if (cmd == "render") return gloam::Render(args);
-    std::fprintf(stderr, "gloam: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
+    std::fprintf(stderr, "gloam: error: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
     return 2;
   } catch (const gloam::InputError& e) {
     std::fprintf(stderr, "gloam: error: %s\n", e.what());

@@ -29,7 +29,7 @@ void WriteGBufferExr(const std::string& path, const GBuffer& gbuffer);
 // A float image read back from an EXR: channel names and planes.
 struct ExrImage {
   int width = 0, height = 0;
-  std::vector<std::string> names;
+  std::vector<std::string> names;   // in the file's channel order (OpenEXR sorts them by name)
   std::vector<Plane<float>> planes;  // UINT channels are converted to float
   const Plane<float>* Find(const std::string& name) const;
 };
@@ -42,7 +42,8 @@ Plane<uint32_t> ReadExrUint(const std::string& path, const std::string& channel)
 void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels);
 
 // Previews a person can look at:
-// depth: depth of covered pixels normalised to their min..max range (near = bright), sky black;
+// depth: depth of covered pixels normalised to their min..max range (near = bright, a single
+// depth value is white), grayscale, sky black;
 // normals: world normal * 0.5 + 0.5; albedo: sRGB-encoded base colour.
 void WriteDepthPng(const std::string& path, const GBuffer& gbuffer);
 void WriteNormalPng(const std::string& path, const GBuffer& gbuffer);

@@ -7,6 +7,7 @@
 #include <hwy/highway.h>
 
 #include "core/color.h"
+#include "core/gbuffer.h"
 #include "raster/kernels.h"
 #include "simd/math-inl.h"
 
@@ -20,14 +21,21 @@ using DU = hn::RebindToUnsigned<DF>;
 using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using MF = hn::Mask<DF>;
+using VU = hn::Vec<DU>;
 
-void TransformVerticesImpl(const Mesh& mesh, const float* m, uint32_t begin, uint32_t end,
-                           const Viewport& vp, FrameVertices& out, uint32_t outOffset) {
+void TransformVerticesImpl(const DrawInfo& draw, uint32_t begin, uint32_t end, const Viewport& vp,
+                           FrameVertices& out) {
+  const Mesh& mesh = *draw.mesh;
+  const float* m = draw.clipFromObject;
+  const float* nm = draw.worldNormalFromObject;
+  const uint32_t outOffset = draw.vertexOffset;
   const DF df;
   const DI di;
   const size_t N = hn::Lanes(df);
   VF mv[16];
   for (int k = 0; k < 16; ++k) mv[k] = hn::Set(df, m[k]);
+  VF nmv[9];
+  for (int k = 0; k < 9; ++k) nmv[k] = hn::Set(df, nm[k]);
   const VF half = hn::Set(df, 0.5f), one = hn::Set(df, 1.0f), zero = hn::Zero(df);
   const VF fw = hn::Set(df, vp.fw), fh = hn::Set(df, vp.fh), s256 = hn::Set(df, 256.0f);
   const VF gx = hn::Set(df, vp.guardX), gy = hn::Set(df, vp.guardY);
@@ -62,6 +70,14 @@ void TransformVerticesImpl(const Mesh& mesh, const float* m, uint32_t begin, uin
     hn::StoreU(hn::Div(one, c[3]), df, &out.invW[o]);
     hn::StoreU(hn::ConvertTo(di, fxs), di, &out.X[o]);
     hn::StoreU(hn::ConvertTo(di, fys), di, &out.Y[o]);
+    const VF nx = hn::LoadU(df, &mesh.nx[i]), ny = hn::LoadU(df, &mesh.ny[i]), nz = hn::LoadU(df, &mesh.nz[i]);
+    VF wn[3];
+    for (int r = 0; r < 3; ++r) wn[r] = hn::Add(hn::Add(hn::Mul(nmv[r], nx), hn::Mul(nmv[3 + r], ny)), hn::Mul(nmv[6 + r], nz));
+    const VF len2 = hn::Add(hn::Add(hn::Mul(wn[0], wn[0]), hn::Mul(wn[1], wn[1])), hn::Mul(wn[2], wn[2]));
+    const VF inv = hn::IfThenElseZero(hn::Gt(len2, zero), hn::Div(one, hn::Sqrt(len2)));
+    hn::StoreU(hn::Mul(wn[0], inv), df, &out.nx[o]);
+    hn::StoreU(hn::Mul(wn[1], inv), df, &out.ny[o]);
+    hn::StoreU(hn::Mul(wn[2], inv), df, &out.nz[o]);
     hn::Store(code, di, codes);
     for (size_t k = 0; k < N; ++k) out.outcode[o + k] = uint8_t(codes[k]);
   }
@@ -76,6 +92,11 @@ void TransformVerticesImpl(const Mesh& mesh, const float* m, uint32_t begin, uin
     out.depth[o] = c[2] / c[3];
     out.invW[o] = 1.0f / c[3];
     out.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+    float wn[3];
+    TransformNormal(nm, mesh.nx[i], mesh.ny[i], mesh.nz[i], wn);
+    out.nx[o] = wn[0];
+    out.ny[o] = wn[1];
+    out.nz[o] = wn[2];
     if (out.outcode[o] == 0) {
       const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
       out.X[o] = s.X;
@@ -191,14 +212,75 @@ HWY_INLINE void SampleTrilinear(const TexView& t, VF u, VF v, VF dudx, VF dvdx, 
   for (int k = 0; k < 4; ++k) rgba[k] = Lerp(a[k], b[k], frac);
 }
 
+// The shading constants of tile triangle `local`, from the scratch cache.
+HWY_INLINE const ShadeConst& Shade(const TileJob& job, uint32_t local) {
+  TileScratch& s = *job.scratch;
+  const uint32_t slot = local & (TileScratch::kCacheSize - 1);
+  if (s.cacheTag[slot] != local) {
+    const TriSetup& t = *s.tris[local];
+    ComputeShadeConst(t, job.draws[t.draw], *job.verts, &s.cache[slot]);
+    s.cacheTag[slot] = local;
+  }
+  return s.cache[slot];
+}
+
+struct Attributes {
+  VF albedo[3];
+  VF alpha;
+};
+
+// Perspective-correct barycentrics, albedo (and alpha) of triangle t at the lanes of `lanes`.
+HWY_INLINE void ShadeAlbedo(const TriSetup& t, const ShadeConst& sc, VF fx, VF fy, MF lanes, VF* b1, VF* b2,
+                            VF* invW, Attributes* a) {
+  const DF df;
+  const VF w = EvalPlane(t.plane[kPlaneW], fx, fy);
+  *invW = hn::Div(hn::Set(df, 1.0f), w);
+  *b1 = hn::Mul(EvalPlane(t.plane[kPlaneP1], fx, fy), *invW);
+  *b2 = hn::Mul(EvalPlane(t.plane[kPlaneP2], fx, fy), *invW);
+  for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Set(df, sc.base[k]);
+  a->alpha = hn::Set(df, sc.base[3]);
+  if (sc.hasColor)
+    for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Mul(a->albedo[k], Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], *b1, *b2));
+  if (sc.tex) {
+    // Lanes outside `lanes` extrapolate the planes and may hold inf/NaN: zero them so every
+    // gather index stays inside the texture.
+    const VF u = hn::IfThenElseZero(lanes, Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], *b1, *b2));
+    const VF v = hn::IfThenElseZero(lanes, Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], *b1, *b2));
+    const VF iw = hn::IfThenElseZero(lanes, *invW);
+    const VF dudx = hn::Mul(hn::Sub(hn::Set(df, sc.dUdx), hn::Mul(u, hn::Set(df, sc.dWdx))), iw);
+    const VF dudy = hn::Mul(hn::Sub(hn::Set(df, sc.dUdy), hn::Mul(u, hn::Set(df, sc.dWdy))), iw);
+    const VF dvdx = hn::Mul(hn::Sub(hn::Set(df, sc.dVdx), hn::Mul(v, hn::Set(df, sc.dWdx))), iw);
+    const VF dvdy = hn::Mul(hn::Sub(hn::Set(df, sc.dVdy), hn::Mul(v, hn::Set(df, sc.dWdy))), iw);
+    VF rgba[4];
+    SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
+    for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Mul(a->albedo[k], rgba[k]);
+    a->alpha = hn::Mul(a->alpha, rgba[3]);
+  }
+}
+
+// Phase 1, visibility: every binned triangle in submission order updates the tile's depth and
+// triangle index (alpha-tested materials run their texture lookup here, before the depth write).
+// Phase 2, resolve: each pixel is shaded once, by the triangle that won it, and every G-buffer
+// plane of the tile is written exactly once.
 uint64_t RasterizeTileImpl(const TileJob& job) {
   const DF df;
   const DI di;
   const DU du;
   const int N = int(hn::Lanes(df));
   const GBufferView& gb = job.gb;
+  TileScratch& scratch = *job.scratch;
   const VI iota = hn::Iota(di, 0);
+  const int tw = job.x1 - job.x0, th = job.y1 - job.y0;
+  const int twv = (tw + N - 1) / N * N;  // row length walked in whole vectors (inside the padding)
+  for (int y = 0; y < th; ++y)
+    for (int x = 0; x < twv; x += N) {
+      hn::Store(hn::Zero(df), df, scratch.depth + y * kTileSize + x);
+      hn::Store(hn::Set(du, kNoId), du, scratch.id + y * kTileSize + x);
+    }
+  for (uint32_t& tag : scratch.cacheTag) tag = kNoId;
+  scratch.tris.clear();
   uint64_t passed = 0;
+
   for (size_t c = 0; c < job.chunkCount; ++c) {
     const ChunkBins& bins = job.chunks[c];
     const uint32_t eBegin = bins.tileStart[job.tileIndex], eEnd = bins.tileStart[job.tileIndex + 1];
@@ -207,17 +289,18 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       const int xs = std::max(t.x0, job.x0), xe = std::min(t.x1, job.x1 - 1);
       const int ys = std::max(t.y0, job.y0), ye = std::min(t.y1, job.y1 - 1);
       if (xs > xe || ys > ye) continue;
-      const int bx0 = job.x0 + (xs - job.x0) / kBlockWidth * kBlockWidth;
-      const int by0 = job.y0 + (ys - job.y0) / kBlockHeight * kBlockHeight;
+      const uint32_t local = uint32_t(scratch.tris.size());
+      scratch.tris.push_back(&t);
+      const bool alphaTest = !job.depthOnly && job.draws[t.draw].material->alphaMode == AlphaMode::Mask &&
+                             job.draws[t.draw].baseColor && job.draws[t.draw].mesh->u.size();
+      const VU localV = hn::Set(du, local);
       VI aIota[3];
       for (int i = 0; i < 3; ++i) aIota[i] = hn::Mul(hn::Set(di, t.A[i]), iota);
-      ShadeConst sc;
-      bool scReady = false;
-      const DrawInfo& draw = job.draws[t.draw];
+      // Blocks of 16 x 4 pixels in tile coordinates, rows and vectors clipped to the bounding box.
+      const int bx0 = job.x0 + (xs - job.x0) / kBlockWidth * kBlockWidth;
+      const int by0 = job.y0 + (ys - job.y0) / kBlockHeight * kBlockHeight;
       for (int by = by0; by <= ye; by += kBlockHeight) {
-        const int rows = std::min(kBlockHeight, gb.height - by);
         for (int bx = bx0; bx <= xe; bx += kBlockWidth) {
-          // Trivial reject / accept per edge over the block's 16 x 4 pixel centres.
           bool partial[3];
           int32_t ec[3];
           bool reject = false;
@@ -231,14 +314,15 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
             ec[i] = partial[i] ? int32_t(corner) : 0;
           }
           if (reject) continue;
-          for (int r = 0; r < rows; ++r) {
+          const int r0 = std::max(by, ys) - by, r1 = std::min(by + kBlockHeight - 1, ye) - by;
+          const int j0 = (std::max(bx, xs) - bx) / N * N, j1 = std::min(bx + kBlockWidth - 1, xe) - bx;
+          for (int r = r0; r <= r1; ++r) {
             const int py = by + r;
-            float* depthRow = gb.depth + size_t(py) * gb.strideF;
+            const int ty = py - job.y0;
             const VF fy = hn::Set(df, float(py - t.y0));
-            for (int j = 0; j < kBlockWidth; j += N) {
+            for (int j = j0; j <= j1; j += N) {
               const int px = bx + j;
-              if (px >= gb.width) break;
-              auto cover = hn::FirstN(di, size_t(std::min(N, gb.width - px)));
+              auto cover = hn::FirstN(di, size_t(std::min(N, job.x1 - px)));
               for (int i = 0; i < 3; ++i) {
                 if (!partial[i]) continue;
                 const VI ev = hn::Add(hn::Set(di, ec[i] + t.A[i] * j + t.B[i] * r), aIota[i]);
@@ -248,70 +332,77 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
               if (hn::AllFalse(df, pass)) continue;
               const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), iota));
               const VF z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
-              const VF zOld = hn::Load(df, depthRow + px);
+              float* zRow = scratch.depth + ty * kTileSize + (px - job.x0);
+              const VF zOld = hn::Load(df, zRow);
               pass = hn::And(pass, hn::Gt(z, zOld));
               if (hn::AllFalse(df, pass)) continue;
-              const size_t o = size_t(py) * gb.strideF + px;
-              if (job.depthOnly) {
-                hn::BlendedStore(z, pass, df, depthRow + px);
-                passed += hn::CountTrue(df, pass);
-                continue;
+              if (alphaTest) {
+                const ShadeConst& sc = Shade(job, local);
+                VF b1, b2, invW;
+                Attributes a;
+                ShadeAlbedo(t, sc, fx, fy, pass, &b1, &b2, &invW, &a);
+                pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.alphaCutoff)));
+                if (hn::AllFalse(df, pass)) continue;
               }
-              if (!scReady) {
-                ComputeShadeConst(t, draw, &sc);
-                scReady = true;
-              }
-              const VF w = EvalPlane(t.plane[kPlaneW], fx, fy);
-              const VF invW = hn::Div(hn::Set(df, 1.0f), w);
-              const VF b1 = hn::Mul(EvalPlane(t.plane[kPlaneP1], fx, fy), invW);
-              const VF b2 = hn::Mul(EvalPlane(t.plane[kPlaneP2], fx, fy), invW);
-              VF albedo[3];
-              for (int k = 0; k < 3; ++k) albedo[k] = hn::Set(df, sc.base[k]);
-              if (sc.hasColor)
-                for (int k = 0; k < 3; ++k) albedo[k] = hn::Mul(albedo[k], Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], b1, b2));
-              if (sc.tex) {
-                // Lanes that failed coverage or depth extrapolate the planes and may hold inf/NaN:
-                // zero them so every gather index stays inside the texture.
-                const VF u = hn::IfThenElseZero(pass, Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], b1, b2));
-                const VF v = hn::IfThenElseZero(pass, Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], b1, b2));
-                const VF iw = hn::IfThenElseZero(pass, invW);
-                const VF dudx = hn::Mul(hn::Sub(hn::Set(df, sc.dUdx), hn::Mul(u, hn::Set(df, sc.dWdx))), iw);
-                const VF dudy = hn::Mul(hn::Sub(hn::Set(df, sc.dUdy), hn::Mul(u, hn::Set(df, sc.dWdy))), iw);
-                const VF dvdx = hn::Mul(hn::Sub(hn::Set(df, sc.dVdx), hn::Mul(v, hn::Set(df, sc.dWdx))), iw);
-                const VF dvdy = hn::Mul(hn::Sub(hn::Set(df, sc.dVdy), hn::Mul(v, hn::Set(df, sc.dWdy))), iw);
-                VF rgba[4];
-                SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
-                for (int k = 0; k < 3; ++k) albedo[k] = hn::Mul(albedo[k], rgba[k]);
-                if (sc.alphaMask) {
-                  const VF alpha = hn::Mul(hn::Set(df, sc.base[3]), rgba[3]);
-                  pass = hn::And(pass, hn::Ge(alpha, hn::Set(df, sc.alphaCutoff)));
-                  if (hn::AllFalse(df, pass)) continue;
-                }
-              }
-              VF n[3];
-              for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
-              const VF len2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
-              VF inv = hn::IfThenElseZero(hn::Gt(len2, hn::Zero(df)), hn::Div(hn::Set(df, 1.0f), hn::Sqrt(len2)));
-              if (sc.backFace) inv = hn::Neg(inv);
-              hn::BlendedStore(z, pass, df, depthRow + px);
-              hn::BlendedStore(hn::Mul(n[0], inv), pass, df, gb.nx + o);
-              hn::BlendedStore(hn::Mul(n[1], inv), pass, df, gb.ny + o);
-              hn::BlendedStore(hn::Mul(n[2], inv), pass, df, gb.nz + o);
-              hn::BlendedStore(albedo[0], pass, df, gb.ar + o);
-              hn::BlendedStore(albedo[1], pass, df, gb.ag + o);
-              hn::BlendedStore(albedo[2], pass, df, gb.ab + o);
-              hn::BlendedStore(hn::Set(df, sc.roughness), pass, df, gb.rough + o);
-              hn::BlendedStore(hn::Set(df, sc.metalness), pass, df, gb.metal + o);
-              const auto passU = hn::RebindMask(du, pass);
-              const size_t ou = size_t(py) * gb.strideU + px;
-              hn::BlendedStore(hn::Set(du, sc.materialId), passU, du, gb.mat + ou);
-              hn::BlendedStore(hn::Set(du, sc.instanceId), passU, du, gb.inst + ou);
-              hn::BlendedStore(hn::Set(du, sc.primitiveId), passU, du, gb.prim + ou);
+              hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
+              uint32_t* idRow = scratch.id + ty * kTileSize + (px - job.x0);
+              hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), localV, hn::Load(du, idRow)), du, idRow);
               passed += hn::CountTrue(df, pass);
             }
           }
         }
       }
+    }
+  }
+
+  // Resolve.
+  HWY_ALIGN uint32_t ids[64];
+  for (int ty = 0; ty < th; ++ty) {
+    const int py = job.y0 + ty;
+    const size_t rowF = size_t(py) * gb.strideF, rowU = size_t(py) * gb.strideU;
+    for (int tx = 0; tx < twv; tx += N) {
+      const int px = job.x0 + tx;
+      const VF z = hn::Load(df, scratch.depth + ty * kTileSize + tx);
+      hn::Store(z, df, gb.depth + rowF + px);
+      if (job.depthOnly) continue;
+      const auto idv = hn::Load(du, scratch.id + ty * kTileSize + tx);
+      VF out[8];
+      for (VF& o : out) o = hn::Zero(df);
+      VU mat = hn::Set(du, kNoId), inst = mat, prim = mat;
+      MF todo = hn::RebindMask(df, hn::Ne(idv, hn::Set(du, kNoId)));
+      if (!hn::AllFalse(df, todo)) {
+        hn::Store(idv, du, ids);
+        while (!hn::AllFalse(df, todo)) {
+          const size_t lane = size_t(hn::FindFirstTrue(df, todo));
+          const uint32_t local = ids[lane];
+          const MF lanes = hn::And(todo, hn::RebindMask(df, hn::Eq(idv, hn::Set(du, local))));
+          todo = hn::AndNot(lanes, todo);
+          const TriSetup& t = *scratch.tris[local];
+          const ShadeConst& sc = Shade(job, local);
+          const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), iota));
+          const VF fy = hn::Set(df, float(py - t.y0));
+          VF b1, b2, invW;
+          Attributes a;
+          ShadeAlbedo(t, sc, fx, fy, lanes, &b1, &b2, &invW, &a);
+          VF n[3];
+          for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
+          const VF len2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
+          VF inv = hn::IfThenElseZero(hn::Gt(len2, hn::Zero(df)), hn::Div(hn::Set(df, 1.0f), hn::Sqrt(len2)));
+          if (sc.backFace) inv = hn::Neg(inv);
+          const VF vals[8] = {hn::Mul(n[0], inv), hn::Mul(n[1], inv), hn::Mul(n[2], inv), a.albedo[0], a.albedo[1],
+                              a.albedo[2], hn::Set(df, sc.roughness), hn::Set(df, sc.metalness)};
+          for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(lanes, vals[k], out[k]);
+          const auto lanesU = hn::RebindMask(du, lanes);
+          mat = hn::IfThenElse(lanesU, hn::Set(du, sc.materialId), mat);
+          inst = hn::IfThenElse(lanesU, hn::Set(du, sc.instanceId), inst);
+          prim = hn::IfThenElse(lanesU, hn::Set(du, sc.primitiveId), prim);
+        }
+      }
+      float* planes[8] = {gb.nx, gb.ny, gb.nz, gb.ar, gb.ag, gb.ab, gb.rough, gb.metal};
+      for (int k = 0; k < 8; ++k) hn::Store(out[k], df, planes[k] + rowF + px);
+      hn::Store(mat, du, gb.mat + rowU + px);
+      hn::Store(inst, du, gb.inst + rowU + px);
+      hn::Store(prim, du, gb.prim + rowU + px);
     }
   }
   return passed;
@@ -325,9 +416,9 @@ namespace gloam::raster {
 HWY_EXPORT(TransformVerticesImpl);
 HWY_EXPORT(RasterizeTileImpl);
 
-void TransformVertices(const Mesh& mesh, const float* clipFromObject, uint32_t begin, uint32_t end,
-                       const Viewport& vp, FrameVertices& out, uint32_t outOffset) {
-  HWY_DYNAMIC_DISPATCH(TransformVerticesImpl)(mesh, clipFromObject, begin, end, vp, out, outOffset);
+void TransformVertices(const DrawInfo& draw, uint32_t begin, uint32_t end, const Viewport& vp,
+                       FrameVertices& out) {
+  HWY_DYNAMIC_DISPATCH(TransformVerticesImpl)(draw, begin, end, vp, out);
 }
 uint64_t RasterizeTile(const TileJob& job) { return HWY_DYNAMIC_DISPATCH(RasterizeTileImpl)(job); }
 }  // namespace gloam::raster

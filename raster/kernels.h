@@ -25,19 +25,33 @@ struct GBufferView {
   uint32_t *mat, *inst, *prim;
 };
 
+// Per-worker scratch of the tile kernel, reset by every tile: the tile's visibility buffer (depth
+// and an index into `tris` per pixel, 64 x 64, row stride 64) and a cache of shading constants.
+struct TileScratch {
+  static constexpr int kCacheSize = 256;
+  alignas(64) float depth[kTileSize * kTileSize];
+  alignas(64) uint32_t id[kTileSize * kTileSize];
+  std::vector<const TriSetup*> tris;  // the tile's triangles in submission order
+  ShadeConst cache[kCacheSize];
+  uint32_t cacheTag[kCacheSize];
+};
+
 struct TileJob {
   int tileIndex = 0;
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixel rect [x0, x1) x [y0, y1)
   const ChunkBins* chunks = nullptr;
   size_t chunkCount = 0;
   const DrawInfo* draws = nullptr;
+  const FrameVertices* verts = nullptr;
+  TileScratch* scratch = nullptr;
   GBufferView gb;
   bool depthOnly = false;
 };
 
-// Transforms vertices [begin, end) of `mesh` by clipFromObject into out at outOffset + i.
-void TransformVertices(const Mesh& mesh, const float* clipFromObject, uint32_t begin, uint32_t end,
-                       const Viewport& vp, FrameVertices& out, uint32_t outOffset);
+// Transforms vertices [begin, end) of draw.mesh by clipFromObject into out at vertexOffset + i.
+// Also transforms the normals to world space (unit length).
+void TransformVertices(const DrawInfo& draw, uint32_t begin, uint32_t end, const Viewport& vp,
+                       FrameVertices& out);
 // Rasterizes every binned triangle touching the tile; returns the fragments that passed.
 uint64_t RasterizeTile(const TileJob& job);
 

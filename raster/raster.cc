@@ -5,6 +5,7 @@
 #include "raster/raster.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@ struct Rasterizer::Impl {
   FrameVertices verts;
   std::vector<ChunkBins> chunks;
   std::vector<uint64_t> tileFragments;
+  tbb::enumerable_thread_specific<TileScratch> scratch;
 
   void UpdateTextures(const Scene& scene) {
     std::vector<const void*> key;
@@ -47,9 +49,9 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
   RasterStats stats;
   const Viewport vp = Viewport::Make(frame.width, frame.height);
   {
-    ScopedPassTimer timer(times, "raster.clear");
+    // No clear pass: every tile writes all of its pixels of every plane.
+    ScopedPassTimer timer(times, "raster.allocate");
     if (gbuffer.width != frame.width || gbuffer.height != frame.height) gbuffer.Allocate(frame.width, frame.height);
-    gbuffer.Clear();
   }
   {
     ScopedPassTimer timer(times, "raster.transform");
@@ -71,7 +73,7 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
     tbb::parallel_for(size_t(0), batches.size(), [&](size_t i) {
       const Batch& b = batches[i];
       const DrawInfo& d = m.draws[b.draw];
-      TransformVertices(*d.mesh, d.clipFromObject, b.begin, b.end, vp, m.verts, d.vertexOffset);
+      TransformVertices(d, b.begin, b.end, vp, m.verts);
     });
   }
   const int tilesX = (frame.width + kTileSize - 1) / kTileSize;
@@ -155,6 +157,8 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.chunks = m.chunks.data();
       job.chunkCount = m.chunks.size();
       job.draws = m.draws.data();
+      job.verts = &m.verts;
+      job.scratch = &m.scratch.local();
       job.gb = gv;
       job.depthOnly = options.depthOnly;
       m.tileFragments[tile] = RasterizeTile(job);

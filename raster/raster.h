@@ -23,7 +23,9 @@
 namespace gloam {
 
 struct RasterOptions {
-  bool depthOnly = false;  // write depth (and coverage) only, e.g. for shadow maps
+  // Write depth and coverage only (e.g. for shadow maps); the other planes keep what they held.
+  // Alpha cut-outs are not tested in this mode.
+  bool depthOnly = false;
 };
 
 // Counts that prove what work was done; identical for any thread count and target.

@@ -114,6 +114,11 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
       verts.depth[o] = c[2] / c[3];
       verts.invW[o] = 1.0f / c[3];
       verts.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+      float n[3];
+      TransformNormal(d.worldNormalFromObject, mesh.nx[i], mesh.ny[i], mesh.nz[i], n);
+      verts.nx[o] = n[0];
+      verts.ny[o] = n[1];
+      verts.nz[o] = n[2];
       const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
       verts.X[o] = verts.outcode[o] == 0 ? s.X : 0;
       verts.Y[o] = verts.outcode[o] == 0 ? s.Y : 0;
@@ -132,7 +137,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
                     draw, di, prim, vp, tris, counters);
       for (const TriSetup& t : tris) {
         ShadeConst sc;
-        ComputeShadeConst(t, draw, &sc);
+        ComputeShadeConst(t, draw, verts, &sc);
         for (int py = t.y0; py <= t.y1; ++py) {
           for (int px = t.x0; px <= t.x1; ++px) {
             const bool inside = CoversPixel(t, px, py);

@@ -20,7 +20,7 @@ Viewport Viewport::Make(int width, int height) {
 }
 
 void FrameVertices::Resize(size_t n) {
-  for (auto* v : {&cx, &cy, &cz, &cw, &depth, &invW}) v->resize(n);
+  for (auto* v : {&cx, &cy, &cz, &cw, &nx, &ny, &nz, &depth, &invW}) v->resize(n);
   X.resize(n);
   Y.resize(n);
   outcode.resize(n);
@@ -54,6 +54,14 @@ ScreenVertex ProjectToScreen(const ClipVertex& v, const Viewport& vp) {
 
 void TransformPoint(const float* m, float x, float y, float z, float out[4]) {
   for (int r = 0; r < 4; ++r) out[r] = ((m[r] * x + m[4 + r] * y) + m[8 + r] * z) + m[12 + r];
+}
+
+void TransformNormal(const float* m, float x, float y, float z, float out[3]) {
+  float w[3];
+  for (int r = 0; r < 3; ++r) w[r] = (m[r] * x + m[3 + r] * y) + m[6 + r] * z;
+  const float len2 = (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
+  const float inv = len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
+  for (int r = 0; r < 3; ++r) out[r] = w[r] * inv;
 }
 
 namespace {
@@ -136,24 +144,25 @@ void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, cons
   t.x1 = int32_t(px1);
   t.y1 = int32_t(py1);
 
-  // Plane equations in double, stored as float at the bounding box's first pixel centre.
-  const double x0 = v0.X / 256.0, y0 = v0.Y / 256.0;
-  const double dx1 = (v1.X - v0.X) / 256.0, dy1 = (v1.Y - v0.Y) / 256.0;
-  const double dx2 = (v2.X - v0.X) / 256.0, dy2 = (v2.Y - v0.Y) / 256.0;
-  const double detPx = double(det) / 65536.0;
-  const double refX = double(px0) + 0.5 - x0, refY = double(py0) + 0.5 - y0;
-  auto plane = [&](double a0, double a1, double a2, float* p) {
-    const double dv1 = a1 - a0, dv2 = a2 - a0;
-    const double gx = (dv1 * dy2 - dv2 * dy1) / detPx;
-    const double gy = (dx1 * dv2 - dx2 * dv1) / detPx;
-    p[0] = float(a0 + gx * refX + gy * refY);
-    p[1] = float(gx);
-    p[2] = float(gy);
+  // Plane equations, stored at the bounding box's first pixel centre. Float is enough: the
+  // inputs are float, the gradient uses one reciprocal of the exact integer det.
+  const float x0 = float(v0.X) * (1.0f / 256.0f), y0 = float(v0.Y) * (1.0f / 256.0f);
+  const float dx1 = float(v1.X - v0.X) * (1.0f / 256.0f), dy1 = float(v1.Y - v0.Y) * (1.0f / 256.0f);
+  const float dx2 = float(v2.X - v0.X) * (1.0f / 256.0f), dy2 = float(v2.Y - v0.Y) * (1.0f / 256.0f);
+  const float invDet = float(65536.0 / double(det));
+  const float refX = (float(px0) + 0.5f) - x0, refY = (float(py0) + 0.5f) - y0;
+  auto plane = [&](float a0, float a1, float a2, float* p) {
+    const float dv1 = a1 - a0, dv2 = a2 - a0;
+    const float gx = (dv1 * dy2 - dv2 * dy1) * invDet;
+    const float gy = (dx1 * dv2 - dx2 * dv1) * invDet;
+    p[0] = (a0 + gx * refX) + gy * refY;
+    p[1] = gx;
+    p[2] = gy;
   };
   plane(v0.depth, v1.depth, v2.depth, t.plane[kPlaneDepth]);
   plane(v0.invW, v1.invW, v2.invW, t.plane[kPlaneW]);
-  plane(double(v0.b1) * v0.invW, double(v1.b1) * v1.invW, double(v2.b1) * v2.invW, t.plane[kPlaneP1]);
-  plane(double(v0.b2) * v0.invW, double(v1.b2) * v1.invW, double(v2.b2) * v2.invW, t.plane[kPlaneP2]);
+  plane(v0.b1 * v0.invW, v1.b1 * v1.invW, v2.b1 * v2.invW, t.plane[kPlaneP1]);
+  plane(v0.b2 * v0.invW, v1.b2 * v1.invW, v2.b2 * v2.invW, t.plane[kPlaneP2]);
   t.draw = drawIndex;
   t.prim = prim;
   t.flags = front ? 0 : kTriBackFace;
@@ -225,19 +234,15 @@ bool CoversPixel(const TriSetup& t, int px, int py) {
   return true;
 }
 
-void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s) {
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s) {
   const Mesh& mesh = *draw.mesh;
   const uint32_t* tri = &mesh.indices[size_t(t.prim) * 3];
-  const float* nm = draw.worldNormalFromObject;
   float n[3][3];
   for (int k = 0; k < 3; ++k) {
-    const uint32_t i = tri[k];
-    const float ox = mesh.nx[i], oy = mesh.ny[i], oz = mesh.nz[i];
-    float w[3];
-    for (int r = 0; r < 3; ++r) w[r] = (nm[r] * ox + nm[3 + r] * oy) + nm[6 + r] * oz;
-    const float len = std::sqrt((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
-    const float inv = len > 0.0f ? 1.0f / len : 0.0f;
-    for (int r = 0; r < 3; ++r) n[k][r] = w[r] * inv;
+    const size_t i = size_t(draw.vertexOffset) + tri[k];
+    n[k][0] = verts.nx[i];
+    n[k][1] = verts.ny[i];
+    n[k][2] = verts.nz[i];
   }
   for (int r = 0; r < 3; ++r) {
     s->n0[r] = n[0][r];

@@ -51,9 +51,11 @@ struct DrawInfo {
   uint32_t vertexOffset = 0;           // first vertex in FrameVertices
 };
 
-// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0.
+// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0;
+// nx/ny/nz are the unit world-space normals (zero where the object normal maps to zero).
 struct FrameVertices {
   std::vector<float> cx, cy, cz, cw;
+  std::vector<float> nx, ny, nz;
   std::vector<float> depth, invW;
   std::vector<int32_t> X, Y;
   std::vector<uint8_t> outcode;
@@ -75,6 +77,8 @@ uint8_t Outcode(float x, float y, float z, float w, const Viewport& vp);
 ScreenVertex ProjectToScreen(const ClipVertex& v, const Viewport& vp);
 // Scalar twin of the transform kernel: clip = clipFromObject * (x, y, z, 1).
 void TransformPoint(const float* m, float x, float y, float z, float out[4]);
+// Scalar twin of the kernel's normal transform: n = normalize(worldNormalFromObject * n_object).
+void TransformNormal(const float* m, float x, float y, float z, float out[3]);
 
 enum : uint32_t { kTriBackFace = 1 };
 
@@ -123,7 +127,7 @@ struct ShadeConst {
   const TexView* tex = nullptr;
   uint32_t materialId, instanceId, primitiveId;
 };
-void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s);
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s);
 
 // Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
 // offsets. `texViews` must outlive the draws (one per scene texture).

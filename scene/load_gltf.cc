@@ -16,9 +16,11 @@
 // - sRGB: baseColorTexture is sRGB-encoded by the glTF rule. A material whose extras carry
 //   "baseColorTexture_pbrt_linear": true (../shared/scenes/san-miguel, whose texels are linear
 //   reflectance as pbrt reads them) gets a linear (srgb = false) texture instead.
-#include <tiny_gltf.h>
-
+// core/math.h configures GLM (GLM_FORCE_XYZW_ONLY), so it comes before any other GLM header.
+#include "core/math.h"
+#include <glm/gtc/quaternion.hpp>
 #include <stb/stb_image.h>
+#include <tiny_gltf.h>
 
 #include <cmath>
 #include <cstring>
@@ -26,7 +28,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <glm/gtc/quaternion.hpp>
 
 #include "core/error.h"
 #include "scene/load.h"
@@ -338,9 +339,6 @@ class GltfLoader {
       cam.zNear = gc.orthographic.znear;
       cam.zFar = gc.orthographic.zfar;
       if (cam.ymag > 0.0 && cam.xmag > 0.0) cam.aspect = cam.xmag / cam.ymag;
-      // glTF allows znear = 0 for orthographic cameras; Camera needs > 0 only for perspective,
-      // but ValidateScene checks every non-matrix camera, so nudge it.
-      if (cam.zNear == 0.0) cam.zNear = 1e-6;
     } else {
       Fail("camera " + std::to_string(node.camera) + ": unknown type \"" + gc.type + "\"");
     }
@@ -629,13 +627,9 @@ class GltfLoader {
     const tinygltf::Texture& gt = model_.textures[size_t(ti)];
     if (gt.source < 0 || size_t(gt.source) >= model_.images.size())
       Fail("texture " + std::to_string(ti) + " (used by " + usedBy + ") has no valid image");
-    const tinygltf::Image& img = model_.images[size_t(gt.source)];
+    tinygltf::Image& img = model_.images[size_t(gt.source)];
     const std::string imageName = !img.uri.empty() ? img.uri : !img.name.empty() ? img.name
                                   : "image " + std::to_string(gt.source);
-    if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.component != 4 ||
-        img.bits != 8 || img.image.size() != size_t(img.width) * size_t(img.height) * 4)
-      Fail("texture image \"" + imageName + "\" (image " + std::to_string(gt.source) +
-           ", used by " + usedBy + ") is missing or could not be decoded");
     Texture t;
     t.name = imageName;
     t.srgb = srgb;
@@ -648,13 +642,24 @@ class GltfLoader {
       t.wrapT = Wrap(s.wrapT);
     }
     TextureMip mip;
-    mip.width = img.width;
-    mip.height = img.height;
-    mip.texels.resize(size_t(img.width) * size_t(img.height));
-    const unsigned char* d = img.image.data();
-    for (size_t i = 0; i < mip.texels.size(); ++i)
-      mip.texels[i] = uint32_t(d[4 * i]) | uint32_t(d[4 * i + 1]) << 8 |
-                      uint32_t(d[4 * i + 2]) << 16 | uint32_t(d[4 * i + 3]) << 24;
+    if (auto done = textureFromImage_.find(gt.source); done != textureFromImage_.end()) {
+      mip = scene_.textures[size_t(done->second)].mips[0];
+    } else {
+      if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.component != 4 ||
+          img.bits != 8 || img.image.size() != size_t(img.width) * size_t(img.height) * 4)
+        Fail("texture image \"" + imageName + "\" (image " + std::to_string(gt.source) +
+             ", used by " + usedBy + ") is missing or could not be decoded");
+      mip.width = img.width;
+      mip.height = img.height;
+      mip.texels.resize(size_t(img.width) * size_t(img.height));
+      const unsigned char* d = img.image.data();
+      for (size_t i = 0; i < mip.texels.size(); ++i)
+        mip.texels[i] = uint32_t(d[4 * i]) | uint32_t(d[4 * i + 1]) << 8 |
+                        uint32_t(d[4 * i + 2]) << 16 | uint32_t(d[4 * i + 3]) << 24;
+      // Freed as soon as converted, so decoded images and textures do not both peak at once.
+      std::vector<unsigned char>().swap(img.image);
+      textureFromImage_[gt.source] = int(scene_.textures.size());
+    }
     t.mips.push_back(std::move(mip));
     BuildMipChain(t);
     textureOf_[key] = int(scene_.textures.size());
@@ -675,6 +680,7 @@ class GltfLoader {
   Scene scene_;
   std::map<std::pair<size_t, size_t>, int> meshOf_;
   std::map<std::pair<int, bool>, int> textureOf_;
+  std::map<int, int> textureFromImage_;  // image -> first texture made from it
   int defaultMaterial_ = -1;
 };
 

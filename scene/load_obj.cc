@@ -48,12 +48,10 @@ class MtlReader : public tinyobj::MaterialReader {
       missing.push_back(mtlPath.string());
       return false;
     }
-    const size_t before = materials->size();
     tinyobj::MaterialStreamReader stream(in);
     const bool ok = stream(matId, materials, matMap, warn, err);
     materialFolder.resize(materials->size(), mtlPath.parent_path());
     materialFile.resize(materials->size(), mtlPath.string());
-    (void)before;
     return ok;
   }
 

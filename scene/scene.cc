@@ -207,9 +207,13 @@ void ValidateScene(const Scene& scene, const std::string& where) {
     if (cam.projection == Camera::Projection::Perspective &&
         !(cam.vfovRadians > 0.0 && cam.vfovRadians < 3.14159265358979323846))
       throw InputError(where, label + ": vertical field of view out of (0, 180) degrees");
-    if (cam.projection != Camera::Projection::Matrix &&
+    // Orthographic depth is linear, so a near plane at 0 is fine there (glTF allows it).
+    if (cam.projection == Camera::Projection::Perspective &&
         (!(cam.zNear > 0.0) || !std::isfinite(cam.zNear)))
       throw InputError(where, label + ": zNear must be > 0");
+    if (cam.projection == Camera::Projection::Orthographic &&
+        (!(cam.zNear >= 0.0) || !std::isfinite(cam.zNear)))
+      throw InputError(where, label + ": zNear must be >= 0");
     if (cam.projection == Camera::Projection::Orthographic &&
         (!(cam.zFar > cam.zNear) || !std::isfinite(cam.zFar) || !(cam.ymag > 0.0) ||
          !std::isfinite(cam.ymag) || !(cam.xmag > 0.0) || !std::isfinite(cam.xmag)))

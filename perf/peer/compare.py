@@ -62,9 +62,11 @@ def checksum_problems(g, l):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("build_dir", nargs="?", default="build/release",
+    # Default: the release preset's folder of this checkout, wherever the script is run from.
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    ap.add_argument("build_dir", nargs="?", default=os.path.join(repo, "build", "release"),
                     help="CMake build folder holding perf/gloam_bench_frame and perf/peer/gl_peer "
-                         "(default: build/release)")
+                         "(default: build/release of this checkout)")
     ap.add_argument("--gloam", help="gloam_bench_frame binary (default: BUILD_DIR/perf/gloam_bench_frame)")
     ap.add_argument("--peer", help="gl_peer binary (default: BUILD_DIR/perf/peer/gl_peer)")
     ap.add_argument("--threads", type=int, default=2, help="threads for both renderers (default 2)")

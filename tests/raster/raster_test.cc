@@ -127,7 +127,12 @@ TEST(Raster, DepthOnlyModeMatchesReferenceAndFullDepth) {
   Rasterizer r;
   r.Render(scene, frame, depthOnly, a);
   RasterizeReference(scene, frame, depthOnly, b);
-  EXPECT_EQ(DiffGBuffers(a, b), "");
+  // Depth-only mode defines depth and coverage; the other planes are not written.
+  for (int y = 0; y < 110; ++y)
+    for (int x = 0; x < 190; ++x) {
+      ASSERT_EQ(a.depth.at(x, y), b.depth.at(x, y)) << x << "," << y;
+      ASSERT_EQ(a.coverage.at(x, y), b.coverage.at(x, y)) << x << "," << y;
+    }
   r.Render(scene, frame, {}, full);
   // The cut-out's alpha test runs only with attributes, so compare away from it: most depths agree.
   uint64_t same = 0, total = 0;

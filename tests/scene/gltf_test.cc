@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <glm/gtc/quaternion.hpp>
 
 #include "core/color.h"
 #include "core/error.h"

@@ -1,0 +1,121 @@
+// The gloam executable as a user runs it: good runs produce the documented files, bad options
+// and bad scene files give exit status 2, one error line naming the option or file, and no
+// output file.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "io/io.h"
+#include "tests/test_support.h"
+
+namespace gloam {
+namespace {
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int status = -1;
+  std::string output;  // stdout and stderr
+};
+
+CliRun Gloam(const std::string& args) {
+  CliRun r;
+  const std::string cmd = std::string(GLOAM_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+TEST(Cli, RenderWritesEveryLayerPreviewsAndStats) {
+  const fs::path dir = test::ScratchDir("cli-render");
+  const std::string exr = (dir / "room.exr").string(), png = (dir / "room.png").string(),
+                    stats = (dir / "stats.json").string();
+  const CliRun r = Gloam("render --size 160x90 --threads 2 --out " + exr + " --png " + png + " --stats " + stats);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("raster.tiles"), std::string::npos) << "per-pass table missing:\n" << r.output;
+  for (const char* f : {"room.exr", "room.png", "room-depth.png", "room-normal.png", "stats.json"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const ExrImage img = ReadExr(exr);
+  EXPECT_EQ(img.width, 160);
+  EXPECT_EQ(img.height, 90);
+  for (const char* layer : {"depth", "normal.X", "normal.Y", "normal.Z", "albedo.R", "albedo.G", "albedo.B", "roughness",
+                            "metalness", "materialId", "instanceId", "primitiveId", "coverage"})
+    EXPECT_NE(img.Find(layer), nullptr) << layer;
+  std::ifstream in(stats);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["width"], 160);
+  EXPECT_EQ(j["threads"], 2);
+  EXPECT_GT(j["stats"]["fragments_passed"].get<uint64_t>(), 160u * 90u / 2);
+  EXPECT_TRUE(j["passes_ms"].contains("raster.tiles"));
+}
+
+TEST(Cli, OutputDoesNotDependOnThreadsOrIsa) {
+  const fs::path dir = test::ScratchDir("cli-determinism");
+  std::string first;
+  for (const std::string opts : {"--threads 1 --isa scalar", "--threads 2", "--threads 3 --isa sse4", "--threads 8 --isa avx2"}) {
+    const std::string exr = (dir / "a.exr").string();
+    const CliRun r = Gloam("render --size 200x120 --no-output --stats " + (dir / "s.json").string() + " " + opts);
+    if (r.status != 0 && r.output.find("cannot run the requested target") != std::string::npos) continue;  // CPU lacks it
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::ifstream in(dir / "s.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const std::string sums = j["checksums"].dump() + j["stats"].dump();
+    if (first.empty()) first = sums;
+    EXPECT_EQ(sums, first) << opts;
+  }
+}
+
+TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
+  const fs::path dir = test::ScratchDir("cli-bad");
+  const std::string out = " --out " + (dir / "x.exr").string() + " --png " + (dir / "x.png").string();
+  const struct {
+    std::string args, mention;
+  } cases[] = {
+      {"render --threads 0", "--threads"},
+      {"render --threads lots", "--threads"},
+      {"render --size 0x100", "--size"},
+      {"render --size 100000x10", "--size"},
+      {"render --size 640", "--size"},
+      {"render --isa neon", "--isa"},
+      {"render --camera nowhere", "nowhere"},
+      {"render --camera 99", "99"},
+      {"render --frobnicate", "--frobnicate"},
+      {"render --threads", "--threads"},
+      {"render " + (dir / "missing.glb").string(), "missing.glb"},
+      {"render " + (dir / "scene.fbx").string(), "scene.fbx"},
+      {"render mesh:0", "mesh:0"},
+      {"render soup:10", "soup:10"},
+      {"render quads:-3", "quads:-3"},
+      {"explode", "explode"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = Gloam(c.args + out);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find("error"), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mention), std::string::npos) << c.args << " should name " << c.mention << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(dir / "x.exr")) << c.args;
+    EXPECT_FALSE(fs::exists(dir / "x.png")) << c.args;
+  }
+}
+
+TEST(Cli, HelpDocumentsEveryOption) {
+  const CliRun r = Gloam("render --help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* opt : {"--camera", "--size", "--threads", "--isa", "--out", "--png", "--stats"})
+    EXPECT_NE(r.output.find(opt), std::string::npos) << opt;
+  const CliRun top = Gloam("--help");
+  EXPECT_EQ(top.status, 0);
+  EXPECT_NE(top.output.find("render"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gloam
