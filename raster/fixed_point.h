@@ -45,6 +45,8 @@ constexpr int kTileSize = 1 << kTileSizeLog2;
 constexpr int kBlockWidth = 16;
 constexpr int kBlockHeight = 4;
 
-inline int64_t FloorDiv256(int64_t v) { return v >= 0 ? v / 256 : -((-v + 255) / 256); }
+// floor(v / 256): C++20 defines >> of a negative signed value as arithmetic (floor) shift.
+inline int64_t FloorDiv256(int64_t v) { return v >> 8; }
+inline int64_t CeilDiv256(int64_t v) { return (v + 255) >> 8; }
 
 }  // namespace gloam::raster

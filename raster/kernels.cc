@@ -6,6 +6,8 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <cstring>
+
 #include "core/color.h"
 #include "core/gbuffer.h"
 #include "raster/kernels.h"
@@ -212,56 +214,159 @@ HWY_INLINE void SampleTrilinear(const TexView& t, VF u, VF v, VF dudx, VF dvdx, 
   for (int k = 0; k < 4; ++k) rgba[k] = Lerp(a[k], b[k], frac);
 }
 
-// The shading constants of tile triangle `local`, from the scratch cache.
-HWY_INLINE const ShadeConst& Shade(const TileJob& job, uint32_t local) {
-  TileScratch& s = *job.scratch;
-  const uint32_t slot = local & (TileScratch::kCacheSize - 1);
-  if (s.cacheTag[slot] != local) {
-    const TriSetup& t = *s.tris[local];
-    ComputeShadeConst(t, job.draws[t.draw], *job.verts, &s.cache[slot]);
-    s.cacheTag[slot] = local;
+// Where the per-triangle shading constants of a vector's lanes come from: one triangle for all
+// lanes (broadcast), or each lane's own (gathered from the tile's ShadeConst array). Both feed
+// the same formulas, so they give the same bits.
+struct BroadcastSrc {
+  const float* tri;  // the ShadeTri, as floats
+  HWY_INLINE VF F(size_t field) const { return hn::Set(DF(), tri[field]); }
+  HWY_INLINE VI I(size_t field) const {
+    int32_t v;
+    std::memcpy(&v, tri + field, 4);
+    return hn::Set(DI(), v);
   }
-  return s.cache[slot];
+};
+struct GatherSrc {
+  const float* base;  // &shade[0].tri, as floats
+  VI index;           // per lane: local triangle * floats per ShadeConst
+  HWY_INLINE VF F(size_t field) const { return hn::GatherIndex(DF(), base + field, index); }
+  HWY_INLINE VI I(size_t field) const {
+    return hn::GatherIndex(DI(), reinterpret_cast<const int32_t*>(base + field), index);
+  }
+};
+
+template <class Src>
+HWY_INLINE VF EvalPlaneSrc(const Src& src, size_t field, VF fx, VF fy) {
+  return hn::Add(hn::Add(src.F(field), hn::Mul(src.F(field + 1), fx)), hn::Mul(src.F(field + 2), fy));
+}
+template <class Src>
+HWY_INLINE VF InterpSrc(const Src& src, size_t a0, size_t d1, size_t d2, VF b1, VF b2) {
+  return hn::Add(hn::Add(src.F(a0), hn::Mul(b1, src.F(d1))), hn::Mul(b2, src.F(d2)));
 }
 
 struct Attributes {
   VF albedo[3];
   VF alpha;
+  VF b1, b2;
 };
 
-// Perspective-correct barycentrics, albedo (and alpha) of triangle t at the lanes of `lanes`.
-HWY_INLINE void ShadeAlbedo(const TriSetup& t, const ShadeConst& sc, VF fx, VF fy, MF lanes, VF* b1, VF* b2,
-                            VF* invW, Attributes* a) {
+// Pixel offsets of lanes from their triangle's plane origin: fx = (px + lane) - x0, fy = py - y0.
+template <class Src>
+HWY_INLINE void PixelOffsets(const Src& src, int px, int py, VF* fx, VF* fy) {
   const DF df;
-  const VF w = EvalPlane(t.plane[kPlaneW], fx, fy);
-  *invW = hn::Div(hn::Set(df, 1.0f), w);
-  *b1 = hn::Mul(EvalPlane(t.plane[kPlaneP1], fx, fy), *invW);
-  *b2 = hn::Mul(EvalPlane(t.plane[kPlaneP2], fx, fy), *invW);
-  for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Set(df, sc.base[k]);
-  a->alpha = hn::Set(df, sc.base[3]);
-  if (sc.hasColor)
-    for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Mul(a->albedo[k], Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], *b1, *b2));
-  if (sc.tex) {
+  const DI di;
+  *fx = hn::ConvertTo(df, hn::Sub(hn::Add(hn::Set(di, px), hn::Iota(di, 0)), src.I(GLOAM_SHADE_FIELD(x0))));
+  *fy = hn::ConvertTo(df, hn::Sub(hn::Set(di, py), src.I(GLOAM_SHADE_FIELD(y0))));
+}
+
+// Perspective-correct barycentrics, albedo and alpha at the lanes of `lanes`; `m` is the
+// material every lane shares.
+template <class Src>
+HWY_INLINE void ShadeAlbedo(const Src& src, const ShadeMaterial& m, VF fx, VF fy, MF lanes, Attributes* a) {
+  const DF df;
+  const VF w = EvalPlaneSrc(src, GLOAM_SHADE_FIELD(planeW), fx, fy);
+  const VF invW = hn::Div(hn::Set(df, 1.0f), w);
+  a->b1 = hn::Mul(EvalPlaneSrc(src, GLOAM_SHADE_FIELD(planeP1), fx, fy), invW);
+  a->b2 = hn::Mul(EvalPlaneSrc(src, GLOAM_SHADE_FIELD(planeP2), fx, fy), invW);
+  for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Set(df, m.base[k]);
+  a->alpha = hn::Set(df, m.base[3]);
+  if (m.hasColor)
+    for (int k = 0; k < 3; ++k)
+      a->albedo[k] = hn::Mul(a->albedo[k], InterpSrc(src, GLOAM_SHADE_FIELD(c0) + k, GLOAM_SHADE_FIELD(cd1) + k,
+                                                     GLOAM_SHADE_FIELD(cd2) + k, a->b1, a->b2));
+  if (m.tex) {
     // Lanes outside `lanes` extrapolate the planes and may hold inf/NaN: zero them so every
     // gather index stays inside the texture.
-    const VF u = hn::IfThenElseZero(lanes, Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], *b1, *b2));
-    const VF v = hn::IfThenElseZero(lanes, Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], *b1, *b2));
-    const VF iw = hn::IfThenElseZero(lanes, *invW);
-    const VF dudx = hn::Mul(hn::Sub(hn::Set(df, sc.dUdx), hn::Mul(u, hn::Set(df, sc.dWdx))), iw);
-    const VF dudy = hn::Mul(hn::Sub(hn::Set(df, sc.dUdy), hn::Mul(u, hn::Set(df, sc.dWdy))), iw);
-    const VF dvdx = hn::Mul(hn::Sub(hn::Set(df, sc.dVdx), hn::Mul(v, hn::Set(df, sc.dWdx))), iw);
-    const VF dvdy = hn::Mul(hn::Sub(hn::Set(df, sc.dVdy), hn::Mul(v, hn::Set(df, sc.dWdy))), iw);
+    const VF u = hn::IfThenElseZero(lanes, InterpSrc(src, GLOAM_SHADE_FIELD(uv0), GLOAM_SHADE_FIELD(uvd1),
+                                                     GLOAM_SHADE_FIELD(uvd2), a->b1, a->b2));
+    const VF v = hn::IfThenElseZero(lanes, InterpSrc(src, GLOAM_SHADE_FIELD(uv0) + 1, GLOAM_SHADE_FIELD(uvd1) + 1,
+                                                     GLOAM_SHADE_FIELD(uvd2) + 1, a->b1, a->b2));
+    const VF iw = hn::IfThenElseZero(lanes, invW);
+    const VF dWdx = src.F(GLOAM_SHADE_FIELD(dWdx)), dWdy = src.F(GLOAM_SHADE_FIELD(dWdy));
+    const VF dudx = hn::Mul(hn::Sub(src.F(GLOAM_SHADE_FIELD(dUdx)), hn::Mul(u, dWdx)), iw);
+    const VF dudy = hn::Mul(hn::Sub(src.F(GLOAM_SHADE_FIELD(dUdy)), hn::Mul(u, dWdy)), iw);
+    const VF dvdx = hn::Mul(hn::Sub(src.F(GLOAM_SHADE_FIELD(dVdx)), hn::Mul(v, dWdx)), iw);
+    const VF dvdy = hn::Mul(hn::Sub(src.F(GLOAM_SHADE_FIELD(dVdy)), hn::Mul(v, dWdy)), iw);
     VF rgba[4];
-    SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
+    SampleTrilinear(*m.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
     for (int k = 0; k < 3; ++k) a->albedo[k] = hn::Mul(a->albedo[k], rgba[k]);
     a->alpha = hn::Mul(a->alpha, rgba[3]);
   }
+}
+
+// Every plane's value at the lanes: normal xyz, albedo rgb, roughness, metalness.
+template <class Src>
+HWY_INLINE void ShadeLanes(const Src& src, const ShadeMaterial& m, int px, int py, MF lanes, VF out[8]) {
+  const DF df;
+  VF fx, fy;
+  PixelOffsets(src, px, py, &fx, &fy);
+  Attributes a;
+  ShadeAlbedo(src, m, fx, fy, lanes, &a);
+  VF n[3];
+  for (int k = 0; k < 3; ++k)
+    n[k] = InterpSrc(src, GLOAM_SHADE_FIELD(n0) + k, GLOAM_SHADE_FIELD(nd1) + k, GLOAM_SHADE_FIELD(nd2) + k, a.b1, a.b2);
+  const VF len2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
+  const VF inv = hn::Mul(hn::IfThenElseZero(hn::Gt(len2, hn::Zero(df)), hn::Div(hn::Set(df, 1.0f), hn::Sqrt(len2))),
+                         src.F(GLOAM_SHADE_FIELD(normalSign)));
+  out[0] = hn::Mul(n[0], inv);
+  out[1] = hn::Mul(n[1], inv);
+  out[2] = hn::Mul(n[2], inv);
+  out[3] = a.albedo[0];
+  out[4] = a.albedo[1];
+  out[5] = a.albedo[2];
+  out[6] = hn::Set(df, m.roughness);
+  out[7] = hn::Set(df, m.metalness);
+}
+
+// The shading constants of tile triangle `local`, computed on first use. The reference is valid
+// until the next triangle is added to the tile.
+HWY_INLINE const ShadeConst& Shade(const TileJob& job, uint32_t local) {
+  TileScratch& s = *job.scratch;
+  if (s.shade.size() < s.tris.size()) s.shade.resize(s.tris.size() + s.tris.size() / 2 + 64);
+  if (!s.shadeReady[local]) {
+    const TriSetup& t = *s.tris[local];
+    ComputeShadeConst(t, job.draws[t.draw], *job.verts, &s.shade[local]);
+    s.shadeReady[local] = 1;
+  }
+  return s.shade[local];
+}
+
+// Depth test (and alpha test) of triangle `local` on one vector of pixels at (px, py), lanes in
+// `cover`; updates the tile's visibility buffer. Returns the number of lanes written.
+HWY_INLINE size_t VisibilityVector(const TileJob& job, const TriSetup& t, uint32_t local, bool alphaTest,
+                                   hn::Mask<DI> cover, int px, int py, VF fy) {
+  const DF df;
+  const DI di;
+  const DU du;
+  TileScratch& scratch = *job.scratch;
+  MF pass = hn::RebindMask(df, cover);
+  if (hn::AllFalse(df, pass)) return 0;
+  const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), hn::Iota(di, 0)));
+  const VF z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
+  const size_t o = size_t(py - job.y0) * kTileSize + size_t(px - job.x0);
+  float* zRow = scratch.depth + o;
+  const VF zOld = hn::Load(df, zRow);
+  pass = hn::And(pass, hn::Gt(z, zOld));
+  if (hn::AllFalse(df, pass)) return 0;
+  if (alphaTest) {
+    const ShadeConst& sc = Shade(job, local);
+    Attributes a;
+    ShadeAlbedo(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, sc.mat, fx, fy, pass, &a);
+    pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.mat.alphaCutoff)));
+    if (hn::AllFalse(df, pass)) return 0;
+  }
+  hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
+  uint32_t* idRow = scratch.id + o;
+  hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), hn::Set(du, local), hn::Load(du, idRow)), du, idRow);
+  return hn::CountTrue(df, pass);
 }
 
 // Phase 1, visibility: every binned triangle in submission order updates the tile's depth and
 // triangle index (alpha-tested materials run their texture lookup here, before the depth write).
 // Phase 2, resolve: each pixel is shaded once, by the triangle that won it, and every G-buffer
 // plane of the tile is written exactly once.
+constexpr int kSmallTriangle = 16;
+
 uint64_t RasterizeTileImpl(const TileJob& job) {
   const DF df;
   const DI di;
@@ -277,26 +382,50 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       hn::Store(hn::Zero(df), df, scratch.depth + y * kTileSize + x);
       hn::Store(hn::Set(du, kNoId), du, scratch.id + y * kTileSize + x);
     }
-  for (uint32_t& tag : scratch.cacheTag) tag = kNoId;
   scratch.tris.clear();
+  scratch.shadeReady.clear();
   uint64_t passed = 0;
 
   for (size_t c = 0; c < job.chunkCount; ++c) {
     const ChunkBins& bins = job.chunks[c];
     const uint32_t eBegin = bins.tileStart[job.tileIndex], eEnd = bins.tileStart[job.tileIndex + 1];
     for (uint32_t e = eBegin; e < eEnd; ++e) {
-      const TriSetup& t = bins.tris[bins.entries[e]];
+      const TriSetup& t = bins.binned[e];
       const int xs = std::max(t.x0, job.x0), xe = std::min(t.x1, job.x1 - 1);
       const int ys = std::max(t.y0, job.y0), ye = std::min(t.y1, job.y1 - 1);
       if (xs > xe || ys > ye) continue;
       const uint32_t local = uint32_t(scratch.tris.size());
       scratch.tris.push_back(&t);
-      const bool alphaTest = !job.depthOnly && job.draws[t.draw].material->alphaMode == AlphaMode::Mask &&
-                             job.draws[t.draw].baseColor && job.draws[t.draw].mesh->u.size();
-      const VU localV = hn::Set(du, local);
+      scratch.shadeReady.push_back(0);
+      const bool alphaTest = !job.depthOnly && (t.flags & kTriAlphaTest);
       VI aIota[3];
       for (int i = 0; i < 3; ++i) aIota[i] = hn::Mul(hn::Set(di, t.A[i]), iota);
-      // Blocks of 16 x 4 pixels in tile coordinates, rows and vectors clipped to the bounding box.
+      const int vx0 = job.x0 + (xs - job.x0) / N * N;  // first vector's x, tile-aligned
+      int32_t maxAbsEdge = 0;
+      for (int i = 0; i < 3; ++i) maxAbsEdge = std::max(maxAbsEdge, std::max(std::abs(t.A[i]), std::abs(t.B[i])));
+      if (t.x1 - t.x0 < kSmallTriangle && t.y1 - t.y0 < kSmallTriangle && maxAbsEdge < (1 << 14)) {
+        // Small triangle (edges shorter than 64 px, box under kSmallTriangle px): walk its box's
+        // rows directly. Every point evaluated lies within 96 px of each vertex, so
+        // |E'| < 2 * 2^14 * 96 < 2^22 and int32 lanes are exact.
+        int32_t e0[3];
+        for (int i = 0; i < 3; ++i) e0[i] = int32_t(int64_t(t.A[i]) * vx0 + int64_t(t.B[i]) * ys + t.Q[i]);
+        for (int py = ys; py <= ye; ++py) {
+          const VF fy = hn::Set(df, float(py - t.y0));
+          const int dy = py - ys;
+          for (int px = vx0; px <= xe; px += N) {
+            const int dx = px - vx0;
+            auto cover = hn::FirstN(di, size_t(std::min(N, job.x1 - px)));
+            for (int i = 0; i < 3; ++i) {
+              const VI ev = hn::Add(hn::Set(di, e0[i] + t.A[i] * dx + t.B[i] * dy), aIota[i]);
+              cover = hn::And(cover, hn::Gt(ev, hn::Set(di, -1)));  // ev >= 0
+            }
+            passed += VisibilityVector(job, t, local, alphaTest, cover, px, py, fy);
+          }
+        }
+        continue;
+      }
+      // Large triangle: 16 x 4 blocks with trivial reject and accept per edge, evaluated in
+      // int64 at the block's corner; only edges crossing a block are evaluated per pixel.
       const int bx0 = job.x0 + (xs - job.x0) / kBlockWidth * kBlockWidth;
       const int by0 = job.y0 + (ys - job.y0) / kBlockHeight * kBlockHeight;
       for (int by = by0; by <= ye; by += kBlockHeight) {
@@ -318,7 +447,6 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
           const int j0 = (std::max(bx, xs) - bx) / N * N, j1 = std::min(bx + kBlockWidth - 1, xe) - bx;
           for (int r = r0; r <= r1; ++r) {
             const int py = by + r;
-            const int ty = py - job.y0;
             const VF fy = hn::Set(df, float(py - t.y0));
             for (int j = j0; j <= j1; j += N) {
               const int px = bx + j;
@@ -328,26 +456,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
                 const VI ev = hn::Add(hn::Set(di, ec[i] + t.A[i] * j + t.B[i] * r), aIota[i]);
                 cover = hn::And(cover, hn::Gt(ev, hn::Set(di, -1)));  // ev >= 0
               }
-              MF pass = hn::RebindMask(df, cover);
-              if (hn::AllFalse(df, pass)) continue;
-              const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), iota));
-              const VF z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
-              float* zRow = scratch.depth + ty * kTileSize + (px - job.x0);
-              const VF zOld = hn::Load(df, zRow);
-              pass = hn::And(pass, hn::Gt(z, zOld));
-              if (hn::AllFalse(df, pass)) continue;
-              if (alphaTest) {
-                const ShadeConst& sc = Shade(job, local);
-                VF b1, b2, invW;
-                Attributes a;
-                ShadeAlbedo(t, sc, fx, fy, pass, &b1, &b2, &invW, &a);
-                pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.alphaCutoff)));
-                if (hn::AllFalse(df, pass)) continue;
-              }
-              hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
-              uint32_t* idRow = scratch.id + ty * kTileSize + (px - job.x0);
-              hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), localV, hn::Load(du, idRow)), du, idRow);
-              passed += hn::CountTrue(df, pass);
+              passed += VisibilityVector(job, t, local, alphaTest, cover, px, py, fy);
             }
           }
         }
@@ -355,7 +464,13 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
     }
   }
 
-  // Resolve.
+  // Resolve. A vector whose lanes all show one triangle shades with broadcast constants; lanes of
+  // several triangles of one draw gather each lane's constants (tiny triangles); lanes of
+  // several draws shade once per distinct triangle.
+  if (scratch.shade.size() < scratch.tris.size()) scratch.shade.resize(scratch.tris.size());
+  constexpr size_t kStride = sizeof(ShadeConst) / sizeof(float);
+  static_assert(sizeof(ShadeConst) % sizeof(float) == 0, "gathers index ShadeConst in floats");
+  const float* shadeBase = reinterpret_cast<const float*>(&scratch.shade[0].tri);
   HWY_ALIGN uint32_t ids[64];
   for (int ty = 0; ty < th; ++ty) {
     const int py = job.y0 + ty;
@@ -365,37 +480,53 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       const VF z = hn::Load(df, scratch.depth + ty * kTileSize + tx);
       hn::Store(z, df, gb.depth + rowF + px);
       if (job.depthOnly) continue;
-      const auto idv = hn::Load(du, scratch.id + ty * kTileSize + tx);
+      const VU idv = hn::Load(du, scratch.id + ty * kTileSize + tx);
       VF out[8];
       for (VF& o : out) o = hn::Zero(df);
       VU mat = hn::Set(du, kNoId), inst = mat, prim = mat;
-      MF todo = hn::RebindMask(df, hn::Ne(idv, hn::Set(du, kNoId)));
-      if (!hn::AllFalse(df, todo)) {
+      const MF active = hn::RebindMask(df, hn::Ne(idv, hn::Set(du, kNoId)));
+      if (!hn::AllFalse(df, active)) {
         hn::Store(idv, du, ids);
-        while (!hn::AllFalse(df, todo)) {
-          const size_t lane = size_t(hn::FindFirstTrue(df, todo));
-          const uint32_t local = ids[lane];
-          const MF lanes = hn::And(todo, hn::RebindMask(df, hn::Eq(idv, hn::Set(du, local))));
-          todo = hn::AndNot(lanes, todo);
-          const TriSetup& t = *scratch.tris[local];
-          const ShadeConst& sc = Shade(job, local);
-          const VF fx = hn::ConvertTo(df, hn::Add(hn::Set(di, px - t.x0), iota));
-          const VF fy = hn::Set(df, float(py - t.y0));
-          VF b1, b2, invW;
-          Attributes a;
-          ShadeAlbedo(t, sc, fx, fy, lanes, &b1, &b2, &invW, &a);
-          VF n[3];
-          for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
-          const VF len2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
-          VF inv = hn::IfThenElseZero(hn::Gt(len2, hn::Zero(df)), hn::Div(hn::Set(df, 1.0f), hn::Sqrt(len2)));
-          if (sc.backFace) inv = hn::Neg(inv);
-          const VF vals[8] = {hn::Mul(n[0], inv), hn::Mul(n[1], inv), hn::Mul(n[2], inv), a.albedo[0], a.albedo[1],
-                              a.albedo[2], hn::Set(df, sc.roughness), hn::Set(df, sc.metalness)};
-          for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(lanes, vals[k], out[k]);
-          const auto lanesU = hn::RebindMask(du, lanes);
-          mat = hn::IfThenElse(lanesU, hn::Set(du, sc.materialId), mat);
-          inst = hn::IfThenElse(lanesU, hn::Set(du, sc.instanceId), inst);
-          prim = hn::IfThenElse(lanesU, hn::Set(du, sc.primitiveId), prim);
+        const uint32_t first = ids[hn::FindFirstTrue(df, active)];
+        const ShadeConst& sc0 = Shade(job, first);
+        bool oneTriangle = true, oneDraw = true;
+        for (int k = 0; k < N; ++k) {
+          if (ids[k] == kNoId || ids[k] == first) continue;
+          oneTriangle = false;
+          if (Shade(job, ids[k]).tri.draw != sc0.tri.draw) oneDraw = false;
+        }
+        if (oneTriangle || oneDraw) {
+          VF vals[8];
+          if (oneTriangle) {
+            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc0.tri)}, sc0.mat, px, py, active, vals);
+          } else {
+            // Inactive lanes gather the first lane's constants: in bounds, results discarded.
+            const VU safeId = hn::IfThenElse(hn::RebindMask(du, active), idv, hn::Set(du, first));
+            const VI index = hn::Mul(hn::BitCast(di, safeId), hn::Set(di, int32_t(kStride)));
+            const GatherSrc src{shadeBase, index};
+            ShadeLanes(src, sc0.mat, px, py, active, vals);
+            prim = hn::BitCast(du, src.I(GLOAM_SHADE_FIELD(primitiveId)));
+          }
+          for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(active, vals[k], out[k]);
+          const auto activeU = hn::RebindMask(du, active);
+          mat = hn::IfThenElse(activeU, hn::Set(du, sc0.mat.materialId), mat);
+          inst = hn::IfThenElse(activeU, hn::Set(du, sc0.mat.instanceId), inst);
+          prim = hn::IfThenElse(activeU, oneTriangle ? hn::Set(du, sc0.tri.primitiveId) : prim, hn::Set(du, kNoId));
+        } else {
+          MF todo = active;
+          while (!hn::AllFalse(df, todo)) {
+            const uint32_t local = ids[hn::FindFirstTrue(df, todo)];
+            const MF lanes = hn::And(todo, hn::RebindMask(df, hn::Eq(idv, hn::Set(du, local))));
+            todo = hn::AndNot(lanes, todo);
+            const ShadeConst& sc = Shade(job, local);
+            VF vals[8];
+            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, sc.mat, px, py, lanes, vals);
+            for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(lanes, vals[k], out[k]);
+            const auto lanesU = hn::RebindMask(du, lanes);
+            mat = hn::IfThenElse(lanesU, hn::Set(du, sc.mat.materialId), mat);
+            inst = hn::IfThenElse(lanesU, hn::Set(du, sc.mat.instanceId), inst);
+            prim = hn::IfThenElse(lanesU, hn::Set(du, sc.tri.primitiveId), prim);
+          }
         }
       }
       float* planes[8] = {gb.nx, gb.ny, gb.nz, gb.ar, gb.ag, gb.ab, gb.rough, gb.metal};

@@ -8,12 +8,13 @@
 
 namespace gloam::raster {
 
-// Bins of one triangle chunk: its set-up triangles and, per tile, the indices of those touching
-// it (entries[tileStart[t] .. tileStart[t + 1]) in submission order).
+// Bins of one triangle chunk: copies of its set-up triangles sorted by tile, so a tile reads
+// its triangles of this chunk as one contiguous run, binned[tileStart[t] .. tileStart[t + 1]),
+// in submission order. (Indices into a per-chunk array made every tile chase scattered
+// records: on soup:100000:32 a third of the tile time was that cache miss.)
 struct ChunkBins {
-  std::vector<TriSetup> tris;
+  std::vector<TriSetup> binned;
   std::vector<uint32_t> tileStart;
-  std::vector<uint32_t> entries;
   SetupCounters counters;
 };
 
@@ -26,14 +27,14 @@ struct GBufferView {
 };
 
 // Per-worker scratch of the tile kernel, reset by every tile: the tile's visibility buffer (depth
-// and an index into `tris` per pixel, 64 x 64, row stride 64) and a cache of shading constants.
+// and an index into `tris` per pixel, 64 x 64, row stride 64) and the shading constants of the
+// tile's triangles, computed on first use (shadeReady).
 struct TileScratch {
-  static constexpr int kCacheSize = 256;
   alignas(64) float depth[kTileSize * kTileSize];
   alignas(64) uint32_t id[kTileSize * kTileSize];
   std::vector<const TriSetup*> tris;  // the tile's triangles in submission order
-  ShadeConst cache[kCacheSize];
-  uint32_t cacheTag[kCacheSize];
+  std::vector<ShadeConst> shade;
+  std::vector<uint8_t> shadeReady;
 };
 
 struct TileJob {

@@ -16,7 +16,7 @@ namespace gloam {
 using namespace raster;
 
 namespace {
-constexpr uint32_t kChunkTriangles = 4096;
+constexpr uint32_t kChunkTriangles = 1024;  // 1024 x 200 B of setup scratch stays in L2
 constexpr uint32_t kTransformBatch = 16384;
 }  // namespace
 
@@ -29,6 +29,7 @@ struct Rasterizer::Impl {
   std::vector<ChunkBins> chunks;
   std::vector<uint64_t> tileFragments;
   tbb::enumerable_thread_specific<TileScratch> scratch;
+  tbb::enumerable_thread_specific<std::vector<TriSetup>> setupScratch;
 
   void UpdateTextures(const Scene& scene) {
     std::vector<const void*> key;
@@ -90,8 +91,11 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
     if (m.chunks.size() < chunkCount) m.chunks.resize(chunkCount);
     tbb::parallel_for(size_t(0), chunkCount, [&](size_t c) {
       ChunkBins& bins = m.chunks[c];
-      bins.tris.clear();
       bins.counters = {};
+      // Set up into a per-thread array (one chunk, under 1 MB: stays in L2), then copy into the
+      // chunk's tile-sorted bins.
+      std::vector<TriSetup>& tris = m.setupScratch.local();
+      tris.clear();
       const uint64_t first = uint64_t(c) * kChunkTriangles, last = std::min(totalTris, first + kChunkTriangles);
       size_t d = size_t(std::upper_bound(drawFirstTri.begin(), drawFirstTri.end(), first) - drawFirstTri.begin()) - 1;
       for (uint64_t g = first; g < last;) {
@@ -103,27 +107,26 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
           const uint32_t prim = uint32_t(g - drawFirstTri[d]);
           const uint32_t o = draw.vertexOffset;
           SetupTriangle(m.verts, o + idx[3 * prim], o + idx[3 * prim + 1], o + idx[3 * prim + 2], draw,
-                        uint32_t(d), prim, vp, bins.tris, bins.counters);
+                        uint32_t(d), prim, vp, tris, bins.counters);
         }
       }
       // Counting sort of (triangle, tile) pairs by tile, keeping triangle order within a tile.
       bins.tileStart.assign(size_t(tileCount) + 1, 0);
-      for (const TriSetup& t : bins.tris)
+      for (const TriSetup& t : tris)
         for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
           for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) ++bins.tileStart[ty * tilesX + tx + 1];
       for (int t = 0; t < tileCount; ++t) bins.tileStart[t + 1] += bins.tileStart[t];
-      bins.entries.resize(bins.tileStart[tileCount]);
+      bins.binned.resize(bins.tileStart[tileCount]);
       std::vector<uint32_t> cursor(bins.tileStart.begin(), bins.tileStart.end() - 1);
-      for (uint32_t i = 0; i < bins.tris.size(); ++i) {
-        const TriSetup& t = bins.tris[i];
+      for (const TriSetup& t : tris)
         for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
-          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) bins.entries[cursor[ty * tilesX + tx]++] = i;
-      }
+          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx)
+            bins.binned[cursor[ty * tilesX + tx]++] = t;
     });
     for (size_t c = 0; c < chunkCount; ++c) {
       stats.trianglesClipped += m.chunks[c].counters.clipped;
       stats.trianglesSetUp += m.chunks[c].counters.setUp;
-      stats.binEntries += m.chunks[c].entries.size();
+      stats.binEntries += m.chunks[c].binned.size();
     }
     m.chunks.resize(chunkCount);
   }

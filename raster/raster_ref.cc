@@ -155,24 +155,25 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
             const float invW = 1.0f / w;
             const float b1 = EvalPlane(t.plane[kPlaneP1], fx, fy) * invW;
             const float b2 = EvalPlane(t.plane[kPlaneP2], fx, fy) * invW;
-            float albedo[3] = {sc.base[0], sc.base[1], sc.base[2]};
-            if (sc.hasColor)
-              for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * Interp(sc.c0[k], sc.cd1[k], sc.cd2[k], b1, b2);
-            if (sc.tex) {
-              const float u = Interp(sc.uv0[0], sc.uvd1[0], sc.uvd2[0], b1, b2);
-              const float v = Interp(sc.uv0[1], sc.uvd1[1], sc.uvd2[1], b1, b2);
-              const float dudx = (sc.dUdx - u * sc.dWdx) * invW, dudy = (sc.dUdy - u * sc.dWdy) * invW;
-              const float dvdx = (sc.dVdx - v * sc.dWdx) * invW, dvdy = (sc.dVdy - v * sc.dWdy) * invW;
+            const ShadeTri& st = sc.tri;
+            const ShadeMaterial& sm = sc.mat;
+            float albedo[3] = {sm.base[0], sm.base[1], sm.base[2]};
+            if (sm.hasColor)
+              for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * Interp(st.c0[k], st.cd1[k], st.cd2[k], b1, b2);
+            if (sm.tex) {
+              const float u = Interp(st.uv0[0], st.uvd1[0], st.uvd2[0], b1, b2);
+              const float v = Interp(st.uv0[1], st.uvd1[1], st.uvd2[1], b1, b2);
+              const float dudx = (st.dUdx - u * st.dWdx) * invW, dudy = (st.dUdy - u * st.dWdy) * invW;
+              const float dvdx = (st.dVdx - v * st.dWdx) * invW, dvdy = (st.dVdy - v * st.dWdy) * invW;
               float rgba[4];
-              SampleTrilinear(*sc.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
+              SampleTrilinear(*sm.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
               for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * rgba[k];
-              if (sc.alphaMask && !(sc.base[3] * rgba[3] >= sc.alphaCutoff)) continue;
+              if (sm.alphaMask && !(sm.base[3] * rgba[3] >= sm.alphaCutoff)) continue;
             }
             float n[3];
-            for (int k = 0; k < 3; ++k) n[k] = Interp(sc.n0[k], sc.nd1[k], sc.nd2[k], b1, b2);
+            for (int k = 0; k < 3; ++k) n[k] = Interp(st.n0[k], st.nd1[k], st.nd2[k], b1, b2);
             const float len2 = (n[0] * n[0] + n[1] * n[1]) + n[2] * n[2];
-            float inv = len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
-            if (sc.backFace) inv = -inv;
+            const float inv = (len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f) * st.normalSign;
             gb.depth.at(px, py) = z;
             gb.normalX.at(px, py) = n[0] * inv;
             gb.normalY.at(px, py) = n[1] * inv;
@@ -180,11 +181,11 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
             gb.albedoR.at(px, py) = albedo[0];
             gb.albedoG.at(px, py) = albedo[1];
             gb.albedoB.at(px, py) = albedo[2];
-            gb.roughness.at(px, py) = sc.roughness;
-            gb.metalness.at(px, py) = sc.metalness;
-            gb.materialId.at(px, py) = sc.materialId;
-            gb.instanceId.at(px, py) = sc.instanceId;
-            gb.primitiveId.at(px, py) = sc.primitiveId;
+            gb.roughness.at(px, py) = sm.roughness;
+            gb.metalness.at(px, py) = sm.metalness;
+            gb.materialId.at(px, py) = sm.materialId;
+            gb.instanceId.at(px, py) = sm.instanceId;
+            gb.primitiveId.at(px, py) = st.primitiveId;
             gb.coverage.at(px, py) = 1;
             ++stats.fragmentsPassed;
           }

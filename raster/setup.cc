@@ -102,9 +102,13 @@ ClipVertex Intersect(const ClipVertex& p, const ClipVertex& q, int bit, const Vi
   return r;
 }
 
-int64_t CeilDiv256(int64_t v) { return -FloorDiv256(-v); }
+// Frame-vertex indices of the original triangle, for its attributes.
+struct Corners {
+  const FrameVertices* verts;
+  uint32_t i[3];
+};
 
-void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, const DrawInfo& draw,
+void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, const DrawInfo& draw,
                          uint32_t drawIndex, uint32_t prim, const Viewport& vp,
                          std::vector<TriSetup>& out, SetupCounters& counters) {
   int64_t det = int64_t(v1.X - v0.X) * (v2.Y - v0.Y) - int64_t(v2.X - v0.X) * (v1.Y - v0.Y);
@@ -125,7 +129,7 @@ void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, cons
   const int64_t py1 = std::min<int64_t>(vp.height - 1, FloorDiv256(int64_t(maxY) - 128));
   if (px0 > px1 || py0 > py1) return;  // covers no pixel centre
 
-  TriSetup t;
+  TriSetup& t = out.emplace_back();  // filled in place: no copy of the 152-byte record
   const ScreenVertex* v[3] = {&v0, &v1, &v2};
   for (int i = 0; i < 3; ++i) {
     t.X[i] = v[i]->X;
@@ -149,7 +153,7 @@ void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, cons
   const float x0 = float(v0.X) * (1.0f / 256.0f), y0 = float(v0.Y) * (1.0f / 256.0f);
   const float dx1 = float(v1.X - v0.X) * (1.0f / 256.0f), dy1 = float(v1.Y - v0.Y) * (1.0f / 256.0f);
   const float dx2 = float(v2.X - v0.X) * (1.0f / 256.0f), dy2 = float(v2.Y - v0.Y) * (1.0f / 256.0f);
-  const float invDet = float(65536.0 / double(det));
+  const float invDet = 65536.0f / float(det);
   const float refX = (float(px0) + 0.5f) - x0, refY = (float(py0) + 0.5f) - y0;
   auto plane = [&](float a0, float a1, float a2, float* p) {
     const float dv1 = a1 - a0, dv2 = a2 - a0;
@@ -165,8 +169,18 @@ void SetupScreenTriangle(ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, cons
   plane(v0.b2 * v0.invW, v1.b2 * v1.invW, v2.b2 * v2.invW, t.plane[kPlaneP2]);
   t.draw = drawIndex;
   t.prim = prim;
-  t.flags = front ? 0 : kTriBackFace;
-  out.push_back(t);
+  t.flags = (front ? 0u : uint32_t(kTriBackFace)) | (draw.alphaTest ? uint32_t(kTriAlphaTest) : 0u);
+  const Mesh& mesh = *draw.mesh;
+  const bool hasUv = !mesh.u.empty();
+  for (int k = 0; k < 3; ++k) {
+    const uint32_t i = corners.i[k];
+    t.n[k][0] = corners.verts->nx[i];
+    t.n[k][1] = corners.verts->ny[i];
+    t.n[k][2] = corners.verts->nz[i];
+    const uint32_t m = i - draw.vertexOffset;
+    t.uv[k][0] = hasUv ? mesh.u[m] : 0.0f;
+    t.uv[k][1] = hasUv ? mesh.v[m] : 0.0f;
+  }
   ++counters.setUp;
 }
 
@@ -178,13 +192,14 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
   const uint8_t o0 = verts.outcode[i0], o1 = verts.outcode[i1], o2 = verts.outcode[i2];
   if ((o0 & o1 & o2) != 0) return;  // entirely outside one plane
   const uint32_t idx[3] = {i0, i1, i2};
+  const Corners corners{&verts, {i0, i1, i2}};
   if ((o0 | o1 | o2) == 0) {
     ScreenVertex s[3];
     for (int k = 0; k < 3; ++k) {
       const uint32_t i = idx[k];
       s[k] = {verts.X[i], verts.Y[i], verts.depth[i], verts.invW[i], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
     }
-    SetupScreenTriangle(s[0], s[1], s[2], draw, drawIndex, prim, vp, out, counters);
+    SetupScreenTriangle(corners, s[0], s[1], s[2], draw, drawIndex, prim, vp, out, counters);
     return;
   }
   // Sutherland-Hodgman in homogeneous clip space against the planes some vertex is outside of,
@@ -219,7 +234,8 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
     if (!(poly[cur][k].w > 0.0f)) return;
     s[k] = ProjectToScreen(poly[cur][k], vp);
   }
-  for (int k = 1; k + 1 < n; ++k) SetupScreenTriangle(s[0], s[k], s[k + 1], draw, drawIndex, prim, vp, out, counters);
+  for (int k = 1; k + 1 < n; ++k)
+    SetupScreenTriangle(corners, s[0], s[k], s[k + 1], draw, drawIndex, prim, vp, out, counters);
 }
 
 bool CoversPixel(const TriSetup& t, int px, int py) {
@@ -234,36 +250,21 @@ bool CoversPixel(const TriSetup& t, int px, int py) {
   return true;
 }
 
-void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s) {
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* sc) {
   const Mesh& mesh = *draw.mesh;
-  const uint32_t* tri = &mesh.indices[size_t(t.prim) * 3];
-  float n[3][3];
-  for (int k = 0; k < 3; ++k) {
-    const size_t i = size_t(draw.vertexOffset) + tri[k];
-    n[k][0] = verts.nx[i];
-    n[k][1] = verts.ny[i];
-    n[k][2] = verts.nz[i];
-  }
+  ShadeTri* s = &sc->tri;
   for (int r = 0; r < 3; ++r) {
-    s->n0[r] = n[0][r];
-    s->nd1[r] = n[1][r] - n[0][r];
-    s->nd2[r] = n[2][r] - n[0][r];
+    s->n0[r] = t.n[0][r];
+    s->nd1[r] = t.n[1][r] - t.n[0][r];
+    s->nd2[r] = t.n[2][r] - t.n[0][r];
   }
-  s->hasUv = !mesh.u.empty();
-  if (s->hasUv) {
-    const float u[3] = {mesh.u[tri[0]], mesh.u[tri[1]], mesh.u[tri[2]]};
-    const float v[3] = {mesh.v[tri[0]], mesh.v[tri[1]], mesh.v[tri[2]]};
-    s->uv0[0] = u[0];
-    s->uv0[1] = v[0];
-    s->uvd1[0] = u[1] - u[0];
-    s->uvd1[1] = v[1] - v[0];
-    s->uvd2[0] = u[2] - u[0];
-    s->uvd2[1] = v[2] - v[0];
-  } else {
-    for (float* p : {s->uv0, s->uvd1, s->uvd2}) p[0] = p[1] = 0.0f;
+  for (int r = 0; r < 2; ++r) {
+    s->uv0[r] = t.uv[0][r];
+    s->uvd1[r] = t.uv[1][r] - t.uv[0][r];
+    s->uvd2[r] = t.uv[2][r] - t.uv[0][r];
   }
-  s->hasColor = !mesh.cr.empty();
-  if (s->hasColor) {
+  if (!mesh.cr.empty()) {
+    const uint32_t* tri = &mesh.indices[size_t(t.prim) * 3];
     const std::vector<float>* ch[3] = {&mesh.cr, &mesh.cg, &mesh.cb};
     for (int r = 0; r < 3; ++r) {
       const float a = (*ch[r])[tri[0]], b = (*ch[r])[tri[1]], c = (*ch[r])[tri[2]];
@@ -283,17 +284,28 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVerti
   s->dUdy = (s->uv0[0] * pw[2] + s->uvd1[0] * p1[2]) + s->uvd2[0] * p2[2];
   s->dVdx = (s->uv0[1] * pw[1] + s->uvd1[1] * p1[1]) + s->uvd2[1] * p2[1];
   s->dVdy = (s->uv0[1] * pw[2] + s->uvd1[1] * p1[2]) + s->uvd2[1] * p2[2];
-  const Material& mat = *draw.material;
-  for (int r = 0; r < 4; ++r) s->base[r] = mat.baseColorFactor[r];
-  s->roughness = mat.roughness;
-  s->metalness = mat.metallic;
-  s->alphaMask = mat.alphaMode == AlphaMode::Mask;
-  s->alphaCutoff = mat.alphaCutoff;
-  s->tex = s->hasUv ? draw.baseColor : nullptr;
-  s->backFace = (t.flags & kTriBackFace) != 0;
-  s->materialId = draw.materialIndex;
-  s->instanceId = draw.instance;
+  for (int r = 0; r < 3; ++r) {
+    s->planeW[r] = pw[r];
+    s->planeP1[r] = p1[r];
+    s->planeP2[r] = p2[r];
+  }
+  s->x0 = t.x0;
+  s->y0 = t.y0;
+  s->normalSign = (t.flags & kTriBackFace) ? -1.0f : 1.0f;
+  s->draw = t.draw;
   s->primitiveId = t.prim;
+  ShadeMaterial* m = &sc->mat;
+  const Material& mat = *draw.material;
+  m->hasUv = !mesh.u.empty();
+  m->hasColor = !mesh.cr.empty();
+  for (int r = 0; r < 4; ++r) m->base[r] = mat.baseColorFactor[r];
+  m->roughness = mat.roughness;
+  m->metalness = mat.metallic;
+  m->alphaMask = mat.alphaMode == AlphaMode::Mask;
+  m->alphaCutoff = mat.alphaCutoff;
+  m->tex = m->hasUv ? draw.baseColor : nullptr;
+  m->materialId = draw.materialIndex;
+  m->instanceId = draw.instance;
 }
 
 void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
@@ -361,6 +373,7 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
     d.baseColor = d.material->baseColorTexture >= 0 && texViews[d.material->baseColorTexture].texels
                       ? &texViews[d.material->baseColorTexture]
                       : nullptr;
+    d.alphaTest = d.material->alphaMode == AlphaMode::Mask && d.baseColor && !mesh.u.empty();
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) d.clipFromObject[c * 4 + r] = float(clipFromObject[c][r]);
     const glm::dmat3 m3(inst.worldFromObject);

@@ -2,6 +2,7 @@
 // by the binned SIMD rasterizer and the scalar reference (clipping, snapping, culling, edge and
 // plane equations, per-triangle shading constants). Scalar code; runs once per triangle.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -48,6 +49,7 @@ struct DrawInfo {
   float worldNormalFromObject[9];      // column-major inverse transpose of worldFromObject's 3x3
   bool mirrored = false;               // det(worldFromObject) < 0: winding flips
   bool cullBackFaces = true;
+  bool alphaTest = false;              // alpha-mask material with a texture and uvs
   uint32_t vertexOffset = 0;           // first vertex in FrameVertices
 };
 
@@ -80,17 +82,26 @@ void TransformPoint(const float* m, float x, float y, float z, float out[4]);
 // Scalar twin of the kernel's normal transform: n = normalize(worldNormalFromObject * n_object).
 void TransformNormal(const float* m, float x, float y, float z, float out[3]);
 
-enum : uint32_t { kTriBackFace = 1 };
+enum : uint32_t { kTriBackFace = 1, kTriAlphaTest = 2 };
 
 // A set-up (sub-)triangle, oriented det > 0. Planes: depth, W = 1/w, P1 = b1/w, P2 = b2/w, each
 // {c, a, b} with v = (c + a fx) + b fy, fx = px - x0, fy = py - y0 (fixed_point.h).
 struct TriSetup {
-  int32_t X[3], Y[3];  // the snapped vertices, oriented (kept for the reference rasterizer)
+  // Deliberately leaves the fields uninitialised: setup writes every one, and zeroing 200 bytes
+  // per triangle in emplace_back/resize cost a quarter of the setup time on mesh:1000000.
+  TriSetup() {}
+  // Read by the visibility pass (the first two cache lines).
   int32_t A[3], B[3];  // edge i is opposite vertex i; E'_i = A px + B py + Q
   int64_t Q[3];
   int32_t x0, y0, x1, y1;  // inclusive pixel bounding box, inside the viewport
-  float plane[4][3];
+  float plane[4][3];       // depth first
   uint32_t draw, prim, flags;
+  // Read when shading. The original triangle's vertex attributes (world normals, uvs) are copied
+  // here during setup, where the vertices are read in order anyway, so shading never chases
+  // mesh indices.
+  float n[3][3];
+  float uv[3][2];
+  int32_t X[3], Y[3];  // the snapped vertices, oriented (for the reference rasterizer and tests)
 };
 enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
 
@@ -113,20 +124,33 @@ bool CoversPixel(const TriSetup& t, int px, int py);
 // Per-triangle constants of the shading formulas (normals, uvs, colours, material), shared by
 // the SIMD kernel and the reference. Attribute k is interpolated as (a0 + b1 d1) + b2 d2 with the
 // perspective-correct barycentrics b1 = P1 / W, b2 = P2 / W of the original triangle.
-struct ShadeConst {
+// ShadeTri holds what varies per triangle, all 4-byte fields, so the kernel can gather them for
+// 16 lanes of 16 different triangles (offsets in floats: ShadeField).
+struct ShadeTri {
   float n0[3], nd1[3], nd2[3];
-  bool hasUv = false, hasColor = false, backFace = false;
   float uv0[2], uvd1[2], uvd2[2];
   float c0[3], cd1[3], cd2[3];
   // Screen-space derivatives of U = u W and V = v W (linear in screen space), for texture LOD:
   // du/dx = (dUdx - u dWdx) / W.
   float dUdx, dUdy, dVdx, dVdy, dWdx, dWdy;
+  float planeW[3], planeP1[3], planeP2[3];  // copies of TriSetup's
+  int32_t x0, y0;                           // the planes' origin pixel
+  float normalSign;                         // -1 on back faces (double-sided materials), else 1
+  uint32_t draw, primitiveId;
+};
+// What is the same for every triangle of a draw.
+struct ShadeMaterial {
+  bool hasUv = false, hasColor = false, alphaMask = false;
   float base[4];  // base colour factor
   float roughness, metalness, alphaCutoff;
-  bool alphaMask = false;
   const TexView* tex = nullptr;
-  uint32_t materialId, instanceId, primitiveId;
+  uint32_t materialId, instanceId;
 };
+struct ShadeConst {
+  ShadeTri tri;
+  ShadeMaterial mat;
+};
+#define GLOAM_SHADE_FIELD(member) (offsetof(::gloam::raster::ShadeTri, member) / sizeof(float))
 void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s);
 
 // Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
