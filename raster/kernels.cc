@@ -70,7 +70,7 @@ void TransformVerticesImpl(const DrawInfo& draw, uint32_t begin, uint32_t end, c
     hn::StoreU(c[3], df, &out.cw[o]);
     hn::StoreU(hn::Div(c[2], c[3]), df, &out.depth[o]);
     hn::StoreU(hn::Div(one, c[3]), df, &out.invW[o]);
-    hn::StoreU(hn::ConvertTo(di, fxs), di, &out.X[o]);
+    hn::StoreU(hn::IfThenElse(hn::RebindMask(di, inside), hn::ConvertTo(di, fxs), hn::Set(di, kOutsideX)), di, &out.X[o]);
     hn::StoreU(hn::ConvertTo(di, fys), di, &out.Y[o]);
     const VF nx = hn::LoadU(df, &mesh.nx[i]), ny = hn::LoadU(df, &mesh.ny[i]), nz = hn::LoadU(df, &mesh.nz[i]);
     VF wn[3];
@@ -104,10 +104,208 @@ void TransformVerticesImpl(const DrawInfo& draw, uint32_t begin, uint32_t end, c
       out.X[o] = s.X;
       out.Y[o] = s.Y;
     } else {
-      out.X[o] = out.Y[o] = 0;
+      out.X[o] = kOutsideX;
+      out.Y[o] = 0;
     }
   }
 }
+
+// Triangle setup, N triangles per vector (SIMD twin of setup.cc's SetupScreenTriangle for
+// triangles with all three vertices inside the clip volume; the others go to SetupTriangle).
+// The 46-bit products (det, edge constants) are exact in double, computed on vector halves.
+#if HWY_TARGET != HWY_SCALAR
+namespace setup {
+using DH = hn::Half<DI>;
+using DD = hn::Rebind<double, DH>;
+using VD = hn::Vec<DD>;
+using DFH = hn::Rebind<float, DD>;
+
+// a * b - c * d of int32 lanes, exact in double, one half of the vector.
+HWY_INLINE VD CrossHalf(hn::Vec<DH> a, hn::Vec<DH> b, hn::Vec<DH> c, hn::Vec<DH> d) {
+  const DD dd;
+  return hn::Sub(hn::Mul(hn::PromoteTo(dd, a), hn::PromoteTo(dd, b)), hn::Mul(hn::PromoteTo(dd, c), hn::PromoteTo(dd, d)));
+}
+// The float nearest to a * b - c * d (exact integer), per lane.
+HWY_INLINE VF CrossToFloat(VI a, VI b, VI c, VI d) {
+  const DF df;
+  const DH dh;
+  const DFH dfh;
+  const VD lo = CrossHalf(hn::LowerHalf(dh, a), hn::LowerHalf(dh, b), hn::LowerHalf(dh, c), hn::LowerHalf(dh, d));
+  const VD hi = CrossHalf(hn::UpperHalf(dh, a), hn::UpperHalf(dh, b), hn::UpperHalf(dh, c), hn::UpperHalf(dh, d));
+  return hn::Combine(df, hn::DemoteTo(dfh, hi), hn::DemoteTo(dfh, lo));
+}
+// Q = floor((K - bias) / 256) with K = dx (128 - ya) - dy (128 - xa), exact in double; stored
+// as double (integral) for the AoS copy.
+HWY_INLINE void EdgeQ(VI dx, VI ya, VI dy, VI xa, VI bias, double* out) {
+  const DI di;
+  const DH dh;
+  const DD dd;
+  const size_t NH = hn::Lanes(dd);
+  const VI c128 = hn::Set(di, 128);
+  const VI my = hn::Sub(c128, ya), mx = hn::Sub(c128, xa);
+  const VD scale = hn::Set(dd, 1.0 / 256.0);
+  const VD klo = hn::Sub(CrossHalf(hn::LowerHalf(dh, dx), hn::LowerHalf(dh, my), hn::LowerHalf(dh, dy), hn::LowerHalf(dh, mx)),
+                         hn::PromoteTo(dd, hn::LowerHalf(dh, bias)));
+  const VD khi = hn::Sub(CrossHalf(hn::UpperHalf(dh, dx), hn::UpperHalf(dh, my), hn::UpperHalf(dh, dy), hn::UpperHalf(dh, mx)),
+                         hn::PromoteTo(dd, hn::UpperHalf(dh, bias)));
+  hn::StoreU(hn::Floor(hn::Mul(klo, scale)), dd, out);
+  hn::StoreU(hn::Floor(hn::Mul(khi, scale)), dd, out + NH);
+}
+}  // namespace setup
+#endif
+
+#if HWY_TARGET == HWY_SCALAR
+// One lane: the SIMD batch would be the scalar setup with extra steps.
+void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32_t drawIndex, uint32_t primBegin,
+                        uint32_t primEnd, const Viewport& vp, std::vector<TriSetup>& out, SetupCounters& counters) {
+  const uint32_t* idx = draw.mesh->indices.data();
+  const uint32_t o = draw.vertexOffset;
+  for (uint32_t p = primBegin; p < primEnd; ++p)
+    SetupTriangle(verts, o + idx[3 * p], o + idx[3 * p + 1], o + idx[3 * p + 2], draw, drawIndex, p, vp, out, counters);
+}
+#else
+void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32_t drawIndex, uint32_t primBegin,
+                        uint32_t primEnd, const Viewport& vp, std::vector<TriSetup>& out, SetupCounters& counters) {
+  const DF df;
+  const DI di;
+  const int N = int(hn::Lanes(df));
+  const Mesh& mesh = *draw.mesh;
+  const int32_t* indices = reinterpret_cast<const int32_t*>(mesh.indices.data());
+  const bool hasUv = !mesh.u.empty();
+  const VI iota = hn::Iota(di, 0);
+  const VI offset = hn::Set(di, int32_t(draw.vertexOffset));
+  const VI outside = hn::Set(di, kOutsideX);
+  const float inv256 = 1.0f / 256.0f;
+  // SoA results of one batch, copied to TriSetup records lane by lane in order.
+  HWY_ALIGN int32_t sA[3][64], sB[3][64], sX[3][64], sY[3][64], sBox[4][64], sVert[3][64], sFast[64], sKeep[64];
+  HWY_ALIGN float sPlane[4][3][64], sFront[64];
+  HWY_ALIGN double sQ[3][64];
+  for (uint32_t p0 = primBegin; p0 < primEnd; p0 += uint32_t(N)) {
+    const int count = int(std::min<uint32_t>(uint32_t(N), primEnd - p0));
+    const auto valid = hn::FirstN(di, size_t(count));
+    const VI tri3 = hn::Mul(hn::IfThenElseZero(valid, hn::Add(hn::Set(di, int32_t(p0)), iota)), hn::Set(di, 3));
+    VI vi[3], X[3], Y[3];
+    auto fast = valid;
+    for (int k = 0; k < 3; ++k) {
+      vi[k] = hn::Add(hn::GatherIndex(di, indices, hn::Add(tri3, hn::Set(di, k))), offset);
+      X[k] = hn::GatherIndex(di, verts.X.data(), vi[k]);
+      Y[k] = hn::GatherIndex(di, verts.Y.data(), vi[k]);
+      fast = hn::And(fast, hn::Not(hn::Eq(X[k], outside)));
+    }
+    // det = (v1 - v0) x (v2 - v0); its float is exact in sign and correctly rounded.
+    const VF detF = setup::CrossToFloat(hn::Sub(X[1], X[0]), hn::Sub(Y[2], Y[0]), hn::Sub(X[2], X[0]), hn::Sub(Y[1], Y[0]));
+    const auto negative = hn::RebindMask(di, hn::Lt(detF, hn::Zero(df)));
+    auto keep = hn::And(fast, hn::Not(hn::RebindMask(di, hn::Eq(detF, hn::Zero(df)))));
+    // Front faces are counter-clockwise in NDC: det < 0 in y-down screen space (setup.cc).
+    const auto front = draw.mirrored ? hn::Not(negative) : negative;
+    if (draw.cullBackFaces) keep = hn::And(keep, front);
+    // Orient det > 0: swap vertices 1 and 2 where det < 0.
+    VF depth[3], invW[3], b1[3], b2[3];
+    for (int k = 0; k < 3; ++k) {
+      const VI safe = hn::IfThenElse(fast, vi[k], offset);  // lanes that gather no vertex data
+      depth[k] = hn::GatherIndex(df, verts.depth.data(), safe);
+      invW[k] = hn::GatherIndex(df, verts.invW.data(), safe);
+    }
+    const auto negF = hn::RebindMask(df, negative);
+    VI sx[3] = {X[0], hn::IfThenElse(negative, X[2], X[1]), hn::IfThenElse(negative, X[1], X[2])};
+    VI sy[3] = {Y[0], hn::IfThenElse(negative, Y[2], Y[1]), hn::IfThenElse(negative, Y[1], Y[2])};
+    const VF d1 = hn::IfThenElse(negF, depth[2], depth[1]), d2 = hn::IfThenElse(negF, depth[1], depth[2]);
+    const VF w1 = hn::IfThenElse(negF, invW[2], invW[1]), w2 = hn::IfThenElse(negF, invW[1], invW[2]);
+    depth[1] = d1, depth[2] = d2, invW[1] = w1, invW[2] = w2;
+    const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
+    b1[0] = zero, b2[0] = zero;
+    b1[1] = hn::IfThenElse(negF, zero, one), b2[1] = hn::IfThenElse(negF, one, zero);
+    b1[2] = hn::IfThenElse(negF, one, zero), b2[2] = hn::IfThenElse(negF, zero, one);
+    const VF det = hn::Abs(detF);
+    // Pixel-centre bounding box, clamped to the viewport.
+    const VI minX = hn::Min(sx[0], hn::Min(sx[1], sx[2])), maxX = hn::Max(sx[0], hn::Max(sx[1], sx[2]));
+    const VI minY = hn::Min(sy[0], hn::Min(sy[1], sy[2])), maxY = hn::Max(sy[0], hn::Max(sy[1], sy[2]));
+    const VI px0 = hn::Max(hn::Zero(di), hn::ShiftRight<8>(hn::Add(minX, hn::Set(di, 127))));
+    const VI px1 = hn::Min(hn::Set(di, vp.width - 1), hn::ShiftRight<8>(hn::Sub(maxX, hn::Set(di, 128))));
+    const VI py0 = hn::Max(hn::Zero(di), hn::ShiftRight<8>(hn::Add(minY, hn::Set(di, 127))));
+    const VI py1 = hn::Min(hn::Set(di, vp.height - 1), hn::ShiftRight<8>(hn::Sub(maxY, hn::Set(di, 128))));
+    keep = hn::And(keep, hn::And(hn::Not(hn::Gt(px0, px1)), hn::Not(hn::Gt(py0, py1))));
+    hn::Store(hn::VecFromMask(di, fast), di, sFast);
+    hn::Store(hn::VecFromMask(di, keep), di, sKeep);
+    if (!hn::AllFalse(di, keep)) {
+      hn::Store(px0, di, sBox[0]);
+      hn::Store(py0, di, sBox[1]);
+      hn::Store(px1, di, sBox[2]);
+      hn::Store(py1, di, sBox[3]);
+      hn::Store(hn::VecFromMask(df, hn::RebindMask(df, front)), df, sFront);
+      for (int i = 0; i < 3; ++i) {
+        const int a = (i + 1) % 3, b = (i + 2) % 3;
+        const VI dx = hn::Sub(sx[b], sx[a]), dy = hn::Sub(sy[b], sy[a]);
+        const auto topLeft = hn::Or(hn::And(hn::Eq(dy, hn::Zero(di)), hn::Gt(dx, hn::Zero(di))), hn::Lt(dy, hn::Zero(di)));
+        const VI bias = hn::IfThenZeroElse(topLeft, hn::Set(di, 1));
+        hn::Store(hn::Neg(dy), di, sA[i]);
+        hn::Store(dx, di, sB[i]);
+        setup::EdgeQ(dx, sy[a], dy, sx[a], bias, sQ[i]);
+        hn::Store(sx[i], di, sX[i]);
+        hn::Store(sy[i], di, sY[i]);
+        hn::Store(vi[i], di, sVert[i]);
+      }
+      // Planes, as in SetupScreenTriangle.
+      const VF s256 = hn::Set(df, inv256);
+      const VF x0 = hn::Mul(hn::ConvertTo(df, sx[0]), s256), y0 = hn::Mul(hn::ConvertTo(df, sy[0]), s256);
+      const VF dx1 = hn::Mul(hn::ConvertTo(df, hn::Sub(sx[1], sx[0])), s256), dy1 = hn::Mul(hn::ConvertTo(df, hn::Sub(sy[1], sy[0])), s256);
+      const VF dx2 = hn::Mul(hn::ConvertTo(df, hn::Sub(sx[2], sx[0])), s256), dy2 = hn::Mul(hn::ConvertTo(df, hn::Sub(sy[2], sy[0])), s256);
+      const VF invDet = hn::Div(hn::Set(df, 65536.0f), hn::IfThenElse(hn::RebindMask(df, keep), det, one));
+      const VF half = hn::Set(df, 0.5f);
+      const VF refX = hn::Sub(hn::Add(hn::ConvertTo(df, px0), half), x0);
+      const VF refY = hn::Sub(hn::Add(hn::ConvertTo(df, py0), half), y0);
+      auto plane = [&](VF a0, VF a1, VF a2, float (*dst)[64]) {
+        const VF dv1 = hn::Sub(a1, a0), dv2 = hn::Sub(a2, a0);
+        const VF gx = hn::Mul(hn::Sub(hn::Mul(dv1, dy2), hn::Mul(dv2, dy1)), invDet);
+        const VF gy = hn::Mul(hn::Sub(hn::Mul(dx1, dv2), hn::Mul(dx2, dv1)), invDet);
+        hn::Store(hn::Add(hn::Add(a0, hn::Mul(gx, refX)), hn::Mul(gy, refY)), df, dst[0]);
+        hn::Store(gx, df, dst[1]);
+        hn::Store(gy, df, dst[2]);
+      };
+      plane(depth[0], depth[1], depth[2], sPlane[kPlaneDepth]);
+      plane(invW[0], invW[1], invW[2], sPlane[kPlaneW]);
+      plane(hn::Mul(b1[0], invW[0]), hn::Mul(b1[1], invW[1]), hn::Mul(b1[2], invW[2]), sPlane[kPlaneP1]);
+      plane(hn::Mul(b2[0], invW[0]), hn::Mul(b2[1], invW[1]), hn::Mul(b2[2], invW[2]), sPlane[kPlaneP2]);
+    }
+    for (int l = 0; l < count; ++l) {
+      const uint32_t prim = p0 + uint32_t(l);
+      if (!sFast[l]) {
+        const uint32_t* tri = &mesh.indices[size_t(prim) * 3];
+        const uint32_t o = draw.vertexOffset;
+        SetupTriangle(verts, o + tri[0], o + tri[1], o + tri[2], draw, drawIndex, prim, vp, out, counters);
+        continue;
+      }
+      if (!sKeep[l]) continue;
+      TriSetup& t = out.emplace_back();
+      for (int i = 0; i < 3; ++i) {
+        t.A[i] = sA[i][l];
+        t.B[i] = sB[i][l];
+        t.Q[i] = int64_t(sQ[i][l]);
+        t.X[i] = sX[i][l];
+        t.Y[i] = sY[i][l];
+      }
+      t.x0 = sBox[0][l];
+      t.y0 = sBox[1][l];
+      t.x1 = sBox[2][l];
+      t.y1 = sBox[3][l];
+      for (int pl = 0; pl < 4; ++pl)
+        for (int c = 0; c < 3; ++c) t.plane[pl][c] = sPlane[pl][c][l];
+      t.draw = drawIndex;
+      t.prim = prim;
+      t.flags = (sFront[l] != 0.0f ? 0u : uint32_t(kTriBackFace)) | (draw.alphaTest ? uint32_t(kTriAlphaTest) : 0u);
+      for (int k = 0; k < 3; ++k) {  // attributes in the original vertex order
+        const uint32_t v = uint32_t(sVert[k][l]);
+        t.n[k][0] = verts.nx[v];
+        t.n[k][1] = verts.ny[v];
+        t.n[k][2] = verts.nz[v];
+        t.uv[k][0] = hasUv ? mesh.u[v - draw.vertexOffset] : 0.0f;
+        t.uv[k][1] = hasUv ? mesh.v[v - draw.vertexOffset] : 0.0f;
+      }
+      ++counters.setUp;
+    }
+  }
+}
+#endif  // HWY_TARGET == HWY_SCALAR
 
 // Plane evaluation v = (c + a fx) + b fy (fixed_point.h).
 HWY_INLINE VF EvalPlane(const float* p, VF fx, VF fy) {
@@ -546,6 +744,12 @@ HWY_AFTER_NAMESPACE();
 namespace gloam::raster {
 HWY_EXPORT(TransformVerticesImpl);
 HWY_EXPORT(RasterizeTileImpl);
+HWY_EXPORT(SetupTrianglesImpl);
+
+void SetupTriangles(const FrameVertices& verts, const DrawInfo& draw, uint32_t drawIndex, uint32_t primBegin,
+                    uint32_t primEnd, const Viewport& vp, std::vector<TriSetup>& out, SetupCounters& counters) {
+  HWY_DYNAMIC_DISPATCH(SetupTrianglesImpl)(verts, draw, drawIndex, primBegin, primEnd, vp, out, counters);
+}
 
 void TransformVertices(const DrawInfo& draw, uint32_t begin, uint32_t end, const Viewport& vp,
                        FrameVertices& out) {

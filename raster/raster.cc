@@ -100,15 +100,10 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       size_t d = size_t(std::upper_bound(drawFirstTri.begin(), drawFirstTri.end(), first) - drawFirstTri.begin()) - 1;
       for (uint64_t g = first; g < last;) {
         while (drawFirstTri[d + 1] <= g) ++d;
-        const DrawInfo& draw = m.draws[d];
-        const uint32_t* idx = draw.mesh->indices.data();
         const uint64_t end = std::min(last, drawFirstTri[d + 1]);
-        for (; g < end; ++g) {
-          const uint32_t prim = uint32_t(g - drawFirstTri[d]);
-          const uint32_t o = draw.vertexOffset;
-          SetupTriangle(m.verts, o + idx[3 * prim], o + idx[3 * prim + 1], o + idx[3 * prim + 2], draw,
-                        uint32_t(d), prim, vp, tris, bins.counters);
-        }
+        SetupTriangles(m.verts, m.draws[d], uint32_t(d), uint32_t(g - drawFirstTri[d]), uint32_t(end - drawFirstTri[d]),
+                       vp, tris, bins.counters);
+        g = end;
       }
       // Counting sort of (triangle, tile) pairs by tile, keeping triangle order within a tile.
       bins.tileStart.assign(size_t(tileCount) + 1, 0);

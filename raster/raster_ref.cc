@@ -120,7 +120,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
       verts.ny[o] = n[1];
       verts.nz[o] = n[2];
       const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-      verts.X[o] = verts.outcode[o] == 0 ? s.X : 0;
+      verts.X[o] = verts.outcode[o] == 0 ? s.X : kOutsideX;
       verts.Y[o] = verts.outcode[o] == 0 ? s.Y : 0;
     }
   }

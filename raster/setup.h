@@ -53,7 +53,11 @@ struct DrawInfo {
   uint32_t vertexOffset = 0;           // first vertex in FrameVertices
 };
 
-// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0;
+// X of a vertex outside a clip plane (outcode != 0), so the SIMD setup can tell from one gather.
+constexpr int32_t kOutsideX = INT32_MIN;
+
+// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0 (else
+// X = kOutsideX, Y = 0);
 // nx/ny/nz are the unit world-space normals (zero where the object normal maps to zero).
 struct FrameVertices {
   std::vector<float> cx, cy, cz, cw;
@@ -108,6 +112,12 @@ enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
 struct SetupCounters {
   uint64_t clipped = 0, setUp = 0;
 };
+
+// Sets up triangles [primBegin, primEnd) of draw `drawIndex` in order: the SIMD kernel (in
+// kernels.cc) for triangles entirely inside the clip volume, SetupTriangle for the others. Same
+// output as calling SetupTriangle for each.
+void SetupTriangles(const FrameVertices& verts, const DrawInfo& draw, uint32_t drawIndex, uint32_t primBegin,
+                    uint32_t primEnd, const Viewport& vp, std::vector<TriSetup>& out, SetupCounters& counters);
 
 // Sets up triangle `prim` of draw `drawIndex` (vertex indices i0..i2 into `verts`, relative to
 // the draw's vertexOffset already added), clipping when needed, and appends 0..7 TriSetups to

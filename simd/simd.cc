@@ -11,7 +11,8 @@ int64_t TargetBit(Isa isa) {
     case Isa::Avx3: return HWY_AVX3;
     case Isa::Avx2: return HWY_AVX2;
     case Isa::Sse4: return HWY_SSE4;
-    case Isa::Scalar: return HWY_EMU128;
+    // The portable fallback: EMU128, or HWY_SCALAR where Highway deems EMU128 broken (GCC < 12.3).
+    case Isa::Scalar: return (HWY_TARGETS & HWY_EMU128) ? HWY_EMU128 : HWY_SCALAR;
     case Isa::Best: return 0;
   }
   return 0;

@@ -1,7 +1,8 @@
 // The SIMD layer: Google Highway with dynamic dispatch. Kernels are written once in a
 // per-target namespace (hwy/foreach_target.h + HWY_EXPORT) and called through
-// HWY_DYNAMIC_DISPATCH once per pass. Gloam compiles AVX3 (AVX-512), AVX2, SSE4 and EMU128
-// (the portable fallback; SSSE3 is disabled in cmake/GloamFlags.cmake).
+// HWY_DYNAMIC_DISPATCH once per pass. Gloam compiles AVX3 (AVX-512), AVX2, SSE4 and the portable
+// fallback (EMU128; with GCC < 12.3, which Highway 1.0.3 finds EMU128-broken, the one-lane
+// HWY_SCALAR). SSSE3 is disabled in cmake/GloamFlags.cmake.
 //
 // Determinism rules for every kernel (they make all targets give the same bits):
 // - only IEEE-exact lane operations: Add, Sub, Mul, Div, Sqrt, Min/Max, Floor, comparisons,

@@ -64,7 +64,10 @@ TEST(Cli, OutputDoesNotDependOnThreadsOrIsa) {
   for (const std::string opts : {"--threads 1 --isa scalar", "--threads 2", "--threads 3 --isa sse4", "--threads 8 --isa avx2"}) {
     const std::string exr = (dir / "a.exr").string();
     const CliRun r = Gloam("render --size 200x120 --no-output --stats " + (dir / "s.json").string() + " " + opts);
-    if (r.status != 0 && r.output.find("cannot run the requested target") != std::string::npos) continue;  // CPU lacks it
+    // A CPU may lack SSE4, AVX2 or AVX3; the scalar fallback is always there.
+    if (r.status != 0 && (opts.find("avx") != std::string::npos || opts.find("sse") != std::string::npos) &&
+        r.output.find("cannot run the requested target") != std::string::npos)
+      continue;
     ASSERT_EQ(r.status, 0) << r.output;
     std::ifstream in(dir / "s.json");
     const nlohmann::json j = nlohmann::json::parse(in);

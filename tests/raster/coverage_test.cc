@@ -38,7 +38,7 @@ std::vector<int> HitCounts(const Scene& scene, const FrameContext& frame, uint64
       fv.invW[i] = 1.0f / c[3];
       fv.outcode[i] = Outcode(c[0], c[1], c[2], c[3], vp);
       const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-      fv.X[i] = fv.outcode[i] ? 0 : s.X;
+      fv.X[i] = fv.outcode[i] ? kOutsideX : s.X;
       fv.Y[i] = fv.outcode[i] ? 0 : s.Y;
     }
     std::vector<TriSetup> tris;
