@@ -107,18 +107,9 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
       float c[4];
       TransformPoint(d.clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
       const size_t o = d.vertexOffset + i;
-      verts.cx[o] = c[0];
-      verts.cy[o] = c[1];
-      verts.cz[o] = c[2];
-      verts.cw[o] = c[3];
       verts.depth[o] = c[2] / c[3];
       verts.invW[o] = 1.0f / c[3];
       verts.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
-      float n[3];
-      TransformNormal(d.worldNormalFromObject, mesh.nx[i], mesh.ny[i], mesh.nz[i], n);
-      verts.nx[o] = n[0];
-      verts.ny[o] = n[1];
-      verts.nz[o] = n[2];
       const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
       verts.X[o] = verts.outcode[o] == 0 ? s.X : kOutsideX;
       verts.Y[o] = verts.outcode[o] == 0 ? s.Y : 0;

@@ -20,7 +20,7 @@ Viewport Viewport::Make(int width, int height) {
 }
 
 void FrameVertices::Resize(size_t n) {
-  for (auto* v : {&cx, &cy, &cz, &cw, &nx, &ny, &nz, &depth, &invW}) v->resize(n);
+  for (auto* v : {&depth, &invW}) v->resize(n);
   X.resize(n);
   Y.resize(n);
   outcode.resize(n);
@@ -104,7 +104,6 @@ ClipVertex Intersect(const ClipVertex& p, const ClipVertex& q, int bit, const Vi
 
 // Frame-vertex indices of the original triangle, for its attributes.
 struct Corners {
-  const FrameVertices* verts;
   uint32_t i[3];
 };
 
@@ -174,10 +173,8 @@ void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v
   const bool hasUv = !mesh.u.empty();
   for (int k = 0; k < 3; ++k) {
     const uint32_t i = corners.i[k];
-    t.n[k][0] = corners.verts->nx[i];
-    t.n[k][1] = corners.verts->ny[i];
-    t.n[k][2] = corners.verts->nz[i];
     const uint32_t m = i - draw.vertexOffset;
+    TransformNormal(draw.worldNormalFromObject, mesh.nx[m], mesh.ny[m], mesh.nz[m], t.n[k]);
     t.uv[k][0] = hasUv ? mesh.u[m] : 0.0f;
     t.uv[k][1] = hasUv ? mesh.v[m] : 0.0f;
   }
@@ -192,7 +189,7 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
   const uint8_t o0 = verts.outcode[i0], o1 = verts.outcode[i1], o2 = verts.outcode[i2];
   if ((o0 & o1 & o2) != 0) return;  // entirely outside one plane
   const uint32_t idx[3] = {i0, i1, i2};
-  const Corners corners{&verts, {i0, i1, i2}};
+  const Corners corners{{i0, i1, i2}};
   if ((o0 | o1 | o2) == 0) {
     ScreenVertex s[3];
     for (int k = 0; k < 3; ++k) {
@@ -209,7 +206,10 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
   int n = 3;
   for (int k = 0; k < 3; ++k) {
     const uint32_t i = idx[k];
-    poly[0][k] = {verts.cx[i], verts.cy[i], verts.cz[i], verts.cw[i], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
+    const uint32_t m = i - draw.vertexOffset;
+    float c[4];
+    TransformPoint(draw.clipFromObject, draw.mesh->px[m], draw.mesh->py[m], draw.mesh->pz[m], c);
+    poly[0][k] = {c[0], c[1], c[2], c[3], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
   }
   int cur = 0;
   const uint8_t planes = o0 | o1 | o2;

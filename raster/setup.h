@@ -56,12 +56,12 @@ struct DrawInfo {
 // X of a vertex outside a clip plane (outcode != 0), so the SIMD setup can tell from one gather.
 constexpr int32_t kOutsideX = INT32_MIN;
 
-// Transformed vertices of every draw, SoA. X/Y/depth/invW are valid where outcode == 0 (else
-// X = kOutsideX, Y = 0);
-// nx/ny/nz are the unit world-space normals (zero where the object normal maps to zero).
+// Transformed vertices of every draw, SoA: only what triangle setup reads for every triangle
+// (17 bytes a vertex; San Miguel transforms ~5 M vertices a frame, so every byte here is
+// bandwidth). X/Y/depth/invW are valid where outcode == 0 (else X = kOutsideX, Y = 0). Clip
+// coordinates (for clipping) and world normals (for triangles that are set up) are recomputed
+// from the mesh with the same scalar twins, TransformPoint and TransformNormal.
 struct FrameVertices {
-  std::vector<float> cx, cy, cz, cw;
-  std::vector<float> nx, ny, nz;
   std::vector<float> depth, invW;
   std::vector<int32_t> X, Y;
   std::vector<uint8_t> outcode;

@@ -33,7 +33,6 @@ std::vector<int> HitCounts(const Scene& scene, const FrameContext& frame, uint64
     for (uint32_t i = 0; i < mesh.vertexCount(); ++i) {
       float c[4];
       TransformPoint(draws[d].clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
-      fv.cx[i] = c[0], fv.cy[i] = c[1], fv.cz[i] = c[2], fv.cw[i] = c[3];
       fv.depth[i] = c[2] / c[3];
       fv.invW[i] = 1.0f / c[3];
       fv.outcode[i] = Outcode(c[0], c[1], c[2], c[3], vp);
