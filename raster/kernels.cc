@@ -153,8 +153,8 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
   const VI outside = hn::Set(di, kOutsideX);
   const float inv256 = 1.0f / 256.0f;
   // SoA results of one batch, copied to TriSetup records lane by lane in order.
-  HWY_ALIGN int32_t sA[3][64], sB[3][64], sX[3][64], sY[3][64], sBox[4][64], sVert[3][64], sFast[64], sKeep[64];
-  HWY_ALIGN float sPlane[4][3][64], sFront[64];
+  HWY_ALIGN int32_t sA[3][64], sB[3][64], sBox[4][64], sVert[3][64], sFast[64], sKeep[64];
+  HWY_ALIGN float sPlane[4][3][64], sNormal[3][3][64], sFront[64];
   HWY_ALIGN double sQ[3][64];
   for (uint32_t p0 = primBegin; p0 < primEnd; p0 += uint32_t(N)) {
     const int count = int(std::min<uint32_t>(uint32_t(N), primEnd - p0));
@@ -217,8 +217,6 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
         hn::Store(hn::Neg(dy), di, sA[i]);
         hn::Store(dx, di, sB[i]);
         setup::EdgeQ(dx, sy[a], dy, sx[a], bias, sQ[i]);
-        hn::Store(sx[i], di, sX[i]);
-        hn::Store(sy[i], di, sY[i]);
         hn::Store(vi[i], di, sVert[i]);
       }
       // Planes, as in SetupScreenTriangle.
@@ -242,6 +240,20 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
       plane(invW[0], invW[1], invW[2], sPlane[kPlaneW]);
       plane(hn::Mul(b1[0], invW[0]), hn::Mul(b1[1], invW[1]), hn::Mul(b1[2], invW[2]), sPlane[kPlaneP1]);
       plane(hn::Mul(b2[0], invW[0]), hn::Mul(b2[1], invW[1]), hn::Mul(b2[2], invW[2]), sPlane[kPlaneP2]);
+      // World normals of the original corners: the SIMD twin of TransformNormal.
+      for (int k = 0; k < 3; ++k) {
+        const VI m = hn::IfThenElseZero(keep, hn::Sub(vi[k], offset));
+        const VF ox = hn::GatherIndex(df, mesh.nx.data(), m), oy = hn::GatherIndex(df, mesh.ny.data(), m);
+        const VF oz = hn::GatherIndex(df, mesh.nz.data(), m);
+        const float* nm = draw.worldNormalFromObject;
+        VF w[3];
+        for (int r = 0; r < 3; ++r)
+          w[r] = hn::Add(hn::Add(hn::Mul(hn::Set(df, nm[r]), ox), hn::Mul(hn::Set(df, nm[3 + r]), oy)),
+                         hn::Mul(hn::Set(df, nm[6 + r]), oz));
+        const VF len2 = hn::Add(hn::Add(hn::Mul(w[0], w[0]), hn::Mul(w[1], w[1])), hn::Mul(w[2], w[2]));
+        const VF inv = hn::IfThenElseZero(hn::Gt(len2, zero), hn::Div(one, hn::Sqrt(len2)));
+        for (int r = 0; r < 3; ++r) hn::Store(hn::Mul(w[r], inv), df, sNormal[k][r]);
+      }
     }
     for (int l = 0; l < count; ++l) {
       const uint32_t prim = p0 + uint32_t(l);
@@ -257,13 +269,11 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
         t.A[i] = sA[i][l];
         t.B[i] = sB[i][l];
         t.Q[i] = int64_t(sQ[i][l]);
-        t.X[i] = sX[i][l];
-        t.Y[i] = sY[i][l];
       }
-      t.x0 = sBox[0][l];
-      t.y0 = sBox[1][l];
-      t.x1 = sBox[2][l];
-      t.y1 = sBox[3][l];
+      t.x0 = int16_t(sBox[0][l]);
+      t.y0 = int16_t(sBox[1][l]);
+      t.x1 = int16_t(sBox[2][l]);
+      t.y1 = int16_t(sBox[3][l]);
       for (int pl = 0; pl < 4; ++pl)
         for (int c = 0; c < 3; ++c) t.plane[pl][c] = sPlane[pl][c][l];
       t.draw = drawIndex;
@@ -272,7 +282,7 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
       for (int k = 0; k < 3; ++k) {  // attributes in the original vertex order
         const uint32_t v = uint32_t(sVert[k][l]);
         const uint32_t m = v - draw.vertexOffset;
-        TransformNormal(draw.worldNormalFromObject, mesh.nx[m], mesh.ny[m], mesh.nz[m], t.n[k]);
+        for (int r = 0; r < 3; ++r) t.n[k][r] = sNormal[k][r][l];
         t.uv[k][0] = hasUv ? mesh.u[m] : 0.0f;
         t.uv[k][1] = hasUv ? mesh.v[m] : 0.0f;
       }
@@ -524,8 +534,8 @@ HWY_INLINE size_t VisibilityVector(const TileJob& job, const TriSetup& t, uint32
   if (alphaTest) {
     const ShadeConst& sc = Shade(job, local);
     Attributes a;
-    ShadeAlbedo(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, sc.mat, fx, fy, pass, &a);
-    pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.mat.alphaCutoff)));
+    ShadeAlbedo(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, *sc.mat, fx, fy, pass, &a);
+    pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.mat->alphaCutoff)));
     if (hn::AllFalse(df, pass)) return 0;
   }
   hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
@@ -564,8 +574,8 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
     const uint32_t eBegin = bins.tileStart[job.tileIndex], eEnd = bins.tileStart[job.tileIndex + 1];
     for (uint32_t e = eBegin; e < eEnd; ++e) {
       const TriSetup& t = bins.binned[e];
-      const int xs = std::max(t.x0, job.x0), xe = std::min(t.x1, job.x1 - 1);
-      const int ys = std::max(t.y0, job.y0), ye = std::min(t.y1, job.y1 - 1);
+      const int xs = std::max<int>(t.x0, job.x0), xe = std::min<int>(t.x1, job.x1 - 1);
+      const int ys = std::max<int>(t.y0, job.y0), ye = std::min<int>(t.y1, job.y1 - 1);
       if (xs > xe || ys > ye) continue;
       const uint32_t local = uint32_t(scratch.tris.size());
       scratch.tris.push_back(&t);
@@ -676,19 +686,19 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
         if (oneTriangle || oneDraw) {
           VF vals[8];
           if (oneTriangle) {
-            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc0.tri)}, sc0.mat, px, py, active, vals);
+            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc0.tri)}, *sc0.mat, px, py, active, vals);
           } else {
             // Inactive lanes gather the first lane's constants: in bounds, results discarded.
             const VU safeId = hn::IfThenElse(hn::RebindMask(du, active), idv, hn::Set(du, first));
             const VI index = hn::Mul(hn::BitCast(di, safeId), hn::Set(di, int32_t(kStride)));
             const GatherSrc src{shadeBase, index};
-            ShadeLanes(src, sc0.mat, px, py, active, vals);
+            ShadeLanes(src, *sc0.mat, px, py, active, vals);
             prim = hn::BitCast(du, src.I(GLOAM_SHADE_FIELD(primitiveId)));
           }
           for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(active, vals[k], out[k]);
           const auto activeU = hn::RebindMask(du, active);
-          mat = hn::IfThenElse(activeU, hn::Set(du, sc0.mat.materialId), mat);
-          inst = hn::IfThenElse(activeU, hn::Set(du, sc0.mat.instanceId), inst);
+          mat = hn::IfThenElse(activeU, hn::Set(du, sc0.mat->materialId), mat);
+          inst = hn::IfThenElse(activeU, hn::Set(du, sc0.mat->instanceId), inst);
           prim = hn::IfThenElse(activeU, oneTriangle ? hn::Set(du, sc0.tri.primitiveId) : prim, hn::Set(du, kNoId));
         } else {
           MF todo = active;
@@ -698,11 +708,11 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
             todo = hn::AndNot(lanes, todo);
             const ShadeConst& sc = Shade(job, local);
             VF vals[8];
-            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, sc.mat, px, py, lanes, vals);
+            ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, *sc.mat, px, py, lanes, vals);
             for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(lanes, vals[k], out[k]);
             const auto lanesU = hn::RebindMask(du, lanes);
-            mat = hn::IfThenElse(lanesU, hn::Set(du, sc.mat.materialId), mat);
-            inst = hn::IfThenElse(lanesU, hn::Set(du, sc.mat.instanceId), inst);
+            mat = hn::IfThenElse(lanesU, hn::Set(du, sc.mat->materialId), mat);
+            inst = hn::IfThenElse(lanesU, hn::Set(du, sc.mat->instanceId), inst);
             prim = hn::IfThenElse(lanesU, hn::Set(du, sc.tri.primitiveId), prim);
           }
         }

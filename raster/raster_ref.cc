@@ -116,6 +116,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
     }
   }
   std::vector<TriSetup> tris;
+  std::vector<SnappedTriangle> snapped;
   SetupCounters counters;
   for (uint32_t di = 0; di < draws.size(); ++di) {
     const DrawInfo& draw = draws[di];
@@ -123,15 +124,17 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
     stats.trianglesIn += mesh.triangleCount();
     for (uint32_t prim = 0; prim < mesh.triangleCount(); ++prim) {
       tris.clear();
+      snapped.clear();
       const uint32_t o = draw.vertexOffset;
       SetupTriangle(verts, o + mesh.indices[3 * prim], o + mesh.indices[3 * prim + 1], o + mesh.indices[3 * prim + 2],
-                    draw, di, prim, vp, tris, counters);
-      for (const TriSetup& t : tris) {
+                    draw, di, prim, vp, tris, counters, &snapped);
+      for (size_t ti = 0; ti < tris.size(); ++ti) {
+        const TriSetup& t = tris[ti];
         ShadeConst sc;
         ComputeShadeConst(t, draw, verts, &sc);
         for (int py = t.y0; py <= t.y1; ++py) {
           for (int px = t.x0; px <= t.x1; ++px) {
-            const bool inside = CoversPixel(t, px, py);
+            const bool inside = CoversPixel(snapped[ti], px, py);
             if (!inside) continue;
             const float fx = float(px - t.x0), fy = float(py - t.y0);
             const float z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
@@ -147,7 +150,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
             const float b1 = EvalPlane(t.plane[kPlaneP1], fx, fy) * invW;
             const float b2 = EvalPlane(t.plane[kPlaneP2], fx, fy) * invW;
             const ShadeTri& st = sc.tri;
-            const ShadeMaterial& sm = sc.mat;
+            const ShadeMaterial& sm = *sc.mat;
             float albedo[3] = {sm.base[0], sm.base[1], sm.base[2]};
             if (sm.hasColor)
               for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * Interp(st.c0[k], st.cd1[k], st.cd2[k], b1, b2);

@@ -109,7 +109,8 @@ struct Corners {
 
 void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v1, ScreenVertex v2, const DrawInfo& draw,
                          uint32_t drawIndex, uint32_t prim, const Viewport& vp,
-                         std::vector<TriSetup>& out, SetupCounters& counters) {
+                         std::vector<TriSetup>& out, SetupCounters& counters,
+                         std::vector<SnappedTriangle>* snapped) {
   int64_t det = int64_t(v1.X - v0.X) * (v2.Y - v0.Y) - int64_t(v2.X - v0.X) * (v1.Y - v0.Y);
   if (det == 0) return;
   // glTF front faces are counter-clockwise in NDC (y up), i.e. det < 0 in y-down screen space;
@@ -130,9 +131,8 @@ void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v
 
   TriSetup& t = out.emplace_back();  // filled in place: no copy of the 152-byte record
   const ScreenVertex* v[3] = {&v0, &v1, &v2};
+  if (snapped) snapped->push_back({{v0.X, v1.X, v2.X}, {v0.Y, v1.Y, v2.Y}});
   for (int i = 0; i < 3; ++i) {
-    t.X[i] = v[i]->X;
-    t.Y[i] = v[i]->Y;
     const ScreenVertex& a = *v[(i + 1) % 3];
     const ScreenVertex& b = *v[(i + 2) % 3];
     const int64_t dx = int64_t(b.X) - a.X, dy = int64_t(b.Y) - a.Y;
@@ -142,10 +142,10 @@ void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v
     t.B[i] = int32_t(dx);
     t.Q[i] = FloorDiv256(k - (topLeft ? 0 : 1));
   }
-  t.x0 = int32_t(px0);
-  t.y0 = int32_t(py0);
-  t.x1 = int32_t(px1);
-  t.y1 = int32_t(py1);
+  t.x0 = int16_t(px0);
+  t.y0 = int16_t(py0);
+  t.x1 = int16_t(px1);
+  t.y1 = int16_t(py1);
 
   // Plane equations, stored at the bounding box's first pixel centre. Float is enough: the
   // inputs are float, the gradient uses one reciprocal of the exact integer det.
@@ -185,7 +185,7 @@ void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v
 
 void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_t i2,
                    const DrawInfo& draw, uint32_t drawIndex, uint32_t prim, const Viewport& vp,
-                   std::vector<TriSetup>& out, SetupCounters& counters) {
+                   std::vector<TriSetup>& out, SetupCounters& counters, std::vector<SnappedTriangle>* snapped) {
   const uint8_t o0 = verts.outcode[i0], o1 = verts.outcode[i1], o2 = verts.outcode[i2];
   if ((o0 & o1 & o2) != 0) return;  // entirely outside one plane
   const uint32_t idx[3] = {i0, i1, i2};
@@ -196,7 +196,7 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
       const uint32_t i = idx[k];
       s[k] = {verts.X[i], verts.Y[i], verts.depth[i], verts.invW[i], k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f};
     }
-    SetupScreenTriangle(corners, s[0], s[1], s[2], draw, drawIndex, prim, vp, out, counters);
+    SetupScreenTriangle(corners, s[0], s[1], s[2], draw, drawIndex, prim, vp, out, counters, snapped);
     return;
   }
   // Sutherland-Hodgman in homogeneous clip space against the planes some vertex is outside of,
@@ -235,10 +235,10 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
     s[k] = ProjectToScreen(poly[cur][k], vp);
   }
   for (int k = 1; k + 1 < n; ++k)
-    SetupScreenTriangle(corners, s[0], s[k], s[k + 1], draw, drawIndex, prim, vp, out, counters);
+    SetupScreenTriangle(corners, s[0], s[k], s[k + 1], draw, drawIndex, prim, vp, out, counters, snapped);
 }
 
-bool CoversPixel(const TriSetup& t, int px, int py) {
+bool CoversPixel(const SnappedTriangle& t, int px, int py) {
   const int64_t PX = 256 * int64_t(px) + 128, PY = 256 * int64_t(py) + 128;
   for (int i = 0; i < 3; ++i) {
     const int64_t ax = t.X[(i + 1) % 3], ay = t.Y[(i + 1) % 3];
@@ -263,7 +263,7 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVerti
     s->uvd1[r] = t.uv[1][r] - t.uv[0][r];
     s->uvd2[r] = t.uv[2][r] - t.uv[0][r];
   }
-  if (!mesh.cr.empty()) {
+  if (draw.shade.hasColor) {
     const uint32_t* tri = &mesh.indices[size_t(t.prim) * 3];
     const std::vector<float>* ch[3] = {&mesh.cr, &mesh.cg, &mesh.cb};
     for (int r = 0; r < 3; ++r) {
@@ -272,18 +272,18 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVerti
       s->cd1[r] = b - a;
       s->cd2[r] = c - a;
     }
-  } else {
-    for (int r = 0; r < 3; ++r) s->c0[r] = 1.0f, s->cd1[r] = s->cd2[r] = 0.0f;
-  }
+  }  // else the colour fields are never read
   const float* pw = t.plane[kPlaneW];
   const float* p1 = t.plane[kPlaneP1];
   const float* p2 = t.plane[kPlaneP2];
   s->dWdx = pw[1];
   s->dWdy = pw[2];
-  s->dUdx = (s->uv0[0] * pw[1] + s->uvd1[0] * p1[1]) + s->uvd2[0] * p2[1];
-  s->dUdy = (s->uv0[0] * pw[2] + s->uvd1[0] * p1[2]) + s->uvd2[0] * p2[2];
-  s->dVdx = (s->uv0[1] * pw[1] + s->uvd1[1] * p1[1]) + s->uvd2[1] * p2[1];
-  s->dVdy = (s->uv0[1] * pw[2] + s->uvd1[1] * p1[2]) + s->uvd2[1] * p2[2];
+  if (draw.shade.tex) {  // else the uv derivatives are never read
+    s->dUdx = (s->uv0[0] * pw[1] + s->uvd1[0] * p1[1]) + s->uvd2[0] * p2[1];
+    s->dUdy = (s->uv0[0] * pw[2] + s->uvd1[0] * p1[2]) + s->uvd2[0] * p2[2];
+    s->dVdx = (s->uv0[1] * pw[1] + s->uvd1[1] * p1[1]) + s->uvd2[1] * p2[1];
+    s->dVdy = (s->uv0[1] * pw[2] + s->uvd1[1] * p1[2]) + s->uvd2[1] * p2[2];
+  }
   for (int r = 0; r < 3; ++r) {
     s->planeW[r] = pw[r];
     s->planeP1[r] = p1[r];
@@ -294,18 +294,7 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVerti
   s->normalSign = (t.flags & kTriBackFace) ? -1.0f : 1.0f;
   s->draw = t.draw;
   s->primitiveId = t.prim;
-  ShadeMaterial* m = &sc->mat;
-  const Material& mat = *draw.material;
-  m->hasUv = !mesh.u.empty();
-  m->hasColor = !mesh.cr.empty();
-  for (int r = 0; r < 4; ++r) m->base[r] = mat.baseColorFactor[r];
-  m->roughness = mat.roughness;
-  m->metalness = mat.metallic;
-  m->alphaMask = mat.alphaMode == AlphaMode::Mask;
-  m->alphaCutoff = mat.alphaCutoff;
-  m->tex = m->hasUv ? draw.baseColor : nullptr;
-  m->materialId = draw.materialIndex;
-  m->instanceId = draw.instance;
+  sc->mat = &draw.shade;
 }
 
 void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
@@ -374,6 +363,17 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
                       ? &texViews[d.material->baseColorTexture]
                       : nullptr;
     d.alphaTest = d.material->alphaMode == AlphaMode::Mask && d.baseColor && !mesh.u.empty();
+    ShadeMaterial& sm = d.shade;
+    sm.hasUv = !mesh.u.empty();
+    sm.hasColor = !mesh.cr.empty();
+    for (int r = 0; r < 4; ++r) sm.base[r] = d.material->baseColorFactor[r];
+    sm.roughness = d.material->roughness;
+    sm.metalness = d.material->metallic;
+    sm.alphaMask = d.material->alphaMode == AlphaMode::Mask;
+    sm.alphaCutoff = d.material->alphaCutoff;
+    sm.tex = sm.hasUv ? d.baseColor : nullptr;
+    sm.materialId = d.materialIndex;
+    sm.instanceId = d.instance;
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) d.clipFromObject[c * 4 + r] = float(clipFromObject[c][r]);
     const glm::dmat3 m3(inst.worldFromObject);

@@ -39,6 +39,14 @@ struct TexView {
   WrapMode wrapS = WrapMode::Repeat, wrapT = WrapMode::Repeat;
 };
 
+// What is the same for every triangle of a draw.
+struct ShadeMaterial {
+  bool hasUv = false, hasColor = false, alphaMask = false;
+  float base[4];  // base colour factor
+  float roughness, metalness, alphaCutoff;
+  const TexView* tex = nullptr;
+  uint32_t materialId, instanceId;
+};
 // One visible instance of the frame.
 struct DrawInfo {
   uint32_t instance = 0, materialIndex = 0;
@@ -51,6 +59,7 @@ struct DrawInfo {
   bool cullBackFaces = true;
   bool alphaTest = false;              // alpha-mask material with a texture and uvs
   uint32_t vertexOffset = 0;           // first vertex in FrameVertices
+  ShadeMaterial shade;                 // the material as the shading formulas read it
 };
 
 // X of a vertex outside a clip plane (outcode != 0), so the SIMD setup can tell from one gather.
@@ -97,7 +106,7 @@ struct TriSetup {
   // Read by the visibility pass (the first two cache lines).
   int32_t A[3], B[3];  // edge i is opposite vertex i; E'_i = A px + B py + Q
   int64_t Q[3];
-  int32_t x0, y0, x1, y1;  // inclusive pixel bounding box, inside the viewport
+  int16_t x0, y0, x1, y1;  // inclusive pixel bounding box, inside the viewport (<= 8192)
   float plane[4][3];       // depth first
   uint32_t draw, prim, flags;
   // Read when shading. The original triangle's vertex attributes (world normals, uvs) are copied
@@ -105,8 +114,9 @@ struct TriSetup {
   // mesh indices.
   float n[3][3];
   float uv[3][2];
-  int32_t X[3], Y[3];  // the snapped vertices, oriented (for the reference rasterizer and tests)
 };
+// Binning copies every record once per tile it touches: its size is memory traffic.
+static_assert(sizeof(TriSetup) == 176, "TriSetup layout changed: check the binning traffic");
 enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
 
 struct SetupCounters {
@@ -119,17 +129,24 @@ struct SetupCounters {
 void SetupTriangles(const FrameVertices& verts, const DrawInfo& draw, uint32_t drawIndex, uint32_t primBegin,
                     uint32_t primEnd, const Viewport& vp, std::vector<TriSetup>& out, SetupCounters& counters);
 
+// The snapped, oriented vertices of a set-up triangle (fixed_point.h), for the reference
+// rasterizer and the tests: the binned records do not carry them.
+struct SnappedTriangle {
+  int32_t X[3], Y[3];
+};
+
 // Sets up triangle `prim` of draw `drawIndex` (vertex indices i0..i2 into `verts`, relative to
 // the draw's vertexOffset already added), clipping when needed, and appends 0..7 TriSetups to
-// `out` in order.
+// `out` in order; with `snapped`, also their vertices, one entry per TriSetup.
 void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_t i2,
                    const DrawInfo& draw, uint32_t drawIndex, uint32_t prim, const Viewport& vp,
-                   std::vector<TriSetup>& out, SetupCounters& counters);
+                   std::vector<TriSetup>& out, SetupCounters& counters,
+                   std::vector<SnappedTriangle>* snapped = nullptr);
 
 // The definition of coverage (fixed_point.h), straight from the snapped vertices in int64: the
 // reference rasterizer uses it, and tests check the SIMD kernel's E' = A px + B py + Q form
 // against it.
-bool CoversPixel(const TriSetup& t, int px, int py);
+bool CoversPixel(const SnappedTriangle& t, int px, int py);
 
 // Per-triangle constants of the shading formulas (normals, uvs, colours, material), shared by
 // the SIMD kernel and the reference. Attribute k is interpolated as (a0 + b1 d1) + b2 d2 with the
@@ -148,17 +165,9 @@ struct ShadeTri {
   float normalSign;                         // -1 on back faces (double-sided materials), else 1
   uint32_t draw, primitiveId;
 };
-// What is the same for every triangle of a draw.
-struct ShadeMaterial {
-  bool hasUv = false, hasColor = false, alphaMask = false;
-  float base[4];  // base colour factor
-  float roughness, metalness, alphaCutoff;
-  const TexView* tex = nullptr;
-  uint32_t materialId, instanceId;
-};
 struct ShadeConst {
   ShadeTri tri;
-  ShadeMaterial mat;
+  const ShadeMaterial* mat;  // the draw's
 };
 #define GLOAM_SHADE_FIELD(member) (offsetof(::gloam::raster::ShadeTri, member) / sizeof(float))
 void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s);

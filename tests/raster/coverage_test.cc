@@ -41,12 +41,16 @@ std::vector<int> HitCounts(const Scene& scene, const FrameContext& frame, uint64
       fv.Y[i] = fv.outcode[i] ? 0 : s.Y;
     }
     std::vector<TriSetup> tris;
+    std::vector<SnappedTriangle> snapped;
     for (uint32_t p = 0; p < mesh.triangleCount(); ++p)
-      SetupTriangle(fv, mesh.indices[3 * p], mesh.indices[3 * p + 1], mesh.indices[3 * p + 2], draws[d], d, p, vp, tris, counters);
-    for (const TriSetup& t : tris)
-      for (int py = t.y0; py <= t.y1; ++py)
-        for (int px = t.x0; px <= t.x1; ++px) {
-          const bool def = CoversPixel(t, px, py);
+      SetupTriangle(fv, mesh.indices[3 * p], mesh.indices[3 * p + 1], mesh.indices[3 * p + 2], draws[d], d, p, vp, tris,
+                    counters, &snapped);
+    EXPECT_EQ(snapped.size(), tris.size());
+    for (size_t ti = 0; ti < tris.size(); ++ti)
+      for (int py = tris[ti].y0; py <= tris[ti].y1; ++py)
+        for (int px = tris[ti].x0; px <= tris[ti].x1; ++px) {
+          const TriSetup& t = tris[ti];
+          const bool def = CoversPixel(snapped[ti], px, py);
           bool fast = true;
           for (int i = 0; i < 3; ++i) fast = fast && int64_t(t.A[i]) * px + int64_t(t.B[i]) * py + t.Q[i] >= 0;
           if (def != fast) ++*mismatches;
