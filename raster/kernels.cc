@@ -663,6 +663,9 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       // Ordinary stores: non-temporal ones (hn::Stream) measured 1.35x slower on quads:1 here.
       const VF z = hn::Load(df, scratch.depth + ty * kTileSize + tx);
       hn::Store(z, df, gb.depth + rowF + px);
+      // Coverage: 1 where a triangle won the pixel (depth > 0).
+      const VI covered = hn::IfThenElseZero(hn::RebindMask(di, hn::Gt(z, hn::Zero(df))), hn::Set(di, 1));
+      hn::StoreU(hn::DemoteTo(hn::Rebind<uint8_t, DI>(), covered), hn::Rebind<uint8_t, DI>(), gb.coverage + size_t(py) * gb.strideB + px);
       if (job.depthOnly) continue;
       const VU idv = hn::Load(du, scratch.id + ty * kTileSize + tx);
       VF out[8];
@@ -677,12 +680,12 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       if (firstLane < N) {
         const uint32_t first = ids[firstLane];
         const ShadeConst& sc0 = Shade(job, first);
-        bool oneTriangle = true, oneDraw = true;
-        for (int k = 0; k < N; ++k) {
-          if (ids[k] == kNoId || ids[k] == first) continue;
-          oneTriangle = false;
-          if (Shade(job, ids[k]).tri.draw != sc0.tri.draw) oneDraw = false;
-        }
+        const bool oneTriangle =
+            hn::AllTrue(df, hn::Or(hn::Not(active), hn::RebindMask(df, hn::Eq(idv, hn::Set(du, first)))));
+        bool oneDraw = true;
+        if (!oneTriangle)
+          for (int k = 0; k < N; ++k)
+            if (ids[k] != kNoId && ids[k] != first && Shade(job, ids[k]).tri.draw != sc0.tri.draw) oneDraw = false;
         if (oneTriangle || oneDraw) {
           VF vals[8];
           if (oneTriangle) {

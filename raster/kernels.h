@@ -21,9 +21,10 @@ struct ChunkBins {
 // Raw plane pointers of the G-buffer, shared by all tiles (each writes only its own rect).
 struct GBufferView {
   int width = 0, height = 0;
-  int strideF = 0, strideU = 0;  // row strides of float and uint32 planes, in elements
+  int strideF = 0, strideU = 0, strideB = 0;  // row strides of float, uint32, uint8 planes, in elements
   float *depth, *nx, *ny, *nz, *ar, *ag, *ab, *rough, *metal;
   uint32_t *mat, *inst, *prim;
+  uint8_t* coverage;
 };
 
 // Per-worker scratch of the tile kernel, reset by every tile: the tile's visibility buffer (depth

@@ -144,6 +144,8 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
     gv.mat = gbuffer.materialId.data();
     gv.inst = gbuffer.instanceId.data();
     gv.prim = gbuffer.primitiveId.data();
+    gv.coverage = gbuffer.coverage.data();
+    gv.strideB = gbuffer.coverage.rowStride();
     m.tileFragments.assign(size_t(tileCount), 0);
     tbb::parallel_for(0, tileCount, [&](int tile) {
       TileJob job;
@@ -160,11 +162,6 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.gb = gv;
       job.depthOnly = options.depthOnly;
       m.tileFragments[tile] = RasterizeTile(job);
-      for (int y = job.y0; y < job.y1; ++y) {
-        const float* d = gbuffer.depth.row(y);
-        uint8_t* cov = gbuffer.coverage.row(y);
-        for (int x = job.x0; x < job.x1; ++x) cov[x] = d[x] > 0.0f ? 1 : 0;
-      }
     });
     for (uint64_t f : m.tileFragments) stats.fragmentsPassed += f;
   }
