@@ -37,7 +37,10 @@ void RunScene(benchmark::State& state, const std::string& spec, int threads) {
     return;
   }
   const Scene& scene = CachedScene(spec);
-  const Camera cam = scene.cameras.empty() ? Camera() : scene.cameras[0];
+  // San Miguel: its cameras.json's Camera09, the view the README and the render tests use.
+  Camera cam = scene.cameras.empty() ? Camera() : scene.cameras[0];
+  for (const Camera& c : scene.cameras)
+    if (c.name == "sanmiguel (Camera09)") cam = c;
   const FrameContext frame = FrameContext::Make(cam, 1280, 720);
   tbb::task_arena arena(threads);
   Rasterizer r;
