@@ -538,6 +538,8 @@ HWY_INLINE size_t VisibilityVector(const TileJob& job, const TriSetup& t, uint32
     pass = hn::And(pass, hn::Ge(a.alpha, hn::Set(df, sc.mat->alphaCutoff)));
     if (hn::AllFalse(df, pass)) return 0;
   }
+  // Shading constants now, while the record is in L1: the resolve would fetch it again.
+  if (!alphaTest) Shade(job, local);
   hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
   uint32_t* idRow = scratch.id + o;
   hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), hn::Set(du, local), hn::Load(du, idRow)), du, idRow);
@@ -679,22 +681,21 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       while (firstLane < N && ids[firstLane] == kNoId) ++firstLane;
       if (firstLane < N) {
         const uint32_t first = ids[firstLane];
-        const ShadeConst& sc0 = Shade(job, first);
+        // Every triangle in the visibility buffer had its constants computed in phase 1.
+        const ShadeConst& sc0 = scratch.shade[first];
         const bool oneTriangle =
             hn::AllTrue(df, hn::Or(hn::Not(active), hn::RebindMask(df, hn::Eq(idv, hn::Set(du, first)))));
-        bool oneDraw = true;
-        if (!oneTriangle)
-          for (int k = 0; k < N; ++k)
-            if (ids[k] != kNoId && ids[k] != first && Shade(job, ids[k]).tri.draw != sc0.tri.draw) oneDraw = false;
-        if (oneTriangle || oneDraw) {
+        // Inactive lanes gather the first lane's constants: in bounds, results discarded.
+        const VU safeId = hn::IfThenElse(hn::RebindMask(du, active), idv, hn::Set(du, first));
+        const VI index = hn::Mul(hn::BitCast(di, safeId), hn::Set(di, int32_t(kStride)));
+        const GatherSrc src{shadeBase, index};
+        const bool oneDraw =
+            oneTriangle || hn::AllTrue(di, hn::Eq(src.I(GLOAM_SHADE_FIELD(draw)), hn::Set(di, int32_t(sc0.tri.draw))));
+        if (oneDraw) {
           VF vals[8];
           if (oneTriangle) {
             ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc0.tri)}, *sc0.mat, px, py, active, vals);
           } else {
-            // Inactive lanes gather the first lane's constants: in bounds, results discarded.
-            const VU safeId = hn::IfThenElse(hn::RebindMask(du, active), idv, hn::Set(du, first));
-            const VI index = hn::Mul(hn::BitCast(di, safeId), hn::Set(di, int32_t(kStride)));
-            const GatherSrc src{shadeBase, index};
             ShadeLanes(src, *sc0.mat, px, py, active, vals);
             prim = hn::BitCast(du, src.I(GLOAM_SHADE_FIELD(primitiveId)));
           }
@@ -709,7 +710,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
             const uint32_t local = ids[hn::FindFirstTrue(df, todo)];
             const MF lanes = hn::And(todo, hn::RebindMask(df, hn::Eq(idv, hn::Set(du, local))));
             todo = hn::AndNot(lanes, todo);
-            const ShadeConst& sc = Shade(job, local);
+            const ShadeConst& sc = scratch.shade[local];
             VF vals[8];
             ShadeLanes(BroadcastSrc{reinterpret_cast<const float*>(&sc.tri)}, *sc.mat, px, py, lanes, vals);
             for (int k = 0; k < 8; ++k) out[k] = hn::IfThenElse(lanes, vals[k], out[k]);
