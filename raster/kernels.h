@@ -29,7 +29,7 @@ struct GBufferView {
 
 // Per-worker scratch of the tile kernel, reset by every tile: the tile's visibility buffer (depth
 // and an index into `tris` per pixel, 64 x 64, row stride 64) and the shading constants of the
-// tile's triangles, computed on first use (shadeReady).
+// tile's triangles, computed when a triangle first wins a pixel (shadeReady).
 struct TileScratch {
   alignas(64) float depth[kTileSize * kTileSize];
   alignas(64) uint32_t id[kTileSize * kTileSize];

@@ -6,7 +6,8 @@
 
 namespace gloam::scalar {
 
-// log2(x) for x > 0 finite (normal numbers); absolute error < 1e-5. Not for denormals (callers
+// log2(x) for x > 0 finite (normal numbers); absolute error < 3e-5 (the series stops at s^7:
+// its tail is below 1.6e-5; tests/core measures 2.1e-5). Not for denormals (callers
 // clamp their argument to >= 1e-30).
 inline float Log2(float x) {
   uint32_t bits;
