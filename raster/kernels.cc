@@ -505,7 +505,6 @@ HWY_INLINE void ShadeLanes(const Src& src, const ShadeMaterial& m, int px, int p
 // until the next triangle is added to the tile.
 HWY_INLINE const ShadeConst& Shade(const TileJob& job, uint32_t local) {
   TileScratch& s = *job.scratch;
-  if (s.shade.size() < s.tris.size()) s.shade.resize(s.tris.size() + s.tris.size() / 2 + 64);
   if (!s.shadeReady[local]) {
     const TriSetup& t = *s.tris[local];
     ComputeShadeConst(t, job.draws[t.draw], *job.verts, &s.shade[local]);
@@ -652,7 +651,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
   // Resolve. A vector whose lanes all show one triangle shades with broadcast constants; lanes of
   // several triangles of one draw gather each lane's constants (tiny triangles); lanes of
   // several draws shade once per distinct triangle.
-  if (scratch.shade.size() < scratch.tris.size()) scratch.shade.resize(scratch.tris.size());
+  GLOAM_DCHECK(scratch.shade.size() >= scratch.tris.size());  // sized by raster.cc
   constexpr size_t kStride = sizeof(ShadeConst) / sizeof(float);
   static_assert(sizeof(ShadeConst) % sizeof(float) == 0, "gathers index ShadeConst in floats");
   const float* shadeBase = reinterpret_cast<const float*>(&scratch.shade[0].tri);

@@ -33,6 +33,7 @@ struct GBufferView {
 struct TileScratch {
   alignas(64) float depth[kTileSize * kTileSize];
   alignas(64) uint32_t id[kTileSize * kTileSize];
+  // Sized by the caller for the frame's busiest tile, so the kernel never allocates.
   std::vector<const TriSetup*> tris;  // the tile's triangles in submission order
   std::vector<ShadeConst> shade;
   std::vector<uint8_t> shadeReady;

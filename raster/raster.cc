@@ -30,6 +30,7 @@ struct Rasterizer::Impl {
   std::vector<uint64_t> tileFragments;
   tbb::enumerable_thread_specific<TileScratch> scratch;
   tbb::enumerable_thread_specific<std::vector<TriSetup>> setupScratch;
+  size_t maxTileTriangles = 0;
 
   void UpdateTextures(const Scene& scene) {
     std::vector<const void*> key;
@@ -94,8 +95,11 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       bins.counters = {};
       // Set up into a per-thread array (one chunk, under 1 MB: stays in L2), then copy into the
       // chunk's tile-sorted bins.
+      // Reserved for the worst case (clipping splits a triangle into at most 7), so the setup
+      // kernel never allocates.
       std::vector<TriSetup>& tris = m.setupScratch.local();
       tris.clear();
+      tris.reserve(size_t(kChunkTriangles) * kMaxTrianglesPerClippedTriangle);
       const uint64_t first = uint64_t(c) * kChunkTriangles, last = std::min(totalTris, first + kChunkTriangles);
       size_t d = size_t(std::upper_bound(drawFirstTri.begin(), drawFirstTri.end(), first) - drawFirstTri.begin()) - 1;
       for (uint64_t g = first; g < last;) {
@@ -124,6 +128,13 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       stats.binEntries += m.chunks[c].binned.size();
     }
     m.chunks.resize(chunkCount);
+    // The most triangles any tile sees: the tile kernel's scratch is sized here, outside it.
+    m.maxTileTriangles = 0;
+    for (int t = 0; t < tileCount; ++t) {
+      size_t n = 0;
+      for (size_t c = 0; c < chunkCount; ++c) n += m.chunks[c].tileStart[t + 1] - m.chunks[c].tileStart[t];
+      m.maxTileTriangles = std::max(m.maxTileTriangles, n);
+    }
   }
   {
     ScopedPassTimer timer(times, options.depthOnly ? "raster.tiles(depth)" : "raster.tiles");
@@ -158,7 +169,13 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.chunkCount = m.chunks.size();
       job.draws = m.draws.data();
       job.verts = &m.verts;
-      job.scratch = &m.scratch.local();
+      TileScratch& scratch = m.scratch.local();
+      if (scratch.tris.capacity() < m.maxTileTriangles) {
+        scratch.tris.reserve(m.maxTileTriangles);
+        scratch.shadeReady.reserve(m.maxTileTriangles);
+      }
+      if (scratch.shade.size() < m.maxTileTriangles) scratch.shade.resize(m.maxTileTriangles);
+      job.scratch = &scratch;
       job.gb = gv;
       job.depthOnly = options.depthOnly;
       m.tileFragments[tile] = RasterizeTile(job);

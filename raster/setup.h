@@ -119,6 +119,9 @@ struct TriSetup {
 static_assert(sizeof(TriSetup) == 176, "TriSetup layout changed: check the binning traffic");
 enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
 
+// A triangle clipped against all six planes is a polygon of at most 9 vertices: 7 triangles.
+constexpr size_t kMaxTrianglesPerClippedTriangle = 7;
+
 struct SetupCounters {
   uint64_t clipped = 0, setUp = 0;
 };
