@@ -6,6 +6,8 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "core/color.h"
 #include "raster/raster.h"
@@ -351,6 +353,59 @@ TEST(Raster, PerspectiveCorrectUvOnAChecker) {
     }
   EXPECT_GT(checked, 3000);
   EXPECT_EQ(wrong, 0) << "of " << checked;
+}
+
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+
+// FNV-1a over every plane's bits (visible pixels only, row by row, planes in GBuffer order).
+uint64_t HashGBuffer(GBuffer& g) {
+  uint64_t h = 1469598103934665603ull;
+  auto add = [&](const void* p, size_t n) {
+    const unsigned char* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  for (Plane<float>* p : g.floatPlanes())
+    for (int y = 0; y < g.height; ++y) add(p->row(y), size_t(g.width) * 4);
+  for (Plane<uint32_t>* p : g.idPlanes())
+    for (int y = 0; y < g.height; ++y) add(p->row(y), size_t(g.width) * 4);
+  for (int y = 0; y < g.height; ++y) add(g.coverage.row(y), size_t(g.width));
+  return h;
+}
+
+// Golden hashes of the built-in scenes (no ../shared needed). The output is the same on every
+// target and thread count (tests above), so one hash per view pins it down; any change to the
+// rasterizer's output changes it. To regenerate after an intended change:
+// GLOAM_PRINT_CHECKSUMS=1 raster_tests --gtest_filter='*Golden*' and paste the printed lines.
+TEST(Raster, GoldenHashesOfBuiltinScenes) {
+  struct Golden {
+    const char* scene;
+    const char* camera;
+    uint64_t hash;
+    uint64_t fragments;
+  };
+  const Golden kGolden[] = {
+      {"room", "overview", 0x176f7eb941e685d1ull, 63959},
+      {"room", "corner", 0x2bc9c3899b77f5b1ull, 76061},
+      {"room", "floor", 0x0681ed2ad91505ecull, 62809},
+      {"sphere-on-plane", "default", 0x3e1ddb178999a526ull, 38916},
+  };
+  const bool print = std::getenv("GLOAM_PRINT_CHECKSUMS") != nullptr;
+  for (const Golden& g : kGolden) {
+    const Scene scene = MakeOrLoadScene(g.scene, 320, 180);
+    const FrameContext frame = FrameContext::Make(CameraFor(scene, g.camera), 320, 180);
+    GBuffer gb;
+    RasterStats stats;
+    Rasterizer().Render(scene, frame, {}, gb, &stats);
+    const uint64_t h = HashGBuffer(gb);
+    if (print) std::printf("      {\"%s\", \"%s\", 0x%016llxull, %llu},\n", g.scene, g.camera, (unsigned long long)h,
+                           (unsigned long long)stats.fragmentsPassed);
+    EXPECT_EQ(h, g.hash) << g.scene << " / " << g.camera;
+    EXPECT_EQ(stats.fragmentsPassed, g.fragments) << g.scene << " / " << g.camera;
+  }
 }
 
 }  // namespace
