@@ -14,6 +14,8 @@
 #include <new>
 #include <utility>
 
+#include <sys/mman.h>
+
 #include "core/check.h"
 
 namespace gloam {
@@ -21,6 +23,7 @@ namespace gloam {
 constexpr int kPlaneAlignBytes = 64;
 constexpr int kPlaneRowPadElements = 16;
 constexpr int kPlaneHeightPad = 8;
+constexpr size_t kHugePageBytes = size_t(2) << 20;
 
 template <typename T>
 class Plane {
@@ -55,8 +58,14 @@ class Plane {
     paddedHeight_ = (height + kPlaneHeightPad - 1) / kPlaneHeightPad * kPlaneHeightPad;
     size_t bytes = sizeBytes();
     if (bytes == 0) return;
-    data_ = static_cast<T*>(std::aligned_alloc(kPlaneAlignBytes, bytes));
+    // Planes of 2 MB or more go on transparent huge pages where the kernel allows it: a 720p
+    // G-buffer is 45 MB, and faulting it in 4 KB pages took ~120 ms in this project's VMs.
+    const bool huge = bytes >= kHugePageBytes;
+    const size_t alignment = huge ? kHugePageBytes : size_t(kPlaneAlignBytes);
+    const size_t allocBytes = (bytes + alignment - 1) / alignment * alignment;
+    data_ = static_cast<T*>(std::aligned_alloc(alignment, allocBytes));
     if (!data_) throw std::bad_alloc();
+    if (huge) madvise(data_, allocBytes, MADV_HUGEPAGE);  // a hint: failure just means 4 KB pages
     std::memset(static_cast<void*>(data_), 0, bytes);
   }
 
