@@ -2,7 +2,8 @@
 #
 # gloam_determinism: the flags that make float results identical on every SIMD target and thread
 # count. -ffp-contract=off stops GCC fusing a*b+c into FMA (which Highway's AVX2/AVX3 intrinsics
-# would otherwise allow); no -ffast-math; SSSE3 is not compiled (AVX3, AVX2, SSE4 and EMU128 are).
+# would otherwise allow); no -ffast-math; SSSE3 is not compiled (AVX3, AVX2, SSE4 and the
+# portable fallback are: EMU128, or HWY_SCALAR where Highway 1.0.3 deems EMU128 broken, GCC < 12.3).
 add_library(gloam_determinism INTERFACE)
 target_compile_options(gloam_determinism INTERFACE -ffp-contract=off -fno-fast-math -fno-finite-math-only)
 target_compile_definitions(gloam_determinism INTERFACE HWY_DISABLED_TARGETS=HWY_SSSE3)

@@ -3,7 +3,8 @@
 // Layout: `rowStride()` elements per row (a multiple of 64 bytes, and at least width rounded up to
 // 16 elements), `paddedHeight()` rows (height rounded up to a multiple of 8), so kernels that walk
 // 16x4 or 8x8 pixel blocks never need remainder loops: reads and writes of the padding are in
-// bounds. Padding holds the clear value and is never part of an image's content.
+// bounds. Padding holds zeros (or whatever a kernel last wrote there) and is never part of an
+// image's content.
 // Move-only; copy explicitly with CopyTo. Not thread-safe for concurrent writes to the same row
 // range; disjoint row or tile ranges may be written from different threads.
 #pragma once

@@ -154,7 +154,8 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
   const float inv256 = 1.0f / 256.0f;
   // SoA results of one batch, copied to TriSetup records lane by lane in order.
   HWY_ALIGN int32_t sA[3][64], sB[3][64], sBox[4][64], sVert[3][64], sFast[64], sKeep[64];
-  HWY_ALIGN float sPlane[4][3][64], sNormal[3][3][64], sFront[64];
+  HWY_ALIGN float sPlane[4][3][64], sNormal[3][3][64];
+  HWY_ALIGN int32_t sFront[64];
   HWY_ALIGN double sQ[3][64];
   for (uint32_t p0 = primBegin; p0 < primEnd; p0 += uint32_t(N)) {
     const int count = int(std::min<uint32_t>(uint32_t(N), primEnd - p0));
@@ -208,7 +209,7 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
       hn::Store(py0, di, sBox[1]);
       hn::Store(px1, di, sBox[2]);
       hn::Store(py1, di, sBox[3]);
-      hn::Store(hn::VecFromMask(df, hn::RebindMask(df, front)), df, sFront);
+      hn::Store(hn::VecFromMask(di, front), di, sFront);
       for (int i = 0; i < 3; ++i) {
         const int a = (i + 1) % 3, b = (i + 2) % 3;
         const VI dx = hn::Sub(sx[b], sx[a]), dy = hn::Sub(sy[b], sy[a]);
@@ -278,7 +279,7 @@ void SetupTrianglesImpl(const FrameVertices& verts, const DrawInfo& draw, uint32
         for (int c = 0; c < 3; ++c) t.plane[pl][c] = sPlane[pl][c][l];
       t.draw = drawIndex;
       t.prim = prim;
-      t.flags = (sFront[l] != 0.0f ? 0u : uint32_t(kTriBackFace)) | (draw.alphaTest ? uint32_t(kTriAlphaTest) : 0u);
+      t.flags = (sFront[l] != 0 ? 0u : uint32_t(kTriBackFace)) | (draw.alphaTest ? uint32_t(kTriAlphaTest) : 0u);
       for (int k = 0; k < 3; ++k) {  // attributes in the original vertex order
         const uint32_t v = uint32_t(sVert[k][l]);
         const uint32_t m = v - draw.vertexOffset;
@@ -538,7 +539,7 @@ HWY_INLINE size_t VisibilityVector(const TileJob& job, const TriSetup& t, uint32
     if (hn::AllFalse(df, pass)) return 0;
   }
   // Shading constants now, while the record is in L1: the resolve would fetch it again.
-  if (!alphaTest) Shade(job, local);
+  if (!alphaTest && !job.depthOnly) Shade(job, local);
   hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
   uint32_t* idRow = scratch.id + o;
   hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), hn::Set(du, local), hn::Load(du, idRow)), du, idRow);
@@ -654,7 +655,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
   GLOAM_DCHECK(scratch.shade.size() >= scratch.tris.size());  // sized by raster.cc
   constexpr size_t kStride = sizeof(ShadeConst) / sizeof(float);
   static_assert(sizeof(ShadeConst) % sizeof(float) == 0, "gathers index ShadeConst in floats");
-  const float* shadeBase = reinterpret_cast<const float*>(&scratch.shade[0].tri);
+  const float* shadeBase = reinterpret_cast<const float*>(scratch.shade.data());  // may be empty
   HWY_ALIGN uint32_t ids[64];
   for (int ty = 0; ty < th; ++ty) {
     const int py = job.y0 + ty;

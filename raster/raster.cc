@@ -16,28 +16,26 @@ namespace gloam {
 using namespace raster;
 
 namespace {
-constexpr uint32_t kChunkTriangles = 1024;  // 1024 x 200 B of setup scratch stays in L2
+constexpr uint32_t kChunkTriangles = 1024;  // 1024 x 176 B of setup scratch stays in L2
 constexpr uint32_t kTransformBatch = 16384;
 }  // namespace
 
 struct Rasterizer::Impl {
   std::vector<TexView> texViews;
   std::vector<std::vector<uint32_t>> texStorage;
-  std::vector<const void*> texKey;  // identity of the scene textures the views were built from
+  uint64_t texVersion = 0;  // Scene::textureVersion the views were built from (0: none)
   std::vector<DrawInfo> draws;
   FrameVertices verts;
   std::vector<ChunkBins> chunks;
   std::vector<uint64_t> tileFragments;
   tbb::enumerable_thread_specific<TileScratch> scratch;
   tbb::enumerable_thread_specific<std::vector<TriSetup>> setupScratch;
-  size_t maxTileTriangles = 0;
 
+  // The flattened mip chains are rebuilt when the scene's texture version changes (scene.h).
   void UpdateTextures(const Scene& scene) {
-    std::vector<const void*> key;
-    for (const Texture& t : scene.textures) key.push_back(t.mips.empty() ? nullptr : t.mips[0].texels.data());
-    if (key == texKey && texViews.size() == scene.textures.size()) return;
+    if (texVersion == scene.textureVersion && texViews.size() == scene.textures.size()) return;
     BuildTexViews(scene, texViews, texStorage);
-    texKey = std::move(key);
+    texVersion = scene.textureVersion;
   }
 };
 
@@ -128,13 +126,6 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       stats.binEntries += m.chunks[c].binned.size();
     }
     m.chunks.resize(chunkCount);
-    // The most triangles any tile sees: the tile kernel's scratch is sized here, outside it.
-    m.maxTileTriangles = 0;
-    for (int t = 0; t < tileCount; ++t) {
-      size_t n = 0;
-      for (size_t c = 0; c < chunkCount; ++c) n += m.chunks[c].tileStart[t + 1] - m.chunks[c].tileStart[t];
-      m.maxTileTriangles = std::max(m.maxTileTriangles, n);
-    }
   }
   {
     ScopedPassTimer timer(times, options.depthOnly ? "raster.tiles(depth)" : "raster.tiles");
@@ -169,12 +160,15 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.chunkCount = m.chunks.size();
       job.draws = m.draws.data();
       job.verts = &m.verts;
+      // The tile's triangle count sizes the kernel's scratch here, outside the kernel.
+      size_t tileTriangles = 0;
+      for (const ChunkBins& c : m.chunks) tileTriangles += c.tileStart[tile + 1] - c.tileStart[tile];
       TileScratch& scratch = m.scratch.local();
-      if (scratch.tris.capacity() < m.maxTileTriangles) {
-        scratch.tris.reserve(m.maxTileTriangles);
-        scratch.shadeReady.reserve(m.maxTileTriangles);
+      if (scratch.tris.capacity() < tileTriangles) {
+        scratch.tris.reserve(tileTriangles);
+        scratch.shadeReady.reserve(tileTriangles);
       }
-      if (scratch.shade.size() < m.maxTileTriangles) scratch.shade.resize(m.maxTileTriangles);
+      if (scratch.shade.size() < tileTriangles) scratch.shade.resize(tileTriangles);
       job.scratch = &scratch;
       job.gb = gv;
       job.depthOnly = options.depthOnly;

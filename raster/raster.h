@@ -1,7 +1,7 @@
 // The rasterizer: scene + frame -> G-buffer.
 //
 // Pipeline: per-instance frustum culling; SIMD vertex transform to clip space (SoA); per triangle
-// chunk (a fixed 2048 triangles of one instance, independent of the thread count) triangle setup
+// chunk (a fixed 1024 triangles of the draw sequence, independent of the thread count) triangle setup
 // (homogeneous clipping against near/far and a guard band, snapping, culling, edge and plane
 // equations) and binning into 64x64 tiles, bins indexed [tile][chunk]; then per tile (one owner)
 // the SIMD kernel walks the chunks' bins in chunk order: 16x4 blocks with trivial accept/reject,
@@ -42,7 +42,9 @@ class Rasterizer {
  public:
   Rasterizer();
   ~Rasterizer();
-  // Clears `gbuffer` (allocating it at frame.width x frame.height if needed) and renders `scene`.
+  // Renders `scene` into `gbuffer` (allocated at frame.width x frame.height if needed): every
+  // plane of every pixel is written, cleared where no triangle covers it (depth-only mode:
+  // depth and coverage only).
   // `times`, when given, receives the time of each stage. The scene must be valid (ValidateScene).
   void Render(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
               GBuffer& gbuffer, RasterStats* stats = nullptr, PassTimes* times = nullptr);

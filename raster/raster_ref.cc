@@ -110,9 +110,14 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
       verts.depth[o] = c[2] / c[3];
       verts.invW[o] = 1.0f / c[3];
       verts.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
-      const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-      verts.X[o] = verts.outcode[o] == 0 ? s.X : kOutsideX;
-      verts.Y[o] = verts.outcode[o] == 0 ? s.Y : 0;
+      // Only vertices inside every clip plane are projected: others can be far outside int32.
+      verts.X[o] = kOutsideX;
+      verts.Y[o] = 0;
+      if (verts.outcode[o] == 0) {
+        const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
+        verts.X[o] = s.X;
+        verts.Y[o] = s.Y;
+      }
     }
   }
   std::vector<TriSetup> tris;

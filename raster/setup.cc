@@ -129,7 +129,7 @@ void SetupScreenTriangle(const Corners& corners, ScreenVertex v0, ScreenVertex v
   const int64_t py1 = std::min<int64_t>(vp.height - 1, FloorDiv256(int64_t(maxY) - 128));
   if (px0 > px1 || py0 > py1) return;  // covers no pixel centre
 
-  TriSetup& t = out.emplace_back();  // filled in place: no copy of the 152-byte record
+  TriSetup& t = out.emplace_back();  // filled in place: no copy of the 176-byte record
   const ScreenVertex* v[3] = {&v0, &v1, &v2};
   if (snapped) snapped->push_back({{v0.X, v1.X, v2.X}, {v0.Y, v1.Y, v2.Y}});
   for (int i = 0; i < 3; ++i) {
@@ -202,7 +202,7 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
   // Sutherland-Hodgman in homogeneous clip space against the planes some vertex is outside of,
   // in a fixed plane order. The polygon keeps the triangle's winding; it is emitted as a fan.
   ++counters.clipped;
-  ClipVertex poly[2][12];
+  ClipVertex poly[2][kMaxClipVertices];
   int n = 3;
   for (int k = 0; k < 3; ++k) {
     const uint32_t i = idx[k];
@@ -222,6 +222,7 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
       const ClipVertex& p = in[k];
       const ClipVertex& q = in[(k + 1) % n];
       const bool pin = PlaneDistance(p, bit, vp) >= 0.0f, qin = PlaneDistance(q, bit, vp) >= 0.0f;
+      if (m + 2 > kMaxClipVertices) return;  // degenerate beyond repair: drop (setup.h)
       if (pin) outPoly[m++] = p;
       if (pin != qin) outPoly[m++] = Intersect(p, q, bit, vp);
     }
@@ -229,7 +230,7 @@ void SetupTriangle(const FrameVertices& verts, uint32_t i0, uint32_t i1, uint32_
     cur ^= 1;
     if (n < 3) return;
   }
-  ScreenVertex s[12];
+  ScreenVertex s[kMaxClipVertices];
   for (int k = 0; k < n; ++k) {
     if (!(poly[cur][k].w > 0.0f)) return;
     s[k] = ProjectToScreen(poly[cur][k], vp);

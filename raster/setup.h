@@ -100,7 +100,7 @@ enum : uint32_t { kTriBackFace = 1, kTriAlphaTest = 2 };
 // A set-up (sub-)triangle, oriented det > 0. Planes: depth, W = 1/w, P1 = b1/w, P2 = b2/w, each
 // {c, a, b} with v = (c + a fx) + b fy, fx = px - x0, fy = py - y0 (fixed_point.h).
 struct TriSetup {
-  // Deliberately leaves the fields uninitialised: setup writes every one, and zeroing 200 bytes
+  // Deliberately leaves the fields uninitialised: setup writes every one, and zeroing the record
   // per triangle in emplace_back/resize cost a quarter of the setup time on mesh:1000000.
   TriSetup() {}
   // Read by the visibility pass (the first two cache lines).
@@ -119,8 +119,11 @@ struct TriSetup {
 static_assert(sizeof(TriSetup) == 176, "TriSetup layout changed: check the binning traffic");
 enum { kPlaneDepth = 0, kPlaneW = 1, kPlaneP1 = 2, kPlaneP2 = 3 };
 
-// A triangle clipped against all six planes is a polygon of at most 9 vertices: 7 triangles.
-constexpr size_t kMaxTrianglesPerClippedTriangle = 7;
+// Clipped polygons hold at most kMaxClipVertices vertices. In exact arithmetic a triangle clipped
+// by six planes has at most 9; rounding can make the polygon slightly non-convex and add more, so
+// there is room for 16, and a polygon that would exceed it is dropped (setup.cc).
+constexpr int kMaxClipVertices = 16;
+constexpr size_t kMaxTrianglesPerClippedTriangle = kMaxClipVertices - 2;
 
 struct SetupCounters {
   uint64_t clipped = 0, setUp = 0;
@@ -172,6 +175,7 @@ struct ShadeConst {
   ShadeTri tri;
   const ShadeMaterial* mat;  // the draw's
 };
+static_assert(offsetof(ShadeConst, tri) == 0, "the resolve gathers ShadeTri fields from ShadeConst's address");
 #define GLOAM_SHADE_FIELD(member) (offsetof(::gloam::raster::ShadeTri, member) / sizeof(float))
 void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s);
 

@@ -8,6 +8,7 @@
 #include "scene/scene.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 
@@ -15,6 +16,12 @@
 #include "core/error.h"
 
 namespace gloam {
+
+uint64_t NextTextureVersion() {
+  static std::atomic<uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
 
 uint64_t Scene::InstancedTriangleCount() const {
   uint64_t n = 0;

@@ -82,6 +82,9 @@ struct Sun {
   float angularDiameterRadians = 0.0093f;
 };
 
+// A process-wide counter: every new Scene, and every TexturesChanged(), takes the next value.
+uint64_t NextTextureVersion();
+
 struct Scene {
   std::string name;  // the file it came from, or the built-in scene's name
   std::vector<Mesh> meshes;
@@ -90,6 +93,12 @@ struct Scene {
   std::vector<Instance> instances;
   std::vector<Camera> cameras;  // from the file and from cameras.json beside it
   std::optional<Sun> sun;
+  // Identifies the texture contents: renderers may keep derived copies of the textures (the
+  // rasterizer flattens the mip chains) and rebuild them only when this changes. A copy of a
+  // Scene keeps its version (same contents); code that edits textures in place, or adds or
+  // removes them, must call TexturesChanged().
+  uint64_t textureVersion = NextTextureVersion();
+  void TexturesChanged() { textureVersion = NextTextureVersion(); }
 
   uint64_t InstancedTriangleCount() const;
   uint64_t UniqueTriangleCount() const;

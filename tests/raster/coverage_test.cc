@@ -26,25 +26,36 @@ std::vector<int> HitCounts(const Scene& scene, const FrameContext& frame, uint64
   std::vector<int> hits(size_t(frame.width) * frame.height, 0);
   *mismatches = 0;
   SetupCounters counters;
+  size_t total = 0;
+  for (const DrawInfo& d : draws) total += d.mesh->vertexCount();
+  FrameVertices fv;
+  fv.Resize(total);
   for (uint32_t d = 0; d < draws.size(); ++d) {
     const Mesh& mesh = *draws[d].mesh;
-    FrameVertices fv;
-    fv.Resize(mesh.vertexCount());
     for (uint32_t i = 0; i < mesh.vertexCount(); ++i) {
+      const size_t o = draws[d].vertexOffset + i;
       float c[4];
       TransformPoint(draws[d].clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
-      fv.depth[i] = c[2] / c[3];
-      fv.invW[i] = 1.0f / c[3];
-      fv.outcode[i] = Outcode(c[0], c[1], c[2], c[3], vp);
-      const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-      fv.X[i] = fv.outcode[i] ? kOutsideX : s.X;
-      fv.Y[i] = fv.outcode[i] ? 0 : s.Y;
+      fv.depth[o] = c[2] / c[3];
+      fv.invW[o] = 1.0f / c[3];
+      fv.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+      fv.X[o] = kOutsideX;
+      fv.Y[o] = 0;
+      if (fv.outcode[o] == 0) {  // only inside vertices are projected (others overflow int32)
+        const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
+        fv.X[o] = s.X;
+        fv.Y[o] = s.Y;
+      }
     }
+  }
+  for (uint32_t d = 0; d < draws.size(); ++d) {
+    const Mesh& mesh = *draws[d].mesh;
+    const uint32_t o = draws[d].vertexOffset;
     std::vector<TriSetup> tris;
     std::vector<SnappedTriangle> snapped;
     for (uint32_t p = 0; p < mesh.triangleCount(); ++p)
-      SetupTriangle(fv, mesh.indices[3 * p], mesh.indices[3 * p + 1], mesh.indices[3 * p + 2], draws[d], d, p, vp, tris,
-                    counters, &snapped);
+      SetupTriangle(fv, o + mesh.indices[3 * p], o + mesh.indices[3 * p + 1], o + mesh.indices[3 * p + 2], draws[d], d, p,
+                    vp, tris, counters, &snapped);
     EXPECT_EQ(snapped.size(), tris.size());
     for (size_t ti = 0; ti < tris.size(); ++ti)
       for (int py = tris[ti].y0; py <= tris[ti].y1; ++py)

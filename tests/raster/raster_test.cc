@@ -192,16 +192,26 @@ struct HardResult {
   RasterStats stats;
   uint64_t covered;
 };
+// Renders with the reference and with the SIMD rasterizer on every compiled target; all must
+// agree bit for bit. Returns the SIMD result's counts.
 HardResult RenderBoth(const Scene& s, const Camera& cam, int w = 64, int h = 48) {
   const FrameContext frame = FrameContext::Make(cam, w, h);
-  GBuffer a, b;
-  RasterStats sa, sb;
-  Rasterizer r;
-  r.Render(s, frame, {}, a, &sa);
+  GBuffer b;
+  RasterStats sb;
   RasterizeReference(s, frame, {}, b, &sb);
-  EXPECT_EQ(DiffGBuffers(a, b), "");
-  EXPECT_EQ(sa.fragmentsPassed, sb.fragmentsPassed);
-  return {sa, test::CoveredPixels(a)};
+  HardResult result{};
+  for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    GBuffer a;
+    RasterStats sa;
+    Rasterizer().Render(s, frame, {}, a, &sa);
+    EXPECT_EQ(DiffGBuffers(a, b), "") << hwy::TargetName(target);
+    EXPECT_EQ(sa.fragmentsPassed, sb.fragmentsPassed) << hwy::TargetName(target);
+    EXPECT_EQ(sa.trianglesSetUp, sb.trianglesSetUp) << hwy::TargetName(target);
+    result = {sa, test::CoveredPixels(a)};
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  return result;
 }
 
 TEST(Raster, HardTriangles) {
@@ -231,14 +241,66 @@ TEST(Raster, HardTriangles) {
   // Pixel x = 10 has its centre at ndc (10.5 / 64) * 2 - 1.
   const float cx = 10.5f / 64 * 2 - 1, eps = 0.1f / 64;
   r = RenderBoth(OneTriangle({cx - eps, -1, 0}, {cx + eps, -1, 0}, {cx, 1, 0}), ortho);
-  EXPECT_GT(r.covered, 20u);
-  EXPECT_LE(r.covered, 48u);
+  EXPECT_EQ(r.covered, 48u);  // the sliver's axis is the column's centre line: every row
   // Sub-pixel triangles: one that contains a pixel centre covers it once; one between centres
   // covers nothing.
   const float cy = 1 - 20.5f / 48 * 2, d = 0.2f / 64;
   EXPECT_EQ(RenderBoth(OneTriangle({cx - d, cy - d, 0}, {cx + d, cy - d, 0}, {cx, cy + d, 0}), ortho).covered, 1u);
   const float gx = 11.0f / 64 * 2 - 1, gy = 1 - 21.0f / 48 * 2;
   EXPECT_EQ(RenderBoth(OneTriangle({gx - d, gy - d, 0}, {gx + d, gy - d, 0}, {gx, gy + d, 0}), ortho).covered, 0u);
+}
+
+// The fixed-point budget at its limits: 8192-pixel-wide and -tall images (the largest allowed)
+// with triangles far beyond the guard band, behind the camera and huge, and triangles right at
+// the small/large kernel-path thresholds (box 15 vs 16 px, edges just under and over 64 px).
+TEST(Raster, FixedPointBudgetAtTheLimits) {
+  const Camera persp = Camera::LookAt("p", {0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 90, 0.01);
+  for (const auto [w, h] : {std::pair{8192, 16}, std::pair{16, 8192}}) {
+    // A huge floor 1 m below the eye, far beyond the guard band on both sides (clipped against
+    // it) and with a vertex behind the camera (clipped at the near plane): the lower half.
+    HardResult r = RenderBoth(OneTriangle({-1e6f, -1, -1e6f}, {1e6f, -1, -1e6f}, {0, -1, 1e6f}), persp, w, h);
+    EXPECT_GT(r.covered, uint64_t(w) * h * 4 / 10);
+    EXPECT_LE(r.covered, uint64_t(w) * h / 2);
+    EXPECT_EQ(r.stats.trianglesClipped, 1u);
+    // A fan of thin triangles spanning the whole long side, unclipped: large |A|, |B| in the
+    // block path.
+    Scene fan = OneTriangle({-0.999f, -0.999f, -1}, {0.999f, -0.998f, -1}, {0.999f, 0.999f, -1});
+    r = RenderBoth(fan, MatrixCamera(), w, h);
+    EXPECT_GT(r.covered, uint64_t(w) * h / 3);
+  }
+  // Small/large path thresholds on a 128 x 128 image (pixel = 2/128 NDC).
+  const float px = 2.0f / 128;
+  for (float size : {14.9f, 15.1f, 15.9f, 16.1f, 63.0f, 65.0f}) {
+    const float x0 = -0.5f + 0.37f * px, y0 = -0.4f + 0.61f * px;
+    const HardResult r =
+        RenderBoth(OneTriangle({x0, y0, 0}, {x0 + size * px, y0, 0}, {x0, y0 + size * px, 0}), MatrixCamera(), 128, 128);
+    // A right triangle of legs `size` px covers about size^2 / 2 pixel centres.
+    EXPECT_NEAR(double(r.covered), size * size / 2, size * 1.5) << size;
+  }
+}
+
+// A texture edited in place, with TexturesChanged(), is seen by the next frame; the same
+// Rasterizer alternating between two scenes shows each scene's own textures.
+TEST(Raster, TextureEditsAndSceneSwitchesAreNotCached) {
+  Scene a = FeatureScene();
+  Scene b = FeatureScene();
+  for (uint32_t& t : b.textures[0].mips[0].texels) t = 0xFF2040A0u;
+  BuildMipChain(b.textures[0]);
+  b.TexturesChanged();
+  const FrameContext frame = FrameContext::Make(CameraFor(a, "floor"), 96, 64);
+  Rasterizer r;
+  for (int round = 0; round < 2; ++round) {
+    for (Scene* s : {&a, &b}) {
+      GBuffer got, want;
+      r.Render(*s, frame, {}, got);
+      RasterizeReference(*s, frame, {}, want);
+      EXPECT_EQ(DiffGBuffers(got, want), "") << "round " << round << (s == &a ? " scene a" : " scene b");
+    }
+    // Edit a's floor texture in place between rounds.
+    for (uint32_t& t : a.textures[0].mips[0].texels) t = 0xFF808080u;
+    BuildMipChain(a.textures[0]);
+    a.TexturesChanged();
+  }
 }
 
 TEST(Raster, BackFacesCulledPerMaterialAndFlippedWhenDoubleSided) {
