@@ -571,11 +571,10 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
   scratch.shadeReady.clear();
   uint64_t passed = 0;
 
-  for (size_t c = 0; c < job.chunkCount; ++c) {
-    const ChunkBins& bins = job.chunks[c];
-    const uint32_t eBegin = bins.tileStart[job.tileIndex], eEnd = bins.tileStart[job.tileIndex + 1];
-    for (uint32_t e = eBegin; e < eEnd; ++e) {
-      const TriSetup& t = bins.binned[e];
+  for (size_t c = 0; c < job.runCount; ++c) {
+    const ChunkRun& run = job.runs[c];
+    for (uint32_t e = 0; e < run.count; ++e) {
+      const TriSetup& t = run.tris[e];
       const int xs = std::max<int>(t.x0, job.x0), xe = std::min<int>(t.x1, job.x1 - 1);
       const int ys = std::max<int>(t.y0, job.y0), ye = std::min<int>(t.y1, job.y1 - 1);
       if (xs > xe || ys > ye) continue;

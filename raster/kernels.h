@@ -9,13 +9,22 @@
 namespace gloam::raster {
 
 // Bins of one triangle chunk: copies of its set-up triangles sorted by tile, so a tile reads
-// its triangles of this chunk as one contiguous run, binned[tileStart[t] .. tileStart[t + 1]),
-// in submission order. (Indices into a per-chunk array made every tile chase scattered
-// records: on soup:100000:32 a third of the tile time was that cache miss.)
+// its triangles of this chunk as one contiguous run, in submission order. (Indices into a
+// per-chunk array made every tile chase scattered records: on soup:100000:32 a third of the
+// tile time was that cache miss.) Only the tiles the chunk touches have a run: no per-chunk
+// array over all tiles, which cost tiles x chunks work at 4K.
+struct TileRun {
+  uint32_t tile, begin, end;  // binned[begin, end) touch `tile`
+};
 struct ChunkBins {
   std::vector<TriSetup> binned;
-  std::vector<uint32_t> tileStart;
+  std::vector<TileRun> runs;
   SetupCounters counters;
+};
+// One chunk's run for one tile, as the tile kernel reads it; a tile's runs are in chunk order.
+struct ChunkRun {
+  const TriSetup* tris;
+  uint32_t count;
 };
 
 // Raw plane pointers of the G-buffer, shared by all tiles (each writes only its own rect).
@@ -42,8 +51,8 @@ struct TileScratch {
 struct TileJob {
   int tileIndex = 0;
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixel rect [x0, x1) x [y0, y1)
-  const ChunkBins* chunks = nullptr;
-  size_t chunkCount = 0;
+  const ChunkRun* runs = nullptr;  // this tile's runs, in chunk (= submission) order
+  size_t runCount = 0;
   const DrawInfo* draws = nullptr;
   const FrameVertices* verts = nullptr;
   TileScratch* scratch = nullptr;

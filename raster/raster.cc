@@ -30,6 +30,9 @@ struct Rasterizer::Impl {
   std::vector<uint64_t> tileFragments;
   tbb::enumerable_thread_specific<TileScratch> scratch;
   tbb::enumerable_thread_specific<std::vector<TriSetup>> setupScratch;
+  tbb::enumerable_thread_specific<std::vector<uint32_t>> tileCountScratch;
+  std::vector<uint32_t> tileRunStart;  // per tile: its runs are tileRuns[start[t], start[t + 1])
+  std::vector<ChunkRun> tileRuns;
 
   // The flattened mip chains are rebuilt when the scene's texture version changes (scene.h).
   void UpdateTextures(const Scene& scene) {
@@ -107,19 +110,42 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
                        vp, tris, bins.counters);
         g = end;
       }
-      // Counting sort of (triangle, tile) pairs by tile, keeping triangle order within a tile.
-      bins.tileStart.assign(size_t(tileCount) + 1, 0);
+      // Counting sort of (triangle, tile) pairs by tile, keeping triangle order within a tile,
+      // over the tiles this chunk touches only (in order of first touch). `count` is a
+      // per-thread array over all tiles, all zero between chunks.
+      std::vector<uint32_t>& count = m.tileCountScratch.local();
+      if (count.size() < size_t(tileCount)) count.assign(size_t(tileCount), 0);
+      bins.runs.clear();
       for (const TriSetup& t : tris)
         for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
-          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) ++bins.tileStart[ty * tilesX + tx + 1];
-      for (int t = 0; t < tileCount; ++t) bins.tileStart[t + 1] += bins.tileStart[t];
-      bins.binned.resize(bins.tileStart[tileCount]);
-      std::vector<uint32_t> cursor(bins.tileStart.begin(), bins.tileStart.end() - 1);
+          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) {
+            const uint32_t tile = uint32_t(ty * tilesX + tx);
+            if (count[tile]++ == 0) bins.runs.push_back({tile, 0, 0});
+          }
+      uint32_t offset = 0;
+      for (TileRun& r : bins.runs) {
+        r.begin = r.end = offset;  // `end` is the fill cursor until the copy is done
+        offset += count[r.tile];
+        count[r.tile] = uint32_t(&r - bins.runs.data());  // tile -> its run, while filling
+      }
+      bins.binned.resize(offset);
       for (const TriSetup& t : tris)
         for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
           for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx)
-            bins.binned[cursor[ty * tilesX + tx]++] = t;
+            bins.binned[bins.runs[count[ty * tilesX + tx]].end++] = t;
+      for (const TileRun& r : bins.runs) count[r.tile] = 0;
     });
+    // Transpose: each tile's runs in chunk order (a serial pass over the runs, which number
+    // about the tiles each chunk touches).
+    m.tileRunStart.assign(size_t(tileCount) + 1, 0);
+    for (size_t c = 0; c < chunkCount; ++c)
+      for (const TileRun& r : m.chunks[c].runs) ++m.tileRunStart[r.tile + 1];
+    for (int t = 0; t < tileCount; ++t) m.tileRunStart[t + 1] += m.tileRunStart[t];
+    m.tileRuns.resize(m.tileRunStart[tileCount]);
+    std::vector<uint32_t> cursor(m.tileRunStart.begin(), m.tileRunStart.end() - 1);
+    for (size_t c = 0; c < chunkCount; ++c)
+      for (const TileRun& r : m.chunks[c].runs)
+        m.tileRuns[cursor[r.tile]++] = {m.chunks[c].binned.data() + r.begin, r.end - r.begin};
     for (size_t c = 0; c < chunkCount; ++c) {
       stats.trianglesClipped += m.chunks[c].counters.clipped;
       stats.trianglesSetUp += m.chunks[c].counters.setUp;
@@ -156,13 +182,15 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.y0 = (tile / tilesX) * kTileSize;
       job.x1 = std::min(frame.width, job.x0 + kTileSize);
       job.y1 = std::min(frame.height, job.y0 + kTileSize);
-      job.chunks = m.chunks.data();
-      job.chunkCount = m.chunks.size();
       job.draws = m.draws.data();
       job.verts = &m.verts;
       // The tile's triangle count sizes the kernel's scratch here, outside the kernel.
+      const ChunkRun* runs = m.tileRuns.data() + m.tileRunStart[tile];
+      const size_t runCount = m.tileRunStart[tile + 1] - m.tileRunStart[tile];
+      job.runs = runs;
+      job.runCount = runCount;
       size_t tileTriangles = 0;
-      for (const ChunkBins& c : m.chunks) tileTriangles += c.tileStart[tile + 1] - c.tileStart[tile];
+      for (size_t i = 0; i < runCount; ++i) tileTriangles += runs[i].count;
       TileScratch& scratch = m.scratch.local();
       if (scratch.tris.capacity() < tileTriangles) {
         scratch.tris.reserve(tileTriangles);
