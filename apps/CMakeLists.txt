@@ -2,6 +2,6 @@ add_library(gloam_cli STATIC options.cc)
 gloam_module(gloam_cli)
 target_link_libraries(gloam_cli PUBLIC gloam_scene gloam_simd gloam_raster)
 
-add_executable(gloam gloam.cc)
-target_link_libraries(gloam PRIVATE gloam_cli gloam_raster gloam_scene gloam_io gloam_simd gloam_core
+add_executable(gloam gloam.cc reference_cmd.cc)
+target_link_libraries(gloam PRIVATE gloam_cli gloam_raster gloam_scene gloam_io gloam_simd gloam_core gloam_reference
                                     gloam_warnings nlohmann_json::nlohmann_json TBB::tbb)

@@ -1,5 +1,5 @@
-// gloam: the command-line front end. Subcommands: render (and, in later issues, reference,
-// compare, bake). Errors in input or options print one line naming the file or option and exit
+// gloam: the command-line front end. Subcommands: render, reference (and, in later issues,
+// compare, bake). Only `reference` uses Embree; the rendering libraries never link it. Errors in input or options print one line naming the file or option and exit
 // with status 2; no output file is written unless the frame rendered.
 #include <tbb/global_control.h>
 
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "apps/options.h"
+#include "apps/reference_cmd.h"
 #include "core/error.h"
 #include "core/timing.h"
 #include "io/io.h"
@@ -29,6 +30,7 @@ const char* kUsage =
     "\n"
     "commands:\n"
     "  render     rasterize a scene into a G-buffer; write EXR layers and PNG previews\n"
+    "  reference  ray-traced ground truth of a pass (Embree), as an EXR\n"
     "\n"
     "Run 'gloam render --help' for the options of a command.\n";
 
@@ -206,6 +208,7 @@ int main(int argc, char** argv) {
     const std::string cmd = args[0];
     args.erase(args.begin());
     if (cmd == "render") return gloam::Render(args);
+    if (cmd == "reference") return gloam::cli::RunReference(args);
     std::fprintf(stderr, "gloam: error: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
     return 2;
   } catch (const gloam::InputError& e) {

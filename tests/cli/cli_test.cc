@@ -122,3 +122,47 @@ TEST(Cli, HelpDocumentsEveryOption) {
 
 }  // namespace
 }  // namespace gloam
+
+namespace gloam {
+namespace {
+
+TEST(Cli, ReferenceAoWritesItsLayersAndRejectsBadOptions) {
+  const fs::path dir = test::ScratchDir("cli-reference");
+  const std::string exr = (dir / "ao.exr").string();
+  const CliRun r = Gloam("reference sphere-on-plane --pass ao --spp 4 --size 40x30 --threads 2 --quiet --out " + exr);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const ExrImage img = ReadExr(exr);
+  ASSERT_NE(img.Find("ao"), nullptr);
+  ASSERT_NE(img.Find("ao.stderr"), nullptr);
+  ASSERT_NE(img.Find("coverage"), nullptr);
+  const Plane<float>& ao = *img.Find("ao");
+  int covered = 0;
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x)
+      if (img.Find("coverage")->at(x, y) > 0.5f) {
+        ++covered;
+        EXPECT_GE(ao.at(x, y), 0.0f);
+        EXPECT_LE(ao.at(x, y), 1.0f);
+      }
+  EXPECT_GT(covered, 40 * 30 / 2);
+  const struct {
+    std::string args, mention;
+  } bad[] = {
+      {"reference --spp 4", "--pass"},
+      {"reference --pass ao", "--spp"},
+      {"reference --pass ao --spp 0", "--spp"},
+      {"reference --pass shadows --spp 4", "shadows"},
+      {"reference --pass irradiance --spp 4", "not implemented"},
+      {"reference --pass ao --spp 4 --radius -1", "--radius"},
+  };
+  for (const auto& c : bad) {
+    const std::string out = (dir / "bad.exr").string();
+    const CliRun b = Gloam(c.args + " --size 8x8 --out " + out);
+    EXPECT_EQ(b.status, 2) << c.args << "\n" << b.output;
+    EXPECT_NE(b.output.find(c.mention), std::string::npos) << c.args << "\n" << b.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace gloam

@@ -1,0 +1,124 @@
+#include "apps/reference_cmd.h"
+
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include "apps/options.h"
+#include "core/error.h"
+#include "io/io.h"
+#include "reference/reference.h"
+#include "scene/builtin.h"
+
+namespace gloam::cli {
+
+namespace {
+const char* kUsage =
+    "usage: gloam reference [SCENE] --pass PASS --spp N [options] --out FILE.exr\n"
+    "\n"
+    "Ray-traced ground truth (Embree) of the camera view, for the same triangles, instances and\n"
+    "camera that 'gloam render' rasterizes. Random numbers are hashed from (pixel, sample, pass):\n"
+    "the output does not depend on --threads.\n"
+    "\n"
+    "passes:\n"
+    "  ao              ambient obscurance against the true geometry: the cosine-weighted mean of\n"
+    "                  1 - f(d) hit, f(d) = 1 / (1 + (d / radius)^2)\n"
+    "  (ao-heightfield, irradiance, reflection and full come with the next steps of issue 3)\n"
+    "\n"
+    "options:\n"
+    "  --spp N           samples per pixel, 1..1000000 (required)\n"
+    "  --camera NAME|INDEX, --size WxH, --threads N   as for 'gloam render'\n"
+    "  --radius R        AO falloff radius in metres (default 2)\n"
+    "  --no-falloff      f = 1: plain obscurance\n"
+    "  --out FILE.exr    layers: ao, ao.stderr (standard error of each pixel), coverage\n"
+    "                    (default out/reference-ao.exr)\n"
+    "  --quiet           no progress or summary\n";
+}  // namespace
+
+int RunReference(const std::vector<std::string>& args) {
+  std::string sceneSpec, cameraName, pass, out = "out/reference-ao.exr";
+  int width = 1280, height = 720, threads = 0;
+  long long spp = 0;
+  bool quiet = false, haveSpp = false;
+  AoDefinition def;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw InputError(a, "needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--pass") pass = value();
+    else if (a == "--spp") {
+      const std::string v = value();
+      char* end = nullptr;
+      spp = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || *end || spp < 1 || spp > 1000000) throw InputError(a, "expected 1..1000000 samples, got '" + v + "'");
+      haveSpp = true;
+    } else if (a == "--camera") cameraName = value();
+    else if (a == "--size") ParseSize(a, value(), &width, &height);
+    else if (a == "--threads") threads = ParseThreads(a, value());
+    else if (a == "--out") out = value();
+    else if (a == "--radius") {
+      const std::string v = value();
+      char* end = nullptr;
+      def.radius = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
+    } else if (a == "--no-falloff") def.falloff = false;
+    else if (a == "--quiet") quiet = true;
+    else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam reference --help)");
+    else if (sceneSpec.empty()) sceneSpec = a;
+    else throw InputError(a, "only one scene may be given");
+  }
+  if (pass.empty()) throw InputError("--pass", "is required (ao)");
+  if (pass == "ao-heightfield" || pass == "irradiance" || pass == "reflection" || pass == "full")
+    throw InputError("--pass", "'" + pass + "' is not implemented yet; available: ao");
+  if (pass != "ao") throw InputError("--pass", "unknown pass '" + pass + "'; available: ao");
+  if (!haveSpp) throw InputError("--spp", "is required");
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+
+  const Scene scene = MakeOrLoadScene(sceneSpec, width, height);
+  const Camera camera = PickCamera(scene, "--camera", cameraName);
+  const FrameContext frame = FrameContext::Make(camera, width, height);
+  const auto t0 = std::chrono::steady_clock::now();
+  const EmbreeScene embree(scene);
+  const auto t1 = std::chrono::steady_clock::now();
+  ReferenceImage img;
+  auto progress = [&](double f) {
+    if (!quiet) std::fprintf(stderr, "\rreference ao: %5.1f %%", 100.0 * f);
+  };
+  RenderAoReference(embree, frame, def, int(spp), &img, quiet ? std::function<void(double)>() : progress);
+  const auto t2 = std::chrono::steady_clock::now();
+  if (!quiet) std::fprintf(stderr, "\n");
+  const auto dir = std::filesystem::path(out).parent_path();
+  std::error_code ec;
+  if (!dir.empty()) std::filesystem::create_directories(dir, ec);
+  Plane<float> coverage(width, height);
+  double sumErr = 0;
+  uint64_t covered = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      coverage.at(x, y) = img.coverage.at(x, y);
+      if (img.coverage.at(x, y)) ++covered, sumErr += img.stderr.at(x, y);
+    }
+  WriteExr(out, {{"ao", &img.value, nullptr}, {"ao.stderr", &img.stderr, nullptr}, {"coverage", &coverage, nullptr}});
+  if (!quiet) {
+    const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    const double rays = double(width) * height + double(covered) * double(spp);
+    std::printf("scene %s, camera '%s', %dx%d, %lld spp, falloff %s\n", scene.name.c_str(), camera.name.c_str(), width,
+                height, spp, def.falloff ? ("radius " + std::to_string(def.radius) + " m").c_str() : "off");
+    std::printf("BVH build %.1f ms, trace %.1f ms (%.2f Mrays/s), mean standard error %.5f -> %s\n", buildMs, traceMs,
+                rays / (traceMs * 1e3), covered ? sumErr / double(covered) : 0.0, out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace gloam::cli

@@ -1,0 +1,261 @@
+// Embree-traced references (reference.h). Plain scalar code: it is the ground truth, not a
+// kernel; rows are independent tasks and every random number is a hash of (pixel, sample, pass).
+#include "reference/reference.h"
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <tbb/parallel_for.h>
+#include <xmmintrin.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace gloam {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// Embree asks for flush-to-zero and denormals-are-zero on every thread that traces.
+void SetEmbreeFloatModes() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+uint64_t Mix64(uint64_t x) {  // splitmix64's finaliser
+  x ^= x >> 30;
+  x *= 0xBF58476D1CE4E5B9ull;
+  x ^= x >> 27;
+  x *= 0x94D049BB133111EBull;
+  x ^= x >> 31;
+  return x;
+}
+
+constexpr uint64_t kPassAo = 0xA0A0A0A0ull;
+
+// Two uniform numbers in [0, 1) for (pixel, sample, pass).
+void Random2(uint64_t pixelKey, uint32_t sample, uint64_t pass, double* u1, double* u2) {
+  const uint64_t h = Mix64(Mix64(pixelKey * 0x9E3779B97F4A7C15ull + pass) ^ (uint64_t(sample) * 0xD1B54A32D192ED03ull));
+  *u1 = double(h >> 40) / double(1ull << 24);
+  *u2 = double((h >> 16) & 0xFFFFFF) / double(1ull << 24);
+}
+
+// An orthonormal basis around unit n (Duff et al. 2017).
+void Basis(vec3 n, vec3* t, vec3* b) {
+  const float sign = std::copysign(1.0f, n.z);
+  const float a = -1.0f / (sign + n.z);
+  const float c = n.x * n.y * a;
+  *t = vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
+  *b = vec3(c, sign + n.y * n.y * a, -n.y);
+}
+}  // namespace
+
+struct EmbreeScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<RTCScene> meshScenes;
+  std::vector<glm::dmat3> normalFromObject;  // per instance
+};
+
+EmbreeScene::EmbreeScene(const Scene& scene) : impl_(std::make_unique<Impl>()), scene_(scene) {
+  Impl& m = *impl_;
+  m.device = rtcNewDevice(nullptr);
+  if (!m.device) throw std::runtime_error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  m.meshScenes.assign(scene.meshes.size(), nullptr);
+  for (size_t i = 0; i < scene.meshes.size(); ++i) {
+    const Mesh& mesh = scene.meshes[i];
+    RTCScene s = rtcNewScene(m.device);
+    rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* v = static_cast<float*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertexCount()));
+    for (uint32_t k = 0; k < mesh.vertexCount(); ++k) {
+      v[3 * k] = mesh.px[k];
+      v[3 * k + 1] = mesh.py[k];
+      v[3 * k + 2] = mesh.pz[k];
+    }
+    unsigned* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangleCount()));
+    for (size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(s, g, 0);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(s);
+    m.meshScenes[i] = s;
+  }
+  m.top = rtcNewScene(m.device);
+  rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_HIGH);
+  m.normalFromObject.resize(scene.instances.size());
+  for (uint32_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& in = scene.instances[i];
+    RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(g, m.meshScenes[in.mesh]);
+    float xf[16];
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) xf[c * 4 + r] = float(in.worldFromObject[c][r]);
+    rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, xf);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(m.top, g, i);  // geometry id = instance index
+    rtcReleaseGeometry(g);
+    m.normalFromObject[i] = glm::transpose(glm::inverse(glm::dmat3(in.worldFromObject)));
+  }
+  rtcCommitScene(m.top);
+  if (rtcGetDeviceError(m.device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
+}
+
+EmbreeScene::~EmbreeScene() {
+  Impl& m = *impl_;
+  if (m.top) rtcReleaseScene(m.top);
+  for (RTCScene s : m.meshScenes)
+    if (s) rtcReleaseScene(s);
+  if (m.device) rtcReleaseDevice(m.device);
+}
+
+namespace {
+RTCRayHit MakeRay(vec3 o, vec3 d, float tnear, float tfar) {
+  RTCRayHit rh;
+  rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0;
+  rh.ray.mask = ~0u;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+}  // namespace
+
+EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh = MakeRay(origin, dir, tnear, tfar);
+  rtcIntersect1(impl_->top, &ctx, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+  h.hit = true;
+  h.t = rh.ray.tfar;
+  h.instance = rh.hit.instID[0];
+  h.primitive = rh.hit.primID;
+  const Instance& in = scene_.instances[h.instance];
+  const Mesh& mesh = scene_.meshes[in.mesh];
+  const uint32_t* tri = &mesh.indices[size_t(h.primitive) * 3];
+  const double u = rh.hit.u, v = rh.hit.v, w = 1.0 - u - v;
+  // Geometric normal and the interpolated shading normal, in world space, from the mesh data.
+  dvec3 p[3];
+  for (int k = 0; k < 3; ++k)
+    p[k] = dvec3(in.worldFromObject * glm::dvec4(mesh.px[tri[k]], mesh.py[tri[k]], mesh.pz[tri[k]], 1.0));
+  dvec3 ng = glm::cross(p[1] - p[0], p[2] - p[0]);
+  const dvec3 no = w * dvec3(mesh.nx[tri[0]], mesh.ny[tri[0]], mesh.nz[tri[0]]) +
+                   u * dvec3(mesh.nx[tri[1]], mesh.ny[tri[1]], mesh.nz[tri[1]]) +
+                   v * dvec3(mesh.nx[tri[2]], mesh.ny[tri[2]], mesh.nz[tri[2]]);
+  dvec3 ns = impl_->normalFromObject[h.instance] * no;
+  const double lg = glm::length(ng), ls = glm::length(ns);
+  ng = lg > 0 ? ng / lg : dvec3(0, 0, 1);
+  ns = ls > 0 ? ns / ls : ng;
+  // Seen from behind: turn both to the viewer (glTF's double-sided rule; the rasterizer does so).
+  if (glm::dot(ng, dvec3(dir)) > 0) {
+    ng = -ng;
+    ns = -ns;
+  }
+  h.position = vec3(w * p[0] + u * p[1] + v * p[2]);
+  h.geometricNormal = vec3(ng);
+  h.shadingNormal = vec3(ns);
+  return h;
+}
+
+float EmbreeScene::OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh = MakeRay(origin, dir, tnear, tfar);
+  rtcIntersect1(impl_->top, &ctx, &rh);
+  return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1.0f : rh.ray.tfar;
+}
+
+AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp, uint64_t pixelKey) {
+  vec3 t, b;
+  Basis(n, &t, &b);
+  // Offset against self-intersection, scaled with the distance from the origin (float spacing).
+  const float eps = 1e-4f * (1.0f + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+  const vec3 origin = p + n * eps;
+  double sum = 0, sum2 = 0;
+  for (int s = 0; s < spp; ++s) {
+    double u1, u2;
+    Random2(pixelKey, uint32_t(s), kPassAo, &u1, &u2);
+    const double r = std::sqrt(u1), phi = 2 * kPi * u2;
+    const double lx = r * std::cos(phi), ly = r * std::sin(phi), lz = std::sqrt(std::max(0.0, 1.0 - u1));
+    const vec3 dir = glm::normalize(t * float(lx) + b * float(ly) + n * float(lz));
+    const float d = scene.OcclusionDistance(origin, dir, 0.0f, float(def.maxDistance));
+    double value = 1.0;
+    if (d >= 0) {
+      const double q = double(d) / def.radius;
+      value = 1.0 - (def.falloff ? 1.0 / (1.0 + q * q) : 1.0);
+    }
+    sum += value;
+    sum2 += value * value;
+  }
+  AoEstimate e;
+  e.value = sum / spp;
+  const double var = spp > 1 ? std::max(0.0, (sum2 - sum * sum / spp) / (spp - 1)) : 0.0;
+  e.stderr = std::sqrt(var / spp);
+  return e;
+}
+
+void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
+                       ReferenceImage* out, const std::function<void(double)>& progress) {
+  out->width = frame.width;
+  out->height = frame.height;
+  out->spp = spp;
+  out->value.Allocate(frame.width, frame.height);
+  out->stderr.Allocate(frame.width, frame.height);
+  out->coverage.Allocate(frame.width, frame.height);
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  std::atomic<int> rowsDone{0};
+  auto traceRow = [&](int y) {
+    SetEmbreeFloatModes();
+    for (int x = 0; x < frame.width; ++x) {
+      const double ndcX = (x + 0.5) / frame.width * 2 - 1, ndcY = 1 - (y + 0.5) / frame.height * 2;
+      // Reversed Z: depth 1 is the near plane; depth 0.5 lies beyond it on the same pixel ray.
+      const glm::dvec4 a = worldFromClip * glm::dvec4(ndcX, ndcY, 1.0, 1.0);
+      const glm::dvec4 c = worldFromClip * glm::dvec4(ndcX, ndcY, 0.5, 1.0);
+      const dvec3 o = dvec3(a) / a.w, f = dvec3(c) / c.w;
+      const vec3 dir = vec3(glm::normalize(f - o));
+      const EmbreeScene::Hit h = scene.Intersect(vec3(o), dir, 0.0f, 1e30f);
+      float value = 0, err = 0;
+      if (h.hit) {
+        const AoEstimate e = EstimateAo(scene, h.position, h.shadingNormal, def, spp, uint64_t(y) * frame.width + x);
+        value = float(e.value);
+        err = float(e.stderr);
+      }
+      out->value.at(x, y) = value;
+      out->stderr.at(x, y) = err;
+      out->coverage.at(x, y) = h.hit ? 1 : 0;
+    }
+    rowsDone.fetch_add(1, std::memory_order_relaxed);
+  };
+  if (!progress) {
+    tbb::parallel_for(0, frame.height, traceRow);
+    return;
+  }
+  // With progress: the rows run in a task group while this thread reports.
+  std::atomic<bool> finished{false};
+  std::thread worker([&] {
+    tbb::parallel_for(0, frame.height, traceRow);
+    finished = true;
+  });
+  while (!finished) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    progress(double(rowsDone.load()) / frame.height);
+  }
+  worker.join();
+  progress(1.0);
+}
+
+}  // namespace gloam

@@ -1,0 +1,81 @@
+// Ground truth for Gloam's passes, ray traced with Embree 3 on the very triangles, instances and
+// cameras the rasterizer draws. The per-frame renderer never links this module (nor Embree).
+//
+// Conventions: world space and cameras as in core/camera.h. Primary rays start on the near plane
+// through pixel centres (x + 0.5, y + 0.5), like the rasterizer's samples, so a reference pixel
+// shows the surface the G-buffer holds there. Random numbers are hashed from (pixel, sample,
+// pass): the output is identical for any thread count.
+//
+// Ambient obscurance (the definition Gloam's AO pass uses, ../shared/design/technique.md §2.5 and
+// §4): V(p) = (1/pi) Integral_hemisphere(n) [1 - f(d_hit(w)) hit(w)] (n . w) dw with the falloff
+// f(d) = 1 / (1 + (d / radius)^2), or f = 1 without falloff. n is the shading normal turned to
+// face the camera. Estimated with cosine-weighted directions: V = mean over samples of
+// 1 - f(d) hit. Occlusion rays ignore hits beyond maxDistance (infinite by default).
+//
+// Thread safety: an EmbreeScene is immutable after construction; any number of threads may
+// trace against it.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "core/camera.h"
+#include "core/plane.h"
+#include "scene/scene.h"
+
+namespace gloam {
+
+class EmbreeScene {
+ public:
+  // One Embree mesh scene per Mesh, one Embree instance per Instance (not flattened copies).
+  explicit EmbreeScene(const Scene& scene);
+  ~EmbreeScene();
+  EmbreeScene(const EmbreeScene&) = delete;
+  EmbreeScene& operator=(const EmbreeScene&) = delete;
+
+  struct Hit {
+    bool hit = false;
+    float t = 0;
+    uint32_t instance = 0, primitive = 0;
+    vec3 position{0}, shadingNormal{0}, geometricNormal{0};  // world space, unit normals
+  };
+  // Closest hit along origin + t dir, t in (tnear, tfar).
+  Hit Intersect(vec3 origin, vec3 dir, float tnear, float tfar) const;
+  // Distance to the first hit within (tnear, tfar), or a negative value for none.
+  float OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const;
+  const Scene& scene() const { return scene_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  const Scene& scene_;
+};
+
+struct AoDefinition {
+  bool falloff = true;
+  double radius = 2.0;  // metres: f(d) = 1 / (1 + (d / radius)^2)
+  double maxDistance = 1e30;
+};
+
+struct AoEstimate {
+  double value = 1;   // the mean of the samples
+  double stderr = 0;  // standard error of the mean
+};
+
+// V(p) at a surface point with unit normal n, from `spp` cosine-weighted rays hashed from
+// (pixelKey, sample). The origin is offset along n against self-intersection.
+AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp, uint64_t pixelKey);
+
+struct ReferenceImage {
+  int width = 0, height = 0, spp = 0;
+  Plane<float> value;   // the estimate; 0 where the primary ray hits nothing
+  Plane<float> stderr;  // per-pixel standard error of the estimate
+  Plane<uint8_t> coverage;
+};
+
+// The AO reference of the camera view. `progress`, when given, is called with the fraction of
+// rows done (from the calling thread only, at most a few times a second).
+void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
+                       ReferenceImage* out, const std::function<void(double)>& progress = {});
+
+}  // namespace gloam

@@ -1,0 +1,123 @@
+// The Embree AO reference: analytic scenes with known answers, thread-count determinism and
+// 1/sqrt(spp) convergence.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "reference/reference.h"
+#include "scene/builtin.h"
+
+namespace gloam {
+namespace {
+
+Scene PlaneScene(bool withSphere, float sphereRadius, float sphereHeight) {
+  Scene s = MakeSphereOnPlane();  // a 20 x 20 m plane at y = 0, a unit sphere resting on it
+  if (!withSphere) {
+    s.instances.pop_back();
+  } else {
+    s.meshes[1] = MakeSphereMesh(sphereRadius, 256, 128, 1);
+    s.instances[1].worldFromObject = glm::translate(dmat4(1.0), dvec3(0, sphereHeight, 0));
+  }
+  return s;
+}
+
+// A point on an open plane sees no occluder: every sample is exactly 1.
+TEST(ReferenceAo, OpenPlaneIsExactlyUnoccluded) {
+  const Scene s = PlaneScene(false, 0, 0);
+  const EmbreeScene es(s);
+  const Camera cam = Camera::LookAt("down", {0, 3, 3}, {0, 0, 0}, {0, 1, 0}, 40);
+  ReferenceImage img;
+  RenderAoReference(es, FrameContext::Make(cam, 32, 24), AoDefinition{}, 16, &img);
+  int covered = 0;
+  for (int y = 0; y < 24; ++y)
+    for (int x = 0; x < 32; ++x) {
+      if (!img.coverage.at(x, y)) continue;
+      ++covered;
+      EXPECT_EQ(img.value.at(x, y), 1.0f);
+      EXPECT_EQ(img.stderr.at(x, y), 0.0f);
+    }
+  EXPECT_EQ(covered, 32 * 24);
+}
+
+// A sphere of radius R whose centre is at distance d from a point on the plane, seen at angle
+// beta from the normal and entirely above the horizon, occludes the cosine-weighted fraction
+// (R / d)^2 cos(beta) (falloff off). 16384 samples: the standard error is below 0.004; the
+// tolerance is 4.5 standard errors plus the tessellation's effect (256 x 128 segments, < 1e-3).
+TEST(ReferenceAo, SphereOverPlaneMatchesTheAnalyticFraction) {
+  const float R = 0.5f, h = 1.5f;
+  const Scene s = PlaneScene(true, R, h);
+  const EmbreeScene es(s);
+  AoDefinition def;
+  def.falloff = false;
+  for (float x : {0.0f, 0.4f, 0.8f, 1.2f}) {
+    const double d = std::sqrt(double(x) * x + double(h) * h), cosBeta = h / d;
+    ASSERT_LT(std::asin(R / d), std::acos(0.0) - std::acos(cosBeta)) << "sphere must be above the horizon";
+    const double expected = 1.0 - (R / d) * (R / d) * cosBeta;
+    const AoEstimate e = EstimateAo(es, vec3(x, 0, 0), vec3(0, 1, 0), def, 16384, uint64_t(x * 1000));
+    EXPECT_NEAR(e.value, expected, 4.5 * e.stderr + 1e-3) << "x = " << x;
+    EXPECT_LT(e.stderr, 0.004);
+  }
+}
+
+// With falloff, occluders far away matter less: the same point is less occluded.
+TEST(ReferenceAo, FalloffReducesOcclusionWithDistance) {
+  const Scene s = PlaneScene(true, 0.5f, 1.5f);
+  const EmbreeScene es(s);
+  AoDefinition off, near, far;
+  off.falloff = false;
+  near.radius = 100.0;  // f ~ 1 at these distances
+  far.radius = 0.5;
+  const auto v = [&](const AoDefinition& d) { return EstimateAo(es, vec3(0, 0, 0), vec3(0, 1, 0), d, 4096, 7).value; };
+  EXPECT_NEAR(v(near), v(off), 2e-3);
+  EXPECT_GT(v(far), v(off) + 0.05);  // hits at ~1 m count for 1/(1 + 4) only
+}
+
+TEST(ReferenceAo, SameBitsForAnyThreadCount) {
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 4);
+  const Scene s = MakeBuiltinRoom();
+  const EmbreeScene es(s);
+  const FrameContext frame = FrameContext::Make(s.cameras[0], 48, 32);
+  ReferenceImage one, two;
+  tbb::task_arena(1).execute([&] { RenderAoReference(es, frame, AoDefinition{}, 8, &one); });
+  tbb::task_arena(3).execute([&] { RenderAoReference(es, frame, AoDefinition{}, 8, &two); });
+  int occluded = 0;
+  for (int y = 0; y < 32; ++y) {
+    EXPECT_EQ(std::memcmp(one.value.row(y), two.value.row(y), 48 * 4), 0) << y;
+    EXPECT_EQ(std::memcmp(one.stderr.row(y), two.stderr.row(y), 48 * 4), 0) << y;
+    for (int x = 0; x < 48; ++x) occluded += one.value.at(x, y) < 0.9f;
+  }
+  EXPECT_GT(occluded, 100) << "the room must have occluded pixels for this test to mean anything";
+}
+
+// The error against a high-spp reference falls as 1/sqrt(spp): from 16 to 256 spp the RMS error
+// shrinks by 4, here accepted between 2.5 and 6.
+TEST(ReferenceAo, ErrorFallsAsOneOverSqrtSpp) {
+  const Scene s = MakeBuiltinRoom();
+  const EmbreeScene es(s);
+  const FrameContext frame = FrameContext::Make(s.cameras[1], 40, 30);
+  ReferenceImage ref, lo, hi;
+  RenderAoReference(es, frame, AoDefinition{}, 4096, &ref);
+  RenderAoReference(es, frame, AoDefinition{}, 16, &lo);
+  RenderAoReference(es, frame, AoDefinition{}, 256, &hi);
+  // Different spp share their first samples (same hash sequence), so compare against samples
+  // that overlap only partly; the reference's own error (1/16 of the 16-spp one) is negligible.
+  double e16 = 0, e256 = 0;
+  int n = 0;
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x) {
+      if (!ref.coverage.at(x, y)) continue;
+      e16 += std::pow(lo.value.at(x, y) - ref.value.at(x, y), 2);
+      e256 += std::pow(hi.value.at(x, y) - ref.value.at(x, y), 2);
+      ++n;
+    }
+  ASSERT_GT(n, 600);
+  const double ratio = std::sqrt(e16 / e256);
+  EXPECT_GT(ratio, 2.5);
+  EXPECT_LT(ratio, 6.0);
+}
+
+}  // namespace
+}  // namespace gloam
