@@ -1,5 +1,5 @@
-// gloam: the command-line front end. Subcommands: render, reference (and, in later issues,
-// compare, bake). Only `reference` uses Embree; the rendering libraries never link it. Errors in input or options print one line naming the file or option and exit
+// gloam: the command-line front end. Subcommands: render, reference, compare (and, in later
+// issues, bake). Only `reference` uses Embree; the rendering libraries never link it. Errors in input or options print one line naming the file or option and exit
 // with status 2; no output file is written unless the frame rendered.
 #include <tbb/global_control.h>
 
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/compare.h"
 #include "apps/options.h"
 #include "apps/reference_cmd.h"
 #include "core/error.h"
@@ -31,6 +32,8 @@ const char* kUsage =
     "commands:\n"
     "  render     rasterize a scene into a G-buffer; write EXR layers and PNG previews\n"
     "  reference  ray-traced ground truth of a pass (Embree), as an EXR\n"
+    "  compare    error metrics of one EXR layer against a reference (RMSE, MAE, relMSE, PSNR,\n"
+    "             SSIM, max) and an error heat map\n"
     "\n"
     "Run 'gloam render --help' for the options of a command.\n";
 
@@ -92,12 +95,9 @@ int Render(const std::vector<std::string>& args) {
   Isa isa = Isa::Best;
   bool noOutput = false, quiet = false;
   RasterOptions ropts;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw InputError(a, "needs a value");
-      return args[++i];
-    };
+  for (cli::ArgCursor cursor(args); cursor.Next();) {
+    const std::string& a = cursor.Arg();
+    auto value = [&] { return cursor.Value(); };
     if (a == "--help" || a == "-h") {
       std::fputs(kRenderUsage, stdout);
       return 0;
@@ -209,6 +209,7 @@ int main(int argc, char** argv) {
     args.erase(args.begin());
     if (cmd == "render") return gloam::Render(args);
     if (cmd == "reference") return gloam::cli::RunReference(args);
+    if (cmd == "compare") return gloam::RunCompare(args);
     std::fprintf(stderr, "gloam: error: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
     return 2;
   } catch (const gloam::InputError& e) {

@@ -2,11 +2,14 @@
 // naming the option and the bad value.
 #pragma once
 #include <string>
+#include <vector>
 
+#include "apps/args.h"
 #include "scene/scene.h"
 #include "simd/simd.h"
 
 namespace gloam::cli {
+
 
 void ParseSize(const std::string& option, const std::string& text, int* width, int* height);
 int ParseThreads(const std::string& option, const std::string& text);

@@ -45,12 +45,9 @@ int RunReference(const std::vector<std::string>& args) {
   long long spp = 0;
   bool quiet = false, haveSpp = false;
   AoDefinition def;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw InputError(a, "needs a value");
-      return args[++i];
-    };
+  for (ArgCursor cursor(args); cursor.Next();) {
+    const std::string& a = cursor.Arg();
+    auto value = [&] { return cursor.Value(); };
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;

@@ -10,13 +10,6 @@
 
 namespace gloam {
 
-// matplotlib's inferno at t = 0, 0.1, ..., 1 (#000004 #160b39 #420a68 #6a176e #932667 #bc3754
-// #dd513a #f37819 #fca50a #f6d746 #fcffa4).
-const Rgb8 kHeatmapColors[kHeatmapColorCount] = {
-    {0, 0, 4},      {22, 11, 57},  {66, 10, 104}, {106, 23, 110}, {147, 38, 103}, {188, 55, 84},
-    {221, 81, 58},  {243, 120, 25}, {252, 165, 10}, {246, 215, 70}, {252, 255, 164},
-};
-
 namespace {
 
 // 3 x 5 glyphs, one row per entry, bit 2 = left column.
@@ -83,7 +76,7 @@ Rgb8 HeatmapColor(double t) {
   return {Lerp(a.r, b.r, f), Lerp(a.g, b.g, f), Lerp(a.b, b.b, f)};
 }
 
-int HeatmapFontScale(int width) { return std::clamp(width / 400, 1, 4); }
+int HeatmapFontScale(int width) { return std::clamp(width / 320, 1, 4); }
 int HeatmapBarHeight(int width) { return 20 * HeatmapFontScale(width); }
 
 RgbImage RenderHeatmap(const Plane<float>& error, const Plane<uint8_t>* mask, double scaleMax) {

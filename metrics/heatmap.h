@@ -13,8 +13,9 @@
 // area, are kHeatmapBackground. The bar (in units of s = HeatmapFontScale(width) pixels): 2 gap,
 // 8 colour strip (t = 0 at its left end, 1 at its right end), 2 tick marks, 1 gap, 5 labels, 2 gap.
 // Five ticks at 0, 1/4, 1/2, 3/4 and 1 of scaleMax are labelled printf("%.3g"), drawn with a
-// built-in 3 x 5 bitmap font (0-9 . e - +) scaled by s; a label that would overlap the previous one
-// or the image's edge is left out, the end labels are aligned to the strip's ends.
+// built-in 3 x 5 bitmap font (0-9 . e - +) scaled by s. The end labels are aligned to the strip's
+// ends; labels are placed in the order max, 0, 1/2, 1/4, 3/4, and one that would come within 2 s
+// of a placed label is left out.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -30,7 +31,12 @@ struct Rgb8 {
 };
 
 constexpr int kHeatmapColorCount = 11;
-extern const Rgb8 kHeatmapColors[kHeatmapColorCount];
+// matplotlib's inferno at t = 0, 0.1, ..., 1 (#000004 #160b39 #420a68 #6a176e #932667 #bc3754
+// #dd513a #f37819 #fca50a #f6d746 #fcffa4).
+inline constexpr Rgb8 kHeatmapColors[kHeatmapColorCount] = {
+    {0, 0, 4},     {22, 11, 57},   {66, 10, 104},  {106, 23, 110}, {147, 38, 103}, {188, 55, 84},
+    {221, 81, 58}, {243, 120, 25}, {252, 165, 10}, {246, 215, 70}, {252, 255, 164},
+};
 constexpr Rgb8 kHeatmapMasked{64, 64, 64};
 constexpr Rgb8 kHeatmapNonFinite{0, 255, 255};
 constexpr Rgb8 kHeatmapBackground{24, 24, 24};
@@ -39,7 +45,7 @@ constexpr int kHeatmapMinWidth = 160;
 
 // The colour map at t (clamped to [0, 1]; NaN gives t = 0).
 Rgb8 HeatmapColor(double t);
-// s = clamp(width / 400, 1, 4) (integer division), and the bar's height, 20 s.
+// s = clamp(width / 320, 1, 4) (integer division), and the bar's height, 20 s.
 int HeatmapFontScale(int width);
 int HeatmapBarHeight(int width);
 

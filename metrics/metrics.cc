@@ -215,9 +215,11 @@ Plane<float> AbsErrorPlane(const std::vector<const Plane<float>*>& test,
           e = std::numeric_limits<float>::quiet_NaN();
           break;
         }
-        // Computed in double and rounded once, like ComputeMetrics' |d|, so the largest value
-        // here is maxError rounded to float.
-        e = std::max(e, float(std::fabs(double(t) - double(r))));
+        // Computed in double like ComputeMetrics' |d| and rounded once, so the largest value here
+        // is maxError rounded to float (clamped: the difference of two finite floats may exceed
+        // the float range).
+        const double ad = std::fabs(double(t) - double(r));
+        e = std::max(e, float(std::min(ad, double(std::numeric_limits<float>::max()))));
       }
       err.at(x, y) = e;
     }

@@ -1,10 +1,21 @@
 // Helpers shared by the test suites.
 #pragma once
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
 namespace gloam::test {
+
+// A deterministic 32-bit integer hash (for test data that differs at every pixel).
+inline uint32_t Hash32(uint32_t a) {
+  a ^= a >> 16;
+  a *= 0x7feb352dU;
+  a ^= a >> 15;
+  a *= 0x846ca68bU;
+  a ^= a >> 16;
+  return a;
+}
 
 // The ../shared folder (real scenes), or "" when absent. GLOAM_SHARED_DIR overrides.
 inline std::string SharedDir() {

@@ -28,15 +28,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A deterministic hash, so every pixel of every plane holds a different value.
-uint32_t Hash(uint32_t a) {
-  a ^= a >> 16;
-  a *= 0x7feb352dU;
-  a ^= a >> 15;
-  a *= 0x846ca68bU;
-  a ^= a >> 16;
-  return a;
-}
+uint32_t Hash(uint32_t a) { return test::Hash32(a); }
 
 // A G-buffer whose planes hold distinct values: finite floats of every magnitude, plus the special
 // values a bit-exact format must keep (signed zero, denormal, infinities, NaN with a payload), ids
