@@ -11,6 +11,7 @@
 #include "apps/options.h"
 #include "core/error.h"
 #include "io/io.h"
+#include "raster/raster.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
 
@@ -27,7 +28,9 @@ const char* kUsage =
     "passes:\n"
     "  ao              ambient obscurance against the true geometry: the cosine-weighted mean of\n"
     "                  1 - f(d) hit, f(d) = 1 / (1 + (d / radius)^2)\n"
-    "  (ao-heightfield, irradiance, reflection and full come with the next steps of issue 3)\n"
+    "  ao-heightfield  the same AO against the depth buffer (of 'gloam render') seen as a height\n"
+    "                  field: everything behind it is solid, as screen-space AO assumes\n"
+    "  (irradiance, reflection and full come with the next steps of issue 3)\n"
     "\n"
     "options:\n"
     "  --spp N           samples per pixel, 1..1000000 (required)\n"
@@ -74,9 +77,10 @@ int RunReference(const std::vector<std::string>& args) {
     else throw InputError(a, "only one scene may be given");
   }
   if (pass.empty()) throw InputError("--pass", "is required (ao)");
-  if (pass == "ao-heightfield" || pass == "irradiance" || pass == "reflection" || pass == "full")
-    throw InputError("--pass", "'" + pass + "' is not implemented yet; available: ao");
-  if (pass != "ao") throw InputError("--pass", "unknown pass '" + pass + "'; available: ao");
+  if (pass == "irradiance" || pass == "reflection" || pass == "full")
+    throw InputError("--pass", "'" + pass + "' is not implemented yet; available: ao, ao-heightfield");
+  if (pass != "ao" && pass != "ao-heightfield")
+    throw InputError("--pass", "unknown pass '" + pass + "'; available: ao, ao-heightfield");
   if (!haveSpp) throw InputError("--spp", "is required");
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -84,15 +88,26 @@ int RunReference(const std::vector<std::string>& args) {
   const Scene scene = MakeOrLoadScene(sceneSpec, width, height);
   const Camera camera = PickCamera(scene, "--camera", cameraName);
   const FrameContext frame = FrameContext::Make(camera, width, height);
-  const auto t0 = std::chrono::steady_clock::now();
-  const EmbreeScene embree(scene);
-  const auto t1 = std::chrono::steady_clock::now();
   ReferenceImage img;
   auto progress = [&](double f) {
-    if (!quiet) std::fprintf(stderr, "\rreference ao: %5.1f %%", 100.0 * f);
+    if (!quiet) std::fprintf(stderr, "\rreference %s: %5.1f %%", pass.c_str(), 100.0 * f);
   };
-  RenderAoReference(embree, frame, def, int(spp), &img, quiet ? std::function<void(double)>() : progress);
-  const auto t2 = std::chrono::steady_clock::now();
+  const std::function<void(double)> report = quiet ? std::function<void(double)>() : progress;
+  std::chrono::steady_clock::time_point t0, t1, t2;
+  if (pass == "ao") {
+    t0 = std::chrono::steady_clock::now();
+    const EmbreeScene embree(scene);
+    t1 = std::chrono::steady_clock::now();
+    RenderAoReference(embree, frame, def, int(spp), &img, report);
+    t2 = std::chrono::steady_clock::now();
+  } else {
+    // The depth buffer Gloam's screen-space passes see: the rasterizer's, for the same view.
+    GBuffer gbuffer;
+    Rasterizer().Render(scene, frame, {}, gbuffer);
+    t0 = t1 = std::chrono::steady_clock::now();
+    RenderAoHeightfieldReference(gbuffer, frame, def, int(spp), &img, report);
+    t2 = std::chrono::steady_clock::now();
+  }
   if (!quiet) std::fprintf(stderr, "\n");
   const auto dir = std::filesystem::path(out).parent_path();
   std::error_code ec;

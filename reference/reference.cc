@@ -208,18 +208,47 @@ AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefiniti
   return e;
 }
 
-void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
-                       ReferenceImage* out, const std::function<void(double)>& progress) {
+namespace {
+// Runs traceRow(y) for every row in parallel, reporting progress from the calling thread.
+void ForEachRow(int height, const std::function<void(int)>& traceRow, const std::function<void(double)>& progress) {
+  std::atomic<int> rowsDone{0};
+  auto body = [&](int y) {
+    SetEmbreeFloatModes();
+    traceRow(y);
+    rowsDone.fetch_add(1, std::memory_order_relaxed);
+  };
+  if (!progress) {
+    tbb::parallel_for(0, height, body);
+    return;
+  }
+  std::atomic<bool> finished{false};
+  std::thread worker([&] {
+    tbb::parallel_for(0, height, body);
+    finished = true;
+  });
+  while (!finished) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    progress(double(rowsDone.load()) / height);
+  }
+  worker.join();
+  progress(1.0);
+}
+
+void AllocateImage(const FrameContext& frame, int spp, ReferenceImage* out) {
   out->width = frame.width;
   out->height = frame.height;
   out->spp = spp;
   out->value.Allocate(frame.width, frame.height);
   out->stderr.Allocate(frame.width, frame.height);
   out->coverage.Allocate(frame.width, frame.height);
+}
+}  // namespace
+
+void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
+                       ReferenceImage* out, const std::function<void(double)>& progress) {
+  AllocateImage(frame, spp, out);
   const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
-  std::atomic<int> rowsDone{0};
-  auto traceRow = [&](int y) {
-    SetEmbreeFloatModes();
+  ForEachRow(frame.height, [&](int y) {
     for (int x = 0; x < frame.width; ++x) {
       const double ndcX = (x + 0.5) / frame.width * 2 - 1, ndcY = 1 - (y + 0.5) / frame.height * 2;
       // Reversed Z: depth 1 is the near plane; depth 0.5 lies beyond it on the same pixel ray.
@@ -238,24 +267,72 @@ void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, cons
       out->stderr.at(x, y) = err;
       out->coverage.at(x, y) = h.hit ? 1 : 0;
     }
-    rowsDone.fetch_add(1, std::memory_order_relaxed);
+  }, progress);
+}
+
+void RenderAoHeightfieldReference(const GBuffer& gb, const FrameContext& frame, const AoDefinition& def, int spp,
+                                  ReferenceImage* out, const std::function<void(double)>& progress) {
+  AllocateImage(frame, spp, out);
+  const int w = gb.width, h = gb.height;
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  // One vertex per covered pixel, at its surface point.
+  Scene hf;
+  hf.name = "depth height field";
+  hf.materials.push_back(Material{});
+  Mesh mesh;
+  std::vector<int32_t> vertexOf(size_t(w) * h, -1);
+  std::vector<vec3> position(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (!gb.coverage.at(x, y)) continue;
+      const double ndcX = (x + 0.5) / w * 2 - 1, ndcY = 1 - (y + 0.5) / h * 2;
+      const glm::dvec4 p = worldFromClip * glm::dvec4(ndcX, ndcY, double(gb.depth.at(x, y)), 1.0);
+      const vec3 pw = vec3(dvec3(p) / p.w);
+      position[size_t(y) * w + x] = pw;
+      vertexOf[size_t(y) * w + x] = int32_t(mesh.vertexCount());
+      mesh.px.push_back(pw.x), mesh.py.push_back(pw.y), mesh.pz.push_back(pw.z);
+      mesh.nx.push_back(0), mesh.ny.push_back(1), mesh.nz.push_back(0);  // unused by the AO rays
+    }
+  auto tri = [&](int32_t a, int32_t b, int32_t c) {
+    mesh.indices.push_back(uint32_t(a));
+    mesh.indices.push_back(uint32_t(b));
+    mesh.indices.push_back(uint32_t(c));
   };
-  if (!progress) {
-    tbb::parallel_for(0, frame.height, traceRow);
-    return;
-  }
-  // With progress: the rows run in a task group while this thread reports.
-  std::atomic<bool> finished{false};
-  std::thread worker([&] {
-    tbb::parallel_for(0, frame.height, traceRow);
-    finished = true;
-  });
-  while (!finished) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
-    progress(double(rowsDone.load()) / frame.height);
-  }
-  worker.join();
-  progress(1.0);
+  for (int y = 0; y + 1 < h; ++y)
+    for (int x = 0; x + 1 < w; ++x) {
+      const int32_t v00 = vertexOf[size_t(y) * w + x], v10 = vertexOf[size_t(y) * w + x + 1];
+      const int32_t v01 = vertexOf[size_t(y + 1) * w + x], v11 = vertexOf[size_t(y + 1) * w + x + 1];
+      const int covered = (v00 >= 0) + (v10 >= 0) + (v01 >= 0) + (v11 >= 0);
+      if (covered == 4) {
+        tri(v00, v01, v11);
+        tri(v00, v11, v10);
+      } else if (covered == 3) {
+        int32_t v[3], n = 0;
+        for (int32_t k : {v00, v01, v11, v10})
+          if (k >= 0) v[n++] = k;
+        tri(v[0], v[1], v[2]);
+      }
+    }
+  ComputeBounds(mesh);
+  hf.meshes.push_back(std::move(mesh));
+  hf.instances.push_back(Instance{0, dmat4(1.0), "height field"});
+  const EmbreeScene scene(hf);
+  ForEachRow(h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      float value = 0, err = 0;
+      const bool covered = gb.coverage.at(x, y) != 0;
+      if (covered) {
+        vec3 n(gb.normalX.at(x, y), gb.normalY.at(x, y), gb.normalZ.at(x, y));
+        if (!(glm::dot(n, n) > 0.25f)) n = vec3(0, 1, 0);  // a degenerate normal: any hemisphere
+        const AoEstimate e = EstimateAo(scene, position[size_t(y) * w + x], n, def, spp, uint64_t(y) * w + x);
+        value = float(e.value);
+        err = float(e.stderr);
+      }
+      out->value.at(x, y) = value;
+      out->stderr.at(x, y) = err;
+      out->coverage.at(x, y) = covered ? 1 : 0;
+    }
+  }, progress);
 }
 
 }  // namespace gloam

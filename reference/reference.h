@@ -20,6 +20,7 @@
 #include <memory>
 
 #include "core/camera.h"
+#include "core/gbuffer.h"
 #include "core/plane.h"
 #include "scene/scene.h"
 
@@ -77,5 +78,15 @@ struct ReferenceImage {
 // rows done (from the calling thread only, at most a few times a second).
 void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
                        ReferenceImage* out, const std::function<void(double)>& progress = {});
+
+// AO against the depth buffer seen as a height field (technique.md §4, reference (2) of LSAO): the
+// G-buffer's surface points (from its reversed-Z depth) are joined into a mesh, two triangles per
+// 2x2 block of covered pixels (one where three are covered), including across depth
+// discontinuities, so everything behind the depth buffer is solid, as screen-space AO assumes.
+// Each covered pixel is then estimated like the 3D reference, from its own point and G-buffer
+// normal. Comparing the two references isolates the screen-space assumption from an AO pass's
+// own approximations.
+void RenderAoHeightfieldReference(const GBuffer& gbuffer, const FrameContext& frame, const AoDefinition& def, int spp,
+                                  ReferenceImage* out, const std::function<void(double)>& progress = {});
 
 }  // namespace gloam

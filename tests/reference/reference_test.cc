@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "raster/raster.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
 
@@ -117,6 +118,71 @@ TEST(ReferenceAo, ErrorFallsAsOneOverSqrtSpp) {
   const double ratio = std::sqrt(e16 / e256);
   EXPECT_GT(ratio, 2.5);
   EXPECT_LT(ratio, 6.0);
+}
+
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+
+Camera TopDownOrtho(double halfHeight) {
+  Camera cam;
+  cam.projection = Camera::Projection::Orthographic;
+  cam.worldFromView = glm::inverse(glm::lookAtRH(dvec3(0, 10, 0), dvec3(0, 0, 0), dvec3(0, 0, -1)));
+  cam.zNear = 0.1;
+  cam.zFar = 20;
+  cam.ymag = halfHeight;
+  return cam;
+}
+
+// The depth buffer of a plane is the plane: nothing above it, every sample unoccluded.
+TEST(ReferenceAoHeightfield, PlaneIsUnoccluded) {
+  const Scene s = PlaneScene(false, 0, 0);
+  const FrameContext frame = FrameContext::Make(TopDownOrtho(3), 40, 30);
+  GBuffer gb;
+  Rasterizer().Render(s, frame, {}, gb);
+  ReferenceImage img;
+  RenderAoHeightfieldReference(gb, frame, AoDefinition{}, 64, &img);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x) {
+      ASSERT_EQ(img.coverage.at(x, y), 1);
+      EXPECT_EQ(img.value.at(x, y), 1.0f) << x << "," << y;
+    }
+}
+
+// Seen straight down (orthographic), the height field of a sphere over a plane is the sphere's
+// upper half extruded down to the plane: it contains the sphere, so it occludes at least as much.
+// The plane's pixels are darker than in the 3D reference on average (tolerance: 3 standard errors
+// of the difference of the means), and clearly darker in the ring under the sphere's silhouette,
+// where the column blocks the rays that pass under the real sphere.
+TEST(ReferenceAoHeightfield, SphereSeenFromAboveOccludesAtLeastAsMuchAsInThreeD) {
+  const Scene s = PlaneScene(true, 0.5f, 0.8f);
+  const FrameContext frame = FrameContext::Make(TopDownOrtho(1.5), 60, 60);
+  GBuffer gb;
+  Rasterizer().Render(s, frame, {}, gb);
+  AoDefinition def;
+  def.falloff = false;
+  ReferenceImage hf, full;
+  RenderAoHeightfieldReference(gb, frame, def, 256, &hf);
+  const EmbreeScene es(s);
+  RenderAoReference(es, frame, def, 256, &full);
+  double sumDiff = 0, var = 0, ringDiff = 0;
+  int n = 0, ring = 0;
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 60; ++x) {
+      if (gb.instanceId.at(x, y) != 0) continue;  // plane pixels only
+      const double d = double(hf.value.at(x, y)) - full.value.at(x, y);
+      sumDiff += d;
+      var += double(hf.stderr.at(x, y)) * hf.stderr.at(x, y) + double(full.stderr.at(x, y)) * full.stderr.at(x, y);
+      ++n;
+      const double r = std::hypot((x + 0.5) / 60 * 3 - 1.5, (y + 0.5) / 60 * 3 - 1.5);
+      if (r > 0.5 && r < 0.7) ringDiff += d, ++ring;
+    }
+  ASSERT_GT(n, 2000);
+  ASSERT_GT(ring, 50);
+  EXPECT_LT(sumDiff / n, 3 * std::sqrt(var) / n);
+  EXPECT_LT(ringDiff / ring, -0.02);
 }
 
 }  // namespace
