@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/options.h"
 #include "core/error.h"
@@ -39,11 +40,12 @@ const char* kUsage =
     "  --no-falloff      f = 1: plain obscurance\n"
     "  --out FILE.exr    layers: ao, ao.stderr (standard error of each pixel), coverage\n"
     "                    (default out/reference-ao.exr)\n"
+    "  --stats FILE.json settings, times (BVH build, trace), Mrays/s and the mean standard error\n"
     "  --quiet           no progress or summary\n";
 }  // namespace
 
 int RunReference(const std::vector<std::string>& args) {
-  std::string sceneSpec, cameraName, pass, out = "out/reference-ao.exr";
+  std::string sceneSpec, cameraName, pass, out = "out/reference-ao.exr", statsPath;
   int width = 1280, height = 720, threads = 0;
   long long spp = 0;
   bool quiet = false, haveSpp = false;
@@ -72,6 +74,7 @@ int RunReference(const std::vector<std::string>& args) {
       if (v.empty() || *end || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
     } else if (a == "--no-falloff") def.falloff = false;
     else if (a == "--quiet") quiet = true;
+    else if (a == "--stats") statsPath = value();
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam reference --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given");
@@ -121,14 +124,27 @@ int RunReference(const std::vector<std::string>& args) {
       if (img.coverage.at(x, y)) ++covered, sumErr += img.stderr.at(x, y);
     }
   WriteExr(out, {{"ao", &img.value, nullptr}, {"ao.stderr", &img.stderr, nullptr}, {"coverage", &coverage, nullptr}});
+  const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  const double rays = double(width) * height + double(covered) * double(spp);
+  const double meanStderr = covered ? sumErr / double(covered) : 0.0;
+  if (!statsPath.empty()) {
+    const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+    nlohmann::json j = {{"pass", pass}, {"scene", scene.name}, {"camera", camera.name}, {"width", width},
+                        {"height", height}, {"spp", spp}, {"threads", threadsUsed}, {"falloff", def.falloff},
+                        {"radius", def.radius}, {"build_ms", buildMs}, {"trace_ms", traceMs}, {"rays", rays},
+                        {"mrays_per_s", rays / (traceMs * 1e3)}, {"mean_stderr", meanStderr}};
+    const std::string text = j.dump() + "\n";
+    const std::string tmp = statsPath + ".tmp";
+    FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f || std::fputs(text.c_str(), f) < 0 || std::fclose(f) != 0) throw InputError(statsPath, "cannot write the stats file");
+    std::filesystem::rename(tmp, statsPath);
+  }
   if (!quiet) {
-    const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
-    const double rays = double(width) * height + double(covered) * double(spp);
     std::printf("scene %s, camera '%s', %dx%d, %lld spp, falloff %s\n", scene.name.c_str(), camera.name.c_str(), width,
                 height, spp, def.falloff ? ("radius " + std::to_string(def.radius) + " m").c_str() : "off");
     std::printf("BVH build %.1f ms, trace %.1f ms (%.2f Mrays/s), mean standard error %.5f -> %s\n", buildMs, traceMs,
-                rays / (traceMs * 1e3), covered ? sumErr / double(covered) : 0.0, out.c_str());
+                rays / (traceMs * 1e3), meanStderr, out.c_str());
   }
   return 0;
 }

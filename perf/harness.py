@@ -1,0 +1,154 @@
+#!/usr/bin/env python3
+"""Speed against error for one Gloam pass (issue 3's harness).
+
+For a pass, a scene, a camera and a list of quality settings, runs the pass several times (median
+and spread of its time, thread count stated), measures its error against a cached reference and
+writes CSV and JSON, plus a plot of time against error (PNG, when matplotlib is installed:
+Debian's python3-matplotlib; `./dev harness` installs it).
+
+The reference is made once with many samples and kept outside the repository, in
+$GLOAM_CACHE (default ~/.cache/gloam), keyed by scene, camera, size, pass and definition. A
+reference's own remaining error is reported (its mean standard error), so a reader knows how far
+it is from converged.
+
+Passes so far: the Embree references themselves, `ao` and `ao-heightfield`, whose quality setting
+is the sample count: their curve (1, 4, 16, 64, 256 spp by default) is the baseline every later
+pass (LSAO, GI, SSR) is plotted against.
+
+Usage: perf/harness.py BUILD_DIR --pass ao [--scene room] [--camera overview] [--size 320x180]
+       [--threads 2] [--spp 1,4,16,64,256] [--reference-spp 4096] [--repeat 3] [--out DIR]
+Python 3 standard library (plus matplotlib for the plot). Exit status 0, or 1 when a run failed.
+"""
+import argparse
+import csv
+import hashlib
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+
+def run(cmd):
+    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError("%s exited %d: %s" % (" ".join(cmd), proc.returncode, proc.stderr.strip()))
+    return proc.stdout
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("build_dir")
+    ap.add_argument("--pass", dest="pass_name", required=True, choices=["ao", "ao-heightfield"])
+    ap.add_argument("--scene", default="room")
+    ap.add_argument("--camera", default="")
+    ap.add_argument("--size", default="320x180")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--spp", default="1,4,16,64,256", help="comma-separated sample counts")
+    ap.add_argument("--reference-spp", type=int, default=4096)
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per setting (median and spread)")
+    ap.add_argument("--radius", type=float, default=2.0)
+    ap.add_argument("--no-falloff", action="store_true")
+    ap.add_argument("--out", default="out/harness")
+    args = ap.parse_args()
+
+    gloam = os.path.join(args.build_dir, "apps", "gloam")
+    if not os.access(gloam, os.X_OK):
+        print("harness: %s not found (build first: ./dev build)" % gloam, file=sys.stderr)
+        return 1
+    os.makedirs(args.out, exist_ok=True)
+    common = [args.scene] if args.scene else []
+    if args.camera:
+        common += ["--camera", args.camera]
+    common += ["--size", args.size, "--threads", str(args.threads), "--radius", repr(args.radius), "--quiet"]
+    if args.no_falloff:
+        common.append("--no-falloff")
+
+    # The cached reference: keyed by everything that defines it (not by the thread count: the
+    # output does not depend on it).
+    key_text = json.dumps({"pass": args.pass_name, "scene": os.path.abspath(args.scene) if os.path.exists(args.scene)
+                           else args.scene, "camera": args.camera, "size": args.size, "radius": args.radius,
+                           "falloff": not args.no_falloff, "spp": args.reference_spp}, sort_keys=True)
+    key = hashlib.sha256(key_text.encode()).hexdigest()[:16]
+    cache = os.environ.get("GLOAM_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "gloam"))
+    os.makedirs(cache, exist_ok=True)
+    ref_exr = os.path.join(cache, "reference-%s.exr" % key)
+    ref_json = os.path.join(cache, "reference-%s.json" % key)
+    if not (os.path.exists(ref_exr) and os.path.exists(ref_json)):
+        print("making the reference (%d spp), cached as %s" % (args.reference_spp, ref_exr), file=sys.stderr)
+        run([gloam, "reference", "--pass", args.pass_name, "--spp", str(args.reference_spp), "--out", ref_exr,
+             "--stats", ref_json] + common)
+        with open(ref_json.replace(".json", ".key.json"), "w") as f:
+            f.write(key_text + "\n")
+    with open(ref_json) as f:
+        ref_stats = json.load(f)
+
+    rows = []
+    for spp in [int(s) for s in args.spp.split(",") if s]:
+        times = []
+        test_exr = os.path.join(args.out, "%s-%dspp.exr" % (args.pass_name, spp))
+        stats_json = os.path.join(args.out, "%s-%dspp.stats.json" % (args.pass_name, spp))
+        for _ in range(args.repeat):
+            run([gloam, "reference", "--pass", args.pass_name, "--spp", str(spp), "--out", test_exr,
+                 "--stats", stats_json] + common)
+            with open(stats_json) as f:
+                st = json.load(f)
+            times.append(st["build_ms"] + st["trace_ms"])
+        metrics_json = os.path.join(args.out, "%s-%dspp.metrics.json" % (args.pass_name, spp))
+        run([gloam, "compare", test_exr, ref_exr, "--layer", "ao", "--mask", "coverage", "--json", metrics_json])
+        with open(metrics_json) as f:
+            m = json.load(f)
+        rows.append({"pass": args.pass_name, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
+                     "median_ms": statistics.median(times), "min_ms": min(times), "max_ms": max(times),
+                     "runs": len(times), "rmse": m.get("rmse"), "mae": m.get("mae"), "relmse": m.get("rel_mse"),
+                     "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error")})
+
+    base = os.path.join(args.out, "%s-%s" % (args.pass_name, args.size))
+    with open(base + ".csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    summary = {"pass": args.pass_name, "scene": args.scene, "camera": args.camera or ref_stats["camera"],
+               "size": args.size, "threads": args.threads, "reference": {"spp": args.reference_spp, "file": ref_exr,
+               "mean_stderr": ref_stats["mean_stderr"]}, "machine_note": "time is build + trace of gloam reference",
+               "date": time.strftime("%Y-%m-%d"), "rows": rows}
+    with open(base + ".json", "w") as f:
+        json.dump(summary, f, indent=2)
+
+    print("%s on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
+        args.pass_name, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
+        ref_stats["mean_stderr"]))
+    print("%-10s %10s %10s %10s %10s %10s %8s" % ("setting", "median ms", "spread ms", "RMSE", "MAE", "PSNR dB", "SSIM"))
+    for r in rows:
+        print("%-10s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"],
+                                                               r["rmse"], r["mae"], r["psnr_db"], r["ssim"]))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("(no plot: install python3-matplotlib)", file=sys.stderr)
+        print("wrote %s.csv and %s.json" % (base, base))
+        return 0
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+    ax.loglog([r["median_ms"] for r in rows], [r["rmse"] for r in rows], "o-", label="%s (Embree, spp)" % args.pass_name)
+    for r in rows:
+        ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("time per frame, ms (median of %d, %d threads)" % (args.repeat, args.threads))
+    ax.set_ylabel("RMSE against %d-spp reference" % args.reference_spp)
+    ax.set_title("%s: %s %s" % (args.pass_name, args.scene, args.size), fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(base + ".png")
+    print("wrote %s.csv, %s.json and %s.png" % (base, base, base))
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except RuntimeError as e:
+        print("harness: %s" % e, file=sys.stderr)
+        sys.exit(1)
