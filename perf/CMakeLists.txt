@@ -5,3 +5,7 @@ target_link_libraries(gloam_bench_frame PRIVATE gloam_cli gloam_raster gloam_sce
 add_executable(gloam_raster_bench raster_bench.cc)
 target_link_libraries(gloam_raster_bench PRIVATE gloam_raster gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
 target_compile_definitions(gloam_raster_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")
+
+add_executable(gloam_reference_bench reference_bench.cc)
+target_link_libraries(gloam_reference_bench PRIVATE gloam_reference gloam_scene gloam_warnings embree benchmark::benchmark TBB::tbb)
+target_compile_definitions(gloam_reference_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")

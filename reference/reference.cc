@@ -171,6 +171,8 @@ EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, floa
   return h;
 }
 
+void* EmbreeScene::NativeScene() const { return impl_->top; }
+
 float EmbreeScene::OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);

@@ -45,6 +45,9 @@ class EmbreeScene {
   // Distance to the first hit within (tnear, tfar), or a negative value for none.
   float OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const;
   const Scene& scene() const { return scene_; }
+  // The Embree RTCScene (as void*, so this header needs no Embree): for benchmarks that trace
+  // raw rays beside the reference's own.
+  void* NativeScene() const;
 
  private:
   struct Impl;
