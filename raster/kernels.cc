@@ -7,6 +7,7 @@
 #include <hwy/highway.h>
 
 #include <cstring>
+#include <limits>
 
 #include "core/color.h"
 #include "core/gbuffer.h"
@@ -382,16 +383,22 @@ HWY_INLINE void SampleTrilinear(const TexView& t, VF u, VF v, VF dudx, VF dvdx, 
   const DI di;
   const VF tw = hn::Set(df, t.widthF[0]), th = hn::Set(df, t.heightF[0]);
   const VF ax = hn::Mul(dudx, tw), ay = hn::Mul(dvdx, th), bx = hn::Mul(dudy, tw), by = hn::Mul(dvdy, th);
-  VF rho2 = hn::Max(hn::Add(hn::Mul(ax, ax), hn::Mul(ay, ay)), hn::Add(hn::Mul(bx, bx), hn::Mul(by, by)));
-  rho2 = hn::Max(rho2, hn::Set(df, 1e-30f));
-  rho2 = hn::Min(rho2, hn::Set(df, 1e30f));
+  // Selections written as comparisons, not Min/Max, so NaN takes the same branch on every target
+  // and in the scalar twin (x86's and HWY_SCALAR's Max treat a NaN operand differently).
+  const VF ra = hn::Add(hn::Mul(ax, ax), hn::Mul(ay, ay)), rb = hn::Add(hn::Mul(bx, bx), hn::Mul(by, by));
+  VF rho2 = hn::IfThenElse(hn::Gt(ra, rb), ra, rb);
+  rho2 = hn::IfThenElse(hn::Gt(rho2, hn::Set(df, 1e-30f)), rho2, hn::Set(df, 1e-30f));  // NaN -> 1e-30
+  rho2 = hn::IfThenElse(hn::Lt(rho2, hn::Set(df, 1e30f)), rho2, hn::Set(df, 1e30f));
   VF lod = hn::Mul(hn::Set(df, 0.5f), gloam::HWY_NAMESPACE::Log2(df, rho2));
   lod = hn::Min(hn::Max(lod, hn::Zero(df)), hn::Set(df, float(t.levels - 1)));
   const VF l0f = hn::Floor(lod);
   const VF frac = hn::Sub(lod, l0f);
   const VI l0 = hn::ConvertTo(di, l0f);
   const VI l1 = hn::Min(hn::Add(l0, hn::Set(di, 1)), hn::Set(di, t.levels - 1));
-  const VF su = WrapCoord(u, t.wrapS), sv = WrapCoord(v, t.wrapT);
+  // Non-finite coordinates (never produced by validated scenes) sample at 0, not out of bounds.
+  const VF inf = hn::Set(df, std::numeric_limits<float>::infinity());
+  const VF uf = hn::IfThenElseZero(hn::Lt(hn::Abs(u), inf), u), vf = hn::IfThenElseZero(hn::Lt(hn::Abs(v), inf), v);
+  const VF su = WrapCoord(uf, t.wrapS), sv = WrapCoord(vf, t.wrapT);
   VF a[4], b[4];
   Bilinear(t, l0, su, sv, a);
   Bilinear(t, l1, su, sv, b);

@@ -3,6 +3,7 @@
 // the scalar twins of kernels.cc, operation for operation, so tests can demand identical bits.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/color.h"
 #include "raster/raster.h"
@@ -67,7 +68,7 @@ void SampleTrilinear(const TexView& t, float u, float v, float dudx, float dvdx,
   const float ax = dudx * t.widthF[0], ay = dvdx * t.heightF[0];
   const float bx = dudy * t.widthF[0], by = dvdy * t.heightF[0];
   const float ra = ax * ax + ay * ay, rb = bx * bx + by * by;
-  // Operands are finite here (the SIMD kernel zeroes lanes that are not written).
+  // Comparisons, as in the SIMD kernel: NaN takes the same branch everywhere.
   float rho2 = ra > rb ? ra : rb;
   rho2 = rho2 > 1e-30f ? rho2 : 1e-30f;
   rho2 = rho2 < 1e30f ? rho2 : 1e30f;
@@ -76,7 +77,9 @@ void SampleTrilinear(const TexView& t, float u, float v, float dudx, float dvdx,
   const float l0f = std::floor(lod);
   const float frac = lod - l0f;
   const int l0 = int(l0f), l1 = std::min(l0 + 1, t.levels - 1);
-  const float su = WrapCoord(u, t.wrapS), sv = WrapCoord(v, t.wrapT);
+  const float inf = std::numeric_limits<float>::infinity();
+  const float uf = std::abs(u) < inf ? u : 0.0f, vf = std::abs(v) < inf ? v : 0.0f;
+  const float su = WrapCoord(uf, t.wrapS), sv = WrapCoord(vf, t.wrapT);
   float a[4], b[4];
   Bilinear(t, l0, su, sv, a);
   Bilinear(t, l1, su, sv, b);
