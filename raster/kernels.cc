@@ -69,22 +69,7 @@ void TransformVerticesImpl(const DrawInfo& draw, uint32_t begin, uint32_t end, c
     hn::Store(code, di, codes);
     for (size_t k = 0; k < N; ++k) out.outcode[o + k] = uint8_t(codes[k]);
   }
-  for (; i < end; ++i) {  // tail: the scalar twin
-    float c[4];
-    TransformPoint(m, mesh.px[i], mesh.py[i], mesh.pz[i], c);
-    const size_t o = size_t(outOffset) + i;
-    out.depth[o] = c[2] / c[3];
-    out.invW[o] = 1.0f / c[3];
-    out.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
-    if (out.outcode[o] == 0) {
-      const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-      out.X[o] = s.X;
-      out.Y[o] = s.Y;
-    } else {
-      out.X[o] = kOutsideX;
-      out.Y[o] = 0;
-    }
-  }
+  for (; i < end; ++i) TransformVertex(draw, i, vp, out);  // tail: the scalar twin
 }
 
 // Triangle setup, N triangles per vector (SIMD twin of setup.cc's SetupScreenTriangle for
@@ -509,13 +494,13 @@ HWY_INLINE void ShadeLanes(const Src& src, const ShadeMaterial& m, int px, int p
   out[7] = hn::Set(df, m.metalness);
 }
 
-// The shading constants of tile triangle `local`, computed on first use. The reference is valid
-// until the next triangle is added to the tile.
+// The shading constants of tile triangle `local`, computed on first use (raster.cc sizes the
+// array for the whole tile, so references stay valid).
 HWY_INLINE const ShadeConst& Shade(const TileJob& job, uint32_t local) {
   TileScratch& s = *job.scratch;
   if (!s.shadeReady[local]) {
     const TriSetup& t = *s.tris[local];
-    ComputeShadeConst(t, job.draws[t.draw], *job.verts, &s.shade[local]);
+    ComputeShadeConst(t, job.draws[t.draw], &s.shade[local]);
     s.shadeReady[local] = 1;
   }
   return s.shade[local];

@@ -54,7 +54,6 @@ struct TileJob {
   const ChunkRun* runs = nullptr;  // this tile's runs, in chunk (= submission) order
   size_t runCount = 0;
   const DrawInfo* draws = nullptr;
-  const FrameVertices* verts = nullptr;
   TileScratch* scratch = nullptr;
   GBufferView gb;
   bool depthOnly = false;

@@ -183,7 +183,6 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       job.x1 = std::min(frame.width, job.x0 + kTileSize);
       job.y1 = std::min(frame.height, job.y0 + kTileSize);
       job.draws = m.draws.data();
-      job.verts = &m.verts;
       // The tile's triangle count sizes the kernel's scratch here, outside the kernel.
       const ChunkRun* runs = m.tileRuns.data() + m.tileRunStart[tile];
       const size_t runCount = m.tileRunStart[tile + 1] - m.tileRunStart[tile];

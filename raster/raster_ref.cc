@@ -101,28 +101,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
   BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled);
   stats.instancesDrawn = draws.size();
   FrameVertices verts;
-  size_t total = 0;
-  for (const DrawInfo& d : draws) total += d.mesh->vertexCount();
-  verts.Resize(total);
-  for (const DrawInfo& d : draws) {
-    const Mesh& mesh = *d.mesh;
-    for (uint32_t i = 0; i < mesh.vertexCount(); ++i) {
-      float c[4];
-      TransformPoint(d.clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
-      const size_t o = d.vertexOffset + i;
-      verts.depth[o] = c[2] / c[3];
-      verts.invW[o] = 1.0f / c[3];
-      verts.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
-      // Only vertices inside every clip plane are projected: others can be far outside int32.
-      verts.X[o] = kOutsideX;
-      verts.Y[o] = 0;
-      if (verts.outcode[o] == 0) {
-        const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-        verts.X[o] = s.X;
-        verts.Y[o] = s.Y;
-      }
-    }
-  }
+  TransformAllVertices(draws, vp, verts);
   std::vector<TriSetup> tris;
   std::vector<SnappedTriangle> snapped;
   SetupCounters counters;
@@ -139,7 +118,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
       for (size_t ti = 0; ti < tris.size(); ++ti) {
         const TriSetup& t = tris[ti];
         ShadeConst sc;
-        ComputeShadeConst(t, draw, verts, &sc);
+        ComputeShadeConst(t, draw, &sc);
         for (int py = t.y0; py <= t.y1; ++py) {
           for (int px = t.x0; px <= t.x1; ++px) {
             const bool inside = CoversPixel(snapped[ti], px, py);

@@ -64,6 +64,31 @@ void TransformNormal(const float* m, float x, float y, float z, float out[3]) {
   for (int r = 0; r < 3; ++r) out[r] = w[r] * inv;
 }
 
+void TransformVertex(const DrawInfo& draw, uint32_t i, const Viewport& vp, FrameVertices& out) {
+  const Mesh& mesh = *draw.mesh;
+  float c[4];
+  TransformPoint(draw.clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
+  const size_t o = size_t(draw.vertexOffset) + i;
+  out.depth[o] = c[2] / c[3];
+  out.invW[o] = 1.0f / c[3];
+  out.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
+  out.X[o] = kOutsideX;  // outside vertices can be far beyond int32 when projected
+  out.Y[o] = 0;
+  if (out.outcode[o] == 0) {
+    const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
+    out.X[o] = s.X;
+    out.Y[o] = s.Y;
+  }
+}
+
+void TransformAllVertices(const std::vector<DrawInfo>& draws, const Viewport& vp, FrameVertices& out) {
+  size_t total = 0;
+  for (const DrawInfo& d : draws) total += d.mesh->vertexCount();
+  out.Resize(total);
+  for (const DrawInfo& d : draws)
+    for (uint32_t i = 0; i < d.mesh->vertexCount(); ++i) TransformVertex(d, i, vp, out);
+}
+
 namespace {
 
 // Signed distance of a clip vertex to clip plane `bit` (inside >= 0); matches Outcode's tests.
@@ -251,7 +276,7 @@ bool CoversPixel(const SnappedTriangle& t, int px, int py) {
   return true;
 }
 
-void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* sc) {
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* sc) {
   const Mesh& mesh = *draw.mesh;
   ShadeTri* s = &sc->tri;
   for (int r = 0; r < 3; ++r) {

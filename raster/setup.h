@@ -92,6 +92,12 @@ uint8_t Outcode(float x, float y, float z, float w, const Viewport& vp);
 ScreenVertex ProjectToScreen(const ClipVertex& v, const Viewport& vp);
 // Scalar twin of the transform kernel: clip = clipFromObject * (x, y, z, 1).
 void TransformPoint(const float* m, float x, float y, float z, float out[4]);
+// Scalar twin of the transform kernel for vertex i of draw.mesh, written at draw.vertexOffset + i
+// (vertices outside a clip plane are not projected: X = kOutsideX).
+void TransformVertex(const DrawInfo& draw, uint32_t i, const Viewport& vp, FrameVertices& out);
+// Sizes `out` for every draw's vertices and transforms them all with TransformVertex.
+void TransformAllVertices(const std::vector<DrawInfo>& draws, const Viewport& vp, FrameVertices& out);
+
 // Scalar twin of the kernel's normal transform: n = normalize(worldNormalFromObject * n_object).
 void TransformNormal(const float* m, float x, float y, float z, float out[3]);
 
@@ -177,7 +183,7 @@ struct ShadeConst {
 };
 static_assert(offsetof(ShadeConst, tri) == 0, "the resolve gathers ShadeTri fields from ShadeConst's address");
 #define GLOAM_SHADE_FIELD(member) (offsetof(::gloam::raster::ShadeTri, member) / sizeof(float))
-void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, const FrameVertices& verts, ShadeConst* s);
+void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s);
 
 // Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
 // offsets. `texViews` must outlive the draws (one per scene texture).

@@ -26,28 +26,8 @@ std::vector<int> HitCounts(const Scene& scene, const FrameContext& frame, uint64
   std::vector<int> hits(size_t(frame.width) * frame.height, 0);
   *mismatches = 0;
   SetupCounters counters;
-  size_t total = 0;
-  for (const DrawInfo& d : draws) total += d.mesh->vertexCount();
   FrameVertices fv;
-  fv.Resize(total);
-  for (uint32_t d = 0; d < draws.size(); ++d) {
-    const Mesh& mesh = *draws[d].mesh;
-    for (uint32_t i = 0; i < mesh.vertexCount(); ++i) {
-      const size_t o = draws[d].vertexOffset + i;
-      float c[4];
-      TransformPoint(draws[d].clipFromObject, mesh.px[i], mesh.py[i], mesh.pz[i], c);
-      fv.depth[o] = c[2] / c[3];
-      fv.invW[o] = 1.0f / c[3];
-      fv.outcode[o] = Outcode(c[0], c[1], c[2], c[3], vp);
-      fv.X[o] = kOutsideX;
-      fv.Y[o] = 0;
-      if (fv.outcode[o] == 0) {  // only inside vertices are projected (others overflow int32)
-        const ScreenVertex s = ProjectToScreen({c[0], c[1], c[2], c[3], 0, 0}, vp);
-        fv.X[o] = s.X;
-        fv.Y[o] = s.Y;
-      }
-    }
-  }
+  TransformAllVertices(draws, vp, fv);
   for (uint32_t d = 0; d < draws.size(); ++d) {
     const Mesh& mesh = *draws[d].mesh;
     const uint32_t o = draws[d].vertexOffset;
