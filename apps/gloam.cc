@@ -61,29 +61,6 @@ const char* kRenderUsage =
     "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
     "albedo.R/G/B (linear), roughness, metalness, materialId, instanceId, primitiveId, coverage.\n";
 
-struct Checksums {
-  double covered = 0, sumNormalZ = 0, sumDepth = 0;
-};
-
-Checksums ComputeChecksums(const GBuffer& gb) {
-  // Row partials summed in row order: a fixed order, so the sums are reproducible.
-  Checksums c;
-  uint64_t covered = 0;
-  for (int y = 0; y < gb.height; ++y) {
-    double nz = 0, d = 0;
-    for (int x = 0; x < gb.width; ++x) {
-      if (!gb.coverage.at(x, y)) continue;
-      ++covered;
-      nz += gb.normalZ.at(x, y);
-      d += gb.depth.at(x, y);
-    }
-    c.sumNormalZ += nz;
-    c.sumDepth += d;
-  }
-  c.covered = double(covered) / (double(gb.width) * gb.height);
-  return c;
-}
-
 std::string SiblingPng(const std::string& png, const std::string& suffix) {
   std::filesystem::path p(png);
   return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
@@ -152,7 +129,7 @@ int Render(const std::vector<std::string>& args) {
     WriteDepthPng(SiblingPng(outPng, "-depth"), gbuffer);
     WriteNormalPng(SiblingPng(outPng, "-normal"), gbuffer);
   }
-  const Checksums sums = ComputeChecksums(gbuffer);
+  const GBufferChecksums sums = ComputeChecksums(gbuffer);
   if (!quiet) {
     std::printf("scene %s, camera '%s', %dx%d, %d threads, SIMD %s\n", scene.name.c_str(), camera.name.c_str(),
                 width, height, threadsUsed, CurrentTargetName().c_str());

@@ -57,4 +57,28 @@ struct GBuffer {
   std::array<Plane<uint32_t>*, 3> idPlanes() { return {&materialId, &instanceId, &primitiveId}; }
 };
 
+// Checksums that prove what a frame drew (the CLI's --stats, the benchmarks, the peer
+// comparison): the covered fraction, and sums over covered pixels of normal.z and depth, each
+// row summed in double and the rows in order, so the sums are reproducible.
+struct GBufferChecksums {
+  double covered = 0, sumNormalZ = 0, sumDepth = 0;
+};
+inline GBufferChecksums ComputeChecksums(const GBuffer& gb) {
+  GBufferChecksums c;
+  uint64_t covered = 0;
+  for (int y = 0; y < gb.height; ++y) {
+    double nz = 0, d = 0;
+    for (int x = 0; x < gb.width; ++x) {
+      if (!gb.coverage.at(x, y)) continue;
+      ++covered;
+      nz += gb.normalZ.at(x, y);
+      d += gb.depth.at(x, y);
+    }
+    c.sumNormalZ += nz;
+    c.sumDepth += d;
+  }
+  c.covered = gb.width > 0 && gb.height > 0 ? double(covered) / (double(gb.width) * gb.height) : 0.0;
+  return c;
+}
+
 }  // namespace gloam

@@ -42,17 +42,9 @@ inline FrameResult RunFrames(const Scene& scene, const FrameContext& frame, int 
   std::sort(ms.begin(), ms.end());
   r.bestMs = ms.front();
   r.medianMs = ms[ms.size() / 2];
-  uint64_t covered = 0;
-  for (int y = 0; y < gb.height; ++y) {
-    double row = 0;
-    for (int x = 0; x < gb.width; ++x)
-      if (gb.coverage.at(x, y)) {
-        ++covered;
-        row += gb.normalZ.at(x, y);
-      }
-    r.sumNormalZ += row;
-  }
-  r.covered = double(covered) / (double(gb.width) * gb.height);
+  const GBufferChecksums sums = ComputeChecksums(gb);
+  r.covered = sums.covered;
+  r.sumNormalZ = sums.sumNormalZ;
   r.passedFragments = r.stats.fragmentsPassed;
   return r;
 }

@@ -48,19 +48,12 @@ void RunScene(benchmark::State& state, const std::string& spec, int threads) {
   RasterStats stats;
   arena.execute([&] { r.Render(scene, frame, {}, gb, &stats); });
   for (auto _ : state) arena.execute([&] { r.Render(scene, frame, {}, gb, &stats); });
-  uint64_t covered = 0;
-  double sumNz = 0;
-  for (int y = 0; y < gb.height; ++y) {
-    double row = 0;
-    for (int x = 0; x < gb.width; ++x)
-      if (gb.coverage.at(x, y)) ++covered, row += gb.normalZ.at(x, y);
-    sumNz += row;
-  }
+  const GBufferChecksums sums = ComputeChecksums(gb);
   state.counters["Mtri/s"] = benchmark::Counter(double(stats.trianglesIn) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["Mpix/s"] = benchmark::Counter(1280.0 * 720.0 * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["covered"] = double(covered) / (1280.0 * 720.0);
+  state.counters["covered"] = sums.covered;
   state.counters["passed"] = double(stats.fragmentsPassed);
-  state.counters["sum_nz"] = sumNz;
+  state.counters["sum_nz"] = sums.sumNormalZ;
   state.counters["tris"] = double(stats.trianglesIn);
 }
 

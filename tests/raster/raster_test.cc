@@ -255,7 +255,7 @@ TEST(Raster, HardTriangles) {
 // the small/large kernel-path thresholds (box 15 vs 16 px, edges just under and over 64 px).
 TEST(Raster, FixedPointBudgetAtTheLimits) {
   const Camera persp = Camera::LookAt("p", {0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 90, 0.01);
-  for (const auto [w, h] : {std::pair{8192, 16}, std::pair{16, 8192}}) {
+  for (const auto& [w, h] : {std::pair{8192, 16}, std::pair{16, 8192}}) {
     // A huge floor 1 m below the eye, far beyond the guard band on both sides (clipped against
     // it) and with a vertex behind the camera (clipped at the near plane): the lower half.
     HardResult r = RenderBoth(OneTriangle({-1e6f, -1, -1e6f}, {1e6f, -1, -1e6f}, {0, -1, 1e6f}), persp, w, h);
