@@ -30,6 +30,7 @@ struct RasterOptions {
 
 // Counts that prove what work was done; identical for any thread count and target.
 struct RasterStats {
+  // Culled: outside the frustum, or a masked material whose constant alpha is below its cutoff.
   uint64_t instancesDrawn = 0, instancesCulled = 0;
   uint64_t trianglesIn = 0;       // triangles of the drawn instances
   uint64_t trianglesClipped = 0;  // triangles that needed homogeneous clipping

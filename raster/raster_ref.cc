@@ -19,50 +19,6 @@ float EvalPlane(const float* p, float fx, float fy) { return (p[0] + p[1] * fx) 
 float Lerp(float a, float b, float t) { return a + t * (b - a); }
 float Interp(float a0, float d1, float d2, float b1, float b2) { return (a0 + b1 * d1) + b2 * d2; }
 
-float WrapCoord(float u, WrapMode mode) {
-  if (mode == WrapMode::Repeat) return u - std::floor(u);
-  if (mode == WrapMode::ClampToEdge) return std::min(std::max(u, 0.0f), 1.0f);
-  const float t = u - 2.0f * std::floor(u * 0.5f);
-  return t > 1.0f ? 2.0f - t : t;
-}
-
-void AxisTexels(float uw, int32_t size, WrapMode mode, int32_t* x0, int32_t* x1, float* frac) {
-  const float x = uw * float(size) - 0.5f;
-  const float xf = std::floor(x);
-  *frac = x - xf;
-  int32_t a = int32_t(xf), b = a + 1;
-  if (mode == WrapMode::Repeat) {
-    if (a < 0) a += size;
-    if (b >= size) b -= size;
-  } else {
-    a = std::max(a, 0);
-    b = std::min(b, size - 1);
-  }
-  *x0 = a;
-  *x1 = b;
-}
-
-void Fetch(const TexView& t, int32_t index, float rgba[4]) {
-  const uint32_t texel = t.texels[index];
-  const uint32_t c[4] = {texel & 0xFF, (texel >> 8) & 0xFF, (texel >> 16) & 0xFF, texel >> 24};
-  for (int k = 0; k < 3; ++k) rgba[k] = t.srgb ? SrgbToLinear(uint8_t(c[k])) : float(int32_t(c[k])) / 255.0f;
-  rgba[3] = float(int32_t(c[3])) / 255.0f;
-}
-
-void Bilinear(const TexView& t, int level, float su, float sv, float rgba[4]) {
-  const int32_t w = t.width[level], h = t.height[level], off = t.offset[level];
-  int32_t x0, x1, y0, y1;
-  float fx, fy;
-  AxisTexels(su, w, t.wrapS, &x0, &x1, &fx);
-  AxisTexels(sv, h, t.wrapT, &y0, &y1, &fy);
-  float c00[4], c10[4], c01[4], c11[4];
-  Fetch(t, off + y0 * w + x0, c00);
-  Fetch(t, off + y0 * w + x1, c10);
-  Fetch(t, off + y1 * w + x0, c01);
-  Fetch(t, off + y1 * w + x1, c11);
-  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(Lerp(c00[k], c10[k], fx), Lerp(c01[k], c11[k], fx), fy);
-}
-
 void SampleTrilinear(const TexView& t, float u, float v, float dudx, float dvdx, float dudy, float dvdy,
                      float rgba[4]) {
   const float ax = dudx * t.widthF[0], ay = dvdx * t.heightF[0];

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/color.h"
+
 namespace gloam::raster {
 
 Viewport Viewport::Make(int width, int height) {
@@ -323,6 +325,54 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* sc) 
   sc->mat = &draw.shade;
 }
 
+float WrapCoord(float u, WrapMode mode) {
+  if (mode == WrapMode::Repeat) return u - std::floor(u);
+  if (mode == WrapMode::ClampToEdge) return std::min(std::max(u, 0.0f), 1.0f);
+  const float t = u - 2.0f * std::floor(u * 0.5f);
+  return t > 1.0f ? 2.0f - t : t;
+}
+
+namespace {
+float Lerp(float a, float b, float t) { return a + t * (b - a); }
+
+void AxisTexels(float uw, int32_t size, WrapMode mode, int32_t* x0, int32_t* x1, float* frac) {
+  const float x = uw * float(size) - 0.5f;
+  const float xf = std::floor(x);
+  *frac = x - xf;
+  int32_t a = int32_t(xf), b = a + 1;
+  if (mode == WrapMode::Repeat) {
+    if (a < 0) a += size;
+    if (b >= size) b -= size;
+  } else {
+    a = std::max(a, 0);
+    b = std::min(b, size - 1);
+  }
+  *x0 = a;
+  *x1 = b;
+}
+
+void Fetch(const TexView& t, int32_t index, float rgba[4]) {
+  const uint32_t texel = t.texels[index];
+  const uint32_t c[4] = {texel & 0xFF, (texel >> 8) & 0xFF, (texel >> 16) & 0xFF, texel >> 24};
+  for (int k = 0; k < 3; ++k) rgba[k] = t.srgb ? SrgbToLinear(uint8_t(c[k])) : float(int32_t(c[k])) / 255.0f;
+  rgba[3] = float(int32_t(c[3])) / 255.0f;
+}
+}  // namespace
+
+void Bilinear(const TexView& t, int level, float su, float sv, float rgba[4]) {
+  const int32_t w = t.width[level], h = t.height[level], off = t.offset[level];
+  int32_t x0, x1, y0, y1;
+  float fx, fy;
+  AxisTexels(su, w, t.wrapS, &x0, &x1, &fx);
+  AxisTexels(sv, h, t.wrapT, &y0, &y1, &fy);
+  float c00[4], c10[4], c01[4], c11[4];
+  Fetch(t, off + y0 * w + x0, c00);
+  Fetch(t, off + y0 * w + x1, c10);
+  Fetch(t, off + y1 * w + x0, c01);
+  Fetch(t, off + y1 * w + x1, c11);
+  for (int k = 0; k < 4; ++k) rgba[k] = Lerp(Lerp(c00[k], c10[k], fx), Lerp(c01[k], c11[k], fx), fy);
+}
+
 void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
                    std::vector<std::vector<uint32_t>>& storage) {
   views.assign(scene.textures.size(), TexView{});
@@ -376,6 +426,14 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
       allOut &= code;
     }
     if (allOut) {
+      ++culledCount;
+      continue;
+    }
+    // glTF alpha = base colour factor alpha x texture alpha; without a sampled texture it is
+    // constant, and a masked material whose constant alpha is below the cutoff draws nothing.
+    const Material& material = scene.materials[mesh.material];
+    const bool sampled = material.baseColorTexture >= 0 && texViews[material.baseColorTexture].texels && !mesh.u.empty();
+    if (material.alphaMode == AlphaMode::Mask && !sampled && !(material.baseColorFactor.w >= material.alphaCutoff)) {
       ++culledCount;
       continue;
     }

@@ -39,6 +39,13 @@ struct TexView {
   WrapMode wrapS = WrapMode::Repeat, wrapT = WrapMode::Repeat;
 };
 
+// Texture coordinate u wrapped into [0, 1] by the sampler's mode (glTF wrap modes).
+float WrapCoord(float u, WrapMode mode);
+// Bilinear filter of level `level` at wrapped coordinates (su, sv), texel centres at
+// (i + 0.5) / size; RGB decoded to linear when the texture is sRGB. The scalar twin of the SIMD
+// kernel's fetch, shared by the scalar reference rasterizer and the ray-traced reference.
+void Bilinear(const TexView& t, int level, float su, float sv, float rgba[4]);
+
 // What is the same for every triangle of a draw.
 struct ShadeMaterial {
   bool hasUv = false, hasColor = false, alphaMask = false;

@@ -317,6 +317,19 @@ TEST(Raster, BackFacesCulledPerMaterialAndFlippedWhenDoubleSided) {
   EXPECT_EQ(gb.normalZ.at(32, 24), -1.0f);  // the vertex normal (0, 0, 1), flipped
 }
 
+// glTF alpha is the base colour factor's alpha times the texture's: an untextured masked
+// material is all cut (alpha below the cutoff) or all drawn.
+TEST(Raster, UntexturedMaskedMaterialUsesTheFactorAlpha) {
+  const Camera cam = MatrixCamera();
+  Scene s = OneTriangle({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0, 0.5f, 0}, false);
+  s.materials[0].alphaMode = AlphaMode::Mask;
+  s.materials[0].alphaCutoff = 0.5f;
+  s.materials[0].baseColorFactor.w = 0.6f;
+  EXPECT_GT(RenderBoth(s, cam).covered, 0u);
+  s.materials[0].baseColorFactor.w = 0.4f;
+  EXPECT_EQ(RenderBoth(s, cam).covered, 0u);
+}
+
 // Depth precision on a plane seen at grazing angles: the G-buffer depth against the exact
 // reversed-Z depth of the plane point under each pixel centre. Vertices are snapped to 1/256
 // pixel, which moves the rendered plane by up to 1/512 pixel in x and y: a view-distance error of
