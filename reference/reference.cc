@@ -11,10 +11,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "raster/setup.h"
 
 namespace gloam {
 
@@ -55,11 +58,60 @@ void Basis(vec3 n, vec3* t, vec3* b) {
 }
 }  // namespace
 
+namespace {
+// What the alpha filter and Shade need of a mesh. `texture` is set only when the rasterizer
+// samples it too (the material has a loaded base colour texture and the mesh has uvs).
+struct MeshMaterial {
+  const Mesh* mesh = nullptr;
+  const Material* material = nullptr;
+  const raster::TexView* texture = nullptr;
+};
+
+// Base colour factor x vertex colour x texture at Embree's barycentrics (u, v) of a triangle.
+vec4 BaseColorAt(const MeshMaterial& m, uint32_t prim, float u, float v) {
+  const Mesh& mesh = *m.mesh;
+  const uint32_t* tri = &mesh.indices[size_t(prim) * 3];
+  const float w = 1.0f - u - v;
+  vec4 c = m.material->baseColorFactor;
+  if (!mesh.cr.empty())
+    for (int k = 0; k < 3; ++k) {
+      const std::vector<float>& ch = k == 0 ? mesh.cr : k == 1 ? mesh.cg : mesh.cb;
+      c[k] *= w * ch[tri[0]] + u * ch[tri[1]] + v * ch[tri[2]];
+    }
+  if (m.texture) {
+    const float tu = w * mesh.u[tri[0]] + u * mesh.u[tri[1]] + v * mesh.u[tri[2]];
+    const float tv = w * mesh.v[tri[0]] + u * mesh.v[tri[1]] + v * mesh.v[tri[2]];
+    const float inf = std::numeric_limits<float>::infinity();
+    const float su = raster::WrapCoord(std::abs(tu) < inf ? tu : 0.0f, m.texture->wrapS);
+    const float sv = raster::WrapCoord(std::abs(tv) < inf ? tv : 0.0f, m.texture->wrapT);
+    float rgba[4];
+    raster::Bilinear(*m.texture, 0, su, sv, rgba);
+    for (int k = 0; k < 4; ++k) c[k] *= rgba[k];
+  }
+  return c;
+}
+
+// Embree filter for masked materials: a hit where alpha < cutoff is no hit. Any N (single rays
+// and packets).
+void AlphaFilter(const RTCFilterFunctionNArguments* args) {
+  const MeshMaterial& m = *static_cast<const MeshMaterial*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t prim = RTCHitN_primID(args->hit, args->N, i);
+    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    if (!(BaseColorAt(m, prim, u, v).w >= m.material->alphaCutoff)) args->valid[i] = 0;
+  }
+}
+}  // namespace
+
 struct EmbreeScene::Impl {
   RTCDevice device = nullptr;
   RTCScene top = nullptr;
   std::vector<RTCScene> meshScenes;
   std::vector<glm::dmat3> normalFromObject;  // per instance
+  std::vector<raster::TexView> texViews;
+  std::vector<std::vector<uint32_t>> texStorage;
+  std::vector<MeshMaterial> meshMaterials;  // per mesh; Embree holds pointers into it
 };
 
 EmbreeScene::EmbreeScene(const Scene& scene) : impl_(std::make_unique<Impl>()), scene_(scene) {
@@ -67,10 +119,23 @@ EmbreeScene::EmbreeScene(const Scene& scene) : impl_(std::make_unique<Impl>()), 
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw std::runtime_error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
   m.meshScenes.assign(scene.meshes.size(), nullptr);
+  raster::BuildTexViews(scene, m.texViews, m.texStorage);
+  m.meshMaterials.resize(scene.meshes.size());
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
     const Mesh& mesh = scene.meshes[i];
+    MeshMaterial& mm = m.meshMaterials[i];
+    mm.mesh = &mesh;
+    mm.material = &scene.materials[mesh.material];
+    const int tex = mm.material->baseColorTexture;
+    if (tex >= 0 && m.texViews[tex].texels && !mesh.u.empty()) mm.texture = &m.texViews[tex];
     RTCScene s = rtcNewScene(m.device);
     rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
+    const bool masked = mm.material->alphaMode == AlphaMode::Mask;
+    if (masked && !mm.texture && !(mm.material->baseColorFactor.w >= mm.material->alphaCutoff)) {
+      rtcCommitScene(s);  // constant alpha below the cutoff: invisible, as in the rasterizer
+      m.meshScenes[i] = s;
+      continue;
+    }
     RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     float* v = static_cast<float*>(
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertexCount()));
@@ -82,6 +147,11 @@ EmbreeScene::EmbreeScene(const Scene& scene) : impl_(std::make_unique<Impl>()), 
     unsigned* idx = static_cast<unsigned*>(
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangleCount()));
     for (size_t k = 0; k < mesh.indices.size(); ++k) idx[k] = mesh.indices[k];
+    if (masked && mm.texture) {
+      rtcSetGeometryUserData(g, &mm);
+      rtcSetGeometryIntersectFilterFunction(g, AlphaFilter);
+      rtcSetGeometryOccludedFilterFunction(g, AlphaFilter);
+    }
     rtcCommitGeometry(g);
     rtcAttachGeometryByID(s, g, 0);
     rtcReleaseGeometry(g);
@@ -144,8 +214,11 @@ EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, floa
   h.t = rh.ray.tfar;
   h.instance = rh.hit.instID[0];
   h.primitive = rh.hit.primID;
+  h.baryU = rh.hit.u;
+  h.baryV = rh.hit.v;
   const Instance& in = scene_.instances[h.instance];
   const Mesh& mesh = scene_.meshes[in.mesh];
+  h.material = mesh.material;
   const uint32_t* tri = &mesh.indices[size_t(h.primitive) * 3];
   const double u = rh.hit.u, v = rh.hit.v, w = 1.0 - u - v;
   // Geometric normal and the interpolated shading normal, in world space, from the mesh data.
@@ -164,6 +237,7 @@ EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, floa
   if (glm::dot(ng, dvec3(dir)) > 0) {
     ng = -ng;
     ns = -ns;
+    h.backFace = true;
   }
   h.position = vec3(w * p[0] + u * p[1] + v * p[2]);
   h.geometricNormal = vec3(ng);
@@ -172,6 +246,37 @@ EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, floa
 }
 
 void* EmbreeScene::NativeScene() const { return impl_->top; }
+
+EmbreeScene::Hit EmbreeScene::IntersectPrimary(vec3 origin, vec3 dir) const {
+  float tnear = 0.0f;
+  // Step past culled back faces; a bounded number of times, so a pathological stack of
+  // coincident back faces cannot loop forever (it then shows the last one).
+  for (int k = 0; k < 64; ++k) {
+    const Hit h = Intersect(origin, dir, tnear, 1e30f);
+    if (!h.hit || !h.backFace || scene_.materials[h.material].doubleSided) return h;
+    tnear = std::nextafter(h.t, 1e30f);
+  }
+  return Intersect(origin, dir, tnear, 1e30f);
+}
+
+bool EmbreeScene::Unoccluded(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray = MakeRay(origin, dir, tnear, tfar).ray;
+  rtcOccluded1(impl_->top, &ctx, &ray);
+  return ray.tfar >= 0.0f;  // Embree sets tfar to -inf on a hit
+}
+
+EmbreeScene::Surface EmbreeScene::Shade(const Hit& hit) const {
+  const MeshMaterial& m = impl_->meshMaterials[scene_.instances[hit.instance].mesh];
+  Surface s;
+  s.baseColor = vec3(BaseColorAt(m, hit.primitive, hit.baryU, hit.baryV));
+  s.roughness = m.material->roughness;
+  s.metallic = m.material->metallic;
+  s.emissive = m.material->emissive;
+  s.doubleSided = m.material->doubleSided;
+  return s;
+}
 
 float EmbreeScene::OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const {
   RTCIntersectContext ctx;
@@ -258,7 +363,7 @@ void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, cons
       const glm::dvec4 c = worldFromClip * glm::dvec4(ndcX, ndcY, 0.5, 1.0);
       const dvec3 o = dvec3(a) / a.w, f = dvec3(c) / c.w;
       const vec3 dir = vec3(glm::normalize(f - o));
-      const EmbreeScene::Hit h = scene.Intersect(vec3(o), dir, 0.0f, 1e30f);
+      const EmbreeScene::Hit h = scene.IntersectPrimary(vec3(o), dir);
       float value = 0, err = 0;
       if (h.hit) {
         const AoEstimate e = EstimateAo(scene, h.position, h.shadingNormal, def, spp, uint64_t(y) * frame.width + x);

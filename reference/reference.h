@@ -36,14 +36,36 @@ class EmbreeScene {
 
   struct Hit {
     bool hit = false;
+    bool backFace = false;  // the ray met the triangle's back (clockwise) side
     float t = 0;
-    uint32_t instance = 0, primitive = 0;
-    vec3 position{0}, shadingNormal{0}, geometricNormal{0};  // world space, unit normals
+    uint32_t instance = 0, primitive = 0, material = 0;
+    float baryU = 0, baryV = 0;  // Embree's barycentrics: weights of vertices 1 and 2
+    // World space, unit normals, both turned to face the ray's origin (glTF's double-sided rule;
+    // the rasterizer flips back-facing normals the same way).
+    vec3 position{0}, shadingNormal{0}, geometricNormal{0};
   };
-  // Closest hit along origin + t dir, t in (tnear, tfar).
+  // Closest hit along origin + t dir, t in (tnear, tfar). Alpha cut-outs (AlphaMode::Mask) are
+  // tested at every hit, as the rasterizer does (there with trilinear filtering, here bilinear on
+  // the full-resolution level).
   Hit Intersect(vec3 origin, vec3 dir, float tnear, float tfar) const;
+  // The camera's ray: like Intersect, but back faces of single-sided materials are skipped, as the
+  // rasterizer culls them, so the hit is the surface the G-buffer shows.
+  Hit IntersectPrimary(vec3 origin, vec3 dir) const;
   // Distance to the first hit within (tnear, tfar), or a negative value for none.
   float OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const;
+  // True when nothing lies between origin and origin + tfar dir (any hit: cheaper than the distance).
+  bool Unoccluded(vec3 origin, vec3 dir, float tnear, float tfar) const;
+
+  // The material at a hit, as the rasterizer shades it: base colour = factor x vertex colour x
+  // texture (bilinear, full-resolution level, linear RGB), roughness and metallic factors,
+  // emitted radiance (Material::emissive).
+  struct Surface {
+    vec3 baseColor{1.0f};
+    float roughness = 1, metallic = 0;
+    vec3 emissive{0.0f};
+    bool doubleSided = false;
+  };
+  Surface Shade(const Hit& hit) const;
   const Scene& scene() const { return scene_; }
   // The Embree RTCScene (as void*, so this header needs no Embree): for benchmarks that trace
   // raw rays beside the reference's own.

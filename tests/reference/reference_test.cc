@@ -25,6 +25,60 @@ Scene PlaneScene(bool withSphere, float sphereRadius, float sphereHeight) {
   return s;
 }
 
+// A z = 0 square of [-1, 1]^2 facing +z, uv = ((x + 1) / 2, (y + 1) / 2), with material m.
+Scene SquareScene(const Material& m) {
+  Scene s;
+  s.materials.push_back(m);
+  s.meshes.push_back(MakeGridMesh(1, 0));
+  s.instances.push_back(Instance{0, dmat4(1.0), "square"});
+  return s;
+}
+
+// Alpha cut-outs as the rasterizer tests them: a 2 x 1 texture, left texel alpha 0, right 255.
+// Rays through texel centres see the exact texel alpha (bilinear weight 0 on the neighbour).
+TEST(EmbreeSceneHits, AlphaMaskCutsOutAndShadeSamplesTheTexture) {
+  Material m;
+  m.alphaMode = AlphaMode::Mask;
+  m.baseColorTexture = 0;
+  m.baseColorFactor = vec4(0.5f, 1.0f, 1.0f, 1.0f);
+  Scene s = SquareScene(m);
+  Texture t;
+  t.srgb = false;
+  t.wrapS = t.wrapT = WrapMode::ClampToEdge;
+  t.mips.push_back(TextureMip{2, 1, {0x00FFFFFFu, 0xFF336699u}});
+  s.textures.push_back(t);
+  const EmbreeScene es(s);
+  EXPECT_FALSE(es.Intersect({-0.5f, 0, 1}, {0, 0, -1}, 0, 10).hit);
+  EXPECT_LT(es.OcclusionDistance({-0.5f, 0, 1}, {0, 0, -1}, 0, 10), 0.0f);
+  EXPECT_TRUE(es.Unoccluded({-0.5f, 0, 1}, {0, 0, -1}, 0, 10));
+  const EmbreeScene::Hit h = es.Intersect({0.5f, 0, 1}, {0, 0, -1}, 0, 10);
+  ASSERT_TRUE(h.hit);
+  EXPECT_FALSE(es.Unoccluded({0.5f, 0, 1}, {0, 0, -1}, 0, 10));
+  const EmbreeScene::Surface surf = es.Shade(h);
+  EXPECT_FLOAT_EQ(surf.baseColor.x, 0.5f * 0x99 / 255.0f);  // R is the lowest byte
+  EXPECT_FLOAT_EQ(surf.baseColor.y, 0x66 / 255.0f);
+  EXPECT_FLOAT_EQ(surf.baseColor.z, 0x33 / 255.0f);
+  // Without a texture the factor's alpha decides for the whole surface.
+  s.materials[0].baseColorTexture = -1;
+  s.materials[0].baseColorFactor.w = 0.2f;
+  EXPECT_FALSE(EmbreeScene(s).Intersect({0.5f, 0, 1}, {0, 0, -1}, 0, 10).hit);
+}
+
+// Camera rays skip back faces of single-sided materials (the rasterizer culls them); other rays
+// hit them, with normals turned to the ray.
+TEST(EmbreeSceneHits, PrimaryRaysSkipCulledBackFaces) {
+  Scene s = SquareScene(Material{});
+  const EmbreeScene es(s);
+  const EmbreeScene::Hit back = es.Intersect({0, 0, -1}, {0, 0, 1}, 0, 10);
+  ASSERT_TRUE(back.hit);
+  EXPECT_TRUE(back.backFace);
+  EXPECT_EQ(back.geometricNormal.z, -1.0f);
+  EXPECT_FALSE(es.IntersectPrimary({0, 0, -1}, {0, 0, 1}).hit);
+  EXPECT_TRUE(es.IntersectPrimary({0, 0, 1}, {0, 0, -1}).hit);
+  s.materials[0].doubleSided = true;
+  EXPECT_TRUE(EmbreeScene(s).IntersectPrimary({0, 0, -1}, {0, 0, 1}).hit);
+}
+
 // A point on an open plane sees no occluder: every sample is exactly 1.
 TEST(ReferenceAo, OpenPlaneIsExactlyUnoccluded) {
   const Scene s = PlaneScene(false, 0, 0);
