@@ -3,9 +3,7 @@
 #include "reference/reference.h"
 
 #include <embree3/rtcore.h>
-#include <pmmintrin.h>
 #include <tbb/parallel_for.h>
-#include <xmmintrin.h>
 
 #include <algorithm>
 #include <atomic>
@@ -18,44 +16,14 @@
 #include <vector>
 
 #include "raster/setup.h"
+#include "reference/sampling.h"
 
 namespace gloam {
 
+using namespace refdetail;
+
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-
-// Embree asks for flush-to-zero and denormals-are-zero on every thread that traces.
-void SetEmbreeFloatModes() {
-  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
-}
-
-uint64_t Mix64(uint64_t x) {  // splitmix64's finaliser
-  x ^= x >> 30;
-  x *= 0xBF58476D1CE4E5B9ull;
-  x ^= x >> 27;
-  x *= 0x94D049BB133111EBull;
-  x ^= x >> 31;
-  return x;
-}
-
 constexpr uint64_t kPassAo = 0xA0A0A0A0ull;
-
-// Two uniform numbers in [0, 1) for (pixel, sample, pass).
-void Random2(uint64_t pixelKey, uint32_t sample, uint64_t pass, double* u1, double* u2) {
-  const uint64_t h = Mix64(Mix64(pixelKey * 0x9E3779B97F4A7C15ull + pass) ^ (uint64_t(sample) * 0xD1B54A32D192ED03ull));
-  *u1 = double(h >> 40) / double(1ull << 24);
-  *u2 = double((h >> 16) & 0xFFFFFF) / double(1ull << 24);
-}
-
-// An orthonormal basis around unit n (Duff et al. 2017).
-void Basis(vec3 n, vec3* t, vec3* b) {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z);
-  const float c = n.x * n.y * a;
-  *t = vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
-  *b = vec3(c, sign + n.y * n.y * a, -n.y);
-}
 }  // namespace
 
 namespace {
@@ -315,9 +283,17 @@ AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefiniti
   return e;
 }
 
-namespace {
-// Runs traceRow(y) for every row in parallel, reporting progress from the calling thread.
-void ForEachRow(int height, const std::function<void(int)>& traceRow, const std::function<void(double)>& progress) {
+void refdetail::PixelRay(const FrameContext& frame, const dmat4& worldFromClip, int x, int y, vec3* origin, vec3* dir) {
+  const double ndcX = (x + 0.5) / frame.width * 2 - 1, ndcY = 1 - (y + 0.5) / frame.height * 2;
+  // Reversed Z: depth 1 is the near plane; depth 0.5 lies beyond it on the same pixel ray.
+  const glm::dvec4 a = worldFromClip * glm::dvec4(ndcX, ndcY, 1.0, 1.0);
+  const glm::dvec4 c = worldFromClip * glm::dvec4(ndcX, ndcY, 0.5, 1.0);
+  const dvec3 o = dvec3(a) / a.w, f = dvec3(c) / c.w;
+  *origin = vec3(o);
+  *dir = vec3(glm::normalize(f - o));
+}
+
+void refdetail::ForEachRow(int height, const std::function<void(int)>& traceRow, const std::function<void(double)>& progress) {
   std::atomic<int> rowsDone{0};
   auto body = [&](int y) {
     SetEmbreeFloatModes();
@@ -341,6 +317,7 @@ void ForEachRow(int height, const std::function<void(int)>& traceRow, const std:
   progress(1.0);
 }
 
+namespace {
 void AllocateImage(const FrameContext& frame, int spp, ReferenceImage* out) {
   out->width = frame.width;
   out->height = frame.height;
@@ -357,13 +334,9 @@ void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, cons
   const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
   ForEachRow(frame.height, [&](int y) {
     for (int x = 0; x < frame.width; ++x) {
-      const double ndcX = (x + 0.5) / frame.width * 2 - 1, ndcY = 1 - (y + 0.5) / frame.height * 2;
-      // Reversed Z: depth 1 is the near plane; depth 0.5 lies beyond it on the same pixel ray.
-      const glm::dvec4 a = worldFromClip * glm::dvec4(ndcX, ndcY, 1.0, 1.0);
-      const glm::dvec4 c = worldFromClip * glm::dvec4(ndcX, ndcY, 0.5, 1.0);
-      const dvec3 o = dvec3(a) / a.w, f = dvec3(c) / c.w;
-      const vec3 dir = vec3(glm::normalize(f - o));
-      const EmbreeScene::Hit h = scene.IntersectPrimary(vec3(o), dir);
+      vec3 o, dir;
+      PixelRay(frame, worldFromClip, x, y, &o, &dir);
+      const EmbreeScene::Hit h = scene.IntersectPrimary(o, dir);
       float value = 0, err = 0;
       if (h.hit) {
         const AoEstimate e = EstimateAo(scene, h.position, h.shadingNormal, def, spp, uint64_t(y) * frame.width + x);
