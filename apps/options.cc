@@ -1,5 +1,6 @@
 #include "apps/options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -34,6 +35,26 @@ int ParseThreads(const std::string& option, const std::string& text) {
   if (!ParseInt(text, &n) || n < 1 || n > 1024)
     throw InputError(option, "expected a thread count from 1 to 1024, got '" + text + "'");
   return int(n);
+}
+
+std::vector<double> ParseNumbers(const std::string& option, const std::string& text,
+                                 std::initializer_list<size_t> counts) {
+  std::vector<double> v;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    const std::string word = text.substr(start, comma - start);
+    char* end = nullptr;
+    const double x = std::strtod(word.c_str(), &end);
+    if (word.empty() || *end || !std::isfinite(x)) throw InputError(option, "expected numbers separated by commas, got '" + text + "'");
+    v.push_back(x);
+    start = comma + 1;
+  }
+  for (size_t c : counts)
+    if (v.size() == c) return v;
+  std::string expected;
+  for (size_t c : counts) expected += (expected.empty() ? "" : " or ") + std::to_string(c);
+  throw InputError(option, "expected " + expected + " numbers, got " + std::to_string(v.size()) + " in '" + text + "'");
 }
 
 Isa ParseIsaOption(const std::string& option, const std::string& text) {

@@ -1,6 +1,7 @@
 // Parsing of the option values the command-line tools share. Each parser throws InputError
 // naming the option and the bad value.
 #pragma once
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,8 @@ namespace gloam::cli {
 
 void ParseSize(const std::string& option, const std::string& text, int* width, int* height);
 int ParseThreads(const std::string& option, const std::string& text);
+// Comma-separated finite numbers, e.g. "0.3,0.8,0.5"; the count must be one of `counts`.
+std::vector<double> ParseNumbers(const std::string& option, const std::string& text, std::initializer_list<size_t> counts);
 Isa ParseIsaOption(const std::string& option, const std::string& text);
 // A camera by name or index into scene.cameras; "" picks the first (or a default view of the
 // scene's bounds when it has none).

@@ -7,12 +7,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "apps/options.h"
 #include "core/error.h"
 #include "io/io.h"
 #include "raster/raster.h"
+#include "reference/pathtrace.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
 
@@ -22,34 +24,71 @@ namespace {
 const char* kUsage =
     "usage: gloam reference [SCENE] --pass PASS --spp N [options] --out FILE.exr\n"
     "\n"
-    "Ray-traced ground truth (Embree) of the camera view, for the same triangles, instances and\n"
-    "camera that 'gloam render' rasterizes. Random numbers are hashed from (pixel, sample, pass):\n"
-    "the output does not depend on --threads.\n"
+    "Ray-traced ground truth (Embree) of the camera view, for the same triangles, instances,\n"
+    "materials, alpha cut-outs and camera that 'gloam render' rasterizes. Random numbers are\n"
+    "hashed from (pixel, sample, pass): the output does not depend on --threads. Every layer has\n"
+    "a '.stderr' twin: the standard error of each pixel's estimate.\n"
     "\n"
     "passes:\n"
     "  ao              ambient obscurance against the true geometry: the cosine-weighted mean of\n"
     "                  1 - f(d) hit, f(d) = 1 / (1 + (d / radius)^2)\n"
     "  ao-heightfield  the same AO against the depth buffer (of 'gloam render') seen as a height\n"
     "                  field: everything behind it is solid, as screen-space AO assumes\n"
-    "  (irradiance, reflection and full come with the next steps of issue 3)\n"
+    "  irradiance      path-traced irradiance at the G-buffer's surface points, split as the GI\n"
+    "                  volume stores it: sun_direct, sun_indirect, sky (direct + bounced),\n"
+    "                  local_direct, local_indirect (emissive surfaces); only the components of\n"
+    "                  the lights present; 'irradiance' is their sum\n"
+    "  reflection      incident radiance averaged over the GGX lobe (F = 1, alpha = roughness^2)\n"
+    "                  ('reflection'), and the reflected radiance with Fresnel ('specular')\n"
+    "  full            the path-traced frame ('color'), the sky where nothing is hit\n"
     "\n"
     "options:\n"
     "  --spp N           samples per pixel, 1..1000000 (required)\n"
     "  --camera NAME|INDEX, --size WxH, --threads N   as for 'gloam render'\n"
     "  --radius R        AO falloff radius in metres (default 2)\n"
     "  --no-falloff      f = 1: plain obscurance\n"
-    "  --out FILE.exr    layers: ao, ao.stderr (standard error of each pixel), coverage\n"
-    "                    (default out/reference-ao.exr)\n"
+    "  lights (irradiance, reflection, full; default: the scene's sun, sky and emissive surfaces)\n"
+    "  --sun-direction X,Y,Z    direction to the sun, world space (any length > 0)\n"
+    "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
+    "  --sun-diameter DEG       its angular diameter (default 0.533)\n"
+    "  --no-sun, --no-sky, --no-emission   leave that light out\n"
+    "  --sky R,G,B | ZR,ZG,ZB,HR,HG,HB,GR,GG,GB   a uniform sky, or zenith, horizon and ground\n"
+    "                    radiance of a gradient sky (linear in the direction's height)\n"
+    "  --max-bounces N   surface vertices between the shading point and a light, 0..1000\n"
+    "                    (default 16); the only bias of the estimate\n"
+    "  --lambert         every material a Lambertian of its base colour\n"
+    "  --out FILE.exr    the layers above and coverage (default out/reference-PASS.exr)\n"
     "  --stats FILE.json settings, times (BVH build, trace), Mrays/s and the mean standard error\n"
     "  --quiet           no progress or summary\n";
+
+void WriteReferenceOutput(const std::string& out, const std::vector<ExrLayer>& layers) {
+  const auto dir = std::filesystem::path(out).parent_path();
+  std::error_code ec;
+  if (!dir.empty()) std::filesystem::create_directories(dir, ec);
+  WriteExr(out, layers);
+}
+
+void WriteStats(const std::string& path, const nlohmann::json& j) {
+  const std::string text = j.dump() + "\n";
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f || std::fputs(text.c_str(), f) < 0 || std::fclose(f) != 0) throw InputError(path, "cannot write the stats file");
+  std::filesystem::rename(tmp, path);
+}
 }  // namespace
 
 int RunReference(const std::vector<std::string>& args) {
-  std::string sceneSpec, cameraName, pass, out = "out/reference-ao.exr", statsPath;
+  std::string sceneSpec, cameraName, pass, out, statsPath;
   int width = 1280, height = 720, threads = 0;
   long long spp = 0;
   bool quiet = false, haveSpp = false;
   AoDefinition def;
+  PathDefinition pathDef;
+  std::optional<vec3> sunDirection, sunRadiance;
+  std::optional<double> sunDiameterDeg;
+  std::optional<Sky> sky;
+  bool noSun = false, noSky = false, noEmission = false;
+  auto vec = [](const std::vector<double>& v, size_t i) { return vec3(float(v[i]), float(v[i + 1]), float(v[i + 2])); };
   for (ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
     auto value = [&] { return cursor.Value(); };
@@ -73,18 +112,52 @@ int RunReference(const std::vector<std::string>& args) {
       def.radius = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
     } else if (a == "--no-falloff") def.falloff = false;
+    else if (a == "--sun-direction") {
+      const vec3 d = vec(ParseNumbers(a, value(), {3}), 0);
+      if (!(glm::length(d) > 0)) throw InputError(a, "the direction must not be zero");
+      sunDirection = glm::normalize(d);
+    } else if (a == "--sun-radiance") {
+      const vec3 r = vec(ParseNumbers(a, value(), {3}), 0);
+      if (!(r.x >= 0 && r.y >= 0 && r.z >= 0) || !(std::max({r.x, r.y, r.z}) < 1e30f))
+        throw InputError(a, "radiance must be >= 0 and finite");
+      sunRadiance = r;
+    } else if (a == "--sun-diameter") {
+      const double d = ParseNumbers(a, value(), {1})[0];
+      if (!(d > 0 && d < 90)) throw InputError(a, "expected an angular diameter in (0, 90) degrees");
+      sunDiameterDeg = d;
+    } else if (a == "--sky") {
+      const std::vector<double> v = ParseNumbers(a, value(), {3, 9});
+      for (double x : v)
+        if (!(x >= 0 && x < 1e30)) throw InputError(a, "radiance must be >= 0 and finite");
+      Sky k;
+      k.zenith = vec(v, 0);
+      k.horizon = v.size() == 9 ? vec(v, 3) : k.zenith;
+      k.ground = v.size() == 9 ? vec(v, 6) : k.zenith;
+      sky = k;
+    } else if (a == "--no-sun") noSun = true;
+    else if (a == "--no-sky") noSky = true;
+    else if (a == "--no-emission") noEmission = true;
+    else if (a == "--lambert") pathDef.lambert = true;
+    else if (a == "--max-bounces") {
+      const std::string v = value();
+      char* end = nullptr;
+      const long long n = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || *end || n < 0 || n > 1000) throw InputError(a, "expected 0..1000 bounces, got '" + v + "'");
+      pathDef.maxBounces = int(n);
+    }
     else if (a == "--quiet") quiet = true;
     else if (a == "--stats") statsPath = value();
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam reference --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given");
   }
-  if (pass.empty()) throw InputError("--pass", "is required (ao)");
-  if (pass == "irradiance" || pass == "reflection" || pass == "full")
-    throw InputError("--pass", "'" + pass + "' is not implemented yet; available: ao, ao-heightfield");
-  if (pass != "ao" && pass != "ao-heightfield")
-    throw InputError("--pass", "unknown pass '" + pass + "'; available: ao, ao-heightfield");
+  const char* kPasses = "ao, ao-heightfield, irradiance, reflection, full";
+  if (pass.empty()) throw InputError("--pass", std::string("is required (") + kPasses + ")");
+  const bool isAo = pass == "ao" || pass == "ao-heightfield";
+  if (!isAo && pass != "irradiance" && pass != "reflection" && pass != "full")
+    throw InputError("--pass", "unknown pass '" + pass + "'; available: " + kPasses);
   if (!haveSpp) throw InputError("--spp", "is required");
+  if (out.empty()) out = "out/reference-" + pass + ".exr";
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
@@ -97,6 +170,96 @@ int RunReference(const std::vector<std::string>& args) {
   };
   const std::function<void(double)> report = quiet ? std::function<void(double)>() : progress;
   std::chrono::steady_clock::time_point t0, t1, t2;
+  if (!isAo) {
+    LightSetup lights = LightSetup::FromScene(scene);
+    if (sunDirection || sunRadiance || sunDiameterDeg) {
+      if (!lights.sun && !sunRadiance) throw InputError("--sun-radiance", "is needed: the scene has no sun");
+      if (!lights.sun && !sunDirection) throw InputError("--sun-direction", "is needed: the scene has no sun");
+      Sun sun = lights.sun.value_or(Sun{});
+      if (sunDirection) sun.directionToSun = *sunDirection;
+      if (sunRadiance) sun.radiance = *sunRadiance;
+      sun.angularDiameterRadians = float((sunDiameterDeg ? *sunDiameterDeg : 0.533) * 3.14159265358979323846 / 180.0);
+      if (!sunDiameterDeg && scene.sun) sun.angularDiameterRadians = scene.sun->angularDiameterRadians;
+      lights.sun = sun;
+    }
+    if (sky) lights.sky = sky;
+    if (noSun) lights.sun.reset();
+    if (noSky) lights.sky.reset();
+    if (noEmission) lights.emission = false;
+    size_t emissive = 0;
+    std::string firstEmissive;
+    for (const Instance& in : scene.instances) {
+      const Material& m = scene.materials[scene.meshes[in.mesh].material];
+      if (m.emissive.x > 0 || m.emissive.y > 0 || m.emissive.z > 0) {
+        if (!emissive) firstEmissive = m.name;
+        ++emissive;
+      }
+    }
+    if (!quiet && lights.sun && lights.emission && emissive)
+      std::fprintf(stderr,
+                   "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "
+                   "sun, leave it out with --no-emission or the sun with --no-sun, or its light counts twice\n",
+                   emissive, firstEmissive.c_str());
+    if (!lights.sun && !lights.sky && !(lights.emission && emissive))
+      throw InputError(scene.name, "has no light for the '" + pass + "' pass: give --sun-direction and --sun-radiance or --sky");
+    const PathPass pp = pass == "irradiance" ? PathPass::Irradiance : pass == "reflection" ? PathPass::Reflection : PathPass::Full;
+    t0 = std::chrono::steady_clock::now();
+    const EmbreeScene embree(scene);
+    t1 = std::chrono::steady_clock::now();
+    PathReference ref;
+    RenderPathReference(embree, frame, lights, pathDef, pp, int(spp), &ref, report);
+    t2 = std::chrono::steady_clock::now();
+    if (!quiet) std::fprintf(stderr, "\n");
+    std::vector<ExrLayer> layers;
+    std::vector<std::string> names;
+    const char* kChannel[3] = {".R", ".G", ".B"};
+    names.reserve(ref.layers.size() * 6);
+    for (const RgbLayer& l : ref.layers)
+      for (int c = 0; c < 3; ++c) {
+        names.push_back(l.name + kChannel[c]);
+        layers.push_back({names.back(), &l.value[c], nullptr});
+        names.push_back(l.name + ".stderr" + kChannel[c]);
+        layers.push_back({names.back(), &l.stderr[c], nullptr});
+      }
+    Plane<float> coverage(width, height);
+    double sumErr = 0;
+    uint64_t covered = 0;
+    const RgbLayer& main = ref.layers.back().name == "irradiance" ? ref.layers.back() : ref.layers.front();
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
+        coverage.at(x, y) = ref.coverage.at(x, y);
+        if (ref.coverage.at(x, y)) {
+          ++covered;
+          for (int c = 0; c < 3; ++c) sumErr += main.stderr[c].at(x, y) / 3.0;
+        }
+      }
+    layers.push_back({"coverage", &coverage, nullptr});
+    WriteReferenceOutput(out, layers);
+    const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    const double meanStderr = covered ? sumErr / double(covered) : 0.0;
+    if (!statsPath.empty()) {
+      const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+      nlohmann::json layerNames = nlohmann::json::array();
+      for (const RgbLayer& l : ref.layers) layerNames.push_back(l.name);
+      nlohmann::json j = {{"pass", pass}, {"scene", scene.name}, {"camera", camera.name}, {"width", width},
+                          {"height", height}, {"spp", spp}, {"threads", threadsUsed}, {"layers", layerNames},
+                          {"max_bounces", pathDef.maxBounces}, {"lambert", pathDef.lambert},
+                          {"sun", bool(lights.sun)}, {"sky", bool(lights.sky)}, {"emission", lights.emission},
+                          {"build_ms", buildMs}, {"trace_ms", traceMs}, {"rays", double(ref.rays)},
+                          {"mrays_per_s", double(ref.rays) / (traceMs * 1e3)}, {"mean_stderr", meanStderr},
+                          {"mean_stderr_layer", main.name}};
+      WriteStats(statsPath, j);
+    }
+    if (!quiet) {
+      std::printf("scene %s, camera '%s', %dx%d, %lld spp, lights:%s%s%s, max %d bounces\n", scene.name.c_str(),
+                  camera.name.c_str(), width, height, spp, lights.sun ? " sun" : "", lights.sky ? " sky" : "",
+                  lights.emission && emissive ? " emission" : "", pathDef.maxBounces);
+      std::printf("BVH build %.1f ms, trace %.1f ms (%.2f Mrays/s), mean standard error of '%s' %.5f -> %s\n", buildMs,
+                  traceMs, double(ref.rays) / (traceMs * 1e3), main.name.c_str(), meanStderr, out.c_str());
+    }
+    return 0;
+  }
   if (pass == "ao") {
     t0 = std::chrono::steady_clock::now();
     const EmbreeScene embree(scene);
@@ -112,9 +275,6 @@ int RunReference(const std::vector<std::string>& args) {
     t2 = std::chrono::steady_clock::now();
   }
   if (!quiet) std::fprintf(stderr, "\n");
-  const auto dir = std::filesystem::path(out).parent_path();
-  std::error_code ec;
-  if (!dir.empty()) std::filesystem::create_directories(dir, ec);
   Plane<float> coverage(width, height);
   double sumErr = 0;
   uint64_t covered = 0;
@@ -123,7 +283,7 @@ int RunReference(const std::vector<std::string>& args) {
       coverage.at(x, y) = img.coverage.at(x, y);
       if (img.coverage.at(x, y)) ++covered, sumErr += img.stderr.at(x, y);
     }
-  WriteExr(out, {{"ao", &img.value, nullptr}, {"ao.stderr", &img.stderr, nullptr}, {"coverage", &coverage, nullptr}});
+  WriteReferenceOutput(out, {{"ao", &img.value, nullptr}, {"ao.stderr", &img.stderr, nullptr}, {"coverage", &coverage, nullptr}});
   const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
   const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
   const double rays = double(width) * height + double(covered) * double(spp);
@@ -134,11 +294,7 @@ int RunReference(const std::vector<std::string>& args) {
                         {"height", height}, {"spp", spp}, {"threads", threadsUsed}, {"falloff", def.falloff},
                         {"radius", def.radius}, {"build_ms", buildMs}, {"trace_ms", traceMs}, {"rays", rays},
                         {"mrays_per_s", rays / (traceMs * 1e3)}, {"mean_stderr", meanStderr}};
-    const std::string text = j.dump() + "\n";
-    const std::string tmp = statsPath + ".tmp";
-    FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f || std::fputs(text.c_str(), f) < 0 || std::fclose(f) != 0) throw InputError(statsPath, "cannot write the stats file");
-    std::filesystem::rename(tmp, statsPath);
+    WriteStats(statsPath, j);
   }
   if (!quiet) {
     std::printf("scene %s, camera '%s', %dx%d, %lld spp, falloff %s\n", scene.name.c_str(), camera.name.c_str(), width,

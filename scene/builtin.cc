@@ -245,6 +245,8 @@ Scene MakeBuiltinRoom() {
   sun.directionToSun = glm::normalize(vec3(0.62f, 0.70f, 0.35f));
   sun.radiance = vec3(1.0f, 0.95f, 0.85f) * 6.0e4f;
   s.sun = sun;
+  // A clear sky: about a tenth of the sun's illuminance on an open horizontal surface.
+  s.sky = Sky{vec3(0.10f, 0.17f, 0.34f), vec3(0.28f, 0.31f, 0.36f), vec3(0.07f, 0.06f, 0.05f)};
 
   s.cameras.push_back(Camera::LookAt("overview", {2.4, 1.7, 3.7}, {-0.8, 0.8, -1.6}, {0, 1, 0}, 65));
   s.cameras.push_back(Camera::LookAt("corner", {0.5, 1.4, 0.5}, {-3.0, 0.8, -4.0}, {0, 1, 0}, 55));

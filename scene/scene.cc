@@ -240,6 +240,11 @@ void ValidateScene(const Scene& scene, const std::string& where) {
     if (!(s.angularDiameterRadians > 0.0f) || !(s.angularDiameterRadians < 3.14159265f))
       throw InputError(where, "sun: angular diameter out of (0, pi)");
   }
+  if (scene.sky) {
+    for (const vec3& c : {scene.sky->zenith, scene.sky->horizon, scene.sky->ground})
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(c[k]) || !(c[k] >= 0.0f)) throw InputError(where, "sky: radiance must be finite and >= 0");
+  }
 }
 
 void GenerateMissingNormals(Mesh& mesh) {

@@ -82,6 +82,17 @@ struct Sun {
   float angularDiameterRadians = 0.0093f;
 };
 
+// Sky radiance, linear RGB: `zenith` straight up, `horizon` at the horizon, linear in the
+// direction's y (the sine of its elevation) in between, `ground` for every direction below the
+// horizon. Equal colours give a uniform sky. Low order on purpose: an upward-facing open point
+// receives E = pi horizon + (2 pi / 3) (zenith - horizon) + ... exactly, which tests check, and
+// an L1 SH projection of it is nearly exact. (Environment maps, such as San Miguel's
+// cameras.json names, are not supported: such a scene has no sky unless one is given.)
+struct Sky {
+  vec3 zenith{0.0f}, horizon{0.0f}, ground{0.0f};
+  vec3 Radiance(vec3 dirWorld) const { return dirWorld.y >= 0.0f ? horizon + (zenith - horizon) * dirWorld.y : ground; }
+};
+
 // A process-wide counter: every new Scene, and every TexturesChanged(), takes the next value.
 uint64_t NextTextureVersion();
 
@@ -93,6 +104,7 @@ struct Scene {
   std::vector<Instance> instances;
   std::vector<Camera> cameras;  // from the file and from cameras.json beside it
   std::optional<Sun> sun;
+  std::optional<Sky> sky;
   // Identifies the texture contents: renderers may keep derived copies of the textures (the
   // rasterizer flattens the mip chains) and rebuild them only when this changes. A copy of a
   // Scene keeps its version (same contents); code that edits textures in place, or adds or

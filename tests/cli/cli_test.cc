@@ -154,8 +154,14 @@ TEST(Cli, ReferenceAoWritesItsLayersAndRejectsBadOptions) {
       {"reference --pass ao", "--spp"},
       {"reference --pass ao --spp 0", "--spp"},
       {"reference --pass shadows --spp 4", "shadows"},
-      {"reference --pass irradiance --spp 4", "not implemented"},
       {"reference --pass ao --spp 4 --radius -1", "--radius"},
+      {"reference --pass irradiance --spp 4 --sky 1,2", "3 or 9 numbers"},
+      {"reference --pass irradiance --spp 4 --sky 1,-2,3", "--sky"},
+      {"reference --pass full --spp 4 --sun-direction 0,0,0", "zero"},
+      {"reference --pass full --spp 4 --sun-radiance 1,nan,1", "--sun-radiance"},
+      {"reference --pass full --spp 4 --max-bounces 1001", "--max-bounces"},
+      {"reference sphere-on-plane --pass full --spp 4", "no light"},
+      {"reference sphere-on-plane --pass irradiance --spp 4 --sun-direction 0,1,0", "--sun-radiance"},
   };
   for (const auto& c : bad) {
     const std::string out = (dir / "bad.exr").string();
@@ -164,6 +170,26 @@ TEST(Cli, ReferenceAoWritesItsLayersAndRejectsBadOptions) {
     EXPECT_NE(b.output.find(c.mention), std::string::npos) << c.args << "\n" << b.output;
     EXPECT_FALSE(fs::exists(out)) << c.args;
   }
+}
+
+// The path-traced passes write each light's component with its standard error; the lights
+// follow the options.
+TEST(Cli, ReferenceIrradianceWritesTheComponentsOfTheLightsGiven) {
+  const fs::path dir = test::ScratchDir("cli-reference-irradiance");
+  const std::string exr = (dir / "irr.exr").string(), stats = (dir / "irr.json").string();
+  const CliRun r = Gloam("reference room --pass irradiance --spp 2 --size 32x18 --max-bounces 2 --no-sky --quiet --out " +
+                         exr + " --stats " + stats);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const ExrImage img = ReadExr(exr);
+  for (const char* name : {"sun_direct.R", "sun_direct.stderr.B", "sun_indirect.G", "irradiance.R", "coverage"})
+    EXPECT_NE(img.Find(name), nullptr) << name;
+  EXPECT_EQ(img.Find("sky.R"), nullptr);  // left out by --no-sky
+  EXPECT_EQ(img.Find("local_direct.R"), nullptr);  // the room has no emissive surface
+  const CliRun sky = Gloam("reference sphere-on-plane --pass irradiance --spp 2 --size 16x16 --sky 1,1,1 --quiet --out " + exr);
+  ASSERT_EQ(sky.status, 0) << sky.output;
+  const ExrImage s = ReadExr(exr);
+  ASSERT_NE(s.Find("sky.G"), nullptr);
+  EXPECT_EQ(s.Find("sun_direct.R"), nullptr);
 }
 
 }  // namespace
