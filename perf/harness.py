@@ -11,12 +11,15 @@ $GLOAM_CACHE (default ~/.cache/gloam), keyed by scene, camera, size, pass and de
 reference's own remaining error is reported (its mean standard error), so a reader knows how far
 it is from converged.
 
-Passes so far: the Embree references themselves, `ao` and `ao-heightfield`, whose quality setting
-is the sample count: their curve (1, 4, 16, 64, 256 spp by default) is the baseline every later
-pass (LSAO, GI, SSR) is plotted against.
+Passes so far: the Embree references themselves (`ao`, `ao-heightfield`, `irradiance`,
+`reflection`, `full`), whose quality setting is the sample count: their curve (1, 4, 16, 64, 256
+spp by default) is the baseline every later pass (LSAO, GI, SSR) is plotted against. The error is
+measured on one layer (--layer; by default the pass's main one: ao, irradiance, reflection,
+color), over the covered pixels.
 
 Usage: perf/harness.py BUILD_DIR --pass ao [--scene room] [--camera overview] [--size 320x180]
        [--threads 2] [--spp 1,4,16,64,256] [--reference-spp 4096] [--repeat 3] [--out DIR]
+       [--layer NAME] [--reference-args "--no-sky --max-bounces 4"]
 Python 3 standard library (plus matplotlib for the plot). Exit status 0, or 1 when a run failed.
 """
 import argparse
@@ -24,10 +27,19 @@ import csv
 import hashlib
 import json
 import os
+import shlex
 import statistics
 import subprocess
 import sys
 import time
+
+
+# The layer each pass is measured on by default.
+MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "irradiance": "irradiance", "reflection": "reflection",
+              "full": "color"}
+# Bumped when a reference's definition changes (estimator, lights, materials), so cached
+# references made by an older binary are not reused.
+DEFINITION_VERSION = 2
 
 
 def run(cmd):
@@ -40,7 +52,10 @@ def run(cmd):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("build_dir")
-    ap.add_argument("--pass", dest="pass_name", required=True, choices=["ao", "ao-heightfield"])
+    ap.add_argument("--pass", dest="pass_name", required=True, choices=list(MAIN_LAYER))
+    ap.add_argument("--layer", default="", help="the layer the error is measured on")
+    ap.add_argument("--reference-args", default="",
+                    help="more 'gloam reference' options for every run (lights, bounces), part of the cache key")
     ap.add_argument("--scene", default="room")
     ap.add_argument("--camera", default="")
     ap.add_argument("--size", default="320x180")
@@ -61,15 +76,22 @@ def main():
     common = [args.scene] if args.scene else []
     if args.camera:
         common += ["--camera", args.camera]
-    common += ["--size", args.size, "--threads", str(args.threads), "--radius", repr(args.radius), "--quiet"]
-    if args.no_falloff:
-        common.append("--no-falloff")
+    common += ["--size", args.size, "--threads", str(args.threads), "--quiet"]
+    is_ao = args.pass_name.startswith("ao")
+    if is_ao:
+        common += ["--radius", repr(args.radius)]
+        if args.no_falloff:
+            common.append("--no-falloff")
+    extra = shlex.split(args.reference_args)
+    common += extra
+    layer = args.layer or MAIN_LAYER[args.pass_name]
 
     # The cached reference: keyed by everything that defines it (not by the thread count: the
     # output does not depend on it).
     key_text = json.dumps({"pass": args.pass_name, "scene": os.path.abspath(args.scene) if os.path.exists(args.scene)
-                           else args.scene, "camera": args.camera, "size": args.size, "radius": args.radius,
-                           "falloff": not args.no_falloff, "spp": args.reference_spp}, sort_keys=True)
+                           else args.scene, "camera": args.camera, "size": args.size, "radius": args.radius if is_ao else None,
+                           "falloff": (not args.no_falloff) if is_ao else None, "spp": args.reference_spp,
+                           "args": extra, "definition": DEFINITION_VERSION}, sort_keys=True)
     key = hashlib.sha256(key_text.encode()).hexdigest()[:16]
     cache = os.environ.get("GLOAM_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "gloam"))
     os.makedirs(cache, exist_ok=True)
@@ -96,10 +118,10 @@ def main():
                 st = json.load(f)
             times.append(st["build_ms"] + st["trace_ms"])
         metrics_json = os.path.join(args.out, "%s-%dspp.metrics.json" % (args.pass_name, spp))
-        run([gloam, "compare", test_exr, ref_exr, "--layer", "ao", "--mask", "coverage", "--json", metrics_json])
+        run([gloam, "compare", test_exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
         with open(metrics_json) as f:
             m = json.load(f)
-        rows.append({"pass": args.pass_name, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
+        rows.append({"pass": args.pass_name, "layer": layer, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
                      "median_ms": statistics.median(times), "min_ms": min(times), "max_ms": max(times),
                      "runs": len(times), "rmse": m.get("rmse"), "mae": m.get("mae"), "relmse": m.get("rel_mse"),
                      "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error")})
@@ -109,15 +131,15 @@ def main():
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
-    summary = {"pass": args.pass_name, "scene": args.scene, "camera": args.camera or ref_stats["camera"],
+    summary = {"pass": args.pass_name, "layer": layer, "reference_args": extra, "scene": args.scene, "camera": args.camera or ref_stats["camera"],
                "size": args.size, "threads": args.threads, "reference": {"spp": args.reference_spp, "file": ref_exr,
                "mean_stderr": ref_stats["mean_stderr"]}, "machine_note": "time is build + trace of gloam reference",
                "date": time.strftime("%Y-%m-%d"), "rows": rows}
     with open(base + ".json", "w") as f:
         json.dump(summary, f, indent=2)
 
-    print("%s on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
-        args.pass_name, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
+    print("%s (layer %s) on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
+        args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
         ref_stats["mean_stderr"]))
     print("%-10s %10s %10s %10s %10s %10s %8s" % ("setting", "median ms", "spread ms", "RMSE", "MAE", "PSNR dB", "SSIM"))
     for r in rows:
@@ -137,7 +159,7 @@ def main():
         ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
     ax.set_xlabel("time per frame, ms (median of %d, %d threads)" % (args.repeat, args.threads))
     ax.set_ylabel("RMSE against %d-spp reference" % args.reference_spp)
-    ax.set_title("%s: %s %s" % (args.pass_name, args.scene, args.size), fontsize=9)
+    ax.set_title("%s (%s): %s %s" % (args.pass_name, layer, os.path.basename(args.scene), args.size), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

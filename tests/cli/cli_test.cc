@@ -199,42 +199,52 @@ namespace gloam {
 namespace {
 
 // perf/harness.py end to end on a tiny setting: a cached reference, two sample counts, CSV and
-// JSON written, and the error falling as 1/sqrt(spp) (1 -> 16 spp: RMSE / 4, accepted 2.5..6).
+// JSON written, and the error falling as 1/sqrt(spp) (1 -> 16 spp: RMSE / 4, accepted 2.5..6),
+// for the AO reference and for the path-traced irradiance (sphere on a plane under a uniform sky:
+// no caustics, whose rare large samples would need far more samples to show the rate).
 TEST(Cli, HarnessWritesTheSpeedAgainstErrorTable) {
-  const fs::path dir = test::ScratchDir("cli-harness");
-  const std::string cmd = "GLOAM_CACHE=" + (dir / "cache").string() + " python3 " + std::string(GLOAM_SOURCE_DIR) +
-                          "/perf/harness.py " + std::string(GLOAM_BINARY_DIR) +
-                          " --pass ao --size 48x27 --spp 1,16 --reference-spp 512 --repeat 1 --out " + dir.string() +
-                          " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, p)) out += buf;
-  ASSERT_EQ(pclose(p), 0) << out;
-  std::ifstream csv(dir / "ao-48x27.csv");
-  ASSERT_TRUE(csv) << out;
-  std::string header, row1, row16;
-  std::getline(csv, header);
-  std::getline(csv, row1);
-  std::getline(csv, row16);
-  auto column = [&](const std::string& row, const std::string& name) {
-    std::vector<std::string> names, cells;
-    std::stringstream h(header), r(row);
-    for (std::string c; std::getline(h, c, ',');) names.push_back(c);
-    for (std::string c; std::getline(r, c, ',');) cells.push_back(c);
-    for (size_t i = 0; i < names.size() && i < cells.size(); ++i)
-      if (names[i] == name) return std::stod(cells[i]);
-    ADD_FAILURE() << "no column " << name << " in " << header;
-    return 0.0;
+  const struct {
+    std::string args, base;
+  } cases[] = {
+      {"--pass ao --size 48x27", "ao-48x27"},
+      {"--pass irradiance --scene sphere-on-plane --reference-args '--sky 1,1,1 --max-bounces 3' --size 32x24",
+       "irradiance-32x24"},
   };
-  EXPECT_EQ(column(row1, "spp"), 1);
-  EXPECT_EQ(column(row16, "spp"), 16);
-  const double ratio = column(row1, "rmse") / column(row16, "rmse");
-  EXPECT_GT(ratio, 2.5) << out;
-  EXPECT_LT(ratio, 6.0) << out;
-  EXPECT_TRUE(fs::exists(dir / "ao-48x27.json"));
-  EXPECT_FALSE(fs::is_empty(dir / "cache"));
+  for (const auto& c : cases) {
+    const fs::path dir = test::ScratchDir("cli-harness-" + c.base);
+    const std::string cmd = "GLOAM_CACHE=" + (dir / "cache").string() + " python3 " + std::string(GLOAM_SOURCE_DIR) +
+                            "/perf/harness.py " + std::string(GLOAM_BINARY_DIR) + " " + c.args +
+                            " --spp 1,16 --reference-spp 512 --repeat 1 --out " + dir.string() + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[512];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    ASSERT_EQ(pclose(p), 0) << out;
+    std::ifstream csv(dir / (c.base + ".csv"));
+    ASSERT_TRUE(csv) << out;
+    std::string header, row1, row16;
+    std::getline(csv, header);
+    std::getline(csv, row1);
+    std::getline(csv, row16);
+    auto column = [&](const std::string& row, const std::string& name) {
+      std::vector<std::string> names, cells;
+      std::stringstream h(header), r(row);
+      for (std::string cell; std::getline(h, cell, ',');) names.push_back(cell);
+      for (std::string cell; std::getline(r, cell, ',');) cells.push_back(cell);
+      for (size_t i = 0; i < names.size() && i < cells.size(); ++i)
+        if (names[i] == name) return std::stod(cells[i]);
+      ADD_FAILURE() << "no column " << name << " in " << header;
+      return 0.0;
+    };
+    EXPECT_EQ(column(row1, "spp"), 1);
+    EXPECT_EQ(column(row16, "spp"), 16);
+    const double ratio = column(row1, "rmse") / column(row16, "rmse");
+    EXPECT_GT(ratio, 2.5) << c.base << "\n" << out;
+    EXPECT_LT(ratio, 6.0) << c.base << "\n" << out;
+    EXPECT_TRUE(fs::exists(dir / (c.base + ".json")));
+    EXPECT_FALSE(fs::is_empty(dir / "cache"));
+  }
 }
 
 }  // namespace
