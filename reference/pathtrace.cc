@@ -68,8 +68,9 @@ struct Split {
   vec3 Sum() const { return sun + sky + local; }
 };
 
-// f cos and pdf (solid angle) of a world direction at a vertex; zero below the geometric surface.
-using EvalFn = std::function<vec3(vec3 wiWorld, float* pdf)>;
+// Vertex evaluators are callables vec3(vec3 wiWorld, float* pdf): f cos and the BSDF's pdf (solid
+// angle) of a world direction, zero below the geometric surface. Templates, not std::function:
+// a std::function per vertex allocated, and the allocator's page faults serialised the threads.
 
 struct Emitter {
   dvec3 p0, e1, e2;
@@ -160,7 +161,8 @@ class Tracer {
 
   // Next-event estimation of the sun and of the emissive triangles from a vertex at `origin`
   // (already offset); eval gives f cos and the BSDF pdf of a direction.
-  void SampleLights(vec3 origin, const EvalFn& eval, Rng& rng, Split* out, uint64_t* rays) const {
+  template <typename Eval>
+  void SampleLights(vec3 origin, const Eval& eval, Rng& rng, Split* out, uint64_t* rays) const {
     if (lights_.sun) {
       const double cosT = 1.0 - double(rng.Next()) * (1.0 - cosSunMax_);
       const double sinT = std::sqrt(std::max(0.0, 1.0 - cosT * cosT)), phi = 2 * kPi * double(rng.Next());
@@ -219,7 +221,7 @@ class Tracer {
     const Bsdf bsdf = Bsdf::Make(s.baseColor, s.roughness, s.metallic, def_.lambert, wo.z);
     const vec3 ng = h.geometricNormal;
     const vec3 o = Offset(h.position, ng);
-    const EvalFn eval = [&](vec3 wi, float* pdf) {
+    const auto eval = [&](vec3 wi, float* pdf) {
       if (!(glm::dot(wi, ng) > 0)) return *pdf = 0, vec3(0.0f);
       return bsdf.Eval(wo, f.ToLocal(wi), pdf);
     };
@@ -264,7 +266,7 @@ void IrradianceSample(const Tracer& tr, const PathDefinition& def, vec3 p, vec3 
                       Split* indirect, uint64_t* rays) {
   const Frame f(n);
   const vec3 o = Offset(p, ng);
-  const EvalFn eval = [&](vec3 wi, float* pdf) {
+  const auto eval = [&](vec3 wi, float* pdf) {
     const float c = glm::dot(wi, n);
     if (!(c > 0) || !(glm::dot(wi, ng) > 0)) return *pdf = 0, vec3(0.0f);
     *pdf = c * kInvPi;
@@ -397,7 +399,7 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
       if (pass == PathPass::Full) {
         const Bsdf bsdf = Bsdf::Make(surf.baseColor, surf.roughness, surf.metallic, def.lambert, std::max(wo.z, 1e-4f));
         const vec3 emitted = tr.Emitted(hit, surf, o, 0.0f);  // seen by the camera: no MIS
-        const EvalFn eval = [&](vec3 wi, float* pdf) {
+        const auto eval = [&](vec3 wi, float* pdf) {
           if (!(glm::dot(wi, ng) > 0) || !(wo.z > 0)) return *pdf = 0, vec3(0.0f);
           return bsdf.Eval(wo, f.ToLocal(wi), pdf);
         };
@@ -431,11 +433,11 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
         const vec3 hv = glm::normalize(wo + wiLocal);
         return f0 + (vec3(1.0f) - f0) * SchlickWeight(std::max(0.0f, glm::dot(wo, hv)));
       };
-      const EvalFn eval = [&](vec3 wi, float* pdf) {
+      const auto eval = [&](vec3 wi, float* pdf) {
         if (!(glm::dot(wi, ng) > 0) || !(wo.z > 0)) return *pdf = 0, vec3(0.0f);
         return vec3(lobe.Eval(wo, f.ToLocal(wi), pdf));
       };
-      const EvalFn evalF = [&](vec3 wi, float* pdf) {
+      const auto evalF = [&](vec3 wi, float* pdf) {
         const vec3 v = eval(wi, pdf);
         return *pdf > 0 ? v * fresnel(f.ToLocal(wi)) : v;
       };
