@@ -4,7 +4,9 @@
 //   pixel, hashing, basis, falloff, per-pixel statistics), Mrays/s over all rays it traces.
 // - EmbreeRawAoRays: rtcIntersect1 alone over a fixed batch of the same kind of rays (surface
 //   points of the view, cosine-distributed directions), Mrays/s.
-// Both on 2 threads (tbb::task_arena), the built-in room at 320x180 unless ../shared has San Miguel.
+// - EmbreeRawAoPackets: the same batch through rtcIntersect16, one packet per surface point,
+//   default (incoherent) flags, as the reference traces its AO rays.
+// All on 2 threads (tbb::task_arena), the built-in room at 320x180 unless ../shared has San Miguel.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
@@ -12,6 +14,7 @@
 #include <tbb/task_arena.h>
 #include <xmmintrin.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -30,7 +33,8 @@ struct Workload {
   Scene scene;
   std::unique_ptr<EmbreeScene> embree;
   FrameContext frame;
-  std::vector<RTCRayHit> rays;  // AO-like rays from the view's surface points
+  std::vector<RTCRayHit> rays;  // AO-like rays from the view's surface points, 16 per point
+  std::vector<RTCRayHit16> packets;  // the same rays, one packet per point
 };
 
 Workload& Get(const std::string& which) {
@@ -80,6 +84,18 @@ Workload& Get(const std::string& which) {
         w->rays.push_back(rh);
       }
     }
+  w->packets.resize(w->rays.size() / 16);
+  for (size_t i = 0; i < w->rays.size(); ++i) {
+    const RTCRay& r = w->rays[i].ray;
+    RTCRayHit16& p = w->packets[i / 16];
+    const size_t k = i % 16;
+    p.ray.org_x[k] = r.org_x, p.ray.org_y[k] = r.org_y, p.ray.org_z[k] = r.org_z;
+    p.ray.dir_x[k] = r.dir_x, p.ray.dir_y[k] = r.dir_y, p.ray.dir_z[k] = r.dir_z;
+    p.ray.tnear[k] = r.tnear, p.ray.tfar[k] = r.tfar, p.ray.time[k] = 0;
+    p.ray.mask[k] = r.mask, p.ray.id[k] = 0, p.ray.flags[k] = 0;
+    p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
   return *w;
 }
 
@@ -121,6 +137,31 @@ void EmbreeRawAoRays(benchmark::State& state, const std::string& which) {
   state.counters["Mrays/s"] = benchmark::Counter(double(w.rays.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+void EmbreeRawAoPackets(benchmark::State& state, const std::string& which) {
+  Workload& w = Get(which);
+  RTCScene scene = static_cast<RTCScene>(w.embree->NativeScene());
+  tbb::task_arena arena(2);
+  std::vector<RTCRayHit16> work = w.packets;
+  alignas(64) int valid[16];
+  for (int& v : valid) v = -1;
+  for (auto _ : state) {
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, work.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+        _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+        _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+          RTCRayHit16 rh = w.packets[i];
+          rtcIntersect16(valid, scene, &ctx, &rh);
+          std::copy(rh.hit.geomID, rh.hit.geomID + 16, work[i].hit.geomID);
+        }
+      });
+    });
+  }
+  state.counters["Mrays/s"] = benchmark::Counter(double(w.rays.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void Register() {
   std::vector<std::string> scenes = {"room"};
   const char* env = std::getenv("GLOAM_SHARED_DIR");
@@ -132,6 +173,9 @@ void Register() {
         ->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark(("EmbreeRawAoRays/" + s + "/threads:2").c_str(),
                                  [s](benchmark::State& st) { EmbreeRawAoRays(st, s); })
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("EmbreeRawAoPackets/" + s + "/threads:2").c_str(),
+                                 [s](benchmark::State& st) { EmbreeRawAoPackets(st, s); })
         ->Unit(benchmark::kMillisecond)->UseRealTime();
   }
 }

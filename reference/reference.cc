@@ -1,5 +1,6 @@
 // Embree-traced references (reference.h). Plain scalar code: it is the ground truth, not a
 // kernel; rows are independent tasks and every random number is a hash of (pixel, sample, pass).
+// Only the AO rays go to Embree 16 at a time, with the very results of one at a time.
 #include "reference/reference.h"
 
 #include <embree3/rtcore.h>
@@ -254,33 +255,118 @@ float EmbreeScene::OcclusionDistance(vec3 origin, vec3 dir, float tnear, float t
   return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1.0f : rh.ray.tfar;
 }
 
-AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp, uint64_t pixelKey) {
-  vec3 t, b;
-  Basis(n, &t, &b);
+namespace {
+// The pieces both AO paths share, so that they trace the same rays and sum the same values in
+// the same order (bit-identical results).
+struct AoFrame {
+  vec3 origin, n, t, b;
+};
+
+AoFrame MakeAoFrame(vec3 p, vec3 n) {
+  AoFrame f;
+  f.n = n;
+  Basis(n, &f.t, &f.b);
   // Offset against self-intersection, scaled with the distance from the origin (float spacing).
   const float eps = 1e-4f * (1.0f + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
-  const vec3 origin = p + n * eps;
-  double sum = 0, sum2 = 0;
-  for (int s = 0; s < spp; ++s) {
-    double u1, u2;
-    Random2(pixelKey, uint32_t(s), kPassAo, &u1, &u2);
-    const double r = std::sqrt(u1), phi = 2 * kPi * u2;
-    const double lx = r * std::cos(phi), ly = r * std::sin(phi), lz = std::sqrt(std::max(0.0, 1.0 - u1));
-    const vec3 dir = glm::normalize(t * float(lx) + b * float(ly) + n * float(lz));
-    const float d = scene.OcclusionDistance(origin, dir, 0.0f, float(def.maxDistance));
-    double value = 1.0;
-    if (d >= 0) {
-      const double q = double(d) / def.radius;
-      value = 1.0 - (def.falloff ? 1.0 / (1.0 + q * q) : 1.0);
-    }
-    sum += value;
-    sum2 += value * value;
-  }
+  f.origin = p + n * eps;
+  return f;
+}
+
+// Sample s: cosine-weighted about n.
+vec3 AoDirection(const AoFrame& f, uint64_t pixelKey, int s) {
+  double u1, u2;
+  Random2(pixelKey, uint32_t(s), kPassAo, &u1, &u2);
+  const double r = std::sqrt(u1), phi = 2 * kPi * u2;
+  const double lx = r * std::cos(phi), ly = r * std::sin(phi), lz = std::sqrt(std::max(0.0, 1.0 - u1));
+  return glm::normalize(f.t * float(lx) + f.b * float(ly) + f.n * float(lz));
+}
+
+// 1 - f(d) hit for a hit distance d (negative: no hit).
+double AoValue(float d, const AoDefinition& def) {
+  if (!(d >= 0)) return 1.0;
+  const double q = double(d) / def.radius;
+  return 1.0 - (def.falloff ? 1.0 / (1.0 + q * q) : 1.0);
+}
+
+AoEstimate AoFromSums(double sum, double sum2, int spp) {
   AoEstimate e;
   e.value = sum / spp;
   const double var = spp > 1 ? std::max(0.0, (sum2 - sum * sum / spp) / (spp - 1)) : 0.0;
   e.stderr = std::sqrt(var / spp);
   return e;
+}
+
+// Fewer live rays than this are faster one at a time. Packets against single rays, whole
+// reference: the built-in room 0.83x at 1 spp, 0.92x at 2, 1.06x at 4; San Miguel 0.95x at 4,
+// 0.97x at 5, 1.04x at 6, 1.09x at 8.
+constexpr int kMinPacketRays = 6;
+}  // namespace
+
+// 16 rays of one point per rtcIntersect16 (a partial packet is masked, one of fewer than
+// kMinPacketRays traced singly). Embree's default (incoherent) packet traversal gives the hits of
+// rtcIntersect1 bit for bit: seen with Embree 3.13.5's AVX-512 kernels, not promised by its API,
+// so the tests check it against EstimateAoSingleRays. Its coherent mode does not (on San Miguel
+// it finds self-hits at t ~ 1e-9 that single rays miss, at grazing directions), and it is slower
+// on these rays anyway: a third (room) to a half (San Miguel) of the incoherent packets' rate.
+AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp, uint64_t pixelKey) {
+  if (spp < kMinPacketRays) return EstimateAoSingleRays(scene, p, n, def, spp, pixelKey);  // skips the packet's set-up
+  const AoFrame f = MakeAoFrame(p, n);
+  RTCScene top = static_cast<RTCScene>(scene.NativeScene());
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit16 rh;  // RTCRay16 is declared 64-byte aligned, as rtcIntersect16 requires
+  alignas(64) int valid[16];
+  for (int k = 0; k < 16; ++k) {
+    rh.ray.org_x[k] = f.origin.x, rh.ray.org_y[k] = f.origin.y, rh.ray.org_z[k] = f.origin.z;
+    rh.ray.dir_x[k] = n.x, rh.ray.dir_y[k] = n.y, rh.ray.dir_z[k] = n.z;  // masked lanes: a sane ray
+    rh.ray.time[k] = 0;
+    rh.ray.mask[k] = ~0u;
+    rh.ray.id[k] = 0;
+    rh.ray.flags[k] = 0;
+  }
+  double sum = 0, sum2 = 0;
+  auto add = [&](double value) {
+    sum += value;
+    sum2 += value * value;
+  };
+  for (int s0 = 0; s0 < spp; s0 += 16) {
+    const int count = std::min(16, spp - s0);
+    if (count < kMinPacketRays) {
+      for (int k = 0; k < count; ++k) {
+        const vec3 dir = AoDirection(f, pixelKey, s0 + k);
+        add(AoValue(scene.OcclusionDistance(f.origin, dir, 0.0f, float(def.maxDistance)), def));
+      }
+      continue;
+    }
+    for (int k = 0; k < 16; ++k) {
+      valid[k] = k < count ? -1 : 0;
+      if (k < count) {
+        const vec3 dir = AoDirection(f, pixelKey, s0 + k);
+        rh.ray.dir_x[k] = dir.x, rh.ray.dir_y[k] = dir.y, rh.ray.dir_z[k] = dir.z;
+      }
+      rh.ray.tnear[k] = 0.0f;
+      rh.ray.tfar[k] = float(def.maxDistance);
+      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, top, &ctx, &rh);
+    for (int k = 0; k < count; ++k)
+      add(AoValue(rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID ? -1.0f : rh.ray.tfar[k], def));
+  }
+  return AoFromSums(sum, sum2, spp);
+}
+
+AoEstimate EstimateAoSingleRays(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp,
+                                uint64_t pixelKey) {
+  const AoFrame f = MakeAoFrame(p, n);
+  double sum = 0, sum2 = 0;
+  for (int s = 0; s < spp; ++s) {
+    const vec3 dir = AoDirection(f, pixelKey, s);
+    const double value = AoValue(scene.OcclusionDistance(f.origin, dir, 0.0f, float(def.maxDistance)), def);
+    sum += value;
+    sum2 += value * value;
+  }
+  return AoFromSums(sum, sum2, spp);
 }
 
 void refdetail::PixelRay(const FrameContext& frame, const dmat4& worldFromClip, int x, int y, vec3* origin, vec3* dir) {

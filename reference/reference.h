@@ -91,6 +91,10 @@ struct AoEstimate {
 // V(p) at a surface point with unit normal n, from `spp` cosine-weighted rays hashed from
 // (pixelKey, sample). The origin is offset along n against self-intersection.
 AoEstimate EstimateAo(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp, uint64_t pixelKey);
+// The same estimate traced one ray at a time (OcclusionDistance) where EstimateAo traces 16-ray
+// packets: the scalar reference the packet path must match bit for bit.
+AoEstimate EstimateAoSingleRays(const EmbreeScene& scene, vec3 p, vec3 n, const AoDefinition& def, int spp,
+                                uint64_t pixelKey);
 
 struct ReferenceImage {
   int width = 0, height = 0, spp = 0;

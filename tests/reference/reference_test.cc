@@ -9,6 +9,7 @@
 
 #include "raster/raster.h"
 #include "reference/reference.h"
+#include "reference/sampling.h"
 #include "scene/builtin.h"
 
 namespace gloam {
@@ -237,6 +238,100 @@ TEST(ReferenceAoHeightfield, SphereSeenFromAboveOccludesAtLeastAsMuchAsInThreeD)
   ASSERT_GT(ring, 50);
   EXPECT_LT(sumDiff / n, 3 * std::sqrt(var) / n);
   EXPECT_LT(ringDiff / ring, -0.02);
+}
+
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+
+// RenderAoReference's image, with every pixel estimated by EstimateAoSingleRays.
+ReferenceImage SingleRayAoImage(const EmbreeScene& es, const FrameContext& frame, const AoDefinition& def, int spp) {
+  ReferenceImage img;
+  img.value.Allocate(frame.width, frame.height);
+  img.stderr.Allocate(frame.width, frame.height);
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  refdetail::ForEachRow(frame.height, [&](int y) {
+    for (int x = 0; x < frame.width; ++x) {
+      vec3 o, dir;
+      refdetail::PixelRay(frame, worldFromClip, x, y, &o, &dir);
+      const EmbreeScene::Hit h = es.IntersectPrimary(o, dir);
+      const uint64_t key = uint64_t(y) * frame.width + x;
+      const AoEstimate e =
+          h.hit ? EstimateAoSingleRays(es, h.position, h.shadingNormal, def, spp, key) : AoEstimate{0, 0};
+      img.value.at(x, y) = float(e.value);
+      img.stderr.at(x, y) = float(e.stderr);
+    }
+  }, {});
+  return img;
+}
+
+// EstimateAo traces 16-ray packets: every pixel must have the bits of the one-ray-at-a-time
+// path, for whole and partial packets and the few rays traced singly (1 and 18 spp), with and
+// without falloff and a finite maxDistance, in the room and through alpha cut-outs (the filter
+// then sees 16-wide packets).
+TEST(ReferenceAo, PacketsGiveTheBitsOfSingleRays) {
+  Scene masked = PlaneScene(false, 0, 0);
+  masked.name = "plane under a cut-out checker";
+  Material m;
+  m.alphaMode = AlphaMode::Mask;
+  m.baseColorTexture = 0;
+  masked.materials.push_back(m);
+  Texture checker;
+  checker.srgb = false;
+  checker.mips.push_back(TextureMip{4, 4, {}});
+  for (int k = 0; k < 16; ++k) checker.mips[0].texels.push_back((k + k / 4) % 2 ? 0xFFFFFFFFu : 0x00FFFFFFu);
+  masked.textures.push_back(checker);
+  masked.meshes.push_back(MakeGridMesh(1, uint32_t(masked.materials.size() - 1)));
+  const dmat4 lying =
+      glm::translate(dmat4(1.0), dvec3(0, 0.4, 0)) * glm::rotate(dmat4(1.0), -glm::half_pi<double>(), dvec3(1, 0, 0));
+  masked.instances.push_back(Instance{uint32_t(masked.meshes.size() - 1), lying, "checker"});
+  // A flat plate whose shading normals lie in its plane (as a chair's foot in San Miguel): the
+  // origins' offset does not leave the plane, so rays meet it again at t ~ 1e-9 or just miss it,
+  // where any difference in rounding between the two traversals shows first.
+  Scene grazing = SquareScene(Material{});
+  grazing.name = "plate with in-plane shading normals";
+  Mesh& sq = grazing.meshes[0];
+  for (uint32_t k = 0; k < sq.vertexCount(); ++k) {
+    const float y = sq.py[k];
+    sq.py[k] = 0.003f, sq.pz[k] = -y;
+    sq.nx[k] = 0.8f, sq.ny[k] = 0.0f, sq.nz[k] = 0.6f;
+  }
+  ComputeBounds(sq);
+  grazing.instances[0].worldFromObject = glm::translate(dmat4(1.0), dvec3(20.9263, 0.0461043, 2.32606)) *
+                                         glm::rotate(dmat4(1.0), glm::pi<double>(), dvec3(0, 1, 0));
+  const Camera above = Camera::LookAt("above", {20.9, 1.5, 3.6}, {20.9263, 0.049, 2.32606}, {0, 1, 0}, 40);
+  const Scene room = MakeBuiltinRoom();
+  AoDefinition near;
+  near.falloff = false;
+  near.maxDistance = 1.5;
+  struct Case {
+    const Scene* scene;
+    Camera camera;
+    AoDefinition def;
+    int spp;
+  };
+  const Camera down = Camera::LookAt("down", {0, 2, 2}, {0, 0, 0}, {0, 1, 0}, 50);
+  const AoDefinition standard;
+  for (const Case& c : {Case{&room, room.cameras[0], standard, 1}, Case{&room, room.cameras[0], standard, 16},
+                        Case{&room, room.cameras[1], standard, 39}, Case{&room, room.cameras[1], near, 18},
+                        Case{&masked, down, standard, 7}, Case{&masked, down, near, 48},
+                        Case{&grazing, above, standard, 64}}) {
+    const EmbreeScene es(*c.scene);
+    const FrameContext frame = FrameContext::Make(c.camera, 40, 24);
+    ReferenceImage packets;
+    RenderAoReference(es, frame, c.def, c.spp, &packets);
+    const ReferenceImage single = SingleRayAoImage(es, frame, c.def, c.spp);
+    int occluded = 0;
+    const std::string what = c.scene->name + ", " + std::to_string(c.spp) + " spp";
+    for (int y = 0; y < frame.height; ++y) {
+      EXPECT_EQ(std::memcmp(packets.value.row(y), single.value.row(y), frame.width * 4), 0) << what << ", row " << y;
+      EXPECT_EQ(std::memcmp(packets.stderr.row(y), single.stderr.row(y), frame.width * 4), 0) << what << ", row " << y;
+      for (int x = 0; x < frame.width; ++x) occluded += packets.value.at(x, y) < 0.95f && packets.coverage.at(x, y);
+    }
+    EXPECT_GT(occluded, 50) << what << ": too few occluded pixels for the comparison to mean anything";
+  }
 }
 
 }  // namespace
