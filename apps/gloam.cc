@@ -19,6 +19,7 @@
 #include "io/io.h"
 #include "raster/raster.h"
 #include "scene/builtin.h"
+#include "screenspace/lsao.h"
 #include "simd/simd.h"
 
 namespace gloam {
@@ -56,6 +57,15 @@ const char* kRenderUsage =
     "  --stats FILE.json    per-pass times, settings and checksums as JSON\n"
     "  --frames N           render N times and report the last frame's times (default 1)\n"
     "  --depth-only         rasterize depth only (shadow-map mode)\n"
+    "  --ao                 line-sweep ambient obscurance (Quantum Break's LSAO): the 'ao' EXR\n"
+    "                       layer and FILE-ao.png; the options below imply --ao\n"
+    "  --ao-directions N    sweep directions (default 36; a multiple of 18 when interleaved)\n"
+    "  --ao-step N          pixels between line samples (default 10)\n"
+    "  --ao-spacing N       pixels between lines (default 2)\n"
+    "  --ao-near N          near-field sample distance in pixels, 0 = off (default 2)\n"
+    "  --ao-radius R        falloff radius in metres, f = 1/(1+(d/R)^2) (default 2)\n"
+    "  --ao-no-falloff, --ao-no-interleave, --ao-no-filter   turn that part off\n"
+    "  --ao-reference       run the scalar reference kernels (same bits, slower)\n"
     "  --quiet              print nothing but errors\n"
     "\n"
     "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
@@ -70,8 +80,9 @@ int Render(const std::vector<std::string>& args) {
   std::string sceneSpec, cameraName, outExr = "out/gloam.exr", outPng = "out/gloam.png", statsPath;
   int width = 1280, height = 720, threads = 0, frames = 1;
   Isa isa = Isa::Best;
-  bool noOutput = false, quiet = false;
+  bool noOutput = false, quiet = false, ao = false, aoReference = false;
   RasterOptions ropts;
+  LsaoSettings aoSettings;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
     auto value = [&] { return cursor.Value(); };
@@ -88,11 +99,26 @@ int Render(const std::vector<std::string>& args) {
     else if (a == "--frames") frames = cli::ParseThreads(a, value());
     else if (a == "--no-output") noOutput = true;
     else if (a == "--depth-only") ropts.depthOnly = true;
+    else if (a == "--ao") ao = true;
+    else if (a == "--ao-directions") ao = true, aoSettings.directions = cli::ParseIntIn(a, value(), 2, 180);
+    else if (a == "--ao-step") ao = true, aoSettings.stepPixels = cli::ParseIntIn(a, value(), 1, 64);
+    else if (a == "--ao-spacing") ao = true, aoSettings.lineSpacing = cli::ParseIntIn(a, value(), 1, 16);
+    else if (a == "--ao-near") ao = true, aoSettings.nearFieldPixels = float(cli::ParseIntIn(a, value(), 0, 16));
+    else if (a == "--ao-radius") {
+      ao = true;
+      aoSettings.radius = cli::ParseNumbers(a, value(), {1})[0];
+      if (!(aoSettings.radius > 0 && aoSettings.radius <= 1e6)) throw InputError(a, "expected a radius in (0, 1e6] m");
+    } else if (a == "--ao-no-falloff") ao = true, aoSettings.falloff = false;
+    else if (a == "--ao-no-interleave") ao = true, aoSettings.interleave = false;
+    else if (a == "--ao-no-filter") ao = true, aoSettings.filter = false;
+    else if (a == "--ao-reference") ao = true, aoReference = true;
     else if (a == "--quiet") quiet = true;
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam render --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given (already have '" + sceneSpec + "')");
   }
+  if (ao && ropts.depthOnly) throw InputError("--ao", "needs normals: not with --depth-only");
+  if (const std::string e = aoSettings.Validate(); ao && !e.empty()) throw InputError("--ao-directions", e);
   if (!SelectIsa(isa))
     throw InputError("--isa", "this CPU or build cannot run the requested target; available: " + SupportedTargetNames());
   std::unique_ptr<tbb::global_control> threadLimit;
@@ -112,9 +138,19 @@ int Render(const std::vector<std::string>& args) {
   GBuffer gbuffer;
   RasterStats stats;
   PassTimes times;
+  Lsao lsao;
+  Plane<float> aoPlane;
+  LsaoStats aoStats;
   for (int f = 0; f < frames; ++f) {
     times = PassTimes();
     rasterizer.Render(scene, frame, ropts, gbuffer, &stats, &times);
+    if (ao) {
+      lsao.Run(gbuffer, frame, aoSettings, &aoPlane, &aoStats, aoReference);
+      times.Add("lsao setup", aoStats.setupMs);
+      times.Add("lsao sweep", aoStats.sweepMs);
+      times.Add("lsao gather", aoStats.gatherMs);
+      times.Add("lsao filter", aoStats.filterMs);
+    }
   }
   PassTimes writeTimes;
   if (!noOutput) {
@@ -124,8 +160,11 @@ int Render(const std::vector<std::string>& args) {
       if (!dir.empty()) std::filesystem::create_directories(dir, ec);
     }
     ScopedPassTimer t(&writeTimes, "write images");
-    WriteGBufferExr(outExr, gbuffer);
+    std::vector<ExrLayer> extra;
+    if (ao) extra.push_back({"ao", &aoPlane, nullptr});
+    WriteGBufferExr(outExr, gbuffer, extra);
     WriteAlbedoPng(outPng, gbuffer);
+    if (ao) WriteUnitPlanePng(SiblingPng(outPng, "-ao"), aoPlane);
     WriteDepthPng(SiblingPng(outPng, "-depth"), gbuffer);
     WriteNormalPng(SiblingPng(outPng, "-normal"), gbuffer);
   }
@@ -152,6 +191,12 @@ int Render(const std::vector<std::string>& args) {
     j["isa"] = CurrentTargetName();
     j["frames"] = frames;
     j["depth_only"] = ropts.depthOnly;
+    if (ao)
+      j["ao"] = {{"directions", aoSettings.directions}, {"step", aoSettings.stepPixels},
+                 {"spacing", aoSettings.lineSpacing}, {"near", aoSettings.nearFieldPixels},
+                 {"radius", aoSettings.radius}, {"falloff", aoSettings.falloff},
+                 {"interleave", aoSettings.interleave}, {"filter", aoSettings.filter},
+                 {"reference", aoReference}, {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
     j["load_ms"] = loadTimes.Total();
     for (const PassTime& p : times.entries()) j["passes_ms"][p.pass] = p.milliseconds;
     j["frame_ms"] = times.Total();

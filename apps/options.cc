@@ -37,6 +37,13 @@ int ParseThreads(const std::string& option, const std::string& text) {
   return int(n);
 }
 
+int ParseIntIn(const std::string& option, const std::string& text, int lo, int hi) {
+  long long n = 0;
+  if (!ParseInt(text, &n) || n < lo || n > hi)
+    throw InputError(option, "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + text + "'");
+  return int(n);
+}
+
 std::vector<double> ParseNumbers(const std::string& option, const std::string& text,
                                  std::initializer_list<size_t> counts) {
   std::vector<double> v;

@@ -14,6 +14,8 @@ namespace gloam::cli {
 
 void ParseSize(const std::string& option, const std::string& text, int* width, int* height);
 int ParseThreads(const std::string& option, const std::string& text);
+// An integer in [lo, hi].
+int ParseIntIn(const std::string& option, const std::string& text, int lo, int hi);
 // Comma-separated finite numbers, e.g. "0.3,0.8,0.5"; the count must be one of `counts`.
 std::vector<double> ParseNumbers(const std::string& option, const std::string& text, std::initializer_list<size_t> counts);
 Isa ParseIsaOption(const std::string& option, const std::string& text);

@@ -17,6 +17,7 @@
 #include "reference/pathtrace.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
+#include "screenspace/lsao.h"
 
 namespace gloam::cli {
 
@@ -34,6 +35,9 @@ const char* kUsage =
     "                  1 - f(d) hit, f(d) = 1 / (1 + (d / radius)^2)\n"
     "  ao-heightfield  the same AO against the depth buffer (of 'gloam render') seen as a height\n"
     "                  field: everything behind it is solid, as screen-space AO assumes\n"
+    "  ao-screenspace  brute-force screen-space AO of the G-buffer (the LSAO pass's definition:\n"
+    "                  every pixel of --slices slices, falloff lerp, normal clamp); --spp is\n"
+    "                  ignored (not random)\n"
     "  irradiance      path-traced irradiance at the G-buffer's surface points, split as the GI\n"
     "                  volume stores it: sun_direct, sun_indirect, sky (direct + bounced),\n"
     "                  local_direct, local_indirect (emissive surfaces); only the components of\n"
@@ -47,6 +51,7 @@ const char* kUsage =
     "  --camera NAME|INDEX, --size WxH, --threads N   as for 'gloam render'\n"
     "  --radius R        AO falloff radius in metres (default 2)\n"
     "  --no-falloff      f = 1: plain obscurance\n"
+    "  --slices N        ao-screenspace: slices (2 directions each), 2..256 (default 32)\n"
     "  lights (irradiance, reflection, full; default: the scene's sun, sky and emissive surfaces)\n"
     "  --sun-direction X,Y,Z    direction to the sun, world space (any length > 0)\n"
     "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
@@ -88,6 +93,7 @@ int RunReference(const std::vector<std::string>& args) {
   std::optional<double> sunDiameterDeg;
   std::optional<Sky> sky;
   bool noSun = false, noSky = false, noEmission = false;
+  int slices = 32;
   auto vec = [](const std::vector<double>& v, size_t i) { return vec3(float(v[i]), float(v[i + 1]), float(v[i + 2])); };
   for (ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
@@ -146,14 +152,15 @@ int RunReference(const std::vector<std::string>& args) {
       pathDef.maxBounces = int(n);
     }
     else if (a == "--quiet") quiet = true;
+    else if (a == "--slices") slices = ParseIntIn(a, value(), 2, 256);
     else if (a == "--stats") statsPath = value();
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam reference --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given");
   }
-  const char* kPasses = "ao, ao-heightfield, irradiance, reflection, full";
+  const char* kPasses = "ao, ao-heightfield, ao-screenspace, irradiance, reflection, full";
   if (pass.empty()) throw InputError("--pass", std::string("is required (") + kPasses + ")");
-  const bool isAo = pass == "ao" || pass == "ao-heightfield";
+  const bool isAo = pass == "ao" || pass == "ao-heightfield" || pass == "ao-screenspace";
   if (!isAo && pass != "irradiance" && pass != "reflection" && pass != "full")
     throw InputError("--pass", "unknown pass '" + pass + "'; available: " + kPasses);
   if (!haveSpp) throw InputError("--spp", "is required");
@@ -266,6 +273,21 @@ int RunReference(const std::vector<std::string>& args) {
     t1 = std::chrono::steady_clock::now();
     RenderAoReference(embree, frame, def, int(spp), &img, report);
     t2 = std::chrono::steady_clock::now();
+  } else if (pass == "ao-screenspace") {
+    GBuffer gbuffer;
+    Rasterizer().Render(scene, frame, {}, gbuffer);
+    LsaoSettings ls;
+    ls.radius = def.radius;
+    ls.falloff = def.falloff;
+    t0 = t1 = std::chrono::steady_clock::now();
+    RenderScreenSpaceAoReference(gbuffer, frame, ls, slices, &img.value);
+    t2 = std::chrono::steady_clock::now();
+    img.width = width, img.height = height, img.spp = 1;
+    img.stderr.Allocate(width, height);
+    img.stderr.Fill(0.0f);
+    img.coverage.Allocate(width, height);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) img.coverage.at(x, y) = gbuffer.coverage.at(x, y);
   } else {
     // The depth buffer Gloam's screen-space passes see: the rasterizer's, for the same view.
     GBuffer gbuffer;

@@ -131,18 +131,24 @@ void WriteExr(const std::string& path, const std::vector<ExrLayer>& layers) {
   });
 }
 
-void WriteGBufferExr(const std::string& path, const GBuffer& g) {
+void WriteGBufferExr(const std::string& path, const GBuffer& g, const std::vector<ExrLayer>& extra) {
   // coverage is uint8 in the G-buffer; EXR has no 8-bit type, so it is widened to float 0/1.
   Plane<float> coverage(g.width, g.height);
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x) coverage.at(x, y) = g.coverage.at(x, y) ? 1.0f : 0.0f;
-  const std::vector<ExrLayer> layers = {
+  std::vector<ExrLayer> layers = {
       {"depth", &g.depth},          {"normal.X", &g.normalX},     {"normal.Y", &g.normalY},
       {"normal.Z", &g.normalZ},     {"albedo.R", &g.albedoR},     {"albedo.G", &g.albedoG},
       {"albedo.B", &g.albedoB},     {"roughness", &g.roughness},  {"metalness", &g.metalness},
       {"materialId", nullptr, &g.materialId}, {"instanceId", nullptr, &g.instanceId},
       {"primitiveId", nullptr, &g.primitiveId}, {"coverage", &coverage},
   };
+  for (const ExrLayer& l : extra) {
+    const int w = l.plane ? l.plane->width() : l.planeU32 ? l.planeU32->width() : -1;
+    const int h = l.plane ? l.plane->height() : l.planeU32 ? l.planeU32->height() : -1;
+    if (w != g.width || h != g.height) throw InputError(path, "layer '" + l.name + "' does not match the G-buffer's size");
+    layers.push_back(l);
+  }
   WriteExr(path, layers);
 }
 

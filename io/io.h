@@ -24,7 +24,8 @@ void WriteExr(const std::string& path, const std::vector<ExrLayer>& layers);
 
 // Every G-buffer plane as a named layer: depth, normal.X/Y/Z, albedo.R/G/B, roughness, metalness,
 // materialId, instanceId, primitiveId, coverage (as float 0/1).
-void WriteGBufferExr(const std::string& path, const GBuffer& gbuffer);
+// `extra` layers (e.g. a pass's output, same size) are written after the G-buffer's.
+void WriteGBufferExr(const std::string& path, const GBuffer& gbuffer, const std::vector<ExrLayer>& extra = {});
 
 // A float image read back from an EXR: channel names and planes.
 struct ExrImage {
@@ -48,5 +49,7 @@ void WritePng(const std::string& path, int width, int height, int channels, cons
 void WriteDepthPng(const std::string& path, const GBuffer& gbuffer);
 void WriteNormalPng(const std::string& path, const GBuffer& gbuffer);
 void WriteAlbedoPng(const std::string& path, const GBuffer& gbuffer);
+// A grey preview of a plane of values in [0, 1] (clamped), encoded as sRGB (e.g. an AO plane).
+void WriteUnitPlanePng(const std::string& path, const Plane<float>& plane);
 
 }  // namespace gloam

@@ -100,4 +100,11 @@ void WriteAlbedoPng(const std::string& path, const GBuffer& g) {
   WritePng(path, g.width, g.height, 3, pixels.data());
 }
 
+void WriteUnitPlanePng(const std::string& path, const Plane<float>& plane) {
+  std::vector<uint8_t> pixels(size_t(plane.width()) * plane.height(), 0);
+  for (int y = 0; y < plane.height(); ++y)
+    for (int x = 0; x < plane.width(); ++x) pixels[size_t(y) * plane.width() + x] = LinearToSrgb(plane.at(x, y));
+  WritePng(path, plane.width(), plane.height(), 1, pixels.data());
+}
+
 }  // namespace gloam

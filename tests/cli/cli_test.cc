@@ -172,6 +172,38 @@ TEST(Cli, ReferenceAoWritesItsLayersAndRejectsBadOptions) {
   }
 }
 
+// gloam render --ao writes the 'ao' layer and its PNG preview; bad AO options are refused.
+TEST(Cli, RenderAoWritesItsLayerAndPreview) {
+  const fs::path dir = test::ScratchDir("cli-render-ao");
+  const std::string exr = (dir / "g.exr").string(), png = (dir / "g.png").string();
+  const CliRun r = Gloam("render sphere-on-plane --ao --size 64x36 --quiet --out " + exr + " --png " + png);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const ExrImage img = ReadExr(exr);
+  const Plane<float>* ao = img.Find("ao");
+  ASSERT_NE(ao, nullptr);
+  const Plane<float>* coverage = img.Find("coverage");
+  float lo = 1;
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 64; ++x) {
+      EXPECT_GE(ao->at(x, y), 0.03f);
+      EXPECT_LE(ao->at(x, y), 1.0f);
+      if (coverage->at(x, y) > 0.5f) lo = std::min(lo, ao->at(x, y));
+    }
+  EXPECT_LT(lo, 0.9f);  // the contact under the sphere
+  EXPECT_TRUE(fs::exists(dir / "g-ao.png"));
+  const CliRun ss = Gloam("reference sphere-on-plane --pass ao-screenspace --spp 1 --slices 8 --size 32x18 --quiet --out " +
+                          (dir / "ss.exr").string());
+  ASSERT_EQ(ss.status, 0) << ss.output;
+  EXPECT_NE(ReadExr((dir / "ss.exr").string()).Find("ao"), nullptr);
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{
+           {"--ao-directions 20", "multiple of 18"}, {"--ao-step 0", "--ao-step"}, {"--ao --depth-only", "--ao"},
+           {"--ao-radius -2", "--ao-radius"}}) {
+    const CliRun b = Gloam("render sphere-on-plane --size 16x16 --quiet --out " + (dir / "bad.exr").string() + " " + c.first);
+    EXPECT_EQ(b.status, 2) << c.first << "\n" << b.output;
+    EXPECT_NE(b.output.find(c.second), std::string::npos) << c.first << "\n" << b.output;
+  }
+}
+
 // The path-traced passes write each light's component with its standard error; the lights
 // follow the options.
 TEST(Cli, ReferenceIrradianceWritesTheComponentsOfTheLightsGiven) {

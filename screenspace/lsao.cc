@@ -1,0 +1,437 @@
+// LSAO (lsao.h): frame set-up, directions and lines, and the scalar kernels (sweep, gather,
+// filter). Every stage writes disjoint outputs per task (a line, a row), so the result does not
+// depend on scheduling.
+#include "screenspace/lsao.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "screenspace/lsao_scalar.h"
+
+namespace gloam {
+using lsao::Vec3f;
+
+std::string LsaoSettings::Validate() const {
+  if (directions < 2 || directions > 180 || directions % 2) return "directions must be even, 2..180";
+  if (interleave && directions % 18) return "directions must be a multiple of 18 with the 3x3 interleave";
+  if (stepPixels < 1 || stepPixels > 64) return "step must be 1..64 pixels";
+  if (lineSpacing < 1 || lineSpacing > 16) return "line spacing must be 1..16 pixels";
+  if (!(nearFieldPixels >= 0 && nearFieldPixels <= 16)) return "near-field distance must be 0..16 pixels";
+  if (!(radius > 0 && radius <= 1e6)) return "radius must be in (0, 1e6] m";
+  if (!(tangentBias >= 0 && tangentBias <= 1)) return "tangent bias must be in [0, 1]";
+  return "";
+}
+
+float Lsao::LineJitter(int direction, int line, uint32_t frameIndex) {
+  uint64_t h = ((uint64_t(uint32_t(direction)) << 32) | uint32_t(line)) * 0x9E3779B97F4A7C15ull + frameIndex;
+  h ^= h >> 30;
+  h *= 0xBF58476D1CE4E5B9ull;
+  h ^= h >> 27;
+  h *= 0x94D049BB133111EBull;
+  h ^= h >> 31;
+  return float(h >> 40) * (1.0f / 16777216.0f);
+}
+
+int Lsao::GatheredSlices(int x, int y, int slices, bool interleave, int* out) {
+  if (!interleave) {
+    for (int k = 0; k < slices; ++k) out[k] = k;
+    return slices;
+  }
+  const int pattern = (x % 3) + 3 * (y % 3);
+  int n = 0;
+  for (int k = pattern; k < slices; k += 9) out[n++] = k;
+  return n;
+}
+
+void Lsao::SamplePoint(const LsaoDirection& d, int line, int j, float jitter, float* x, float* y) {
+  const float step = float(d.majorX ? d.stepX : d.stepY);
+  const float major = float(d.majorStart) + (float(j) + jitter) * step;
+  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
+  *x = d.majorX ? major : minor;
+  *y = d.majorX ? minor : major;
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+
+// The view-space direction of a screen step (dx, dy) pixels at fixed depth (exact for
+// perspective and orthographic projections, whose inverse's w row does not depend on x and y).
+Vec3f ScreenStepInView(const dmat4& viewFromClip, int width, int height, double dx, double dy) {
+  const double ndx = 2.0 * dx / width, ndy = -2.0 * dy / height;
+  const glm::dvec4 v = viewFromClip[0] * ndx + viewFromClip[1] * ndy;
+  return {float(v.x), float(v.y), float(v.z)};
+}
+
+Vec3f Load(const Plane<float>& x, const Plane<float>& y, const Plane<float>& z, int px, int py) {
+  return {x.at(px, py), y.at(px, py), z.at(px, py)};
+}
+
+// The view-space point at screen point (fx, fy) (pixel centres at integers) with the bilinear
+// depth of its 4 pixels (see lsao.h); false off screen or without geometry there.
+bool PointAt(const GBuffer& gb, const float* m, float fx, float fy, Vec3f* out) {
+  const int w = gb.width, h = gb.height;
+  if (!(fx >= 0.0f && fy >= 0.0f && fx <= float(w - 1) && fy <= float(h - 1))) return false;
+  const int x0 = int(fx), y0 = int(fy);
+  const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+  const float tx = fx - float(x0), ty = fy - float(y0);
+  const float d00 = gb.depth.at(x0, y0), d10 = gb.depth.at(x1, y0), d01 = gb.depth.at(x0, y1), d11 = gb.depth.at(x1, y1);
+  const bool v00 = gb.coverage.at(x0, y0) && d00 > 0.0f, v10 = gb.coverage.at(x1, y0) && d10 > 0.0f;
+  const bool v01 = gb.coverage.at(x0, y1) && d01 > 0.0f, v11 = gb.coverage.at(x1, y1) && d11 > 0.0f;
+  float depth;
+  if (v00 && v10 && v01 && v11) {
+    const float top = d00 + tx * (d10 - d00), bottom = d01 + tx * (d11 - d01);
+    depth = top + ty * (bottom - top);
+  } else {
+    const bool right = tx >= 0.5f, down = ty >= 0.5f;
+    const bool valid = right ? (down ? v11 : v10) : (down ? v01 : v00);
+    if (!valid) return false;
+    depth = right ? (down ? d11 : d10) : (down ? d01 : d00);
+  }
+  if (!(depth <= 1.0f)) return false;
+  const float ndcX = (fx + 0.5f) * (2.0f / float(w)) - 1.0f, ndcY = (fy + 0.5f) * (-2.0f / float(h)) + 1.0f;
+  float v[4];
+  for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+  const float inv = 1.0f / v[3];
+  *out = {v[0] * inv, v[1] * inv, std::min(v[2] * inv, -1e-30f)};
+  return true;
+}
+
+Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
+  if (!fs.perspective) return fs.orthoView;
+  const float l2 = lsao::Dot(p, p);
+  return lsao::Scale(p, -1.0f / std::sqrt(l2));
+}
+}  // namespace
+
+void RenderScreenSpaceAoReference(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings,
+                                  int slices, Plane<float>* ao) {
+  // The positions, normals and frame of an LSAO run (its set-up stage), then a plain march.
+  LsaoSettings s = settings;
+  s.interleave = false;
+  s.directions = 2;
+  Lsao setup;
+  Plane<float> unused;
+  setup.Run(gb, frame, s, &unused);
+  const int w = frame.width, h = frame.height;
+  if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
+  const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
+  const lsao::FrameSetup fs = setup.frameSetup_;
+  std::vector<Vec3f> towards(size_t(2 * slices));
+  std::vector<float> dirX(size_t(2 * slices)), dirY(size_t(2 * slices));
+  const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
+  const Vec3f txy = lsao::Cross(tx, ty);
+  const float span = float(3.14159265358979323846 / slices);
+  for (int k = 0; k < slices; ++k) {
+    const double theta = 3.14159265358979323846 * (k + 0.5) / slices;
+    for (int side = 0; side < 2; ++side) {
+      const double dx = side ? -std::cos(theta) : std::cos(theta), dy = side ? -std::sin(theta) : std::sin(theta);
+      dirX[size_t(2 * k + side)] = float(dx);
+      dirY[size_t(2 * k + side)] = float(dy);
+      towards[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -dx, -dy);
+    }
+  }
+  // Pixels per metre at unit distance (perspective) or per metre (orthographic), to stop the
+  // march where the falloff is below 1/65 (8 radii), or at the screen edge without falloff.
+  const double pxPerMetre = 0.5 * h * std::abs(frame.clipFromView[1][1]);
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      const Vec3f p = Load(setup.posX_, setup.posY_, setup.posZ_, x, y);
+      if (!(p.z < 0.0f)) {
+        ao->at(x, y) = 1.0f;
+        continue;
+      }
+      const Vec3f n = Load(setup.nrmX_, setup.nrmY_, setup.nrmZ_, x, y);
+      const Vec3f v = ViewDirection(fs, p);
+      double maxSteps = double(w + h);
+      if (s.falloff) maxSteps = std::min(maxSteps, 8.0 * s.radius * pxPerMetre / (fs.perspective ? -double(p.z) : 1.0));
+      float sum = 0.0f, open = 0.0f;
+      for (int di = 0; di < 2 * slices; ++di) {
+        lsao::SideFrame f;
+        const float weight = lsao::SliceWeight(v, towards[size_t(di)], txy, span);
+        if (!lsao::MakeSide(v, towards[size_t(di)], n, &f)) continue;
+        float c = -f.sg;
+        for (int t = 1; t <= int(maxSteps) + 1; ++t) {
+          const float ox = float(x) - float(t) * dirX[size_t(di)], oy = float(y) - float(t) * dirY[size_t(di)];
+          if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
+          Vec3f o;
+          if (!PointAt(gb, setup.viewFromClip_, ox, oy, &o)) continue;
+          c = std::max(c, lsao::CandidateCos(f, p, o, fs.invRadius2));
+        }
+        sum += weight * lsao::SideVisibility(f, c);
+        open += weight * lsao::SideVisibility(f, -f.sg);
+      }
+      ao->at(x, y) = std::min(std::max(open > 0.0f ? sum / open : 1.0f, 0.03f), 1.0f);
+    }
+  });
+}
+
+void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
+               bool reference) {
+  (void)reference;  // the SIMD kernels come next; until then both paths are the scalar kernels
+  if (const std::string e = s.Validate(); !e.empty()) throw std::invalid_argument("LSAO: " + e);
+  if (gb.width != frame.width || gb.height != frame.height) throw std::invalid_argument("LSAO: G-buffer and frame sizes differ");
+  const int w = frame.width, h = frame.height;
+  LsaoStats st;
+  const auto t0 = Clock::now();
+  if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
+  for (Plane<float>* p : {&posX_, &posY_, &posZ_, &nrmX_, &nrmY_, &nrmZ_, &partial_, &unoccluded_})
+    if (p->width() != w || p->height() != h) p->Allocate(w, h);
+
+  lsao::FrameSetup& fs = frameSetup_;
+  fs = lsao::FrameSetup{};
+  fs.width = w;
+  fs.height = h;
+  fs.invRadius2 = s.falloff ? float(1.0 / (s.radius * s.radius)) : 0.0f;
+  fs.bias = s.tangentBias;
+  const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
+  fs.perspective = std::abs(frame.clipFromView[2][3]) > 0.5;  // w_clip = -z_view
+  if (!fs.perspective) {
+    const glm::dvec4 a = viewFromClip * glm::dvec4(0, 0, 1, 1), b = viewFromClip * glm::dvec4(0, 0, 0, 1);
+    const dvec3 towardsCamera = glm::normalize(dvec3(a) / a.w - dvec3(b) / b.w);
+    fs.orthoView = {float(towardsCamera.x), float(towardsCamera.y), float(towardsCamera.z)};
+  }
+  // Positions and normals in view space; z = +1 marks pixels without geometry (valid points
+  // have z < 0).
+  float* m = viewFromClip_;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) m[c * 4 + r] = float(viewFromClip[c][r]);
+  float rot[9];
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) rot[c * 3 + r] = float(frame.viewFromWorld[c][r]);
+  const float sx = 2.0f / float(w), sy = -2.0f / float(h);
+  tbb::parallel_for(0, h, [&](int y) {
+    const float ndcY = (float(y) + 0.5f) * sy + 1.0f;  // as in PointAt
+    for (int x = 0; x < w; ++x) {
+      const float depth = gb.depth.at(x, y);
+      if (!gb.coverage.at(x, y) || !(depth > 0.0f) || !(depth <= 1.0f)) {
+        posX_.at(x, y) = posY_.at(x, y) = 0.0f;
+        posZ_.at(x, y) = 1.0f;
+        nrmX_.at(x, y) = nrmY_.at(x, y) = nrmZ_.at(x, y) = 0.0f;
+        continue;
+      }
+      const float ndcX = (float(x) + 0.5f) * sx - 1.0f;
+      float v[4];
+      for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+      const float inv = 1.0f / v[3];
+      posX_.at(x, y) = v[0] * inv;
+      posY_.at(x, y) = v[1] * inv;
+      posZ_.at(x, y) = std::min(v[2] * inv, -1e-30f);
+      const float nx = gb.normalX.at(x, y), ny = gb.normalY.at(x, y), nz = gb.normalZ.at(x, y);
+      float n[3];
+      for (int r = 0; r < 3; ++r) n[r] = (rot[r] * nx + rot[3 + r] * ny) + rot[6 + r] * nz;
+      const float l2 = (n[0] * n[0] + n[1] * n[1]) + n[2] * n[2];
+      const float il = l2 > 1e-12f ? 1.0f / std::sqrt(l2) : 0.0f;
+      nrmX_.at(x, y) = n[0] * il;
+      nrmY_.at(x, y) = n[1] * il;
+      nrmZ_.at(x, y) = l2 > 1e-12f ? n[2] * il : 1.0f;  // a missing normal faces the camera
+    }
+  });
+
+  // Directions and lines.
+  const int slices = s.directions / 2;
+  directions_.assign(size_t(s.directions), LsaoDirection{});
+  std::vector<Vec3f> towardsOccluders(size_t(s.directions));
+  size_t total = 0;
+  for (int k = 0; k < slices; ++k) {
+    const double theta = 3.14159265358979323846 * (k + 0.5) / slices;
+    const double c = std::cos(theta), sn = std::sin(theta);
+    const double scale = s.stepPixels / std::max(std::abs(c), std::abs(sn));
+    const int ix = int(std::lround(c * scale)), iy = int(std::lround(sn * scale));
+    for (int side = 0; side < 2; ++side) {
+      LsaoDirection& d = directions_[size_t(2 * k + side)];
+      d.stepX = side ? -ix : ix;
+      d.stepY = side ? -iy : iy;
+      const double len = std::sqrt(double(ix) * ix + double(iy) * iy);
+      d.dirX = float(d.stepX / len);
+      d.dirY = float(d.stepY / len);
+      d.majorX = std::abs(ix) >= std::abs(iy);
+      const int major = d.majorX ? d.stepX : d.stepY, minor = d.majorX ? d.stepY : d.stepX;
+      const int sizeMajor = d.majorX ? w : h, sizeMinor = d.majorX ? h : w;
+      d.slope = float(minor) / float(major);
+      d.spacing = float(s.lineSpacing);
+      const float m0 = 0.0f, m1 = -d.slope * float(sizeMajor - 1);
+      const float lo = std::min(m0, m1), hi = std::max(float(sizeMinor - 1), float(sizeMinor - 1) + m1);
+      d.interceptMin = lo;
+      d.lines = int(std::floor((hi - lo) / d.spacing)) + 2;
+      d.majorStart = major > 0 ? 0 : sizeMajor - 1;
+      d.samplesPerLine = (sizeMajor - 1) / std::abs(major) + 1;
+      d.offset = total;
+      total += size_t(d.lines) * size_t(d.samplesPerLine);
+      // Occluders lie towards -d on screen.
+      towardsOccluders[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -d.dirX, -d.dirY);
+    }
+  }
+  // Each slice's span of screen angle: half the gap to each neighbour (cyclic over pi).
+  std::vector<float> span(static_cast<size_t>(slices));
+  {
+    std::vector<double> angle(static_cast<size_t>(slices));
+    for (int k = 0; k < slices; ++k) {
+      const LsaoDirection& d = directions_[size_t(2 * k)];
+      angle[size_t(k)] = std::atan2(double(d.stepY), double(d.stepX));
+      if (angle[size_t(k)] < 0) angle[size_t(k)] += 3.14159265358979323846;
+    }
+    for (int k = 0; k < slices; ++k) {
+      const double prev = k > 0 ? angle[size_t(k - 1)] : angle[size_t(slices - 1)] - 3.14159265358979323846;
+      const double next = k + 1 < slices ? angle[size_t(k + 1)] : angle[0] + 3.14159265358979323846;
+      span[size_t(k)] = float(0.5 * (next - prev));
+    }
+  }
+  const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
+  const Vec3f txy = lsao::Cross(tx, ty);
+  occluders_.resize(total);
+  lineJitter_.resize(0);
+  std::vector<size_t> firstLine(directions_.size() + 1, 0);
+  for (size_t d = 0; d < directions_.size(); ++d) firstLine[d + 1] = firstLine[d] + size_t(directions_[d].lines);
+  lineJitter_.resize(firstLine.back());
+  for (size_t d = 0; d < directions_.size(); ++d)
+    for (int l = 0; l < directions_[d].lines; ++l)
+      lineJitter_[firstLine[d] + size_t(l)] = LineJitter(int(d), l, frame.frameIndex);
+  st.lines = firstLine.back();
+  const auto t1 = Clock::now();
+
+  // Sweep: one task per line (the CPU analogue of one GPU thread per line).
+  tbb::parallel_for(size_t(0), firstLine.back(), [&](size_t globalLine) {
+    const size_t di = size_t(std::upper_bound(firstLine.begin(), firstLine.end(), globalLine) - firstLine.begin()) - 1;
+    const LsaoDirection& d = directions_[di];
+    const int l = int(globalLine - firstLine[di]);
+    const float jitter = lineJitter_[globalLine];
+    uint16_t* occ = &occluders_[d.offset + size_t(l) * size_t(d.samplesPerLine)];
+    constexpr int kStack = 16;
+    Vec3f stackPos[kStack];
+    uint16_t stackIdx[kStack];
+    int count = 0, top = 0;
+    for (int j = 0; j < d.samplesPerLine; ++j) {
+      float fx, fy;
+      SamplePoint(d, l, j, jitter, &fx, &fy);
+      occ[j] = kNoOccluder;
+      Vec3f q;
+      if (!PointAt(gb, m, fx, fy, &q)) continue;
+      const Vec3f vq = ViewDirection(fs, q);
+      for (int pops = 0; count >= 2 && pops < kStack - 1; ++pops) {
+        const int second = (top + kStack - 1) % kStack;
+        float cosTop, scoreTop, cosSecond, scoreSecond;
+        lsao::SweepScore(q, vq, stackPos[top], fs.bias, fs.invRadius2, &cosTop, &scoreTop);
+        lsao::SweepScore(q, vq, stackPos[second], fs.bias, fs.invRadius2, &cosSecond, &scoreSecond);
+        if (!(cosTop <= cosSecond + 1e-3f && scoreTop <= scoreSecond + 1e-3f)) break;
+        top = second;
+        --count;
+      }
+      if (count > 0) occ[j] = stackIdx[top];
+      top = count > 0 ? (top + 1) % kStack : top;
+      stackPos[top] = q;
+      stackIdx[top] = uint16_t(j);
+      count = std::min(count + 1, kStack);
+    }
+  });
+  const auto t2 = Clock::now();
+
+  // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
+  // next sample, that line's previous sample and the near-field sample.
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      const Vec3f p = Load(posX_, posY_, posZ_, x, y);
+      if (!(p.z < 0.0f)) {
+        partial_.at(x, y) = unoccluded_.at(x, y) = 1.0f;
+        continue;
+      }
+      const Vec3f n = Load(nrmX_, nrmY_, nrmZ_, x, y);
+      const Vec3f v = ViewDirection(fs, p);
+      int sliceList[90];
+      const int gathered = GatheredSlices(x, y, slices, s.interleave, sliceList);
+      float sum = 0.0f, open = 0.0f;
+      for (int g = 0; g < gathered; ++g) {
+        const int k = sliceList[g];
+        const float weight = lsao::SliceWeight(v, towardsOccluders[size_t(2 * k)], txy, span[size_t(k)]);
+        for (int side = 0; side < 2; ++side) {
+          const int di = 2 * k + side;
+          const LsaoDirection& d = directions_[size_t(di)];
+          lsao::SideFrame f;
+          if (!lsao::MakeSide(v, towardsOccluders[size_t(di)], n, &f)) continue;
+          float c = -f.sg;
+          auto consider = [&](float ox, float oy) {
+            Vec3f o;
+            if (!PointAt(gb, m, ox, oy, &o)) return;
+            c = std::max(c, lsao::CandidateCos(f, p, o, fs.invRadius2));
+          };
+          // The nearest line of d and this pixel's parameter along it.
+          const float major = float(d.majorX ? x : y), minor = float(d.majorX ? y : x);
+          const float lineF = ((minor - d.slope * major) - d.interceptMin) / d.spacing;
+          const int l = int(std::floor(lineF + 0.5f));
+          if (l >= 0 && l < d.lines) {
+            const float step = float(d.majorX ? d.stepX : d.stepY);
+            const float jitter = lineJitter_[firstLine[size_t(di)] + size_t(l)];
+            const float t = (major - float(d.majorStart)) / step - jitter;
+            const int j1 = int(std::ceil(t));
+            const uint16_t* occ = &occluders_[d.offset + size_t(l) * size_t(d.samplesPerLine)];
+            // The line passes up to spacing / 2 beside the pixel, so its samples lie off the
+            // pixel's slice by atan(offset / distance along the line): samples closer than half a
+            // step along the line are skipped (off by more than 11 degrees at the default
+            // spacing); the near-field sample covers that range.
+            float ox, oy;
+            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != kNoOccluder && t - float(occ[j1]) >= 0.5f) {
+              SamplePoint(d, l, occ[j1], jitter, &ox, &oy);
+              consider(ox, oy);
+            }
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= 0.5f) {
+              SamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
+              consider(ox, oy);
+            }
+          }
+          if (s.nearFieldPixels > 0)
+            consider(float(x) - s.nearFieldPixels * d.dirX, float(y) - s.nearFieldPixels * d.dirY);
+          sum += weight * lsao::SideVisibility(f, c);
+          open += weight * lsao::SideVisibility(f, -f.sg);
+        }
+      }
+      partial_.at(x, y) = sum;
+      unoccluded_.at(x, y) = open;
+    }
+  });
+  const auto t3 = Clock::now();
+
+  // The 3x3 depth- and normal-aware box filter; sky pixels neither receive nor give.
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      const Vec3f p = Load(posX_, posY_, posZ_, x, y);
+      if (!(p.z < 0.0f)) {
+        ao->at(x, y) = 1.0f;
+        continue;
+      }
+      float value = unoccluded_.at(x, y) > 0.0f ? partial_.at(x, y) / unoccluded_.at(x, y) : 1.0f;
+      if (s.filter) {
+        const Vec3f n = Load(nrmX_, nrmY_, nrmZ_, x, y);
+        const float tau = 0.02f * -p.z;
+        float sumU = 0.0f, sumV = 0.0f;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+            const Vec3f q = Load(posX_, posY_, posZ_, qx, qy);
+            if (!(q.z < 0.0f)) continue;
+            if (!(std::abs(lsao::Dot(n, lsao::Sub(q, p))) < tau) && !(dx == 0 && dy == 0)) continue;
+            const float c = std::max(0.0f, lsao::Dot(n, Load(nrmX_, nrmY_, nrmZ_, qx, qy)));
+            const float c2 = c * c, wgt = dx == 0 && dy == 0 ? 1.0f : c2 * c2;
+            sumU += wgt * unoccluded_.at(qx, qy);
+            sumV += wgt * partial_.at(qx, qy);
+          }
+        value = sumU > 0.0f ? sumV / sumU : 1.0f;
+      }
+      ao->at(x, y) = std::min(std::max(value, 0.03f), 1.0f);
+    }
+  });
+  const auto t4 = Clock::now();
+  st.setupMs = Ms(t0, t1);
+  st.sweepMs = Ms(t1, t2);
+  st.gatherMs = Ms(t2, t3);
+  st.filterMs = Ms(t3, t4);
+  st.lineSamples = total;
+  if (stats) *stats = st;
+}
+
+}  // namespace gloam

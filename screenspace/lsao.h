@@ -1,0 +1,117 @@
+// Line-sweep ambient obscurance as Quantum Break ran it (../shared/design/technique.md §2.5):
+// a sweep along 36 screen directions finds each line sample's most contributing occluder with a
+// bounded hull stack; each pixel gathers 4 of the directions (3x3 interleave), re-evaluates the
+// occluders against its own normal (GTAO's horizon integral, with the falloff lerp) and a
+// near-field sample; a depth- and normal-aware 3x3 box filter joins the interleave.
+//
+// Conventions
+// - Reads only the G-buffer (depth, normals, coverage) and the FrameContext. Works in view space
+//   (right-handed, camera at the origin looking down -z, metres): positions are reconstructed
+//   from the reversed-Z depth (core/gbuffer.h), normals rotated from world space.
+// - Screen directions: slice k (of directions / 2) has angle pi (k + 0.5) / slices; direction 2k
+//   steps along +slice, 2k + 1 along -slice. Steps are integer pixel vectors whose Chebyshev
+//   length is stepPixels. Screen coordinates: pixel (i, j) has its centre at (i, j).
+// - Samples off pixel centres (line samples, the near-field sample) take the bilinear
+//   interpolation of the reversed-Z depth of their 4 pixels at their exact screen point.
+//   Reversed-Z depth is affine in screen space on a plane, so a plane stays exactly a plane
+//   (and every sample lies exactly in its slice); where one of the 4 pixels has no geometry,
+//   the nearest pixel's depth is used, and none when it has none.
+// - The sweep of direction d walks lines along d; a receiver's occluders lie upstream (towards
+//   -d). Lines are lineSpacing pixels apart along the step's minor axis; each line's first sample
+//   is shifted by u * step, u hashed from (direction, line, frame index).
+// - Slices are weighted by the azimuth around the view direction they stand for (see
+//   lsao::SliceWeight), and AO is visibility / visibility-without-occluders over the same slices.
+// - Output: ao in [0.03, 1] (1 = unoccluded) where coverage is set, exactly 1 elsewhere. Sky
+//   pixels (coverage 0) are never occluders and never filter into their neighbours.
+// - Falloff f(d) = 1 / (1 + (d / radius)^2) of the 3D distance d, or 1 when off: the definition of
+//   the AO reference (reference/reference.h).
+// Thread safety: an Lsao holds the per-frame buffers; one Run at a time per object. Run uses
+//   oneTBB; its output does not depend on the thread count.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/gbuffer.h"
+#include "core/plane.h"
+#include "screenspace/lsao_scalar.h"
+
+namespace gloam {
+
+struct LsaoSettings {
+  int directions = 36;        // even, 2..180; a multiple of 18 when interleaved
+  int stepPixels = 10;        // Chebyshev length of the step between line samples, 1..64
+  int lineSpacing = 2;        // pixels between lines, 1..16
+  float nearFieldPixels = 2;  // distance of the near-field sample, 0 (off) .. 16
+  double radius = 2.0;        // metres
+  bool falloff = true;
+  bool interleave = true;     // 4 directions per pixel on a 3x3 pattern; off: all per pixel
+  bool filter = true;         // the 3x3 depth- and normal-aware box filter
+  float tangentBias = 0.85f;  // the sweep's fixed tangent plane: score = max(0, cos + bias) f(d)
+  // "" when valid, else what is wrong (names the setting).
+  std::string Validate() const;
+};
+
+struct LsaoStats {
+  double setupMs = 0, sweepMs = 0, gatherMs = 0, filterMs = 0;
+  uint64_t lines = 0, lineSamples = 0;
+};
+
+// One direction's screen geometry (shared by the sweep and the gather).
+struct LsaoDirection {
+  int stepX = 0, stepY = 0;   // integer step, pixels
+  float dirX = 0, dirY = 0;   // unit screen direction (x right, y down)
+  bool majorX = true;         // |stepX| >= |stepY|
+  float slope = 0;            // minor / major step
+  float interceptMin = 0;     // minor-axis intercept (at major coordinate 0) of line 0
+  float spacing = 2;          // between the intercepts of neighbouring lines, pixels
+  int lines = 0;              // lines of this direction
+  int samplesPerLine = 0;     // storage stride (the longest line)
+  int majorStart = 0;         // major coordinate of sample 0 (0, or size - 1 when stepping down)
+  size_t offset = 0;          // first entry in the occluder buffer
+};
+
+class Lsao {
+ public:
+  // The AO of the frame into `ao` (allocated to the frame's size). Throws std::invalid_argument
+  // when settings.Validate() fails. `reference` runs the scalar twin of every kernel (same bits).
+  void Run(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, Plane<float>* ao,
+           LsaoStats* stats = nullptr, bool reference = false);
+
+  // For tests and the diffuse pass: the directions of the last Run and their occluders: for
+  // direction d, line l, sample j, occluders()[dir.offset + l * dir.samplesPerLine + j] is the
+  // index along the same line of the sample's most contributing occluder, or kNoOccluder.
+  static constexpr uint16_t kNoOccluder = 0xFFFF;
+  const std::vector<LsaoDirection>& directions() const { return directions_; }
+  const std::vector<uint16_t>& occluders() const { return occluders_; }
+  // The slices pixel (x, y) gathers (both directions of each): with the interleave, slices
+  // p + 9 i (p = x mod 3 + 3 (y mod 3)), so each 3x3 block covers every slice once; without it,
+  // all. Returns the count written to `out` (room for `slices` entries).
+  static int GatheredSlices(int x, int y, int slices, bool interleave, int* out);
+  // Per-line jitter u in [0, 1) of direction d, line l (frame index f).
+  static float LineJitter(int direction, int line, uint32_t frameIndex);
+  // The screen point of sample j of line l of direction dir (may lie off screen).
+  static void SamplePoint(const LsaoDirection& dir, int line, int j, float jitter, float* x, float* y);
+
+ private:
+  std::vector<LsaoDirection> directions_;
+  std::vector<uint16_t> occluders_;
+  std::vector<float> lineJitter_;  // per direction, per line
+  // Per pixel, from its gathered slices: the estimated visibility and what it would be with no
+  // occluder; the output is their ratio (filtered: the ratio of their weighted sums), so any
+  // subset of slices (interleave, image borders, rejected neighbours) leaves a plane at 1.
+  Plane<float> posX_, posY_, posZ_, nrmX_, nrmY_, nrmZ_, partial_, unoccluded_;
+  float viewFromClip_[16] = {};
+  lsao::FrameSetup frameSetup_;
+  friend void RenderScreenSpaceAoReference(const GBuffer&, const FrameContext&, const LsaoSettings&, int, Plane<float>*);
+};
+
+// The brute-force screen-space reference of technique.md §4 (LSAO reference (1)): every pixel,
+// `slices` evenly spaced slices (both sides), marching every pixel along each direction until the
+// screen edge or until the 3D distance exceeds 8 radii (f < 1/65), with the same falloff lerp and
+// normal clamp as the gather, and no filter. Scalar and slow: for tests and the harness.
+void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings,
+                                  int slices, Plane<float>* ao);
+
+}  // namespace gloam

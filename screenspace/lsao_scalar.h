@@ -1,0 +1,129 @@
+// Internal to screenspace/: LSAO's per-sample math in scalar form, shared by the scalar kernels
+// (the reference), the brute-force screen-space reference and, operation for operation, the
+// SIMD kernels. Float only, IEEE-exact operations only (simd/simd.h's rules), so every target
+// can reproduce these bits.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+namespace gloam::lsao {
+
+// acos(x) for x in [-1, 1] (clamped), from sqrt and a degree-7 polynomial (Abramowitz and Stegun
+// 4.4.46: |error| <= 2e-8 in exact arithmetic; in float about 3e-7 rad).
+inline float Acos(float x) {
+  x = std::min(std::max(x, -1.0f), 1.0f);
+  const float a = std::abs(x);
+  float p = -0.0012624911f;
+  p = p * a + 0.0066700901f;
+  p = p * a + -0.0170881256f;
+  p = p * a + 0.0308918810f;
+  p = p * a + -0.0501743046f;
+  p = p * a + 0.0889789874f;
+  p = p * a + -0.2145988016f;
+  p = p * a + 1.5707963050f;
+  const float r = std::sqrt(1.0f - a) * p;
+  return x < 0.0f ? 3.14159265358979f - r : r;
+}
+
+struct Vec3f {
+  float x, y, z;
+};
+inline float Dot(Vec3f a, Vec3f b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+inline Vec3f Sub(Vec3f a, Vec3f b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline Vec3f Scale(Vec3f a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+inline Vec3f Cross(Vec3f a, Vec3f b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+// What every kernel needs of the frame, in float.
+struct FrameSetup {
+  int width = 0, height = 0;
+  bool perspective = true;
+  Vec3f orthoView{0, 0, 1};  // towards the camera, for non-perspective projections
+  float invRadius2 = 0;      // 1 / radius^2, 0 without falloff
+  float bias = 0.85f;
+};
+
+// The quadrature weight of a slice at a receiver. Evenly spaced screen directions are not evenly
+// spaced in azimuth around the view direction v away from the image centre (perspective), and
+// integer steps are not evenly spaced in screen angle; GTAO's slice average is exact only for
+// uniform azimuths. The slice whose screen direction maps to view-space t (a unit screen step)
+// and which spans span radians of screen angle stands for dphi = span |det(tx, ty, v)| /
+// |t - v (v . t)|^2 radians of azimuth (tx, ty: the view-space images of unit screen steps along
+// x and y, detTxTy = tx x ty). Returns dphi / pi: the weights of all slices sum to 1.
+inline float SliceWeight(Vec3f v, Vec3f t, Vec3f detTxTy, float span) {
+  const float vt = Dot(v, t);
+  const Vec3f tp = Sub(t, Scale(v, vt));
+  const float tp2 = Dot(tp, tp);
+  if (!(tp2 > 1e-30f)) return 0.0f;
+  return span * std::abs(Dot(detTxTy, v)) / tp2 * 0.318309886f;
+}
+
+// f(d) = 1 / (1 + d^2 / r^2) (invRadius2 = 1 / r^2), or 1 without falloff (invRadius2 = 0).
+inline float Falloff(float dist2, float invRadius2) { return 1.0f / (1.0f + dist2 * invRadius2); }
+
+// The sweep's score of occluder o for receiver q (view direction vq, unit): cosine of the
+// direction to o from vq, and max(0, cos + bias) f(|o - q|). Coincident points score nothing.
+inline void SweepScore(Vec3f q, Vec3f vq, Vec3f o, float bias, float invRadius2, float* cosv, float* score) {
+  const Vec3f w = Sub(o, q);
+  const float d2 = Dot(w, w);
+  if (!(d2 > 1e-20f)) {
+    *cosv = -1.0f;
+    *score = 0.0f;
+    return;
+  }
+  const float c = Dot(w, vq) / std::sqrt(d2);
+  *cosv = c;
+  *score = std::max(0.0f, c + bias) * Falloff(d2, invRadius2);
+}
+
+// One side of a slice at a receiver: its view direction v, the slice's in-plane unit vector
+// towards the occluders `side` (perpendicular to v) and the plane's unit normal `axis`.
+struct SideFrame {
+  Vec3f v, side, axis;
+  float len, cg, sg;  // |projected normal|, cos and sin of its angle from v towards `side`
+};
+
+// The frame of the side towards screen direction t (view space, unit, any length > 0 works) for
+// receiver view direction v and normal n. Returns false when the slice degenerates.
+inline bool MakeSide(Vec3f v, Vec3f t, Vec3f n, SideFrame* f) {
+  Vec3f a = Cross(v, t);
+  const float a2 = Dot(a, a);
+  if (!(a2 > 1e-20f)) return false;
+  a = Scale(a, 1.0f / std::sqrt(a2));
+  const Vec3f u = Cross(a, v);
+  const float an = Dot(a, n);
+  const Vec3f np = Sub(n, Scale(a, an));
+  const float l2 = Dot(np, np);
+  if (!(l2 > 1e-12f)) return false;
+  const float len = std::sqrt(l2);
+  f->v = v;
+  f->side = u;
+  f->axis = a;
+  f->len = len;
+  f->cg = Dot(np, v) / len;
+  f->sg = Dot(np, u) / len;
+  return true;
+}
+
+// The lerped cosine of candidate occluder o for receiver p: lerp(cos_low, cos_raw, f(d)).
+inline float CandidateCos(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2) {
+  const Vec3f w = Sub(o, p);
+  const float d2 = Dot(w, w);
+  const float low = -f.sg;
+  if (!(d2 > 1e-20f)) return low;
+  const float raw = Dot(w, f.v) / std::sqrt(d2);
+  return low + Falloff(d2, invRadius2) * (raw - low);
+}
+
+// GTAO's visibility of one side with horizon cosine c (>= cos_low): |n_p| iarc(h),
+// iarc(h) = (cos g + 2 h sin g - cos(2h - g)) / 4, h = acos(c).
+inline float SideVisibility(const SideFrame& f, float c) {
+  c = std::min(std::max(c, -f.sg), 1.0f);
+  const float h = Acos(c);
+  const float sh = std::sqrt(std::max(0.0f, 1.0f - c * c));
+  const float cos2h = c * c - sh * sh, sin2h = 2.0f * c * sh;
+  const float cos2hg = cos2h * f.cg + sin2h * f.sg;
+  return f.len * (((f.cg + 2.0f * h * f.sg) - cos2hg) * 0.25f);
+}
+
+}  // namespace gloam::lsao

@@ -1,0 +1,246 @@
+// LSAO on G-buffers with known answers: open planes at any angle, sky borders, screen borders,
+// depth ranges, random (hostile) G-buffers, the interleave pattern, thread determinism, and the
+// error against the brute-force screen-space reference.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "raster/raster.h"
+#include "scene/builtin.h"
+#include "screenspace/lsao.h"
+
+namespace gloam {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// The 20 x 20 m plane of the sphere-on-plane scene, alone, scaled by `scale`.
+Scene OpenPlane(double scale) {
+  Scene s = MakeSphereOnPlane();
+  s.instances.pop_back();
+  s.instances[0].worldFromObject = glm::scale(dmat4(1.0), dvec3(scale)) * s.instances[0].worldFromObject;
+  return s;
+}
+
+GBuffer Rasterize(const Scene& s, const FrameContext& frame) {
+  GBuffer gb;
+  Rasterizer().Render(s, frame, {}, gb);
+  return gb;
+}
+
+struct Range {
+  float lo = 2, hi = -1;
+  int covered = 0;
+};
+Range CoveredRange(const GBuffer& gb, const Plane<float>& ao) {
+  Range r;
+  for (int y = 0; y < gb.height; ++y)
+    for (int x = 0; x < gb.width; ++x) {
+      if (!gb.coverage.at(x, y)) continue;
+      ++r.covered;
+      r.lo = std::min(r.lo, ao.at(x, y));
+      r.hi = std::max(r.hi, ao.at(x, y));
+    }
+  return r;
+}
+
+// A plane seen from 1.5 m at angles 0..85 degrees from its normal is unoccluded: samples on a
+// pixel's own slice lie on its tangent (bilinear depth keeps planes planar), and AO is a ratio
+// to the unoccluded value over the same slices. What remains: line samples beside the pixel's
+// slice (lines pass up to 1 px away; those within half a step are skipped) see the plane rise
+// off-slice. Bound: AO >= 0.98 (measured minimum 0.985, at 85 degrees).
+TEST(Lsao, OpenPlaneAtAnyAngleIsUnoccluded) {
+  const Scene s = OpenPlane(1.0);
+  for (double deg : {0.0, 30.0, 60.0, 75.0, 85.0}) {
+    const double a = deg * kPi / 180.0;
+    const dvec3 eye(0, 1.5 * std::cos(a), 1.5 * std::sin(a));
+    const Camera cam = Camera::LookAt("c", eye, {0, 0, 0}, deg == 0 ? dvec3(0, 0, -1) : dvec3(0, 1, 0), 50);
+    const FrameContext frame = FrameContext::Make(cam, 96, 64);
+    const GBuffer gb = Rasterize(s, frame);
+    Plane<float> ao;
+    Lsao().Run(gb, frame, LsaoSettings{}, &ao);
+    const Range r = CoveredRange(gb, ao);
+    ASSERT_GT(r.covered, 96 * 64 / 3) << deg;
+    EXPECT_GE(r.lo, 0.98f) << deg << " degrees";
+    EXPECT_LE(r.hi, 1.0f);
+  }
+}
+
+// Sky pixels are exactly 1 and change nothing next to them: the plane under a horizon gives the
+// same AO in its last row below the sky as a plane seen without sky.
+TEST(Lsao, SkyPixelsGetNoAoAndPoisonNoNeighbour) {
+  const Scene s = OpenPlane(1.0);
+  const Camera cam = Camera::LookAt("horizon", {0, 1.0, 6}, {0, 0.6, -10}, {0, 1, 0}, 60);
+  const FrameContext frame = FrameContext::Make(cam, 120, 80);
+  const GBuffer gb = Rasterize(s, frame);
+  Plane<float> ao;
+  Lsao().Run(gb, frame, LsaoSettings{}, &ao);
+  int sky = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 120; ++x) {
+      if (gb.coverage.at(x, y)) {
+        EXPECT_TRUE(std::isfinite(ao.at(x, y)));
+        EXPECT_GE(ao.at(x, y), 0.985f) << x << "," << y;  // the far edge too (measured >= 0.989)
+      } else {
+        ++sky;
+        EXPECT_EQ(ao.at(x, y), 1.0f);
+      }
+    }
+  EXPECT_GT(sky, 120 * 10);
+}
+
+// From 1 cm to 10 km: the same view of a plane scaled by 1e-2 .. 1e4 (camera, near plane and
+// radius scaled alike) is unoccluded and finite.
+TEST(Lsao, DepthRangesFromACentimetreToTenKilometres) {
+  for (double scale : {0.01, 1.0, 100.0, 10000.0}) {
+    const Scene s = OpenPlane(scale);
+    const Camera cam = Camera::LookAt("c", dvec3(0, 1.5, 2.0) * scale, {0, 0, 0}, {0, 1, 0}, 50, 0.05 * scale * 0.1);
+    const FrameContext frame = FrameContext::Make(cam, 64, 48);
+    const GBuffer gb = Rasterize(s, frame);
+    LsaoSettings settings;
+    settings.radius = 2.0 * scale;
+    Plane<float> ao;
+    Lsao().Run(gb, frame, settings, &ao);
+    const Range r = CoveredRange(gb, ao);
+    ASSERT_GT(r.covered, 64 * 48 / 2) << scale;
+    EXPECT_GE(r.lo, 0.99f) << "scale " << scale;
+  }
+}
+
+// Every 3x3 block, at any offset, gathers each of the 18 slices exactly once.
+TEST(Lsao, InterleaveCoversEverySliceOncePer3x3Block) {
+  for (int oy = 0; oy < 3; ++oy)
+    for (int ox = 0; ox < 3; ++ox) {
+      int seen[18] = {};
+      for (int y = oy; y < oy + 3; ++y)
+        for (int x = ox; x < ox + 3; ++x) {
+          int slices[18];
+          const int n = Lsao::GatheredSlices(x + 30, y + 51, 18, true, slices);
+          EXPECT_EQ(n, 2);
+          for (int i = 0; i < n; ++i) ++seen[slices[i]];
+        }
+      for (int k = 0; k < 18; ++k) EXPECT_EQ(seen[k], 1) << "slice " << k << " offset " << ox << "," << oy;
+    }
+}
+
+// Hostile G-buffers: random depths (0, denormal-small, 1, in between), random and zero normals,
+// random coverage. Every output is finite and within [0.03, 1], and sky is exactly 1.
+TEST(Lsao, RandomGBuffersGiveFiniteValuesInRange) {
+  uint64_t state = 99;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return uint32_t(state >> 32);
+  };
+  const Camera cam = Camera::LookAt("c", {0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 60);
+  const FrameContext frame = FrameContext::Make(cam, 53, 37);
+  GBuffer gb;
+  gb.Allocate(53, 37);
+  for (int trial = 0; trial < 4; ++trial) {
+    for (int y = 0; y < 37; ++y)
+      for (int x = 0; x < 53; ++x) {
+        const uint32_t r = next();
+        const float depths[] = {0.0f, 1e-38f, 1.0f, 0.5f, float(next() % 1000) / 1000.0f};
+        gb.depth.at(x, y) = depths[r % 5];
+        gb.coverage.at(x, y) = (r >> 3) % 4 != 0;
+        const float nx = float(int(next() % 201) - 100) / 100.0f, ny = float(int(next() % 201) - 100) / 100.0f;
+        const float nz = float(int(next() % 201) - 100) / 100.0f;
+        const float l = std::sqrt(nx * nx + ny * ny + nz * nz);
+        const bool zero = (r >> 6) % 7 == 0 || l == 0;
+        gb.normalX.at(x, y) = zero ? 0 : nx / l;
+        gb.normalY.at(x, y) = zero ? 0 : ny / l;
+        gb.normalZ.at(x, y) = zero ? 0 : nz / l;
+      }
+    LsaoSettings settings;
+    settings.interleave = trial % 2 == 0;
+    settings.filter = trial < 2;
+    Plane<float> ao;
+    Lsao().Run(gb, frame, settings, &ao);
+    for (int y = 0; y < 37; ++y)
+      for (int x = 0; x < 53; ++x) {
+        const float v = ao.at(x, y);
+        ASSERT_TRUE(std::isfinite(v)) << x << "," << y;
+        ASSERT_GE(v, 0.03f);
+        ASSERT_LE(v, 1.0f);
+        if (!gb.coverage.at(x, y) || !(gb.depth.at(x, y) > 0)) {
+          ASSERT_EQ(v, 1.0f);
+        }
+      }
+  }
+}
+
+TEST(Lsao, SameBitsForAnyThreadCount) {
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 4);
+  const Scene s = MakeBuiltinRoom();
+  const FrameContext frame = FrameContext::Make(s.cameras[0], 160, 90);
+  const GBuffer gb = Rasterize(s, frame);
+  Plane<float> one, three;
+  tbb::task_arena(1).execute([&] { Lsao().Run(gb, frame, LsaoSettings{}, &one); });
+  tbb::task_arena(3).execute([&] { Lsao().Run(gb, frame, LsaoSettings{}, &three); });
+  for (int y = 0; y < 90; ++y) ASSERT_EQ(std::memcmp(&one.at(0, y), &three.at(0, y), 160 * sizeof(float)), 0) << y;
+}
+
+// LSAO approximates the brute-force screen-space definition (every pixel, 32 slices). Bounds
+// are the measured values plus a margin, so a regression fails: sphere over a plane RMSE 0.029,
+// mean within 0.03; the room RMSE 0.090 with LSAO 0.070 brighter on average (0.898 against
+// 0.828). The room's gap is issue 4's open work: one hull occluder per line sample and the
+// skipped near line samples miss occlusion the brute force finds.
+TEST(Lsao, CloseToTheBruteForceScreenSpaceReference) {
+  const struct {
+    Scene (*make)();
+    double maxRmse, maxMeanDiff;
+  } cases[] = {{MakeSphereOnPlane, 0.04, 0.03}, {MakeBuiltinRoom, 0.1, 0.08}};
+  for (const auto& c : cases) {
+    const Scene s = c.make();
+    const FrameContext frame = FrameContext::Make(s.cameras[0], 160, 90);
+    const GBuffer gb = Rasterize(s, frame);
+    Plane<float> ao, ref;
+    Lsao().Run(gb, frame, LsaoSettings{}, &ao);
+    RenderScreenSpaceAoReference(gb, frame, LsaoSettings{}, 32, &ref);
+    double se = 0, meanAo = 0, meanRef = 0;
+    int n = 0;
+    for (int y = 0; y < 90; ++y)
+      for (int x = 0; x < 160; ++x) {
+        if (!gb.coverage.at(x, y)) continue;
+        const double d = double(ao.at(x, y)) - ref.at(x, y);
+        se += d * d;
+        meanAo += ao.at(x, y);
+        meanRef += ref.at(x, y);
+        ++n;
+      }
+    const double rmse = std::sqrt(se / n);
+    EXPECT_LT(rmse, c.maxRmse) << s.name;
+    EXPECT_LT(meanAo / n, 1.0) << s.name;
+    EXPECT_NEAR(meanAo / n, meanRef / n, c.maxMeanDiff) << s.name;
+  }
+}
+
+TEST(Lsao, InvalidSettingsAreRejected) {
+  LsaoSettings s;
+  EXPECT_EQ(s.Validate(), "");
+  s.directions = 20;
+  EXPECT_NE(s.Validate().find("multiple of 18"), std::string::npos);
+  s.interleave = false;
+  EXPECT_EQ(s.Validate(), "");
+  s.directions = 3;
+  EXPECT_NE(s.Validate().find("even"), std::string::npos);
+  s = LsaoSettings{};
+  s.radius = -1;
+  EXPECT_NE(s.Validate().find("radius"), std::string::npos);
+  s = LsaoSettings{};
+  s.stepPixels = 0;
+  EXPECT_NE(s.Validate().find("step"), std::string::npos);
+  GBuffer gb;
+  gb.Allocate(8, 8);
+  gb.Clear();
+  Plane<float> ao;
+  const FrameContext frame = FrameContext::Make(Camera::LookAt("c", {0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 60), 8, 8);
+  EXPECT_THROW(Lsao().Run(gb, frame, s, &ao), std::invalid_argument);
+  Lsao().Run(gb, frame, LsaoSettings{}, &ao);  // an empty frame: all sky
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) EXPECT_EQ(ao.at(x, y), 1.0f);
+}
+
+}  // namespace
+}  // namespace gloam
