@@ -65,7 +65,6 @@ const char* kRenderUsage =
     "  --ao-near N          near-field sample distance in pixels, 0 = off (default 2)\n"
     "  --ao-radius R        falloff radius in metres, f = 1/(1+(d/R)^2) (default 2)\n"
     "  --ao-no-falloff, --ao-no-interleave, --ao-no-filter   turn that part off\n"
-    "  --ao-reference       run the scalar reference kernels (same bits, slower)\n"
     "  --quiet              print nothing but errors\n"
     "\n"
     "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
@@ -80,7 +79,7 @@ int Render(const std::vector<std::string>& args) {
   std::string sceneSpec, cameraName, outExr = "out/gloam.exr", outPng = "out/gloam.png", statsPath;
   int width = 1280, height = 720, threads = 0, frames = 1;
   Isa isa = Isa::Best;
-  bool noOutput = false, quiet = false, ao = false, aoReference = false;
+  bool noOutput = false, quiet = false, ao = false;
   RasterOptions ropts;
   LsaoSettings aoSettings;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
@@ -111,7 +110,6 @@ int Render(const std::vector<std::string>& args) {
     } else if (a == "--ao-no-falloff") ao = true, aoSettings.falloff = false;
     else if (a == "--ao-no-interleave") ao = true, aoSettings.interleave = false;
     else if (a == "--ao-no-filter") ao = true, aoSettings.filter = false;
-    else if (a == "--ao-reference") ao = true, aoReference = true;
     else if (a == "--quiet") quiet = true;
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam render --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
@@ -145,7 +143,7 @@ int Render(const std::vector<std::string>& args) {
     times = PassTimes();
     rasterizer.Render(scene, frame, ropts, gbuffer, &stats, &times);
     if (ao) {
-      lsao.Run(gbuffer, frame, aoSettings, &aoPlane, &aoStats, aoReference);
+      lsao.Run(gbuffer, frame, aoSettings, &aoPlane, &aoStats);
       times.Add("lsao setup", aoStats.setupMs);
       times.Add("lsao sweep", aoStats.sweepMs);
       times.Add("lsao gather", aoStats.gatherMs);
@@ -196,7 +194,7 @@ int Render(const std::vector<std::string>& args) {
                  {"spacing", aoSettings.lineSpacing}, {"near", aoSettings.nearFieldPixels},
                  {"radius", aoSettings.radius}, {"falloff", aoSettings.falloff},
                  {"interleave", aoSettings.interleave}, {"filter", aoSettings.filter},
-                 {"reference", aoReference}, {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
+                 {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
     j["load_ms"] = loadTimes.Total();
     for (const PassTime& p : times.entries()) j["passes_ms"][p.pass] = p.milliseconds;
     j["frame_ms"] = times.Total();

@@ -75,7 +75,8 @@ struct LsaoDirection {
 class Lsao {
  public:
   // The AO of the frame into `ao` (allocated to the frame's size). Throws std::invalid_argument
-  // when settings.Validate() fails. `reference` runs the scalar twin of every kernel (same bits).
+  // when settings.Validate() fails. `reference` will select the scalar twins of the SIMD kernels
+  // (same bits); today every stage is scalar, so both are the same code.
   void Run(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, Plane<float>* ao,
            LsaoStats* stats = nullptr, bool reference = false);
 
