@@ -65,6 +65,8 @@ const char* kRenderUsage =
     "  --ao-near N          near-field sample distance in pixels, 0 = off (default 2)\n"
     "  --ao-radius R        falloff radius in metres, f = 1/(1+(d/R)^2) (default 2)\n"
     "  --ao-no-falloff, --ao-no-interleave, --ao-no-filter   turn that part off\n"
+    "  --ao-horizon SxM     instead of LSAO, plain per-pixel horizon marching (GTAO-like, the\n"
+    "                       baseline): S slices, M samples a side over 4 radii\n"
     "  --quiet              print nothing but errors\n"
     "\n"
     "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
@@ -80,6 +82,7 @@ int Render(const std::vector<std::string>& args) {
   int width = 1280, height = 720, threads = 0, frames = 1;
   Isa isa = Isa::Best;
   bool noOutput = false, quiet = false, ao = false;
+  int horizonSlices = 0, horizonSteps = 0;
   RasterOptions ropts;
   LsaoSettings aoSettings;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
@@ -110,6 +113,14 @@ int Render(const std::vector<std::string>& args) {
     } else if (a == "--ao-no-falloff") ao = true, aoSettings.falloff = false;
     else if (a == "--ao-no-interleave") ao = true, aoSettings.interleave = false;
     else if (a == "--ao-no-filter") ao = true, aoSettings.filter = false;
+    else if (a == "--ao-horizon") {
+      ao = true;
+      const std::string v = value();
+      const size_t xpos = v.find('x');
+      if (xpos == std::string::npos) throw InputError(a, "expected SLICESxSAMPLES, e.g. 4x8, got '" + v + "'");
+      horizonSlices = cli::ParseIntIn(a, v.substr(0, xpos), 1, 256);
+      horizonSteps = cli::ParseIntIn(a, v.substr(xpos + 1), 1, 1024);
+    }
     else if (a == "--quiet") quiet = true;
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam render --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
@@ -142,7 +153,10 @@ int Render(const std::vector<std::string>& args) {
   for (int f = 0; f < frames; ++f) {
     times = PassTimes();
     rasterizer.Render(scene, frame, ropts, gbuffer, &stats, &times);
-    if (ao) {
+    if (ao && horizonSlices > 0) {
+      ScopedPassTimer t(&times, "ao horizon");
+      RenderHorizonAo(gbuffer, frame, aoSettings, horizonSlices, horizonSteps, &aoPlane);
+    } else if (ao) {
       lsao.Run(gbuffer, frame, aoSettings, &aoPlane, &aoStats);
       times.Add("lsao setup", aoStats.setupMs);
       times.Add("lsao sweep", aoStats.sweepMs);
@@ -194,7 +208,8 @@ int Render(const std::vector<std::string>& args) {
                  {"spacing", aoSettings.lineSpacing}, {"near", aoSettings.nearFieldPixels},
                  {"radius", aoSettings.radius}, {"falloff", aoSettings.falloff},
                  {"interleave", aoSettings.interleave}, {"filter", aoSettings.filter},
-                 {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
+                 {"method", horizonSlices > 0 ? "horizon" : "lsao"}, {"horizon_slices", horizonSlices},
+                 {"horizon_steps", horizonSteps}, {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
     j["load_ms"] = loadTimes.Total();
     for (const PassTime& p : times.entries()) j["passes_ms"][p.pass] = p.milliseconds;
     j["frame_ms"] = times.Total();

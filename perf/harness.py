@@ -11,8 +11,10 @@ $GLOAM_CACHE (default ~/.cache/gloam), keyed by scene, camera, size, pass and de
 reference's own remaining error is reported (its mean standard error), so a reader knows how far
 it is from converged.
 
-Passes so far: the Embree references themselves (`ao`, `ao-heightfield`, `irradiance`,
-`reflection`, `full`), whose quality setting is the sample count: their curve (1, 4, 16, 64, 256
+Passes: the Embree references themselves (`ao`, `ao-heightfield`, `ao-screenspace`, `irradiance`,
+`reflection`, `full`), whose quality setting is the sample count, and `ao-family`: LSAO's
+settings and plain horizon marching as two more curves beside the 3D AO reference's, all
+measured against the same cached high-spp 3D reference. The references' setting is the sample count: their curve (1, 4, 16, 64, 256
 spp by default) is the baseline every later pass (LSAO, GI, SSR) is plotted against. The error is
 measured on one layer (--layer; by default the pass's main one: ao, irradiance, reflection,
 color), over the covered pixels.
@@ -35,8 +37,14 @@ import time
 
 
 # The layer each pass is measured on by default.
-MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "irradiance": "irradiance", "reflection": "reflection",
-              "full": "color"}
+MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "ao-screenspace": "ao", "irradiance": "irradiance",
+              "reflection": "reflection", "full": "color", "ao-family": "ao"}
+# ao-family: the AO methods as curves against the same 3D reference. Each setting is a list of
+# 'gloam render' options; the time is the sum of the AO pass's stages (the last of 2 frames).
+LSAO_SETTINGS = [["--ao-directions", "18", "--ao-step", "20"], ["--ao-directions", "36", "--ao-step", "20"],
+                 ["--ao-directions", "36"], ["--ao-directions", "72"], ["--ao-directions", "72", "--ao-step", "5"]]
+HORIZON_SETTINGS = [["--ao-horizon", "2x4"], ["--ao-horizon", "4x8"], ["--ao-horizon", "8x16"],
+                    ["--ao-horizon", "16x32"]]
 # Bumped when a reference's definition changes (estimator, lights, materials), so cached
 # references made by an older binary are not reused.
 DEFINITION_VERSION = 2
@@ -47,6 +55,47 @@ def run(cmd):
     if proc.returncode != 0:
         raise RuntimeError("%s exited %d: %s" % (" ".join(cmd), proc.returncode, proc.stderr.strip()))
     return proc.stdout
+
+
+def run_family(args, gloam, common, ref_exr, layer, rows):
+    """The screen-space AO methods (LSAO, horizon marching) as curves beside the reference's."""
+    # 'gloam render' takes the scene, camera, size and threads of 'gloam reference', and the
+    # falloff radius under its own name.
+    render_common = []
+    skip = False
+    for i, c in enumerate(common):
+        if skip:
+            skip = False
+            continue
+        if c == "--radius":
+            render_common += ["--ao-radius", common[i + 1]]
+            skip = True
+        elif c == "--no-falloff":
+            render_common.append("--ao-no-falloff")
+        else:
+            render_common.append(c)
+    for method, settings in (("LSAO", LSAO_SETTINGS), ("horizon marching", HORIZON_SETTINGS)):
+        for setting in settings:
+            name = "-".join(x.lstrip("-") for x in setting)
+            exr = os.path.join(args.out, "family-%s.exr" % name)
+            png = os.path.join(args.out, "family-%s.png" % name)
+            stats_json = os.path.join(args.out, "family-%s.stats.json" % name)
+            times = []
+            for _ in range(args.repeat):
+                run([gloam, "render", "--frames", "2", "--out", exr, "--png", png, "--stats", stats_json]
+                    + render_common + setting)
+                with open(stats_json) as f:
+                    st = json.load(f)
+                times.append(sum(v for k, v in st["passes_ms"].items() if k.startswith("lsao") or k == "ao horizon"))
+            metrics_json = os.path.join(args.out, "family-%s.metrics.json" % name)
+            run([gloam, "compare", exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
+            with open(metrics_json) as f:
+                m = json.load(f)
+            rows.append({"pass": args.pass_name, "method": method, "layer": layer, "setting": " ".join(setting),
+                         "spp": 0, "threads": st["threads"], "median_ms": statistics.median(times),
+                         "min_ms": min(times), "max_ms": max(times), "runs": len(times), "rmse": m.get("rmse"),
+                         "mae": m.get("mae"), "relmse": m.get("rel_mse"), "psnr_db": m.get("psnr"),
+                         "ssim": m.get("ssim"), "max_error": m.get("max_error")})
 
 
 def main():
@@ -86,9 +135,10 @@ def main():
     common += extra
     layer = args.layer or MAIN_LAYER[args.pass_name]
 
+    ref_pass = "ao" if args.pass_name == "ao-family" else args.pass_name
     # The cached reference: keyed by everything that defines it (not by the thread count: the
     # output does not depend on it).
-    key_text = json.dumps({"pass": args.pass_name, "scene": os.path.abspath(args.scene) if os.path.exists(args.scene)
+    key_text = json.dumps({"pass": ref_pass, "scene": os.path.abspath(args.scene) if os.path.exists(args.scene)
                            else args.scene, "camera": args.camera, "size": args.size, "radius": args.radius if is_ao else None,
                            "falloff": (not args.no_falloff) if is_ao else None, "spp": args.reference_spp,
                            "args": extra, "definition": DEFINITION_VERSION}, sort_keys=True)
@@ -99,7 +149,7 @@ def main():
     ref_json = os.path.join(cache, "reference-%s.json" % key)
     if not (os.path.exists(ref_exr) and os.path.exists(ref_json)):
         print("making the reference (%d spp), cached as %s" % (args.reference_spp, ref_exr), file=sys.stderr)
-        run([gloam, "reference", "--pass", args.pass_name, "--spp", str(args.reference_spp), "--out", ref_exr,
+        run([gloam, "reference", "--pass", ref_pass, "--spp", str(args.reference_spp), "--out", ref_exr,
              "--stats", ref_json] + common)
         with open(ref_json.replace(".json", ".key.json"), "w") as f:
             f.write(key_text + "\n")
@@ -107,12 +157,14 @@ def main():
         ref_stats = json.load(f)
 
     rows = []
+    if args.pass_name == "ao-family":
+        run_family(args, gloam, common, ref_exr, layer, rows)
     for spp in [int(s) for s in args.spp.split(",") if s]:
         times = []
         test_exr = os.path.join(args.out, "%s-%dspp.exr" % (args.pass_name, spp))
         stats_json = os.path.join(args.out, "%s-%dspp.stats.json" % (args.pass_name, spp))
         for _ in range(args.repeat):
-            run([gloam, "reference", "--pass", args.pass_name, "--spp", str(spp), "--out", test_exr,
+            run([gloam, "reference", "--pass", ref_pass, "--spp", str(spp), "--out", test_exr,
                  "--stats", stats_json] + common)
             with open(stats_json) as f:
                 st = json.load(f)
@@ -121,7 +173,7 @@ def main():
         run([gloam, "compare", test_exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
         with open(metrics_json) as f:
             m = json.load(f)
-        rows.append({"pass": args.pass_name, "layer": layer, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
+        rows.append({"pass": args.pass_name, "method": "reference (Embree)", "layer": layer, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
                      "median_ms": statistics.median(times), "min_ms": min(times), "max_ms": max(times),
                      "runs": len(times), "rmse": m.get("rmse"), "mae": m.get("mae"), "relmse": m.get("rel_mse"),
                      "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error")})
@@ -141,10 +193,12 @@ def main():
     print("%s (layer %s) on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
         args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
         ref_stats["mean_stderr"]))
-    print("%-10s %10s %10s %10s %10s %10s %8s" % ("setting", "median ms", "spread ms", "RMSE", "MAE", "PSNR dB", "SSIM"))
+    print("%-18s %-36s %10s %10s %10s %10s %10s %8s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
+                                                          "PSNR dB", "SSIM"))
     for r in rows:
-        print("%-10s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"],
-                                                               r["rmse"], r["mae"], r["psnr_db"], r["ssim"]))
+        print("%-18s %-36s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (
+            r["method"], r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"], r["rmse"], r["mae"], r["psnr_db"],
+            r["ssim"]))
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -154,7 +208,10 @@ def main():
         print("wrote %s.csv and %s.json" % (base, base))
         return 0
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
-    ax.loglog([r["median_ms"] for r in rows], [r["rmse"] for r in rows], "o-", label="%s (Embree, spp)" % args.pass_name)
+    for method in dict.fromkeys(r["method"] for r in rows):
+        mine = [r for r in rows if r["method"] == method]
+        label = "%s (Embree, spp)" % ref_pass if method.startswith("reference") else method
+        ax.loglog([r["median_ms"] for r in mine], [r["rmse"] for r in mine], "o-", label=label)
     for r in rows:
         ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
     ax.set_xlabel("time per frame, ms (median of %d, %d threads)" % (args.repeat, args.threads))

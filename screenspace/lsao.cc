@@ -109,8 +109,8 @@ Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
 }
 }  // namespace
 
-void RenderScreenSpaceAoReference(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings,
-                                  int slices, Plane<float>* ao) {
+void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings, int slices, int steps,
+                     Plane<float>* ao) {
   // The positions, normals and frame of an LSAO run (its set-up stage), then a plain march.
   LsaoSettings s = settings;
   s.interleave = false;
@@ -148,23 +148,31 @@ void RenderScreenSpaceAoReference(const GBuffer& gb, const FrameContext& frame, 
       }
       const Vec3f n = Load(setup.nrmX_, setup.nrmY_, setup.nrmZ_, x, y);
       const Vec3f v = ViewDirection(fs, p);
+      const double projected = s.radius * pxPerMetre / (fs.perspective ? -double(p.z) : 1.0);
       double maxSteps = double(w + h);
-      if (s.falloff) maxSteps = std::min(maxSteps, 8.0 * s.radius * pxPerMetre / (fs.perspective ? -double(p.z) : 1.0));
+      if (s.falloff) maxSteps = std::min(maxSteps, 8.0 * projected);
+      const int count = steps > 0 ? steps : int(maxSteps) + 1;
+      const float spacing = steps > 0 ? float(4.0 * projected / steps) : 1.0f;
+      const float first = steps > 0 ? 0.5f * spacing : 1.0f;
       float sum = 0.0f, open = 0.0f;
       for (int di = 0; di < 2 * slices; ++di) {
-        lsao::SideFrame f;
-        const float weight = lsao::SliceWeight(v, towards[size_t(di)], txy, span);
-        if (!lsao::MakeSide(v, towards[size_t(di)], n, &f)) continue;
-        float c = -f.sg;
-        for (int t = 1; t <= int(maxSteps) + 1; ++t) {
-          const float ox = float(x) - float(t) * dirX[size_t(di)], oy = float(y) - float(t) * dirY[size_t(di)];
+        const int k = di / 2;
+        const float weight = lsao::SliceWeight(v, towards[size_t(2 * k)], txy, span);
+        lsao::SideFrame front;
+        if (!lsao::MakeSide(v, towards[size_t(2 * k)], n, &front)) continue;
+        const lsao::SideFrame f = di % 2 ? lsao::OtherSide(front) : front;
+        if (di % 2 == 0) open += weight * lsao::UnoccludedSlice(front);
+        const float unocc = s.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
+        lsao::SideAccum acc = lsao::StartSide(f);
+        for (int i = 0; i < count; ++i) {
+          const float t = first + float(i) * spacing;
+          const float ox = float(x) - t * dirX[size_t(di)], oy = float(y) - t * dirY[size_t(di)];
           if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
           Vec3f o;
           if (!PointAt(gb, setup.viewFromClip_, ox, oy, &o)) continue;
-          c = std::max(c, lsao::CandidateCos(f, p, o, fs.invRadius2));
+          lsao::AddCandidate(f, p, o, fs.invRadius2, s.falloffLerp, unocc, &acc);
         }
-        sum += weight * lsao::SideVisibility(f, c);
-        open += weight * lsao::SideVisibility(f, -f.sg);
+        sum += weight * lsao::FinishSide(f, s.falloffLerp, unocc, acc);
       }
       ao->at(x, y) = std::min(std::max(open > 0.0f ? sum / open : 1.0f, 0.03f), 1.0f);
     }
@@ -348,16 +356,19 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
       for (int g = 0; g < gathered; ++g) {
         const int k = sliceList[g];
         const float weight = lsao::SliceWeight(v, towardsOccluders[size_t(2 * k)], txy, span[size_t(k)]);
+        lsao::SideFrame front;
+        if (!lsao::MakeSide(v, towardsOccluders[size_t(2 * k)], n, &front)) continue;
+        open += weight * lsao::UnoccludedSlice(front);
         for (int side = 0; side < 2; ++side) {
           const int di = 2 * k + side;
           const LsaoDirection& d = directions_[size_t(di)];
-          lsao::SideFrame f;
-          if (!lsao::MakeSide(v, towardsOccluders[size_t(di)], n, &f)) continue;
-          float c = -f.sg;
+          const lsao::SideFrame f = side ? lsao::OtherSide(front) : front;
+          const float unocc = s.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
+          lsao::SideAccum acc = lsao::StartSide(f);
           auto consider = [&](float ox, float oy) {
             Vec3f o;
             if (!PointAt(gb, m, ox, oy, &o)) return;
-            c = std::max(c, lsao::CandidateCos(f, p, o, fs.invRadius2));
+            lsao::AddCandidate(f, p, o, fs.invRadius2, s.falloffLerp, unocc, &acc);
           };
           // The nearest line of d and this pixel's parameter along it.
           const float major = float(d.majorX ? x : y), minor = float(d.majorX ? y : x);
@@ -382,11 +393,16 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
               SamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
               consider(ox, oy);
             }
+            // The previous sample's occluder: the hull's answer for a receiver one step back.
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != kNoOccluder &&
+                (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
+              SamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
+              consider(ox, oy);
+            }
           }
           if (s.nearFieldPixels > 0)
             consider(float(x) - s.nearFieldPixels * d.dirX, float(y) - s.nearFieldPixels * d.dirY);
-          sum += weight * lsao::SideVisibility(f, c);
-          open += weight * lsao::SideVisibility(f, -f.sg);
+          sum += weight * lsao::FinishSide(f, s.falloffLerp, unocc, acc);
         }
       }
       partial_.at(x, y) = sum;

@@ -46,6 +46,7 @@ struct LsaoSettings {
   float nearFieldPixels = 2;  // distance of the near-field sample, 0 (off) .. 16
   double radius = 2.0;        // metres
   bool falloff = true;
+  bool falloffLerp = false;   // GTAO's falloff lerp instead of the weighted occlusion (lsao_scalar.h)
   bool interleave = true;     // 4 directions per pixel on a 3x3 pattern; off: all per pixel
   bool filter = true;         // the 3x3 depth- and normal-aware box filter
   float tangentBias = 0.85f;  // the sweep's fixed tangent plane: score = max(0, cos + bias) f(d)
@@ -105,14 +106,20 @@ class Lsao {
   Plane<float> posX_, posY_, posZ_, nrmX_, nrmY_, nrmZ_, partial_, unoccluded_;
   float viewFromClip_[16] = {};
   lsao::FrameSetup frameSetup_;
-  friend void RenderScreenSpaceAoReference(const GBuffer&, const FrameContext&, const LsaoSettings&, int, Plane<float>*);
+  friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*);
 };
 
-// The brute-force screen-space reference of technique.md §4 (LSAO reference (1)): every pixel,
-// `slices` evenly spaced slices (both sides), marching every pixel along each direction until the
-// screen edge or until the 3D distance exceeds 8 radii (f < 1/65), with the same falloff lerp and
-// normal clamp as the gather, and no filter. Scalar and slow: for tests and the harness.
-void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings,
-                                  int slices, Plane<float>* ao);
+// Plain per-pixel horizon marching (GTAO-like) with LSAO's math: `slices` evenly spaced slices
+// (both sides), `steps` samples a side at distances (i + 0.5) / steps of the march length, no
+// interleave, no filter. The march length is the projected size of 4 radii (f < 1/17), or, with
+// steps = 0, every pixel up to the screen edge or 8 radii (f < 1/65; the screen edge without
+// falloff): the brute-force screen-space reference of technique.md §4 (LSAO reference (1)).
+// Scalar: the baseline and the reference for tests and the harness.
+void RenderHorizonAo(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, int slices,
+                     int steps, Plane<float>* ao);
+inline void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame,
+                                         const LsaoSettings& settings, int slices, Plane<float>* ao) {
+  RenderHorizonAo(gbuffer, frame, settings, slices, 0, ao);
+}
 
 }  // namespace gloam

@@ -73,7 +73,8 @@ inline void SweepScore(Vec3f q, Vec3f vq, Vec3f o, float bias, float invRadius2,
   }
   const float c = Dot(w, vq) / std::sqrt(d2);
   *cosv = c;
-  *score = std::max(0.0f, c + bias) * Falloff(d2, invRadius2);
+  const float e = std::max(0.0f, c + bias);
+  *score = e * e * Falloff(d2, invRadius2);
 }
 
 // One side of a slice at a receiver: its view direction v, the slice's in-plane unit vector
@@ -105,6 +106,33 @@ inline bool MakeSide(Vec3f v, Vec3f t, Vec3f n, SideFrame* f) {
   return true;
 }
 
+// The other side of the same slice (towards -t): same plane and projected normal, mirrored.
+inline SideFrame OtherSide(const SideFrame& f) {
+  SideFrame o = f;
+  o.side = Scale(f.side, -1.0f);
+  o.axis = Scale(f.axis, -1.0f);
+  o.sg = -f.sg;
+  return o;
+}
+
+// Both sides of a slice without occluders: |n_p| (cos g + g sin g), g = atan2(sg, cg), in the
+// form |n_p| (cg + acos(cg) |sg|).
+inline float UnoccludedSlice(const SideFrame& f) { return f.len * (f.cg + Acos(f.cg) * std::abs(f.sg)); }
+
+// A side's occluders, accumulated in one of two definitions of the falloff:
+// - weighted (default): the occluded part of the side below candidate O's horizon counts with
+//   weight f(|O - p|): occlusion = max over O of f(d_O) (U - V(h_O)), visibility = U - occlusion,
+//   with U the side's unoccluded visibility and V(h) SideVisibility. It is the ray-traced
+//   reference's 1 - f(d) hit (technique.md §4) when everything below a horizon lies at its
+//   occluder's distance, as a height field has it.
+// - lerp (GTAO's, technique.md §2.5's recommendation): one horizon from the largest
+//   lerp(cos_low, cos_raw, f(d)).
+// Both are the plain horizon without falloff.
+struct SideAccum {
+  float cosMax;     // lerp: the largest lerped cosine so far
+  float occlusion;  // weighted: the largest weighted occlusion so far
+};
+
 // The lerped cosine of candidate occluder o for receiver p: lerp(cos_low, cos_raw, f(d)).
 inline float CandidateCos(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2) {
   const Vec3f w = Sub(o, p);
@@ -113,6 +141,17 @@ inline float CandidateCos(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2
   if (!(d2 > 1e-20f)) return low;
   const float raw = Dot(w, f.v) / std::sqrt(d2);
   return low + Falloff(d2, invRadius2) * (raw - low);
+}
+
+// The raw cosine of candidate o (its direction from p against v) and its falloff weight; false
+// for a coincident point.
+inline bool CandidateRaw(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2, float* raw, float* weight) {
+  const Vec3f w = Sub(o, p);
+  const float d2 = Dot(w, w);
+  if (!(d2 > 1e-20f)) return false;
+  *raw = Dot(w, f.v) / std::sqrt(d2);
+  *weight = Falloff(d2, invRadius2);
+  return true;
 }
 
 // GTAO's visibility of one side with horizon cosine c (>= cos_low): |n_p| iarc(h),
@@ -126,4 +165,25 @@ inline float SideVisibility(const SideFrame& f, float c) {
   return f.len * (((f.cg + 2.0f * h * f.sg) - cos2hg) * 0.25f);
 }
 
+}  // namespace gloam::lsao
+
+namespace gloam::lsao {
+inline SideAccum StartSide(const SideFrame& f) { return SideAccum{-f.sg, 0.0f}; }
+
+// Adds candidate o to a side (see SideAccum); `unoccluded` is SideVisibility(f, -f.sg).
+inline void AddCandidate(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2, bool lerp, float unoccluded,
+                         SideAccum* a) {
+  float raw, weight;
+  if (!CandidateRaw(f, p, o, invRadius2, &raw, &weight)) return;
+  const float low = -f.sg;
+  if (lerp) {
+    a->cosMax = std::max(a->cosMax, low + weight * (raw - low));
+  } else if (raw > low) {
+    a->occlusion = std::max(a->occlusion, weight * (unoccluded - SideVisibility(f, raw)));
+  }
+}
+
+inline float FinishSide(const SideFrame& f, bool lerp, float unoccluded, const SideAccum& a) {
+  return lerp ? SideVisibility(f, a.cosMax) : unoccluded - a.occlusion;
+}
 }  // namespace gloam::lsao

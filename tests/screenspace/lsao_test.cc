@@ -182,15 +182,14 @@ TEST(Lsao, SameBitsForAnyThreadCount) {
 }
 
 // LSAO approximates the brute-force screen-space definition (every pixel, 32 slices). Bounds
-// are the measured values plus a margin, so a regression fails: sphere over a plane RMSE 0.029,
-// mean within 0.03; the room RMSE 0.090 with LSAO 0.070 brighter on average (0.898 against
-// 0.828). The room's gap is issue 4's open work: one hull occluder per line sample and the
-// skipped near line samples miss occlusion the brute force finds.
+// are the measured values plus a margin, so a regression fails: sphere over a plane RMSE 0.024,
+// mean within 0.008; the room RMSE 0.062 with LSAO 0.045 brighter on average (0.790 against
+// 0.745): the hull keeps one occluder per line sample, where the brute force tries every pixel.
 TEST(Lsao, CloseToTheBruteForceScreenSpaceReference) {
   const struct {
     Scene (*make)();
     double maxRmse, maxMeanDiff;
-  } cases[] = {{MakeSphereOnPlane, 0.04, 0.03}, {MakeBuiltinRoom, 0.1, 0.08}};
+  } cases[] = {{MakeSphereOnPlane, 0.035, 0.02}, {MakeBuiltinRoom, 0.075, 0.06}};
   for (const auto& c : cases) {
     const Scene s = c.make();
     const FrameContext frame = FrameContext::Make(s.cameras[0], 160, 90);
