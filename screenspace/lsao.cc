@@ -10,6 +10,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "screenspace/lsao_kernels.h"
 #include "screenspace/lsao_scalar.h"
 
 namespace gloam {
@@ -73,30 +74,28 @@ Vec3f Load(const Plane<float>& x, const Plane<float>& y, const Plane<float>& z, 
 }
 
 // The view-space point at screen point (fx, fy) (pixel centres at integers) with the bilinear
-// depth of its 4 pixels (see lsao.h); false off screen or without geometry there.
-bool PointAt(const GBuffer& gb, const float* m, float fx, float fy, Vec3f* out) {
-  const int w = gb.width, h = gb.height;
+// depth of its 4 pixels (see lsao.h); false off screen or without geometry there. `depth` has
+// 0 where there is no geometry. The scalar twin of PointAt in lsao_kernels.cc.
+bool PointAt(const float* depth, int stride, int w, int h, const float* m, float fx, float fy, Vec3f* out) {
   if (!(fx >= 0.0f && fy >= 0.0f && fx <= float(w - 1) && fy <= float(h - 1))) return false;
   const int x0 = int(fx), y0 = int(fy);
   const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
   const float tx = fx - float(x0), ty = fy - float(y0);
-  const float d00 = gb.depth.at(x0, y0), d10 = gb.depth.at(x1, y0), d01 = gb.depth.at(x0, y1), d11 = gb.depth.at(x1, y1);
-  const bool v00 = gb.coverage.at(x0, y0) && d00 > 0.0f, v10 = gb.coverage.at(x1, y0) && d10 > 0.0f;
-  const bool v01 = gb.coverage.at(x0, y1) && d01 > 0.0f, v11 = gb.coverage.at(x1, y1) && d11 > 0.0f;
-  float depth;
-  if (v00 && v10 && v01 && v11) {
+  const float d00 = depth[size_t(y0) * stride + x0], d10 = depth[size_t(y0) * stride + x1];
+  const float d01 = depth[size_t(y1) * stride + x0], d11 = depth[size_t(y1) * stride + x1];
+  float d;
+  if (d00 > 0.0f && d10 > 0.0f && d01 > 0.0f && d11 > 0.0f) {
     const float top = d00 + tx * (d10 - d00), bottom = d01 + tx * (d11 - d01);
-    depth = top + ty * (bottom - top);
+    d = top + ty * (bottom - top);
   } else {
     const bool right = tx >= 0.5f, down = ty >= 0.5f;
-    const bool valid = right ? (down ? v11 : v10) : (down ? v01 : v00);
-    if (!valid) return false;
-    depth = right ? (down ? d11 : d10) : (down ? d01 : d00);
+    d = right ? (down ? d11 : d10) : (down ? d01 : d00);
+    if (!(d > 0.0f)) return false;
   }
-  if (!(depth <= 1.0f)) return false;
+  if (!(d <= 1.0f)) return false;
   const float ndcX = (fx + 0.5f) * (2.0f / float(w)) - 1.0f, ndcY = (fy + 0.5f) * (-2.0f / float(h)) + 1.0f;
   float v[4];
-  for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+  for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * d) + m[12 + r];
   const float inv = 1.0f / v[3];
   *out = {v[0] * inv, v[1] * inv, std::min(v[2] * inv, -1e-30f)};
   return true;
@@ -169,7 +168,7 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
           const float ox = float(x) - t * dirX[size_t(di)], oy = float(y) - t * dirY[size_t(di)];
           if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
           Vec3f o;
-          if (!PointAt(gb, setup.viewFromClip_, ox, oy, &o)) continue;
+          if (!PointAt(&setup.depth_.at(0, 0), setup.depth_.rowStride(), w, h, setup.viewFromClip_, ox, oy, &o)) continue;
           lsao::AddCandidate(f, p, o, fs.invRadius2, s.falloffLerp, unocc, &acc);
         }
         sum += weight * lsao::FinishSide(f, s.falloffLerp, unocc, acc);
@@ -179,16 +178,101 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
   });
 }
 
+namespace {
+// SamplePoint on the gather's copy of a direction (same operations).
+void GatherSamplePoint(const lsao::GatherDirection& d, int line, int j, float jitter, float* x, float* y) {
+  const float major = d.majorStart + (float(j) + jitter) * d.stepMajor;
+  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
+  *x = d.majorX ? major : minor;
+  *y = d.majorX ? minor : major;
+}
+}  // namespace
+
+void lsao::GatherRowScalar(const GatherContext& c, int y) {
+  const int w = c.width;
+  const size_t row = size_t(y) * size_t(c.stride);
+  lsao::FrameSetup fs;
+  fs.perspective = c.perspective;
+  fs.orthoView = c.orthoView;
+  const float* m = c.viewFromClip;
+  const Vec3f txy = c.txy;
+    for (int x = 0; x < w; ++x) {
+      const Vec3f p = {c.posX[row + x], c.posY[row + x], c.posZ[row + x]};
+      if (!(p.z < 0.0f)) {
+        c.partial[row + x] = c.unoccluded[row + x] = 1.0f;
+        continue;
+      }
+      const Vec3f n = {c.nrmX[row + x], c.nrmY[row + x], c.nrmZ[row + x]};
+      const Vec3f v = ViewDirection(fs, p);
+      int sliceList[90];
+      const int gathered = Lsao::GatheredSlices(x, y, c.slices, c.interleave, sliceList);
+      float sum = 0.0f, open = 0.0f;
+      for (int g = 0; g < gathered; ++g) {
+        const int k = sliceList[g];
+        const float weight = lsao::SliceWeight(v, c.towards[2 * k], txy, c.span[k]);
+        lsao::SideFrame front;
+        if (!lsao::MakeSide(v, c.towards[2 * k], n, &front)) continue;
+        open += weight * lsao::UnoccludedSlice(front);
+        for (int side = 0; side < 2; ++side) {
+          const int di = 2 * k + side;
+          const GatherDirection& d = c.dirs[di];
+          const lsao::SideFrame f = side ? lsao::OtherSide(front) : front;
+          const float unocc = c.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
+          lsao::SideAccum acc = lsao::StartSide(f);
+          auto consider = [&](float ox, float oy) {
+            Vec3f o;
+            if (!PointAt(c.depth, c.stride, w, c.height, m, ox, oy, &o)) return;
+            lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
+          };
+          // The nearest line of d and this pixel's parameter along it.
+          const float major = float(d.majorX ? x : y), minor = float(d.majorX ? y : x);
+          const float lineF = ((minor - d.slope * major) - d.interceptMin) / d.spacing;
+          const int l = int(std::floor(lineF + 0.5f));
+          if (l >= 0 && l < d.lines) {
+            const float step = d.stepMajor;
+            const float jitter = c.lineJitter[d.firstLine + uint32_t(l)];
+            const float t = (major - d.majorStart) / step - jitter;
+            const int j1 = int(std::ceil(t));
+            const uint16_t* occ = &c.occluders[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
+            // The line passes up to spacing / 2 beside the pixel, so its samples lie off the
+            // pixel's slice by atan(offset / distance along the line): samples closer than half a
+            // step along the line are skipped (off by more than 11 degrees at the default
+            // spacing); the near-field sample covers that range.
+            float ox, oy;
+            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= 0.5f) {
+              GatherSamplePoint(d, l, occ[j1], jitter, &ox, &oy);
+              consider(ox, oy);
+            }
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= 0.5f) {
+              GatherSamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
+              consider(ox, oy);
+            }
+            // The previous sample's occluder: the hull's answer for a receiver one step back.
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != Lsao::kNoOccluder &&
+                (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
+              GatherSamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
+              consider(ox, oy);
+            }
+          }
+          if (c.nearField > 0)
+            consider(float(x) - c.nearField * d.dirX, float(y) - c.nearField * d.dirY);
+          sum += weight * lsao::FinishSide(f, c.falloffLerp, unocc, acc);
+        }
+      }
+      c.partial[row + x] = sum;
+      c.unoccluded[row + x] = open;
+    }
+}
+
 void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
                bool reference) {
-  (void)reference;  // the SIMD kernels come next; until then both paths are the scalar kernels
   if (const std::string e = s.Validate(); !e.empty()) throw std::invalid_argument("LSAO: " + e);
   if (gb.width != frame.width || gb.height != frame.height) throw std::invalid_argument("LSAO: G-buffer and frame sizes differ");
   const int w = frame.width, h = frame.height;
   LsaoStats st;
   const auto t0 = Clock::now();
   if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
-  for (Plane<float>* p : {&posX_, &posY_, &posZ_, &nrmX_, &nrmY_, &nrmZ_, &partial_, &unoccluded_})
+  for (Plane<float>* p : {&posX_, &posY_, &posZ_, &nrmX_, &nrmY_, &nrmZ_, &partial_, &unoccluded_, &depth_})
     if (p->width() != w || p->height() != h) p->Allocate(w, h);
 
   lsao::FrameSetup& fs = frameSetup_;
@@ -217,7 +301,9 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
     const float ndcY = (float(y) + 0.5f) * sy + 1.0f;  // as in PointAt
     for (int x = 0; x < w; ++x) {
       const float depth = gb.depth.at(x, y);
-      if (!gb.coverage.at(x, y) || !(depth > 0.0f) || !(depth <= 1.0f)) {
+      const bool valid = gb.coverage.at(x, y) && depth > 0.0f && depth <= 1.0f;
+      depth_.at(x, y) = valid ? depth : 0.0f;
+      if (!valid) {
         posX_.at(x, y) = posY_.at(x, y) = 0.0f;
         posZ_.at(x, y) = 1.0f;
         nrmX_.at(x, y) = nrmY_.at(x, y) = nrmZ_.at(x, y) = 0.0f;
@@ -319,7 +405,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
       SamplePoint(d, l, j, jitter, &fx, &fy);
       occ[j] = kNoOccluder;
       Vec3f q;
-      if (!PointAt(gb, m, fx, fy, &q)) continue;
+      if (!PointAt(&depth_.at(0, 0), depth_.rowStride(), w, h, m, fx, fy, &q)) continue;
       const Vec3f vq = ViewDirection(fs, q);
       for (int pops = 0; count >= 2 && pops < kStack - 1; ++pops) {
         const int second = (top + kStack - 1) % kStack;
@@ -340,75 +426,49 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   const auto t2 = Clock::now();
 
   // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
-  // next sample, that line's previous sample and the near-field sample.
-  tbb::parallel_for(0, h, [&](int y) {
-    for (int x = 0; x < w; ++x) {
-      const Vec3f p = Load(posX_, posY_, posZ_, x, y);
-      if (!(p.z < 0.0f)) {
-        partial_.at(x, y) = unoccluded_.at(x, y) = 1.0f;
-        continue;
-      }
-      const Vec3f n = Load(nrmX_, nrmY_, nrmZ_, x, y);
-      const Vec3f v = ViewDirection(fs, p);
-      int sliceList[90];
-      const int gathered = GatheredSlices(x, y, slices, s.interleave, sliceList);
-      float sum = 0.0f, open = 0.0f;
-      for (int g = 0; g < gathered; ++g) {
-        const int k = sliceList[g];
-        const float weight = lsao::SliceWeight(v, towardsOccluders[size_t(2 * k)], txy, span[size_t(k)]);
-        lsao::SideFrame front;
-        if (!lsao::MakeSide(v, towardsOccluders[size_t(2 * k)], n, &front)) continue;
-        open += weight * lsao::UnoccludedSlice(front);
-        for (int side = 0; side < 2; ++side) {
-          const int di = 2 * k + side;
-          const LsaoDirection& d = directions_[size_t(di)];
-          const lsao::SideFrame f = side ? lsao::OtherSide(front) : front;
-          const float unocc = s.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
-          lsao::SideAccum acc = lsao::StartSide(f);
-          auto consider = [&](float ox, float oy) {
-            Vec3f o;
-            if (!PointAt(gb, m, ox, oy, &o)) return;
-            lsao::AddCandidate(f, p, o, fs.invRadius2, s.falloffLerp, unocc, &acc);
-          };
-          // The nearest line of d and this pixel's parameter along it.
-          const float major = float(d.majorX ? x : y), minor = float(d.majorX ? y : x);
-          const float lineF = ((minor - d.slope * major) - d.interceptMin) / d.spacing;
-          const int l = int(std::floor(lineF + 0.5f));
-          if (l >= 0 && l < d.lines) {
-            const float step = float(d.majorX ? d.stepX : d.stepY);
-            const float jitter = lineJitter_[firstLine[size_t(di)] + size_t(l)];
-            const float t = (major - float(d.majorStart)) / step - jitter;
-            const int j1 = int(std::ceil(t));
-            const uint16_t* occ = &occluders_[d.offset + size_t(l) * size_t(d.samplesPerLine)];
-            // The line passes up to spacing / 2 beside the pixel, so its samples lie off the
-            // pixel's slice by atan(offset / distance along the line): samples closer than half a
-            // step along the line are skipped (off by more than 11 degrees at the default
-            // spacing); the near-field sample covers that range.
-            float ox, oy;
-            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != kNoOccluder && t - float(occ[j1]) >= 0.5f) {
-              SamplePoint(d, l, occ[j1], jitter, &ox, &oy);
-              consider(ox, oy);
-            }
-            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= 0.5f) {
-              SamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
-              consider(ox, oy);
-            }
-            // The previous sample's occluder: the hull's answer for a receiver one step back.
-            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != kNoOccluder &&
-                (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
-              SamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
-              consider(ox, oy);
-            }
-          }
-          if (s.nearFieldPixels > 0)
-            consider(float(x) - s.nearFieldPixels * d.dirX, float(y) - s.nearFieldPixels * d.dirY);
-          sum += weight * lsao::FinishSide(f, s.falloffLerp, unocc, acc);
-        }
-      }
-      partial_.at(x, y) = sum;
-      unoccluded_.at(x, y) = open;
-    }
-  });
+  // next sample, that line's previous sample and its occluder, and the near-field sample.
+  occluders_.resize(total + 2, kNoOccluder);  // the SIMD kernel reads 4 bytes at a time
+  gatherDirs_.resize(directions_.size());
+  for (size_t d = 0; d < directions_.size(); ++d) {
+    const LsaoDirection& dir = directions_[d];
+    lsao::GatherDirection& g = gatherDirs_[d];
+    g.stepMajor = float(dir.majorX ? dir.stepX : dir.stepY);
+    g.slope = dir.slope;
+    g.interceptMin = dir.interceptMin;
+    g.spacing = dir.spacing;
+    g.majorStart = float(dir.majorStart);
+    g.dirX = dir.dirX;
+    g.dirY = dir.dirY;
+    g.majorX = dir.majorX ? 1 : 0;
+    g.lines = dir.lines;
+    g.samplesPerLine = dir.samplesPerLine;
+    g.firstLine = uint32_t(firstLine[d]);
+    g.offset = uint32_t(dir.offset);
+  }
+  lsao::GatherContext gc;
+  gc.width = w;
+  gc.height = h;
+  gc.stride = posX_.rowStride();
+  gc.slices = slices;
+  gc.interleave = s.interleave;
+  gc.falloffLerp = s.falloffLerp;
+  gc.perspective = fs.perspective;
+  gc.nearField = s.nearFieldPixels;
+  gc.invRadius2 = fs.invRadius2;
+  gc.orthoView = fs.orthoView;
+  gc.txy = txy;
+  gc.viewFromClip = m;
+  gc.posX = &posX_.at(0, 0), gc.posY = &posY_.at(0, 0), gc.posZ = &posZ_.at(0, 0);
+  gc.nrmX = &nrmX_.at(0, 0), gc.nrmY = &nrmY_.at(0, 0), gc.nrmZ = &nrmZ_.at(0, 0);
+  gc.depth = &depth_.at(0, 0);
+  gc.occluders = occluders_.data();
+  gc.lineJitter = lineJitter_.data();
+  gc.dirs = gatherDirs_.data();
+  gc.towards = towardsOccluders.data();
+  gc.span = span.data();
+  gc.partial = &partial_.at(0, 0);
+  gc.unoccluded = &unoccluded_.at(0, 0);
+  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::GatherRowScalar(gc, y) : lsao::GatherRow(gc, y); });
   const auto t3 = Clock::now();
 
   // The 3x3 depth- and normal-aware box filter; sky pixels neither receive nor give.

@@ -35,6 +35,7 @@
 #include "core/camera.h"
 #include "core/gbuffer.h"
 #include "core/plane.h"
+#include "screenspace/lsao_kernels.h"
 #include "screenspace/lsao_scalar.h"
 
 namespace gloam {
@@ -76,8 +77,8 @@ struct LsaoDirection {
 class Lsao {
  public:
   // The AO of the frame into `ao` (allocated to the frame's size). Throws std::invalid_argument
-  // when settings.Validate() fails. `reference` will select the scalar twins of the SIMD kernels
-  // (same bits); today every stage is scalar, so both are the same code.
+  // when settings.Validate() fails. `reference` runs the scalar twins of the SIMD kernels (same
+  // bits; the gather is SIMD so far, the sweep and the filter are scalar in both).
   void Run(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, Plane<float>* ao,
            LsaoStats* stats = nullptr, bool reference = false);
 
@@ -105,6 +106,8 @@ class Lsao {
   // subset of slices (interleave, image borders, rejected neighbours) leaves a plane at 1.
   Plane<float> posX_, posY_, posZ_, nrmX_, nrmY_, nrmZ_, partial_, unoccluded_;
   float viewFromClip_[16] = {};
+  Plane<float> depth_;  // the G-buffer's depth, 0 where there is no geometry
+  std::vector<lsao::GatherDirection> gatherDirs_;
   lsao::FrameSetup frameSetup_;
   friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*);
 };

@@ -2,11 +2,14 @@
 // depth ranges, random (hostile) G-buffers, the interleave pattern, thread determinism, and the
 // error against the brute-force screen-space reference.
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstring>
+#include <utility>
+#include <vector>
 
 #include "raster/raster.h"
 #include "scene/builtin.h"
@@ -241,5 +244,58 @@ TEST(Lsao, InvalidSettingsAreRejected) {
     for (int x = 0; x < 8; ++x) EXPECT_EQ(ao.at(x, y), 1.0f);
 }
 
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+// The SIMD gather gives the bits of its scalar twin on every compiled target: the room, the
+// sphere, and hostile random G-buffers; with and without the interleave, lerp and weighted
+// falloff, the near-field sample on and off.
+TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
+  std::vector<std::pair<GBuffer, FrameContext>> inputs;
+  for (Scene (*make)() : {MakeBuiltinRoom, MakeSphereOnPlane}) {
+    const Scene s = make();
+    const FrameContext frame = FrameContext::Make(s.cameras[0], 157, 91);
+    inputs.emplace_back(Rasterize(s, frame), frame);
+  }
+  {
+    const FrameContext frame = FrameContext::Make(Camera::LookAt("c", {0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 60), 41, 29);
+    GBuffer gb;
+    gb.Allocate(41, 29);
+    uint64_t state = 7;
+    for (int y = 0; y < 29; ++y)
+      for (int x = 0; x < 41; ++x) {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        const uint32_t r = uint32_t(state >> 32);
+        gb.depth.at(x, y) = (r % 5) ? float(r % 1000 + 1) / 1001.0f : 0.0f;
+        gb.coverage.at(x, y) = (r >> 5) % 3 != 0;
+        const float a = float(r >> 12) * 1e-6f;
+        gb.normalX.at(x, y) = std::cos(a);
+        gb.normalY.at(x, y) = std::sin(a);
+        gb.normalZ.at(x, y) = 0;
+      }
+    inputs.emplace_back(std::move(gb), frame);
+  }
+  LsaoSettings variants[4];
+  variants[1].interleave = false;
+  variants[2].falloffLerp = true;
+  variants[3].nearFieldPixels = 0;
+  variants[3].falloff = false;
+  for (const auto& [gb, frame] : inputs)
+    for (const LsaoSettings& settings : variants) {
+      Plane<float> ref;
+      Lsao().Run(gb, frame, settings, &ref, nullptr, true);
+      for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+        hwy::SetSupportedTargetsForTest(target);
+        Plane<float> ao;
+        Lsao().Run(gb, frame, settings, &ao);
+        for (int y = 0; y < frame.height; ++y)
+          ASSERT_EQ(std::memcmp(&ao.at(0, y), &ref.at(0, y), size_t(frame.width) * sizeof(float)), 0)
+              << hwy::TargetName(target) << " row " << y;
+      }
+      hwy::SetSupportedTargetsForTest(0);
+    }
+}
 }  // namespace
 }  // namespace gloam

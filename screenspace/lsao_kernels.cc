@@ -1,0 +1,292 @@
+// LSAO's gather in Highway, compiled for every target: lanes are the pixels x = r + 3 i of one
+// row (r = 0, 1, 2), so all lanes of a vector gather the same slices and directions, and the
+// per-direction constants are broadcasts. Each function is the twin of the one with the same
+// name in lsao_scalar.h / lsao.cc (same operations, same order); lanes the scalar code skips
+// compute anyway and are masked out where the scalar code would not add.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "screenspace/lsao_kernels.cc"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include "screenspace/lsao.h"
+#include "screenspace/lsao_kernels.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace gloam::lsao::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using MF = hn::Mask<DF>;
+
+// Integer a >= b (Highway 1.0.3 has no integer Ge).
+HWY_INLINE hn::Mask<DI> GeI(VI a, VI b) { return hn::Not(hn::Lt(a, b)); }
+
+struct V3 {
+  VF x, y, z;
+};
+HWY_INLINE VF Dot(V3 a, V3 b) { return hn::Add(hn::Add(hn::Mul(a.x, b.x), hn::Mul(a.y, b.y)), hn::Mul(a.z, b.z)); }
+HWY_INLINE V3 Sub(V3 a, V3 b) { return {hn::Sub(a.x, b.x), hn::Sub(a.y, b.y), hn::Sub(a.z, b.z)}; }
+HWY_INLINE V3 Scale(V3 a, VF s) { return {hn::Mul(a.x, s), hn::Mul(a.y, s), hn::Mul(a.z, s)}; }
+HWY_INLINE V3 Cross(V3 a, V3 b) {
+  return {hn::Sub(hn::Mul(a.y, b.z), hn::Mul(a.z, b.y)), hn::Sub(hn::Mul(a.z, b.x), hn::Mul(a.x, b.z)),
+          hn::Sub(hn::Mul(a.x, b.y), hn::Mul(a.y, b.x))};
+}
+HWY_INLINE V3 Splat(DF d, Vec3f v) { return {hn::Set(d, v.x), hn::Set(d, v.y), hn::Set(d, v.z)}; }
+
+HWY_INLINE VF Acos(DF d, VF x) {
+  x = hn::Min(hn::Max(x, hn::Set(d, -1.0f)), hn::Set(d, 1.0f));
+  const VF a = hn::Abs(x);
+  VF p = hn::Set(d, -0.0012624911f);
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0066700901f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0170881256f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0308918810f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0501743046f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0889789874f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.2145988016f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 1.5707963050f));
+  const VF r = hn::Mul(hn::Sqrt(hn::Sub(hn::Set(d, 1.0f), a)), p);
+  return hn::IfThenElse(hn::Lt(x, hn::Zero(d)), hn::Sub(hn::Set(d, 3.14159265358979f), r), r);
+}
+
+struct Side {
+  V3 v, side, axis;
+  VF len, cg, sg;
+};
+
+// MakeSide; `ok` where the scalar code would not give up.
+HWY_INLINE Side MakeSide(DF d, V3 v, V3 t, V3 n, MF* ok) {
+  V3 a = Cross(v, t);
+  const VF a2 = Dot(a, a);
+  const MF okA = hn::Gt(a2, hn::Set(d, 1e-20f));
+  a = Scale(a, hn::Div(hn::Set(d, 1.0f), hn::Sqrt(hn::IfThenElse(okA, a2, hn::Set(d, 1.0f)))));
+  const V3 u = Cross(a, v);
+  const VF an = Dot(a, n);
+  const V3 np = Sub(n, Scale(a, an));
+  const VF l2 = Dot(np, np);
+  const MF okL = hn::Gt(l2, hn::Set(d, 1e-12f));
+  const VF len = hn::Sqrt(hn::IfThenElse(okL, l2, hn::Set(d, 1.0f)));
+  *ok = hn::And(okA, okL);
+  return Side{v, u, a, len, hn::Div(Dot(np, v), len), hn::Div(Dot(np, u), len)};
+}
+
+HWY_INLINE Side OtherSide(const Side& f) {
+  const VF m1 = hn::Set(DF(), -1.0f);
+  return Side{f.v, Scale(f.side, m1), Scale(f.axis, m1), f.len, f.cg, hn::Mul(f.sg, m1)};
+}
+
+HWY_INLINE VF SideVisibility(DF d, const Side& f, VF c) {
+  c = hn::Min(hn::Max(c, hn::Neg(f.sg)), hn::Set(d, 1.0f));
+  const VF h = Acos(d, c);
+  const VF sh = hn::Sqrt(hn::Max(hn::Zero(d), hn::Sub(hn::Set(d, 1.0f), hn::Mul(c, c))));
+  const VF cos2h = hn::Sub(hn::Mul(c, c), hn::Mul(sh, sh));
+  const VF sin2h = hn::Mul(hn::Mul(hn::Set(d, 2.0f), c), sh);
+  const VF cos2hg = hn::Add(hn::Mul(cos2h, f.cg), hn::Mul(sin2h, f.sg));
+  const VF inner = hn::Add(f.cg, hn::Mul(hn::Mul(hn::Set(d, 2.0f), h), f.sg));
+  return hn::Mul(f.len, hn::Mul(hn::Sub(inner, cos2hg), hn::Set(d, 0.25f)));
+}
+
+HWY_INLINE VF UnoccludedSlice(DF d, const Side& f) {
+  return hn::Mul(f.len, hn::Add(f.cg, hn::Mul(Acos(d, f.cg), hn::Abs(f.sg))));
+}
+
+HWY_INLINE VF SliceWeight(DF d, V3 v, V3 t, V3 txy, float span) {
+  const VF vt = Dot(v, t);
+  const V3 tp = Sub(t, Scale(v, vt));
+  const VF tp2 = Dot(tp, tp);
+  const MF ok = hn::Gt(tp2, hn::Set(d, 1e-30f));
+  const VF w = hn::Mul(hn::Div(hn::Mul(hn::Set(d, span), hn::Abs(Dot(txy, v))), hn::IfThenElse(ok, tp2, hn::Set(d, 1.0f))),
+                       hn::Set(d, 0.318309886f));
+  return hn::IfThenElseZero(ok, w);
+}
+
+// PointAt on lanes `active` (others read pixel 0 and report false).
+HWY_INLINE V3 PointAt(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF* ok) {
+  const DI di;
+  const MF inR = hn::And(active, hn::And(hn::And(hn::Ge(fx, hn::Zero(d)), hn::Ge(fy, hn::Zero(d))),
+                                         hn::And(hn::Le(fx, hn::Set(d, float(c.width - 1))),
+                                                 hn::Le(fy, hn::Set(d, float(c.height - 1))))));
+  fx = hn::IfThenElseZero(inR, fx);
+  fy = hn::IfThenElseZero(inR, fy);
+  const VI x0 = hn::ConvertTo(di, fx), y0 = hn::ConvertTo(di, fy);
+  const VI x1 = hn::Min(hn::Add(x0, hn::Set(di, 1)), hn::Set(di, c.width - 1));
+  const VI y1 = hn::Min(hn::Add(y0, hn::Set(di, 1)), hn::Set(di, c.height - 1));
+  const VF tx = hn::Sub(fx, hn::ConvertTo(d, x0)), ty = hn::Sub(fy, hn::ConvertTo(d, y0));
+  const VI stride = hn::Set(di, c.stride);
+  const VI r0 = hn::Mul(y0, stride), r1 = hn::Mul(y1, stride);
+  const VF d00 = hn::GatherIndex(d, c.depth, hn::Add(r0, x0)), d10 = hn::GatherIndex(d, c.depth, hn::Add(r0, x1));
+  const VF d01 = hn::GatherIndex(d, c.depth, hn::Add(r1, x0)), d11 = hn::GatherIndex(d, c.depth, hn::Add(r1, x1));
+  const VF zero = hn::Zero(d);
+  const MF all4 = hn::And(hn::And(hn::Gt(d00, zero), hn::Gt(d10, zero)), hn::And(hn::Gt(d01, zero), hn::Gt(d11, zero)));
+  const VF top = hn::Add(d00, hn::Mul(tx, hn::Sub(d10, d00))), bottom = hn::Add(d01, hn::Mul(tx, hn::Sub(d11, d01)));
+  const VF bil = hn::Add(top, hn::Mul(ty, hn::Sub(bottom, top)));
+  const MF right = hn::Ge(tx, hn::Set(d, 0.5f)), down = hn::Ge(ty, hn::Set(d, 0.5f));
+  const VF nearest = hn::IfThenElse(right, hn::IfThenElse(down, d11, d10), hn::IfThenElse(down, d01, d00));
+  const VF depth = hn::IfThenElse(all4, bil, nearest);
+  *ok = hn::And(inR, hn::And(hn::Or(all4, hn::Gt(nearest, zero)), hn::Le(depth, hn::Set(d, 1.0f))));
+  const VF ndcX = hn::Sub(hn::Mul(hn::Add(fx, hn::Set(d, 0.5f)), hn::Set(d, 2.0f / float(c.width))), hn::Set(d, 1.0f));
+  const VF ndcY = hn::Add(hn::Mul(hn::Add(fy, hn::Set(d, 0.5f)), hn::Set(d, -2.0f / float(c.height))), hn::Set(d, 1.0f));
+  const float* m = c.viewFromClip;
+  VF v[4];
+  for (int r = 0; r < 4; ++r)
+    v[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), ndcX), hn::Mul(hn::Set(d, m[4 + r]), ndcY)),
+                           hn::Mul(hn::Set(d, m[8 + r]), depth)),
+                   hn::Set(d, m[12 + r]));
+  const VF inv = hn::Div(hn::Set(d, 1.0f), v[3]);
+  return V3{hn::Mul(v[0], inv), hn::Mul(v[1], inv), hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f))};
+}
+
+struct Accum {
+  VF cosMax, occlusion;
+};
+
+HWY_INLINE void AddCandidate(DF d, const GatherContext& c, const Side& f, V3 p, V3 o, MF take, VF unocc, Accum* a) {
+  const V3 w = Sub(o, p);
+  const VF d2 = Dot(w, w);
+  const MF okD = hn::And(take, hn::Gt(d2, hn::Set(d, 1e-20f)));
+  const VF raw = hn::Div(Dot(w, f.v), hn::Sqrt(hn::IfThenElse(okD, d2, hn::Set(d, 1.0f))));
+  const VF weight = hn::Div(hn::Set(d, 1.0f), hn::Add(hn::Set(d, 1.0f), hn::Mul(d2, hn::Set(d, c.invRadius2))));
+  const VF low = hn::Neg(f.sg);
+  if (c.falloffLerp) {
+    a->cosMax = hn::IfThenElse(okD, hn::Max(a->cosMax, hn::Add(low, hn::Mul(weight, hn::Sub(raw, low)))), a->cosMax);
+  } else {
+    const MF above = hn::And(okD, hn::Gt(raw, low));
+    const VF occ = hn::Mul(weight, hn::Sub(unocc, SideVisibility(d, f, raw)));
+    a->occlusion = hn::IfThenElse(above, hn::Max(a->occlusion, occ), a->occlusion);
+  }
+}
+
+// The uint16 occluder entries at `index` (lanes `active`; others read entry 0).
+HWY_INLINE VI GatherOccluder(const GatherContext& c, VI index, MF active) {
+  const DI di;
+  const VI offsets = hn::ShiftLeft<1>(hn::IfThenElseZero(hn::RebindMask(di, active), index));
+  const VI raw = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(c.occluders), offsets);
+  return hn::And(raw, hn::Set(di, 0xFFFF));
+}
+
+HWY_INLINE void SamplePointV(DF d, const GatherDirection& g, VF lineF, VI j, VF jitter, VF* x, VF* y) {
+  const DI di;
+  const VF major = hn::Add(hn::Set(d, g.majorStart), hn::Mul(hn::Add(hn::ConvertTo(d, j), jitter), hn::Set(d, g.stepMajor)));
+  const VF minor = hn::Add(hn::Add(hn::Set(d, g.interceptMin), hn::Mul(lineF, hn::Set(d, g.spacing))),
+                           hn::Mul(hn::Set(d, g.slope), major));
+  (void)di;
+  *x = g.majorX ? major : minor;
+  *y = g.majorX ? minor : major;
+}
+
+void GatherRowImpl(const GatherContext& c, int y) {
+  const DF d;
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const size_t row = size_t(y) * size_t(c.stride);
+  const VF yf = hn::Set(d, float(y));
+  const VI iota3 = hn::Mul(hn::Iota(di, 0), hn::Set(di, 3));
+  HWY_ALIGN float outPartial[64], outOpen[64];
+  const V3 txy = Splat(d, c.txy);
+  const VF one = hn::Set(d, 1.0f), zero = hn::Zero(d);
+  for (int r = 0; r < 3 && r < c.width; ++r) {
+    int sliceList[90];
+    const int gathered = Lsao::GatheredSlices(r, y, c.slices, c.interleave, sliceList);
+    const int count = (c.width - r + 2) / 3;  // pixels r, r + 3, ... below width
+    for (int i0 = 0; i0 < count; i0 += int(N)) {
+      const VI xi = hn::Add(hn::Set(di, r + 3 * i0), iota3);
+      const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
+      const VI xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
+      const VI idx = hn::Add(hn::Set(di, int32_t(row)), xc);
+      const V3 p{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
+      const MF valid = hn::And(lane, hn::Lt(p.z, zero));
+      const V3 n{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
+      V3 v;
+      if (c.perspective) {
+        const VF l2 = Dot(p, p);
+        v = Scale(p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(valid, l2, one))));
+      } else {
+        v = Splat(d, c.orthoView);
+      }
+      const VF xf = hn::ConvertTo(d, xc);
+      VF sum = zero, open = zero;
+      for (int g = 0; g < gathered; ++g) {
+        const int k = sliceList[g];
+        const V3 t0 = Splat(d, c.towards[2 * k]);
+        const VF weight = SliceWeight(d, v, t0, txy, c.span[k]);
+        MF okSide;
+        const Side front = MakeSide(d, v, t0, n, &okSide);
+        okSide = hn::And(okSide, valid);
+        open = hn::IfThenElse(okSide, hn::Add(open, hn::Mul(weight, UnoccludedSlice(d, front))), open);
+        for (int side = 0; side < 2; ++side) {
+          const GatherDirection& gd = c.dirs[2 * k + side];
+          const Side f = side ? OtherSide(front) : front;
+          const VF unocc = c.falloffLerp ? zero : SideVisibility(d, f, hn::Neg(f.sg));
+          Accum acc{hn::Neg(f.sg), zero};
+          auto consider = [&](VF ox, VF oy, MF take) {
+            MF okO;
+            const V3 o = PointAt(d, c, ox, oy, hn::And(take, okSide), &okO);
+            AddCandidate(d, c, f, p, o, okO, unocc, &acc);
+          };
+          const VF major = gd.majorX ? xf : yf, minor = gd.majorX ? yf : xf;
+          const VF lineF = hn::Div(hn::Sub(hn::Sub(minor, hn::Mul(hn::Set(d, gd.slope), major)), hn::Set(d, gd.interceptMin)),
+                                   hn::Set(d, gd.spacing));
+          const VF lRounded = hn::Floor(hn::Add(lineF, hn::Set(d, 0.5f)));
+          const VI l = hn::ConvertTo(di, lRounded);
+          const MF okLine = hn::And(okSide, hn::RebindMask(d, hn::And(GeI(l, hn::Zero(di)), hn::Lt(l, hn::Set(di, gd.lines)))));
+          const VI lc = hn::IfThenElseZero(hn::RebindMask(di, okLine), l);
+          const VF jitter = hn::GatherIndex(d, c.lineJitter + gd.firstLine, lc);
+          const VF t = hn::Sub(hn::Div(hn::Sub(major, hn::Set(d, gd.majorStart)), hn::Set(d, gd.stepMajor)), jitter);
+          const VI j1 = hn::ConvertTo(di, hn::Ceil(t));
+          const VI spl = hn::Set(di, gd.samplesPerLine);
+          const VI base = hn::Add(hn::Set(di, int32_t(gd.offset)), hn::Mul(lc, spl));
+          const VI j0 = hn::Sub(j1, hn::Set(di, 1));
+          const MF in1 = hn::And(okLine, hn::RebindMask(d, hn::And(GeI(j1, hn::Zero(di)), hn::Lt(j1, spl))));
+          const MF in0 = hn::And(okLine, hn::RebindMask(d, hn::And(GeI(j1, hn::Set(di, 1)), hn::Lt(j0, spl))));
+          const VI occ1 = GatherOccluder(c, hn::Add(base, j1), in1);
+          const VI occ0 = GatherOccluder(c, hn::Add(base, j0), in0);
+          const VI none = hn::Set(di, Lsao::kNoOccluder);
+          const VF lcF = hn::ConvertTo(d, lc);
+          VF ox, oy;
+          // The occluder of the next sample (at least half a step upstream).
+          const MF c1 = hn::And(in1, hn::And(hn::RebindMask(d, hn::Ne(occ1, none)),
+                                              hn::Ge(hn::Sub(t, hn::ConvertTo(d, occ1)), hn::Set(d, 0.5f))));
+          SamplePointV(d, gd, lcF, occ1, jitter, &ox, &oy);
+          consider(ox, oy, c1);
+          // The previous sample itself.
+          const MF c2 = hn::And(in0, hn::Ge(hn::Sub(t, hn::ConvertTo(d, j0)), hn::Set(d, 0.5f)));
+          SamplePointV(d, gd, lcF, j0, jitter, &ox, &oy);
+          consider(ox, oy, c2);
+          // The previous sample's occluder.
+          const MF beyond = hn::RebindMask(d, GeI(j1, spl));
+          const MF c3 = hn::And(in0, hn::And(hn::RebindMask(d, hn::Ne(occ0, none)),
+                                              hn::Or(beyond, hn::RebindMask(d, hn::Ne(occ0, occ1)))));
+          SamplePointV(d, gd, lcF, occ0, jitter, &ox, &oy);
+          consider(ox, oy, c3);
+          if (c.nearField > 0) {
+            const VF nx = hn::Sub(xf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirX)));
+            const VF ny = hn::Sub(yf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirY)));
+            consider(nx, ny, okSide);
+          }
+          const VF vis = c.falloffLerp ? SideVisibility(d, f, acc.cosMax) : hn::Sub(unocc, acc.occlusion);
+          sum = hn::IfThenElse(okSide, hn::Add(sum, hn::Mul(weight, vis)), sum);
+        }
+      }
+      hn::Store(hn::IfThenElse(valid, sum, one), d, outPartial);
+      hn::Store(hn::IfThenElse(valid, open, one), d, outOpen);
+      for (size_t k = 0; k < N; ++k) {
+        const int x = r + 3 * (i0 + int(k));
+        if (x >= c.width) break;
+        c.partial[row + size_t(x)] = outPartial[k];
+        c.unoccluded[row + size_t(x)] = outOpen[k];
+      }
+    }
+  }
+}
+
+}  // namespace gloam::lsao::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace gloam::lsao {
+HWY_EXPORT(GatherRowImpl);
+void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
+}  // namespace gloam::lsao
+#endif

@@ -1,0 +1,41 @@
+// Internal to screenspace/: what LSAO's gather kernel reads, as raw arrays, and its two
+// implementations: GatherRowScalar (lsao.cc, the reference) and GatherRow (lsao_kernels.cc,
+// Highway, dispatched per call), which give the same bits: the same operations in the same
+// order (simd/simd.h's rules), lanes being pixels x = r, r + 3, r + 6, ... of one row, so every
+// lane of a vector gathers the same slices.
+#pragma once
+#include <cstdint>
+
+#include "screenspace/lsao_scalar.h"
+
+namespace gloam::lsao {
+
+struct GatherDirection {
+  float stepMajor, slope, interceptMin, spacing, majorStart, dirX, dirY;
+  int32_t majorX, lines, samplesPerLine;
+  uint32_t firstLine;  // index of its line 0 in lineJitter
+  uint32_t offset;     // of its line 0 in occluders
+};
+
+struct GatherContext {
+  int width = 0, height = 0, stride = 0;  // stride: of every plane, in floats
+  int slices = 0;
+  bool interleave = true, falloffLerp = false, perspective = true;
+  float nearField = 2, invRadius2 = 0;
+  Vec3f orthoView{0, 0, 1}, txy{0, 0, 0};
+  const float* viewFromClip = nullptr;  // 16 floats, column-major
+  const float *posX = nullptr, *posY = nullptr, *posZ = nullptr;
+  const float *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
+  const float* depth = nullptr;          // reversed-Z depth, 0 where there is no geometry
+  const uint16_t* occluders = nullptr;   // padded by 2 entries (read 4 bytes at a time)
+  const float* lineJitter = nullptr;
+  const GatherDirection* dirs = nullptr;
+  const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders
+  const float* span = nullptr;           // per slice
+  float *partial = nullptr, *unoccluded = nullptr;
+};
+
+void GatherRowScalar(const GatherContext& c, int y);
+void GatherRow(const GatherContext& c, int y);
+
+}  // namespace gloam::lsao
