@@ -264,6 +264,38 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
     }
 }
 
+float lsao::FilterPixel(const GatherContext& c, int x, int y) {
+  const size_t i = size_t(y) * size_t(c.stride) + size_t(x);
+  const Vec3f p = {c.posX[i], c.posY[i], c.posZ[i]};
+  if (!(p.z < 0.0f)) return 1.0f;
+  float value = c.unoccluded[i] > 0.0f ? c.partial[i] / c.unoccluded[i] : 1.0f;
+  if (c.filter) {
+    const Vec3f n = {c.nrmX[i], c.nrmY[i], c.nrmZ[i]};
+    const float tau = 0.02f * -p.z;
+    float sumU = 0.0f, sumV = 0.0f;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int qx = x + dx, qy = y + dy;
+        if (qx < 0 || qy < 0 || qx >= c.width || qy >= c.height) continue;
+        const size_t j = size_t(qy) * size_t(c.stride) + size_t(qx);
+        const Vec3f q = {c.posX[j], c.posY[j], c.posZ[j]};
+        if (!(q.z < 0.0f)) continue;
+        const bool centre = dx == 0 && dy == 0;
+        if (!(std::abs(lsao::Dot(n, lsao::Sub(q, p))) < tau) && !centre) continue;
+        const float cn = std::max(0.0f, lsao::Dot(n, Vec3f{c.nrmX[j], c.nrmY[j], c.nrmZ[j]}));
+        const float c2 = cn * cn, wgt = centre ? 1.0f : c2 * c2;
+        sumU += wgt * c.unoccluded[j];
+        sumV += wgt * c.partial[j];
+      }
+    value = sumU > 0.0f ? sumV / sumU : 1.0f;
+  }
+  return std::min(std::max(value, 0.03f), 1.0f);
+}
+
+void lsao::FilterRowScalar(const GatherContext& c, int y) {
+  for (int x = 0; x < c.width; ++x) c.ao[size_t(y) * size_t(c.stride) + size_t(x)] = FilterPixel(c, x, y);
+}
+
 void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
                bool reference) {
   if (const std::string e = s.Validate(); !e.empty()) throw std::invalid_argument("LSAO: " + e);
@@ -472,35 +504,10 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   const auto t3 = Clock::now();
 
   // The 3x3 depth- and normal-aware box filter; sky pixels neither receive nor give.
-  tbb::parallel_for(0, h, [&](int y) {
-    for (int x = 0; x < w; ++x) {
-      const Vec3f p = Load(posX_, posY_, posZ_, x, y);
-      if (!(p.z < 0.0f)) {
-        ao->at(x, y) = 1.0f;
-        continue;
-      }
-      float value = unoccluded_.at(x, y) > 0.0f ? partial_.at(x, y) / unoccluded_.at(x, y) : 1.0f;
-      if (s.filter) {
-        const Vec3f n = Load(nrmX_, nrmY_, nrmZ_, x, y);
-        const float tau = 0.02f * -p.z;
-        float sumU = 0.0f, sumV = 0.0f;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int qx = x + dx, qy = y + dy;
-            if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-            const Vec3f q = Load(posX_, posY_, posZ_, qx, qy);
-            if (!(q.z < 0.0f)) continue;
-            if (!(std::abs(lsao::Dot(n, lsao::Sub(q, p))) < tau) && !(dx == 0 && dy == 0)) continue;
-            const float c = std::max(0.0f, lsao::Dot(n, Load(nrmX_, nrmY_, nrmZ_, qx, qy)));
-            const float c2 = c * c, wgt = dx == 0 && dy == 0 ? 1.0f : c2 * c2;
-            sumU += wgt * unoccluded_.at(qx, qy);
-            sumV += wgt * partial_.at(qx, qy);
-          }
-        value = sumU > 0.0f ? sumV / sumU : 1.0f;
-      }
-      ao->at(x, y) = std::min(std::max(value, 0.03f), 1.0f);
-    }
-  });
+  gc.filter = s.filter;
+  gc.ao = &ao->at(0, 0);
+  if (ao->rowStride() != gc.stride) throw std::invalid_argument("LSAO: the output plane's layout differs");
+  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::FilterRowScalar(gc, y) : lsao::FilterRow(gc, y); });
   const auto t4 = Clock::now();
   st.setupMs = Ms(t0, t1);
   st.sweepMs = Ms(t1, t2);

@@ -281,12 +281,57 @@ void GatherRowImpl(const GatherContext& c, int y) {
   }
 }
 
+void FilterRowImpl(const GatherContext& c, int y) {
+  const DF d;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.stride);
+  c.ao[row] = FilterPixel(c, 0, y);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  int x = 1;
+  // Interior vectors: x - 1 >= 0 and x + N <= width - 1, so every neighbour load is in the row.
+  for (; x + N + 1 <= c.width; x += N) {
+    const size_t i = row + size_t(x);
+    const V3 p{hn::LoadU(d, c.posX + i), hn::LoadU(d, c.posY + i), hn::LoadU(d, c.posZ + i)};
+    const MF valid = hn::Lt(p.z, zero);
+    const VF U = hn::LoadU(d, c.unoccluded + i), P = hn::LoadU(d, c.partial + i);
+    VF value = hn::IfThenElse(hn::Gt(U, zero), hn::Div(P, hn::IfThenElse(hn::Gt(U, zero), U, one)), one);
+    if (c.filter) {
+      const V3 n{hn::LoadU(d, c.nrmX + i), hn::LoadU(d, c.nrmY + i), hn::LoadU(d, c.nrmZ + i)};
+      const VF tau = hn::Mul(hn::Set(d, 0.02f), hn::Neg(p.z));
+      VF sumU = zero, sumV = zero;
+      for (int dy = -1; dy <= 1; ++dy) {
+        if (y + dy < 0 || y + dy >= c.height) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const size_t j = size_t(int64_t(i) + int64_t(dy) * c.stride + dx);
+          const V3 q{hn::LoadU(d, c.posX + j), hn::LoadU(d, c.posY + j), hn::LoadU(d, c.posZ + j)};
+          const bool centre = dx == 0 && dy == 0;
+          MF take = hn::Lt(q.z, zero);
+          if (!centre) take = hn::And(take, hn::Lt(hn::Abs(Dot(n, Sub(q, p))), tau));
+          const V3 nq{hn::LoadU(d, c.nrmX + j), hn::LoadU(d, c.nrmY + j), hn::LoadU(d, c.nrmZ + j)};
+          const VF cn = hn::Max(zero, Dot(n, nq));
+          const VF c2 = hn::Mul(cn, cn);
+          const VF wgt = centre ? one : hn::Mul(c2, c2);
+          sumU = hn::IfThenElse(take, hn::Add(sumU, hn::Mul(wgt, hn::LoadU(d, c.unoccluded + j))), sumU);
+          sumV = hn::IfThenElse(take, hn::Add(sumV, hn::Mul(wgt, hn::LoadU(d, c.partial + j))), sumV);
+        }
+      }
+      const MF pos = hn::Gt(sumU, zero);
+      value = hn::IfThenElse(pos, hn::Div(sumV, hn::IfThenElse(pos, sumU, one)), one);
+    }
+    value = hn::Min(hn::Max(value, hn::Set(d, 0.03f)), one);
+    hn::StoreU(hn::IfThenElse(valid, value, one), d, c.ao + i);
+  }
+  for (; x < c.width; ++x) c.ao[row + size_t(x)] = FilterPixel(c, x, y);
+}
+
 }  // namespace gloam::lsao::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
 namespace gloam::lsao {
 HWY_EXPORT(GatherRowImpl);
+HWY_EXPORT(FilterRowImpl);
 void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
+void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
 }  // namespace gloam::lsao
 #endif

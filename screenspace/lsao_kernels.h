@@ -33,9 +33,17 @@ struct GatherContext {
   const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders
   const float* span = nullptr;           // per slice
   float *partial = nullptr, *unoccluded = nullptr;
+  bool filter = true;
+  float* ao = nullptr;  // the filter's output, same layout
 };
 
 void GatherRowScalar(const GatherContext& c, int y);
 void GatherRow(const GatherContext& c, int y);
+// The ratio of partial to unoccluded visibility, through the 3x3 filter when c.filter, clamped
+// to [0.03, 1]; 1 without geometry. FilterRow runs the SIMD twin on interior pixels and
+// FilterPixel on the first column and the row's tail.
+float FilterPixel(const GatherContext& c, int x, int y);
+void FilterRowScalar(const GatherContext& c, int y);
+void FilterRow(const GatherContext& c, int y);
 
 }  // namespace gloam::lsao

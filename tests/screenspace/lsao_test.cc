@@ -249,9 +249,9 @@ TEST(Lsao, InvalidSettingsAreRejected) {
 
 namespace gloam {
 namespace {
-// The SIMD gather gives the bits of its scalar twin on every compiled target: the room, the
-// sphere, and hostile random G-buffers; with and without the interleave, lerp and weighted
-// falloff, the near-field sample on and off.
+// The SIMD gather and filter give the bits of their scalar twins on every compiled target: the
+// room, the sphere, and hostile random G-buffers; with and without the interleave and the
+// filter, lerp and weighted falloff, the near-field sample on and off.
 TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
   std::vector<std::pair<GBuffer, FrameContext>> inputs;
   for (Scene (*make)() : {MakeBuiltinRoom, MakeSphereOnPlane}) {
@@ -279,6 +279,7 @@ TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
   }
   LsaoSettings variants[4];
   variants[1].interleave = false;
+  variants[1].filter = false;
   variants[2].falloffLerp = true;
   variants[3].nearFieldPixels = 0;
   variants[3].falloff = false;
