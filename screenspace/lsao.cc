@@ -264,6 +264,43 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
     }
 }
 
+void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
+  const GatherDirection& d = c.dirs[di];
+  lsao::FrameSetup fs;
+  fs.perspective = c.perspective;
+  fs.orthoView = c.orthoView;
+  constexpr int kStack = 16;
+  for (int l = l0; l < l1; ++l) {
+    const float jitter = c.lineJitter[d.firstLine + uint32_t(l)];
+    uint16_t* occ = &c.occluderOut[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
+    Vec3f stackPos[kStack];
+    uint16_t stackIdx[kStack];
+    int count = 0, top = 0;
+    for (int j = 0; j < d.samplesPerLine; ++j) {
+      float fx, fy;
+      GatherSamplePoint(d, l, j, jitter, &fx, &fy);
+      occ[j] = Lsao::kNoOccluder;
+      Vec3f q;
+      if (!PointAt(c.depth, c.stride, c.width, c.height, c.viewFromClip, fx, fy, &q)) continue;
+      const Vec3f vq = ViewDirection(fs, q);
+      for (int pops = 0; count >= 2 && pops < kStack - 1; ++pops) {
+        const int second = (top + kStack - 1) % kStack;
+        float cosTop, scoreTop, cosSecond, scoreSecond;
+        lsao::SweepScore(q, vq, stackPos[top], c.bias, c.invRadius2, &cosTop, &scoreTop);
+        lsao::SweepScore(q, vq, stackPos[second], c.bias, c.invRadius2, &cosSecond, &scoreSecond);
+        if (!(cosTop <= cosSecond + 1e-3f && scoreTop <= scoreSecond + 1e-3f)) break;
+        top = second;
+        --count;
+      }
+      if (count > 0) occ[j] = stackIdx[top];
+      top = count > 0 ? (top + 1) % kStack : top;
+      stackPos[top] = q;
+      stackIdx[top] = uint16_t(j);
+      count = std::min(count + 1, kStack);
+    }
+  }
+}
+
 float lsao::FilterPixel(const GatherContext& c, int x, int y) {
   const size_t i = size_t(y) * size_t(c.stride) + size_t(x);
   const Vec3f p = {c.posX[i], c.posY[i], c.posZ[i]};
@@ -410,7 +447,6 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   }
   const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
   const Vec3f txy = lsao::Cross(tx, ty);
-  occluders_.resize(total);
   lineJitter_.resize(0);
   std::vector<size_t> firstLine(directions_.size() + 1, 0);
   for (size_t d = 0; d < directions_.size(); ++d) firstLine[d + 1] = firstLine[d] + size_t(directions_[d].lines);
@@ -421,44 +457,6 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   st.lines = firstLine.back();
   const auto t1 = Clock::now();
 
-  // Sweep: one task per line (the CPU analogue of one GPU thread per line).
-  tbb::parallel_for(size_t(0), firstLine.back(), [&](size_t globalLine) {
-    const size_t di = size_t(std::upper_bound(firstLine.begin(), firstLine.end(), globalLine) - firstLine.begin()) - 1;
-    const LsaoDirection& d = directions_[di];
-    const int l = int(globalLine - firstLine[di]);
-    const float jitter = lineJitter_[globalLine];
-    uint16_t* occ = &occluders_[d.offset + size_t(l) * size_t(d.samplesPerLine)];
-    constexpr int kStack = 16;
-    Vec3f stackPos[kStack];
-    uint16_t stackIdx[kStack];
-    int count = 0, top = 0;
-    for (int j = 0; j < d.samplesPerLine; ++j) {
-      float fx, fy;
-      SamplePoint(d, l, j, jitter, &fx, &fy);
-      occ[j] = kNoOccluder;
-      Vec3f q;
-      if (!PointAt(&depth_.at(0, 0), depth_.rowStride(), w, h, m, fx, fy, &q)) continue;
-      const Vec3f vq = ViewDirection(fs, q);
-      for (int pops = 0; count >= 2 && pops < kStack - 1; ++pops) {
-        const int second = (top + kStack - 1) % kStack;
-        float cosTop, scoreTop, cosSecond, scoreSecond;
-        lsao::SweepScore(q, vq, stackPos[top], fs.bias, fs.invRadius2, &cosTop, &scoreTop);
-        lsao::SweepScore(q, vq, stackPos[second], fs.bias, fs.invRadius2, &cosSecond, &scoreSecond);
-        if (!(cosTop <= cosSecond + 1e-3f && scoreTop <= scoreSecond + 1e-3f)) break;
-        top = second;
-        --count;
-      }
-      if (count > 0) occ[j] = stackIdx[top];
-      top = count > 0 ? (top + 1) % kStack : top;
-      stackPos[top] = q;
-      stackIdx[top] = uint16_t(j);
-      count = std::min(count + 1, kStack);
-    }
-  });
-  const auto t2 = Clock::now();
-
-  // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
-  // next sample, that line's previous sample and its occluder, and the near-field sample.
   occluders_.resize(total + 2, kNoOccluder);  // the SIMD kernel reads 4 bytes at a time
   gatherDirs_.resize(directions_.size());
   for (size_t d = 0; d < directions_.size(); ++d) {
@@ -494,12 +492,27 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.nrmX = &nrmX_.at(0, 0), gc.nrmY = &nrmY_.at(0, 0), gc.nrmZ = &nrmZ_.at(0, 0);
   gc.depth = &depth_.at(0, 0);
   gc.occluders = occluders_.data();
+  gc.occluderOut = occluders_.data();
+  gc.bias = fs.bias;
   gc.lineJitter = lineJitter_.data();
   gc.dirs = gatherDirs_.data();
   gc.towards = towardsOccluders.data();
   gc.span = span.data();
   gc.partial = &partial_.at(0, 0);
   gc.unoccluded = &unoccluded_.at(0, 0);
+  // Sweep: tasks of 64 lines of one direction; the SIMD kernel walks a gang of lines in lock step
+  // (the CPU analogue of one GPU thread per line).
+  std::vector<std::pair<int, int>> tasks;  // (direction, first line)
+  for (size_t d = 0; d < directions_.size(); ++d)
+    for (int l = 0; l < directions_[d].lines; l += 64) tasks.emplace_back(int(d), l);
+  tbb::parallel_for(size_t(0), tasks.size(), [&](size_t t) {
+    const int di = tasks[t].first, l0 = tasks[t].second, l1 = std::min(l0 + 64, directions_[size_t(di)].lines);
+    reference ? lsao::SweepLinesScalar(gc, di, l0, l1) : lsao::SweepLines(gc, di, l0, l1);
+  });
+  const auto t2 = Clock::now();
+
+  // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
+  // next sample, that line's previous sample and its occluder, and the near-field sample.
   tbb::parallel_for(0, h, [&](int y) { reference ? lsao::GatherRowScalar(gc, y) : lsao::GatherRow(gc, y); });
   const auto t3 = Clock::now();
 

@@ -281,6 +281,95 @@ void GatherRowImpl(const GatherContext& c, int y) {
   }
 }
 
+HWY_INLINE void SweepScore(DF d, V3 q, V3 vq, V3 o, float bias, float invRadius2, VF* cosv, VF* score) {
+  const V3 w = Sub(o, q);
+  const VF d2 = Dot(w, w);
+  const MF ok = hn::Gt(d2, hn::Set(d, 1e-20f));
+  const VF c = hn::Div(Dot(w, vq), hn::Sqrt(hn::IfThenElse(ok, d2, hn::Set(d, 1.0f))));
+  const VF e = hn::Max(hn::Zero(d), hn::Add(c, hn::Set(d, bias)));
+  const VF f = hn::Div(hn::Set(d, 1.0f), hn::Add(hn::Set(d, 1.0f), hn::Mul(d2, hn::Set(d, invRadius2))));
+  *cosv = hn::IfThenElse(ok, c, hn::Set(d, -1.0f));
+  *score = hn::IfThenElseZero(ok, hn::Mul(hn::Mul(e, e), f));
+}
+
+// A gang of lines in lock step, one lane per line; each lane's 16-entry stack lives in
+// stack[entry * N + lane].
+void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
+  const DF d;
+  const DI di32;
+  const int N = int(hn::Lanes(d));
+  const GatherDirection& g = c.dirs[di];
+  constexpr int kStack = 16;
+  HWY_ALIGN float sx[kStack * 64], sy[kStack * 64], sz[kStack * 64];
+  HWY_ALIGN int32_t sIdx[kStack * 64];
+  HWY_ALIGN int32_t outOcc[64];
+  const VI lane = hn::Iota(di32, 0);
+  const VI kS = hn::Set(di32, kStack), one = hn::Set(di32, 1), zeroI = hn::Zero(di32);
+  const VF eps = hn::Set(d, 1e-3f);
+  for (int lb = l0; lb < l1; lb += N) {
+    const VI lineI = hn::Add(hn::Set(di32, lb), lane);
+    const MF live = hn::RebindMask(d, hn::Lt(lineI, hn::Set(di32, l1)));
+    const VI lineC = hn::IfThenElse(hn::RebindMask(di32, live), lineI, hn::Set(di32, lb));
+    const VF jitter = hn::GatherIndex(d, c.lineJitter + g.firstLine, lineC);
+    const VF lineF = hn::ConvertTo(d, lineC);
+    VI count = zeroI, top = zeroI;
+    for (int j = 0; j < g.samplesPerLine; ++j) {
+      VF fx, fy;
+      SamplePointV(d, g, lineF, hn::Set(di32, j), jitter, &fx, &fy);
+      MF ok;
+      const V3 q = PointAt(d, c, fx, fy, live, &ok);
+      V3 vq;
+      if (c.perspective) {
+        vq = Scale(q, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(ok, Dot(q, q), hn::Set(d, 1.0f)))));
+      } else {
+        vq = Splat(d, c.orthoView);
+      }
+      hn::Mask<DI> popping = hn::And(hn::RebindMask(di32, ok), hn::Gt(count, one));
+      for (int pops = 0; pops < kStack - 1 && !hn::AllFalse(di32, popping); ++pops) {
+        const VI second = hn::And(hn::Add(top, hn::Set(di32, kStack - 1)), hn::Set(di32, kStack - 1));
+        const VI ti = hn::Add(hn::Mul(top, hn::Set(di32, N)), lane), si = hn::Add(hn::Mul(second, hn::Set(di32, N)), lane);
+        const V3 pt{hn::GatherIndex(d, sx, ti), hn::GatherIndex(d, sy, ti), hn::GatherIndex(d, sz, ti)};
+        const V3 ps{hn::GatherIndex(d, sx, si), hn::GatherIndex(d, sy, si), hn::GatherIndex(d, sz, si)};
+        VF cosTop, scoreTop, cosSecond, scoreSecond;
+        SweepScore(d, q, vq, pt, c.bias, c.invRadius2, &cosTop, &scoreTop);
+        SweepScore(d, q, vq, ps, c.bias, c.invRadius2, &cosSecond, &scoreSecond);
+        const MF worse = hn::And(hn::Le(cosTop, hn::Add(cosSecond, eps)), hn::Le(scoreTop, hn::Add(scoreSecond, eps)));
+        popping = hn::And(popping, hn::RebindMask(di32, worse));
+        top = hn::IfThenElse(popping, second, top);
+        count = hn::IfThenElse(popping, hn::Sub(count, one), count);
+        popping = hn::And(popping, hn::Gt(count, one));
+      }
+      const hn::Mask<DI> okI = hn::RebindMask(di32, ok);
+      const hn::Mask<DI> has = hn::And(okI, hn::Gt(count, zeroI));
+      const VI topIdx = hn::GatherIndex(di32, sIdx, hn::Add(hn::Mul(top, hn::Set(di32, N)), lane));
+      hn::Store(hn::IfThenElse(has, topIdx, hn::Set(di32, Lsao::kNoOccluder)), di32, outOcc);
+      // Push: the next entry of the ring when the stack is not empty.
+      const VI next = hn::And(hn::Add(top, one), hn::Set(di32, kStack - 1));
+      top = hn::IfThenElse(has, next, top);
+      const VI slot = hn::Add(hn::Mul(top, hn::Set(di32, N)), lane);
+      HWY_ALIGN int32_t slots[64];
+      HWY_ALIGN float qx[64], qy[64], qz[64];
+      HWY_ALIGN int32_t okLanes[64];
+      hn::Store(slot, di32, slots);
+      hn::Store(q.x, d, qx);
+      hn::Store(q.y, d, qy);
+      hn::Store(q.z, d, qz);
+      hn::Store(hn::IfThenElseZero(okI, one), di32, okLanes);
+      for (int k = 0; k < N; ++k) {
+        const int line = lb + k;
+        if (line >= l1) break;
+        c.occluderOut[g.offset + uint32_t(line) * uint32_t(g.samplesPerLine) + uint32_t(j)] = uint16_t(outOcc[k]);
+        if (!okLanes[k]) continue;
+        sx[slots[k]] = qx[k];
+        sy[slots[k]] = qy[k];
+        sz[slots[k]] = qz[k];
+        sIdx[slots[k]] = j;
+      }
+      count = hn::IfThenElse(okI, hn::Min(hn::Add(count, one), kS), count);
+    }
+  }
+}
+
 void FilterRowImpl(const GatherContext& c, int y) {
   const DF d;
   const int N = int(hn::Lanes(d));
@@ -330,6 +419,8 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace gloam::lsao {
 HWY_EXPORT(GatherRowImpl);
+HWY_EXPORT(SweepLinesImpl);
+void SweepLines(const GatherContext& c, int di, int l0, int l1) { HWY_DYNAMIC_DISPATCH(SweepLinesImpl)(c, di, l0, l1); }
 HWY_EXPORT(FilterRowImpl);
 void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }

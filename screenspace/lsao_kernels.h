@@ -28,6 +28,8 @@ struct GatherContext {
   const float *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
   const float* depth = nullptr;          // reversed-Z depth, 0 where there is no geometry
   const uint16_t* occluders = nullptr;   // padded by 2 entries (read 4 bytes at a time)
+  uint16_t* occluderOut = nullptr;       // the same array, written by the sweep
+  float bias = 0.85f;                    // the sweep's fixed tangent
   const float* lineJitter = nullptr;
   const GatherDirection* dirs = nullptr;
   const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders
@@ -37,6 +39,9 @@ struct GatherContext {
   float* ao = nullptr;  // the filter's output, same layout
 };
 
+// The sweep of lines [l0, l1) of direction di: each line sample's occluder (lsao.h).
+void SweepLinesScalar(const GatherContext& c, int di, int l0, int l1);
+void SweepLines(const GatherContext& c, int di, int l0, int l1);
 void GatherRowScalar(const GatherContext& c, int y);
 void GatherRow(const GatherContext& c, int y);
 // The ratio of partial to unoccluded visibility, through the 3x3 filter when c.filter, clamped

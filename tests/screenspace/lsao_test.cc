@@ -249,7 +249,8 @@ TEST(Lsao, InvalidSettingsAreRejected) {
 
 namespace gloam {
 namespace {
-// The SIMD gather and filter give the bits of their scalar twins on every compiled target: the
+// The SIMD sweep (its occluders), gather and filter give the bits of their scalar twins on
+// every compiled target: the
 // room, the sphere, and hostile random G-buffers; with and without the interleave and the
 // filter, lerp and weighted falloff, the near-field sample on and off.
 TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
@@ -286,11 +287,14 @@ TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
   for (const auto& [gb, frame] : inputs)
     for (const LsaoSettings& settings : variants) {
       Plane<float> ref;
-      Lsao().Run(gb, frame, settings, &ref, nullptr, true);
+      Lsao scalar;
+      scalar.Run(gb, frame, settings, &ref, nullptr, true);
       for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
         hwy::SetSupportedTargetsForTest(target);
         Plane<float> ao;
-        Lsao().Run(gb, frame, settings, &ao);
+        Lsao simd;
+        simd.Run(gb, frame, settings, &ao);
+        ASSERT_EQ(simd.occluders(), scalar.occluders()) << hwy::TargetName(target) << ": the sweep differs";
         for (int y = 0; y < frame.height; ++y)
           ASSERT_EQ(std::memcmp(&ao.at(0, y), &ref.at(0, y), size_t(frame.width) * sizeof(float)), 0)
               << hwy::TargetName(target) << " row " << y;
