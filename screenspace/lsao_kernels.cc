@@ -153,6 +153,7 @@ HWY_INLINE void AddCandidate(DF d, const GatherContext& c, const Side& f, V3 p, 
     a->cosMax = hn::IfThenElse(okD, hn::Max(a->cosMax, hn::Add(low, hn::Mul(weight, hn::Sub(raw, low)))), a->cosMax);
   } else {
     const MF above = hn::And(okD, hn::Gt(raw, low));
+    if (hn::AllFalse(d, above)) return;  // below every lane's tangent: nothing to add
     const VF occ = hn::Mul(weight, hn::Sub(unocc, SideVisibility(d, f, raw)));
     a->occlusion = hn::IfThenElse(above, hn::Max(a->occlusion, occ), a->occlusion);
   }
@@ -221,6 +222,7 @@ void GatherRowImpl(const GatherContext& c, int y) {
           const VF unocc = c.falloffLerp ? zero : SideVisibility(d, f, hn::Neg(f.sg));
           Accum acc{hn::Neg(f.sg), zero};
           auto consider = [&](VF ox, VF oy, MF take) {
+            if (hn::AllFalse(d, hn::And(take, okSide))) return;
             MF okO;
             const V3 o = PointAt(d, c, ox, oy, hn::And(take, okSide), &okO);
             AddCandidate(d, c, f, p, o, okO, unocc, &acc);
