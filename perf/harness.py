@@ -41,10 +41,13 @@ MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "ao-screenspace": "ao", "irrad
               "reflection": "reflection", "full": "color", "ao-family": "ao"}
 # ao-family: the AO methods as curves against the same 3D reference. Each setting is a list of
 # 'gloam render' options; the time is the sum of the AO pass's stages (the last of 2 frames).
-LSAO_SETTINGS = [["--ao-directions", "18", "--ao-step", "20"], ["--ao-directions", "36", "--ao-step", "20"],
-                 ["--ao-directions", "36"], ["--ao-directions", "72"], ["--ao-directions", "72", "--ao-step", "5"]]
-HORIZON_SETTINGS = [["--ao-horizon", "2x4"], ["--ao-horizon", "4x8"], ["--ao-horizon", "8x16"],
-                    ["--ao-horizon", "16x32"]]
+LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-directions", "18", "--ao-step", "20"]),
+                 ("36 dirs, step 20", ["--ao-directions", "36", "--ao-step", "20"]),
+                 ("36 dirs, step 10 (QB)", ["--ao-directions", "36"]),
+                 ("72 dirs, step 10", ["--ao-directions", "72"]),
+                 ("72 dirs, step 5", ["--ao-directions", "72", "--ao-step", "5"])]
+HORIZON_SETTINGS = [("2x4", ["--ao-horizon", "2x4"]), ("4x8", ["--ao-horizon", "4x8"]),
+                    ("8x16", ["--ao-horizon", "8x16"]), ("16x32", ["--ao-horizon", "16x32"])]
 # Bumped when a reference's definition changes (estimator, lights, materials), so cached
 # references made by an older binary are not reused.
 DEFINITION_VERSION = 2
@@ -75,7 +78,7 @@ def run_family(args, gloam, common, ref_exr, layer, rows):
         else:
             render_common.append(c)
     for method, settings in (("LSAO", LSAO_SETTINGS), ("horizon marching", HORIZON_SETTINGS)):
-        for setting in settings:
+        for label, setting in settings:
             name = "-".join(x.lstrip("-") for x in setting)
             exr = os.path.join(args.out, "family-%s.exr" % name)
             png = os.path.join(args.out, "family-%s.png" % name)
@@ -91,7 +94,7 @@ def run_family(args, gloam, common, ref_exr, layer, rows):
             run([gloam, "compare", exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
             with open(metrics_json) as f:
                 m = json.load(f)
-            rows.append({"pass": args.pass_name, "method": method, "layer": layer, "setting": " ".join(setting),
+            rows.append({"pass": args.pass_name, "method": method, "layer": layer, "setting": label,
                          "spp": 0, "threads": st["threads"], "median_ms": statistics.median(times),
                          "min_ms": min(times), "max_ms": max(times), "runs": len(times), "rmse": m.get("rmse"),
                          "mae": m.get("mae"), "relmse": m.get("rel_mse"), "psnr_db": m.get("psnr"),
@@ -193,10 +196,10 @@ def main():
     print("%s (layer %s) on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
         args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
         ref_stats["mean_stderr"]))
-    print("%-18s %-36s %10s %10s %10s %10s %10s %8s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
+    print("%-18s %-24s %10s %10s %10s %10s %10s %8s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
                                                           "PSNR dB", "SSIM"))
     for r in rows:
-        print("%-18s %-36s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (
+        print("%-18s %-24s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (
             r["method"], r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"], r["rmse"], r["mae"], r["psnr_db"],
             r["ssim"]))
     try:
@@ -213,12 +216,13 @@ def main():
         label = "%s (Embree, spp)" % ref_pass if method.startswith("reference") else method
         ax.loglog([r["median_ms"] for r in mine], [r["rmse"] for r in mine], "o-", label=label)
     for r in rows:
-        ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=6,
+                    rotation=30)
     ax.set_xlabel("time per frame, ms (median of %d, %d threads)" % (args.repeat, args.threads))
     ax.set_ylabel("RMSE against %d-spp reference" % args.reference_spp)
     ax.set_title("%s (%s): %s %s" % (args.pass_name, layer, os.path.basename(args.scene), args.size), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     fig.savefig(base + ".png")
     print("wrote %s.csv, %s.json and %s.png" % (base, base, base))

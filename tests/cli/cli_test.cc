@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -24,9 +25,10 @@ struct CliRun {
   std::string output;  // stdout and stderr
 };
 
-CliRun Gloam(const std::string& args) {
+// Runs a shell command line (stderr joined to stdout).
+CliRun Shell(const std::string& commandLine) {
   CliRun r;
-  const std::string cmd = std::string(GLOAM_EXE) + " " + args + " 2>&1";
+  const std::string cmd = commandLine + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf;
@@ -35,6 +37,14 @@ CliRun Gloam(const std::string& args) {
   const int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+CliRun Gloam(const std::string& args) { return Shell(std::string(GLOAM_EXE) + " " + args); }
+
+// perf/harness.py with these arguments, its cache and output in `dir`.
+CliRun Harness(const fs::path& dir, const std::string& args) {
+  return Shell("GLOAM_CACHE=" + (dir / "cache").string() + " python3 " + std::string(GLOAM_SOURCE_DIR) +
+               "/perf/harness.py " + std::string(GLOAM_BINARY_DIR) + " " + args + " --out " + dir.string());
 }
 
 TEST(Cli, RenderWritesEveryLayerPreviewsAndStats) {
@@ -172,6 +182,24 @@ TEST(Cli, ReferenceAoWritesItsLayersAndRejectsBadOptions) {
   }
 }
 
+// perf/harness.py --pass ao-family: LSAO's settings, horizon marching and the reference, one row
+// each, all with finite errors against the same cached reference.
+TEST(Cli, HarnessAoFamilyWritesEveryMethod) {
+  const fs::path dir = test::ScratchDir("cli-harness-family");
+  const CliRun run = Harness(dir, "--pass ao-family --size 32x18 --spp 1 --reference-spp 64 --repeat 1");
+  const std::string& out = run.output;
+  ASSERT_EQ(run.status, 0) << out;
+  std::ifstream csv(dir / "ao-family-32x18.csv");
+  ASSERT_TRUE(csv) << out;
+  std::string line;
+  std::map<std::string, int> rows;
+  std::getline(csv, line);
+  while (std::getline(csv, line)) ++rows[line.substr(line.find(',') + 1, line.find(',', line.find(',') + 1) - line.find(',') - 1)];
+  EXPECT_EQ(rows["LSAO"], 5) << out;
+  EXPECT_EQ(rows["horizon marching"], 4) << out;
+  EXPECT_EQ(rows["reference (Embree)"], 1) << out;
+}
+
 // gloam render --ao writes the 'ao' layer and its PNG preview; bad AO options are refused.
 TEST(Cli, RenderAoWritesItsLayerAndPreview) {
   const fs::path dir = test::ScratchDir("cli-render-ao");
@@ -244,15 +272,9 @@ TEST(Cli, HarnessWritesTheSpeedAgainstErrorTable) {
   };
   for (const auto& c : cases) {
     const fs::path dir = test::ScratchDir("cli-harness-" + c.base);
-    const std::string cmd = "GLOAM_CACHE=" + (dir / "cache").string() + " python3 " + std::string(GLOAM_SOURCE_DIR) +
-                            "/perf/harness.py " + std::string(GLOAM_BINARY_DIR) + " " + c.args +
-                            " --spp 1,16 --reference-spp 512 --repeat 1 --out " + dir.string() + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string out;
-    char buf[512];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    ASSERT_EQ(pclose(p), 0) << out;
+    const CliRun run = Harness(dir, c.args + " --spp 1,16 --reference-spp 512 --repeat 1");
+    const std::string& out = run.output;
+    ASSERT_EQ(run.status, 0) << out;
     std::ifstream csv(dir / (c.base + ".csv"));
     ASSERT_TRUE(csv) << out;
     std::string header, row1, row16;
