@@ -65,6 +65,7 @@ const char* kRenderUsage =
     "  --ao-near N          near-field sample distance in pixels, 0 = off (default 2)\n"
     "  --ao-radius R        falloff radius in metres, f = 1/(1+(d/R)^2) (default 2)\n"
     "  --ao-no-falloff, --ao-no-interleave, --ao-no-filter   turn that part off\n"
+    "  --ao-stack N         entries of the sweep's ring stack: 4, 8, 16, 32 (default), 64\n"
     "  --ao-falloff-lerp    GTAO's falloff (lerp the horizon cosine) instead of weighting each\n"
     "                       occluder's occlusion by f(d), the reference's definition\n"
     "  --ao-horizon SxM     instead of LSAO, plain per-pixel horizon marching (GTAO-like, the\n"
@@ -116,6 +117,7 @@ int Render(const std::vector<std::string>& args) {
     else if (a == "--ao-no-interleave") ao = true, aoSettings.interleave = false;
     else if (a == "--ao-no-filter") ao = true, aoSettings.filter = false;
     else if (a == "--ao-falloff-lerp") ao = true, aoSettings.falloffLerp = true;
+    else if (a == "--ao-stack") ao = true, aoSettings.stackSize = cli::ParseIntIn(a, value(), 4, 64);
     else if (a == "--ao-horizon") {
       ao = true;
       const std::string v = value();
@@ -211,7 +213,7 @@ int Render(const std::vector<std::string>& args) {
                  {"spacing", aoSettings.lineSpacing}, {"near", aoSettings.nearFieldPixels},
                  {"radius", aoSettings.radius}, {"falloff", aoSettings.falloff},
                  {"interleave", aoSettings.interleave}, {"filter", aoSettings.filter},
-                 {"falloff_lerp", aoSettings.falloffLerp},
+                 {"falloff_lerp", aoSettings.falloffLerp}, {"stack", aoSettings.stackSize},
                  {"method", horizonSlices > 0 ? "horizon" : "lsao"}, {"horizon_slices", horizonSlices},
                  {"horizon_steps", horizonSteps}, {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
     j["load_ms"] = loadTimes.Total();

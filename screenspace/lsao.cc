@@ -24,6 +24,8 @@ std::string LsaoSettings::Validate() const {
   if (!(nearFieldPixels >= 0 && nearFieldPixels <= 16)) return "near-field distance must be 0..16 pixels";
   if (!(radius > 0 && radius <= 1e6)) return "radius must be in (0, 1e6] m";
   if (!(tangentBias >= 0 && tangentBias <= 1)) return "tangent bias must be in [0, 1]";
+  if (stackSize != 4 && stackSize != 8 && stackSize != 16 && stackSize != 32 && stackSize != 64)
+    return "stack size must be 4, 8, 16, 32 or 64";
   return "";
 }
 
@@ -235,15 +237,15 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
             const int j1 = int(std::ceil(t));
             const uint16_t* occ = &c.occluders[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
             // The line passes up to spacing / 2 beside the pixel, so its samples lie off the
-            // pixel's slice by atan(offset / distance along the line): samples closer than half a
-            // step along the line are skipped (off by more than 11 degrees at the default
-            // spacing); the near-field sample covers that range.
+            // pixel's slice by atan(offset / distance along the line): samples closer than
+            // d.minAhead (5 px) along the line are skipped; the near-field sample covers that
+            // range.
             float ox, oy;
-            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= 0.5f) {
+            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= d.minAhead) {
               GatherSamplePoint(d, l, occ[j1], jitter, &ox, &oy);
               consider(ox, oy);
             }
-            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= 0.5f) {
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= d.minAhead) {
               GatherSamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
               consider(ox, oy);
             }
@@ -269,12 +271,12 @@ void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
   lsao::FrameSetup fs;
   fs.perspective = c.perspective;
   fs.orthoView = c.orthoView;
-  constexpr int kStack = 16;
+  const int kStack = c.stackSize;
   for (int l = l0; l < l1; ++l) {
     const float jitter = c.lineJitter[d.firstLine + uint32_t(l)];
     uint16_t* occ = &c.occluderOut[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
-    Vec3f stackPos[kStack];
-    uint16_t stackIdx[kStack];
+    Vec3f stackPos[64];
+    uint16_t stackIdx[64];
     int count = 0, top = 0;
     for (int j = 0; j < d.samplesPerLine; ++j) {
       float fx, fy;
@@ -463,6 +465,9 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
     const LsaoDirection& dir = directions_[d];
     lsao::GatherDirection& g = gatherDirs_[d];
     g.stepMajor = float(dir.majorX ? dir.stepX : dir.stepY);
+    // 5 pixels along the line: the line passes up to spacing / 2 = 1 px beside the pixel, so a
+    // nearer sample lies more than atan(1 / 5) = 11 degrees off the pixel's slice.
+    g.minAhead = 5.0f / std::abs(g.stepMajor);
     g.slope = dir.slope;
     g.interceptMin = dir.interceptMin;
     g.spacing = dir.spacing;
@@ -494,6 +499,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.occluders = occluders_.data();
   gc.occluderOut = occluders_.data();
   gc.bias = fs.bias;
+  gc.stackSize = s.stackSize;
   gc.lineJitter = lineJitter_.data();
   gc.dirs = gatherDirs_.data();
   gc.towards = towardsOccluders.data();

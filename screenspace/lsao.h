@@ -50,7 +50,12 @@ struct LsaoSettings {
   bool falloffLerp = false;   // GTAO's falloff lerp instead of the weighted occlusion (lsao_scalar.h)
   bool interleave = true;     // 4 directions per pixel on a 3x3 pattern; off: all per pixel
   bool filter = true;         // the 3x3 depth- and normal-aware box filter
-  float tangentBias = 0.85f;  // the sweep's fixed tangent plane: score = max(0, cos + bias) f(d)
+  float tangentBias = 0.85f;  // the sweep's fixed tangent plane: score = max(0, cos + bias)^2 f(d)
+  // Entries of the sweep's ring stack: 4, 8, 16, 32 or 64. A full stack forgets its oldest
+  // occluder. The LSAO reference implementations use 16 (not a QB figure); at 1280x720 that
+  // loses occluders: San Miguel's RMSE against the 3D reference is 1.28x the brute force's with
+  // 16 entries, 1.10x with 32, for 1-2 ms more sweep (README).
+  int stackSize = 32;
   // "" when valid, else what is wrong (names the setting).
   std::string Validate() const;
 };

@@ -249,11 +249,11 @@ void GatherRowImpl(const GatherContext& c, int y) {
           VF ox, oy;
           // The occluder of the next sample (at least half a step upstream).
           const MF c1 = hn::And(in1, hn::And(hn::RebindMask(d, hn::Ne(occ1, none)),
-                                              hn::Ge(hn::Sub(t, hn::ConvertTo(d, occ1)), hn::Set(d, 0.5f))));
+                                              hn::Ge(hn::Sub(t, hn::ConvertTo(d, occ1)), hn::Set(d, gd.minAhead))));
           SamplePointV(d, gd, lcF, occ1, jitter, &ox, &oy);
           consider(ox, oy, c1);
           // The previous sample itself.
-          const MF c2 = hn::And(in0, hn::Ge(hn::Sub(t, hn::ConvertTo(d, j0)), hn::Set(d, 0.5f)));
+          const MF c2 = hn::And(in0, hn::Ge(hn::Sub(t, hn::ConvertTo(d, j0)), hn::Set(d, gd.minAhead)));
           SamplePointV(d, gd, lcF, j0, jitter, &ox, &oy);
           consider(ox, oy, c2);
           // The previous sample's occluder.
@@ -301,9 +301,9 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
   const DI di32;
   const int N = int(hn::Lanes(d));
   const GatherDirection& g = c.dirs[di];
-  constexpr int kStack = 16;
-  HWY_ALIGN float sx[kStack * 64], sy[kStack * 64], sz[kStack * 64];
-  HWY_ALIGN int32_t sIdx[kStack * 64];
+  const int kStack = c.stackSize;  // a power of two, at most 64; N is at most 16 lanes
+  HWY_ALIGN float sx[64 * 16], sy[64 * 16], sz[64 * 16];
+  HWY_ALIGN int32_t sIdx[64 * 16];
   HWY_ALIGN int32_t outOcc[64];
   const VI lane = hn::Iota(di32, 0);
   const VI kS = hn::Set(di32, kStack), one = hn::Set(di32, 1), zeroI = hn::Zero(di32);

@@ -12,6 +12,7 @@ namespace gloam::lsao {
 
 struct GatherDirection {
   float stepMajor, slope, interceptMin, spacing, majorStart, dirX, dirY;
+  float minAhead;  // line samples closer than this (in samples) along the line are skipped
   int32_t majorX, lines, samplesPerLine;
   uint32_t firstLine;  // index of its line 0 in lineJitter
   uint32_t offset;     // of its line 0 in occluders
@@ -30,6 +31,7 @@ struct GatherContext {
   const uint16_t* occluders = nullptr;   // padded by 2 entries (read 4 bytes at a time)
   uint16_t* occluderOut = nullptr;       // the same array, written by the sweep
   float bias = 0.85f;                    // the sweep's fixed tangent
+  int stackSize = 16;                    // the sweep's ring stack: 4, 8, 16, 32 or 64 entries
   const float* lineJitter = nullptr;
   const GatherDirection* dirs = nullptr;
   const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders

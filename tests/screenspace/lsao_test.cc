@@ -233,6 +233,9 @@ TEST(Lsao, InvalidSettingsAreRejected) {
   s = LsaoSettings{};
   s.stepPixels = 0;
   EXPECT_NE(s.Validate().find("step"), std::string::npos);
+  s = LsaoSettings{};
+  s.stackSize = 12;
+  EXPECT_NE(s.Validate().find("stack"), std::string::npos);
   GBuffer gb;
   gb.Allocate(8, 8);
   gb.Clear();
@@ -278,7 +281,9 @@ TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
       }
     inputs.emplace_back(std::move(gb), frame);
   }
-  LsaoSettings variants[4];
+  LsaoSettings variants[5];
+  variants[4].stackSize = 4;  // a stack that overflows often: the ring's wrap-around
+  variants[2].stackSize = 32;
   variants[1].interleave = false;
   variants[1].filter = false;
   variants[2].falloffLerp = true;
