@@ -294,8 +294,10 @@ HWY_INLINE void SweepScore(DF d, V3 q, V3 vq, V3 o, float bias, float invRadius2
   *score = hn::IfThenElseZero(ok, hn::Mul(hn::Mul(e, e), f));
 }
 
-// A gang of lines in lock step, one lane per line; each lane's 16-entry stack lives in
-// stack[entry * N + lane].
+// A gang of lines in lock step, one lane per line; each lane's ring stack lives in
+// stack[entry * N + lane]. Lanes are lines, not samples: a line's samples depend on each other
+// through the stack (each receiver pops what the next one sees), so they cannot run side by
+// side; lines are independent. (The "lines or samples" choice has one answer here.)
 void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
   const DF d;
   const DI di32;
