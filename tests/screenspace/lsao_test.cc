@@ -112,6 +112,52 @@ TEST(Lsao, DepthRangesFromACentimetreToTenKilometres) {
   }
 }
 
+// A step edge: a 0.5 m platform on the floor, seen from above and behind its front edge, so
+// the top's edge pixels border, on screen, the floor near the platform's foot, which is occluded
+// (a real corner). The filter must not carry that darkness across the edge (depth and normal
+// rejection): top pixels next to the edge keep their unfiltered value within 0.01 and stay
+// above 0.97, while their floor neighbours across the edge are below 0.9 on average.
+TEST(Lsao, StepEdgeGivesNoHaloAcrossTheFilter) {
+  Scene s = OpenPlane(1.0);
+  s.meshes.push_back(MakeBoxMesh(vec3(1.0f, 0.25f, 1.0f), 0));
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1), glm::translate(dmat4(1.0), dvec3(0, 0.25, 0)), "platform"});
+  const uint32_t platform = uint32_t(s.instances.size() - 1);
+  const Camera cam = Camera::LookAt("edge", {0, 1.5, 0.3}, {0, 0, 2.2}, {0, 1, 0}, 45);
+  const FrameContext frame = FrameContext::Make(cam, 128, 96);
+  const GBuffer gb = Rasterize(s, frame);
+  Plane<float> on, off;
+  Lsao().Run(gb, frame, LsaoSettings{}, &on);
+  LsaoSettings noFilter;
+  noFilter.filter = false;
+  Lsao().Run(gb, frame, noFilter, &off);
+  auto top = [&](int x, int y) {
+    return gb.coverage.at(x, y) && gb.instanceId.at(x, y) == platform && gb.normalY.at(x, y) > 0.9f;
+  };
+  int edge = 0, across = 0;
+  double acrossSum = 0;
+  for (int y = 1; y < 95; ++y)
+    for (int x = 1; x < 127; ++x) {
+      if (!top(x, y)) continue;
+      bool nextToEdge = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (top(x + dx, y + dy)) continue;
+          nextToEdge = true;
+          if (gb.coverage.at(x + dx, y + dy) && gb.instanceId.at(x + dx, y + dy) == 0) {
+            acrossSum += off.at(x + dx, y + dy);
+            ++across;
+          }
+        }
+      if (!nextToEdge) continue;
+      ++edge;
+      EXPECT_NEAR(on.at(x, y), off.at(x, y), 0.01f) << x << "," << y;
+      EXPECT_GE(on.at(x, y), 0.97f) << x << "," << y;
+    }
+  EXPECT_GT(edge, 50);
+  ASSERT_GT(across, 50);
+  EXPECT_LT(acrossSum / across, 0.9);  // the test has contrast across the edge
+}
+
 // Every 3x3 block, at any offset, gathers each of the 18 slices exactly once.
 TEST(Lsao, InterleaveCoversEverySliceOncePer3x3Block) {
   for (int oy = 0; oy < 3; ++oy)
