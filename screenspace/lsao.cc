@@ -266,6 +266,41 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
     }
 }
 
+void lsao::SetupPixel(const SetupContext& c, int x, int y) {
+  const size_t i = size_t(y) * size_t(c.strideF) + size_t(x);
+  const float* m = c.viewFromClip;
+  const float* rot = c.viewFromWorld;
+  const float depth = c.depth[i];
+  const bool valid = c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)] != 0 && depth > 0.0f && depth <= 1.0f;
+  c.validDepth[i] = valid ? depth : 0.0f;
+  if (!valid) {
+    c.posX[i] = c.posY[i] = 0.0f;
+    c.posZ[i] = 1.0f;
+    c.nrmX[i] = c.nrmY[i] = c.nrmZ[i] = 0.0f;
+    return;
+  }
+  const float ndcX = (float(x) + 0.5f) * (2.0f / float(c.width)) - 1.0f;  // as in PointAt
+  const float ndcY = (float(y) + 0.5f) * (-2.0f / float(c.height)) + 1.0f;
+  float v[4];
+  for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+  const float inv = 1.0f / v[3];
+  c.posX[i] = v[0] * inv;
+  c.posY[i] = v[1] * inv;
+  c.posZ[i] = std::min(v[2] * inv, -1e-30f);
+  const float nx = c.normalX[i], ny = c.normalY[i], nz = c.normalZ[i];
+  float n[3];
+  for (int r = 0; r < 3; ++r) n[r] = (rot[r] * nx + rot[3 + r] * ny) + rot[6 + r] * nz;
+  const float l2 = (n[0] * n[0] + n[1] * n[1]) + n[2] * n[2];
+  const float il = l2 > 1e-12f ? 1.0f / std::sqrt(l2) : 0.0f;
+  c.nrmX[i] = n[0] * il;
+  c.nrmY[i] = n[1] * il;
+  c.nrmZ[i] = l2 > 1e-12f ? n[2] * il : 1.0f;  // a missing normal faces the camera
+}
+
+void lsao::SetupRowScalar(const SetupContext& c, int y) {
+  for (int x = 0; x < c.width; ++x) SetupPixel(c, x, y);
+}
+
 void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
   const GatherDirection& d = c.dirs[di];
   lsao::FrameSetup fs;
@@ -367,36 +402,21 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   float rot[9];
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r) rot[c * 3 + r] = float(frame.viewFromWorld[c][r]);
-  const float sx = 2.0f / float(w), sy = -2.0f / float(h);
-  tbb::parallel_for(0, h, [&](int y) {
-    const float ndcY = (float(y) + 0.5f) * sy + 1.0f;  // as in PointAt
-    for (int x = 0; x < w; ++x) {
-      const float depth = gb.depth.at(x, y);
-      const bool valid = gb.coverage.at(x, y) && depth > 0.0f && depth <= 1.0f;
-      depth_.at(x, y) = valid ? depth : 0.0f;
-      if (!valid) {
-        posX_.at(x, y) = posY_.at(x, y) = 0.0f;
-        posZ_.at(x, y) = 1.0f;
-        nrmX_.at(x, y) = nrmY_.at(x, y) = nrmZ_.at(x, y) = 0.0f;
-        continue;
-      }
-      const float ndcX = (float(x) + 0.5f) * sx - 1.0f;
-      float v[4];
-      for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
-      const float inv = 1.0f / v[3];
-      posX_.at(x, y) = v[0] * inv;
-      posY_.at(x, y) = v[1] * inv;
-      posZ_.at(x, y) = std::min(v[2] * inv, -1e-30f);
-      const float nx = gb.normalX.at(x, y), ny = gb.normalY.at(x, y), nz = gb.normalZ.at(x, y);
-      float n[3];
-      for (int r = 0; r < 3; ++r) n[r] = (rot[r] * nx + rot[3 + r] * ny) + rot[6 + r] * nz;
-      const float l2 = (n[0] * n[0] + n[1] * n[1]) + n[2] * n[2];
-      const float il = l2 > 1e-12f ? 1.0f / std::sqrt(l2) : 0.0f;
-      nrmX_.at(x, y) = n[0] * il;
-      nrmY_.at(x, y) = n[1] * il;
-      nrmZ_.at(x, y) = l2 > 1e-12f ? n[2] * il : 1.0f;  // a missing normal faces the camera
-    }
-  });
+  lsao::SetupContext sc;
+  sc.width = w;
+  sc.height = h;
+  sc.strideF = posX_.rowStride();
+  sc.strideB = gb.coverage.rowStride();
+  if (gb.depth.rowStride() != sc.strideF || depth_.rowStride() != sc.strideF)
+    throw std::invalid_argument("LSAO: plane layouts differ");
+  sc.depth = gb.depth.data(), sc.normalX = gb.normalX.data(), sc.normalY = gb.normalY.data();
+  sc.normalZ = gb.normalZ.data(), sc.coverage = gb.coverage.data();
+  sc.viewFromClip = m;
+  std::copy(rot, rot + 9, sc.viewFromWorld);
+  sc.posX = posX_.data(), sc.posY = posY_.data(), sc.posZ = posZ_.data();
+  sc.nrmX = nrmX_.data(), sc.nrmY = nrmY_.data(), sc.nrmZ = nrmZ_.data();
+  sc.validDepth = depth_.data();
+  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::SetupRowScalar(sc, y) : lsao::SetupRow(sc, y); });
 
   // Directions and lines.
   const int slices = s.directions / 2;

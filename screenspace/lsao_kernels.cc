@@ -374,6 +374,51 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
   }
 }
 
+void SetupRowImpl(const SetupContext& c, int y) {
+  const DF d;
+  const DI di;
+  const hn::Rebind<uint8_t, DI> d8;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.strideF), rowB = size_t(y) * size_t(c.strideB);
+  const float* m = c.viewFromClip;
+  const float* rot = c.viewFromWorld;
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF ndcY = hn::Set(d, (float(y) + 0.5f) * (-2.0f / float(c.height)) + 1.0f);
+  const VI iota = hn::Iota(di, 0);
+  int x = 0;
+  for (; x + N <= c.width; x += N) {
+    const size_t i = row + size_t(x);
+    const VF depth = hn::LoadU(d, c.depth + i);
+    const VI cov = hn::PromoteTo(di, hn::LoadU(d8, c.coverage + rowB + size_t(x)));
+    const MF valid = hn::And(hn::RebindMask(d, hn::Ne(cov, hn::Zero(di))),
+                             hn::And(hn::Gt(depth, zero), hn::Le(depth, one)));
+    hn::StoreU(hn::IfThenElseZero(valid, depth), d, c.validDepth + i);
+    const VF xf = hn::ConvertTo(d, hn::Add(hn::Set(di, x), iota));
+    const VF ndcX = hn::Sub(hn::Mul(hn::Add(xf, hn::Set(d, 0.5f)), hn::Set(d, 2.0f / float(c.width))), one);
+    VF v[4];
+    for (int r = 0; r < 4; ++r)
+      v[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), ndcX), hn::Mul(hn::Set(d, m[4 + r]), ndcY)),
+                             hn::Mul(hn::Set(d, m[8 + r]), depth)),
+                     hn::Set(d, m[12 + r]));
+    const VF inv = hn::Div(one, hn::IfThenElse(valid, v[3], one));
+    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(v[0], inv)), d, c.posX + i);
+    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(v[1], inv)), d, c.posY + i);
+    hn::StoreU(hn::IfThenElse(valid, hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f)), one), d, c.posZ + i);
+    const VF nx = hn::LoadU(d, c.normalX + i), ny = hn::LoadU(d, c.normalY + i), nz = hn::LoadU(d, c.normalZ + i);
+    VF n[3];
+    for (int r = 0; r < 3; ++r)
+      n[r] = hn::Add(hn::Add(hn::Mul(hn::Set(d, rot[r]), nx), hn::Mul(hn::Set(d, rot[3 + r]), ny)),
+                     hn::Mul(hn::Set(d, rot[6 + r]), nz));
+    const VF l2 = hn::Add(hn::Add(hn::Mul(n[0], n[0]), hn::Mul(n[1], n[1])), hn::Mul(n[2], n[2]));
+    const MF okN = hn::Gt(l2, hn::Set(d, 1e-12f));
+    const VF il = hn::IfThenElseZero(okN, hn::Div(one, hn::Sqrt(hn::IfThenElse(okN, l2, one))));
+    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(n[0], il)), d, c.nrmX + i);
+    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(n[1], il)), d, c.nrmY + i);
+    hn::StoreU(hn::IfThenElseZero(valid, hn::IfThenElse(okN, hn::Mul(n[2], il), one)), d, c.nrmZ + i);
+  }
+  for (; x < c.width; ++x) SetupPixel(c, x, y);
+}
+
 void FilterRowImpl(const GatherContext& c, int y) {
   const DF d;
   const int N = int(hn::Lanes(d));
@@ -426,6 +471,8 @@ HWY_EXPORT(GatherRowImpl);
 HWY_EXPORT(SweepLinesImpl);
 void SweepLines(const GatherContext& c, int di, int l0, int l1) { HWY_DYNAMIC_DISPATCH(SweepLinesImpl)(c, di, l0, l1); }
 HWY_EXPORT(FilterRowImpl);
+HWY_EXPORT(SetupRowImpl);
+void SetupRow(const SetupContext& c, int y) { HWY_DYNAMIC_DISPATCH(SetupRowImpl)(c, y); }
 void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
 }  // namespace gloam::lsao

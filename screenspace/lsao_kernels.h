@@ -18,6 +18,22 @@ struct GatherDirection {
   uint32_t offset;     // of its line 0 in occluders
 };
 
+// The set-up stage: view-space positions and normals of the G-buffer, and its depth with 0
+// where there is no geometry.
+struct SetupContext {
+  int width = 0, height = 0;
+  int strideF = 0, strideB = 0;  // of the float planes (inputs and outputs alike) and of coverage
+  const float *depth = nullptr, *normalX = nullptr, *normalY = nullptr, *normalZ = nullptr;
+  const uint8_t* coverage = nullptr;
+  const float* viewFromClip = nullptr;  // 16 floats, column-major
+  float viewFromWorld[9] = {};          // its rotation, column-major
+  float *posX = nullptr, *posY = nullptr, *posZ = nullptr, *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
+  float* validDepth = nullptr;
+};
+void SetupPixel(const SetupContext& c, int x, int y);
+void SetupRowScalar(const SetupContext& c, int y);
+void SetupRow(const SetupContext& c, int y);
+
 struct GatherContext {
   int width = 0, height = 0, stride = 0;  // stride: of every plane, in floats
   int slices = 0;
