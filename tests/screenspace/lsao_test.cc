@@ -158,6 +158,42 @@ TEST(Lsao, StepEdgeGivesNoHaloAcrossTheFilter) {
   EXPECT_LT(acrossSum / across, 0.9);  // the test has contrast across the edge
 }
 
+// A dome (a sphere of radius R centred on the plane) seen from straight above: its height field
+// is the dome itself, so screen space can be exact. A plane point at distance H R from its
+// centre sees it cover the cosine-weighted fraction
+// F(H) = (atan(1 / sqrt(H^2 - 1)) - sqrt(H^2 - 1) / H^2) / pi (the form factor to a sphere
+// centred in the receiver's plane; checked by Monte Carlo), so AO = 1 - F without falloff.
+// Bounds: brute force within 0.003, LSAO within 0.008 (measured at 160x160: at most 0.0008 and
+// 0.003, at H = 1.5, 2, 3 where AO = 0.926, 0.971, 0.992).
+TEST(Lsao, DomeOnAPlaneMatchesTheFormFactor) {
+  const double R = 1.0;
+  Scene s = MakeSphereOnPlane();
+  s.meshes[1] = MakeSphereMesh(float(R), 128, 64, 1);
+  s.instances[1].worldFromObject = dmat4(1.0);  // centred on the plane
+  const Camera cam = Camera::LookAt("top", {0, 14, 0}, {0, 0, 0}, {0, 0, -1}, 30);
+  const FrameContext frame = FrameContext::Make(cam, 160, 160);
+  const GBuffer gb = Rasterize(s, frame);
+  LsaoSettings settings;
+  settings.falloff = false;
+  Plane<float> ao, brute;
+  Lsao().Run(gb, frame, settings, &ao);
+  RenderScreenSpaceAoReference(gb, frame, settings, 32, &brute);
+  for (double H : {1.5, 2.0, 3.0}) {
+    const double root = std::sqrt(H * H - 1);
+    const double expected = 1.0 - (std::atan(1.0 / root) - root / (H * H)) / kPi;
+    const glm::dvec4 c = frame.clipFromWorld * glm::dvec4(H * R, 0, 0, 1);
+    const int px = int((c.x / c.w * 0.5 + 0.5) * 160), py = int((0.5 - c.y / c.w * 0.5) * 160);
+    // The mean over the 4 pixels around the point (whose distances straddle H R).
+    double lsaoMean = 0, bruteMean = 0;
+    for (int k = 0; k < 4; ++k) {
+      lsaoMean += ao.at(px + k % 2, py + k / 2) / 4.0;
+      bruteMean += brute.at(px + k % 2, py + k / 2) / 4.0;
+    }
+    EXPECT_NEAR(bruteMean, expected, 0.003) << "H = " << H;
+    EXPECT_NEAR(lsaoMean, expected, 0.008) << "H = " << H;
+  }
+}
+
 // Every 3x3 block, at any offset, gathers each of the 18 slices exactly once.
 TEST(Lsao, InterleaveCoversEverySliceOncePer3x3Block) {
   for (int oy = 0; oy < 3; ++oy)
