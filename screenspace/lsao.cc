@@ -71,10 +71,6 @@ Vec3f ScreenStepInView(const dmat4& viewFromClip, int width, int height, double 
   return {float(v.x), float(v.y), float(v.z)};
 }
 
-Vec3f Load(const Plane<float>& x, const Plane<float>& y, const Plane<float>& z, int px, int py) {
-  return {x.at(px, py), y.at(px, py), z.at(px, py)};
-}
-
 // The view-space point at screen point (fx, fy) (pixel centres at integers) with the bilinear
 // depth of its 4 pixels (see lsao.h); false off screen or without geometry there. `depth` has
 // 0 where there is no geometry. The scalar twin of PointAt in lsao_kernels.cc.
@@ -111,7 +107,7 @@ Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
 }  // namespace
 
 void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings, int slices, int steps,
-                     Plane<float>* ao) {
+                     Plane<float>* ao, bool reference) {
   // The positions, normals and frame of an LSAO run (its set-up stage), then a plain march.
   LsaoSettings s = settings;
   s.interleave = false;
@@ -137,48 +133,83 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
       towards[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -dx, -dy);
     }
   }
-  // Pixels per metre at unit distance (perspective) or per metre (orthographic), to stop the
-  // march where the falloff is below 1/65 (8 radii), or at the screen edge without falloff.
+  // Pixels per metre at unit distance (perspective) or per metre (orthographic): the march
+  // covers 4 radii, or (steps = 0) every pixel to the screen edge or 8 radii (f < 1/65).
   const double pxPerMetre = 0.5 * h * std::abs(frame.clipFromView[1][1]);
+  lsao::GatherContext gc;
+  gc.width = w;
+  gc.height = h;
+  gc.stride = setup.posX_.rowStride();
+  gc.falloffLerp = s.falloffLerp;
+  gc.perspective = fs.perspective;
+  gc.invRadius2 = fs.invRadius2;
+  gc.orthoView = fs.orthoView;
+  gc.txy = txy;
+  gc.viewFromClip = setup.viewFromClip_;
+  gc.posX = setup.posX_.data(), gc.posY = setup.posY_.data(), gc.posZ = setup.posZ_.data();
+  gc.nrmX = setup.nrmX_.data(), gc.nrmY = setup.nrmY_.data(), gc.nrmZ = setup.nrmZ_.data();
+  gc.depth = setup.depth_.data();
+  if (ao->rowStride() != gc.stride) throw std::invalid_argument("LSAO: the output plane's layout differs");
+  lsao::HorizonContext hc;
+  hc.gc = &gc;
+  hc.slices = slices;
+  hc.steps = steps;
+  hc.span = span;
+  hc.radiusPx = float(s.radius * pxPerMetre);
+  hc.falloff = s.falloff;
+  hc.dirX = dirX.data(), hc.dirY = dirY.data();
+  hc.towards = towards.data();
+  hc.ao = ao->data();
   tbb::parallel_for(0, h, [&](int y) {
-    for (int x = 0; x < w; ++x) {
-      const Vec3f p = Load(setup.posX_, setup.posY_, setup.posZ_, x, y);
-      if (!(p.z < 0.0f)) {
-        ao->at(x, y) = 1.0f;
-        continue;
-      }
-      const Vec3f n = Load(setup.nrmX_, setup.nrmY_, setup.nrmZ_, x, y);
-      const Vec3f v = ViewDirection(fs, p);
-      const double projected = s.radius * pxPerMetre / (fs.perspective ? -double(p.z) : 1.0);
-      double maxSteps = double(w + h);
-      if (s.falloff) maxSteps = std::min(maxSteps, 8.0 * projected);
-      const int count = steps > 0 ? steps : int(maxSteps) + 1;
-      const float spacing = steps > 0 ? float(4.0 * projected / steps) : 1.0f;
-      const float first = steps > 0 ? 0.5f * spacing : 1.0f;
-      float sum = 0.0f, open = 0.0f;
-      for (int di = 0; di < 2 * slices; ++di) {
-        const int k = di / 2;
-        const float weight = lsao::SliceWeight(v, towards[size_t(2 * k)], txy, span);
-        lsao::SideFrame front;
-        if (!lsao::MakeSide(v, towards[size_t(2 * k)], n, &front)) continue;
-        const lsao::SideFrame f = di % 2 ? lsao::OtherSide(front) : front;
-        if (di % 2 == 0) open += weight * lsao::UnoccludedSlice(front);
-        const float unocc = s.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
-        lsao::SideAccum acc = lsao::StartSide(f);
-        for (int i = 0; i < count; ++i) {
-          const float t = first + float(i) * spacing;
-          const float ox = float(x) - t * dirX[size_t(di)], oy = float(y) - t * dirY[size_t(di)];
-          if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
-          Vec3f o;
-          if (!PointAt(&setup.depth_.at(0, 0), setup.depth_.rowStride(), w, h, setup.viewFromClip_, ox, oy, &o)) continue;
-          lsao::AddCandidate(f, p, o, fs.invRadius2, s.falloffLerp, unocc, &acc);
-        }
-        sum += weight * lsao::FinishSide(f, s.falloffLerp, unocc, acc);
-      }
-      ao->at(x, y) = std::min(std::max(open > 0.0f ? sum / open : 1.0f, 0.03f), 1.0f);
-    }
+    steps > 0 && !reference ? lsao::HorizonRow(hc, y) : lsao::HorizonRowScalar(hc, y);
   });
 }
+
+void lsao::HorizonRowScalar(const HorizonContext& hc, int y) {
+  const GatherContext& c = *hc.gc;
+  const int w = c.width, h = c.height;
+  lsao::FrameSetup fs;
+  fs.perspective = c.perspective;
+  fs.orthoView = c.orthoView;
+  const size_t row = size_t(y) * size_t(c.stride);
+  for (int x = 0; x < w; ++x) {
+    const Vec3f p = {c.posX[row + x], c.posY[row + x], c.posZ[row + x]};
+    if (!(p.z < 0.0f)) {
+      hc.ao[row + x] = 1.0f;
+      continue;
+    }
+    const Vec3f n = {c.nrmX[row + x], c.nrmY[row + x], c.nrmZ[row + x]};
+    const Vec3f v = ViewDirection(fs, p);
+    const float projected = hc.radiusPx / (c.perspective ? -p.z : 1.0f);
+    float maxSteps = float(w + h);
+    if (hc.falloff) maxSteps = std::min(maxSteps, 8.0f * projected);
+    const int count = hc.steps > 0 ? hc.steps : int(maxSteps) + 1;
+    const float spacing = hc.steps > 0 ? 4.0f * projected / float(hc.steps) : 1.0f;
+    const float first = hc.steps > 0 ? 0.5f * spacing : 1.0f;
+    float sum = 0.0f, open = 0.0f;
+    for (int di = 0; di < 2 * hc.slices; ++di) {
+      const int k = di / 2;
+      const float weight = lsao::SliceWeight(v, hc.towards[2 * k], c.txy, hc.span);
+      lsao::SideFrame front;
+      if (!lsao::MakeSide(v, hc.towards[2 * k], n, &front)) continue;
+      const lsao::SideFrame f = di % 2 ? lsao::OtherSide(front) : front;
+      if (di % 2 == 0) open += weight * lsao::UnoccludedSlice(front);
+      const float unocc = c.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
+      lsao::SideAccum acc = lsao::StartSide(f);
+      for (int i = 0; i < count; ++i) {
+        const float t = first + float(i) * spacing;
+        const float ox = float(x) - t * hc.dirX[di], oy = float(y) - t * hc.dirY[di];
+        if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
+        Vec3f o;
+        if (!PointAt(c.depth, c.stride, w, h, c.viewFromClip, ox, oy, &o)) continue;
+        lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
+      }
+      sum += weight * lsao::FinishSide(f, c.falloffLerp, unocc, acc);
+    }
+    hc.ao[row + x] = std::min(std::max(open > 0.0f ? sum / open : 1.0f, 0.03f), 1.0f);
+  }
+}
+
 
 namespace {
 // SamplePoint on the gather's copy of a direction (same operations).

@@ -114,7 +114,7 @@ class Lsao {
   Plane<float> depth_;  // the G-buffer's depth, 0 where there is no geometry
   std::vector<lsao::GatherDirection> gatherDirs_;
   lsao::FrameSetup frameSetup_;
-  friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*);
+  friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*, bool);
 };
 
 // Plain per-pixel horizon marching (GTAO-like) with LSAO's math: `slices` evenly spaced slices
@@ -122,9 +122,10 @@ class Lsao {
 // interleave, no filter. The march length is the projected size of 4 radii (f < 1/17), or, with
 // steps = 0, every pixel up to the screen edge or 8 radii (f < 1/65; the screen edge without
 // falloff): the brute-force screen-space reference of technique.md §4 (LSAO reference (1)).
-// Scalar: the baseline and the reference for tests and the harness.
+// With steps > 0 it runs in Highway (the baseline in the same SIMD layer as LSAO); `reference`
+// runs its scalar twin (same bits). The every-pixel brute force is scalar.
 void RenderHorizonAo(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, int slices,
-                     int steps, Plane<float>* ao);
+                     int steps, Plane<float>* ao, bool reference = false);
 inline void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame,
                                          const LsaoSettings& settings, int slices, Plane<float>* ao) {
   RenderHorizonAo(gbuffer, frame, settings, slices, 0, ao);

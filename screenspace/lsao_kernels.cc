@@ -374,6 +374,73 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
   }
 }
 
+// Lanes are consecutive pixels of a row; every lane marches `steps` samples a side (a lane
+// whose march left the screen stops taking samples, as the scalar loop breaks).
+void HorizonRowImpl(const HorizonContext& hc, int y) {
+  const GatherContext& c = *hc.gc;
+  const DF d;
+  const DI di;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.stride);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF yf = hn::Set(d, float(y));
+  const V3 txy = Splat(d, c.txy);
+  const VI iota = hn::Iota(di, 0);
+  const VF wMax = hn::Set(d, float(c.width - 1)), hMax = hn::Set(d, float(c.height - 1));
+  HWY_ALIGN float out[64];
+  for (int x0 = 0; x0 < c.width; x0 += N) {
+    const VI xi = hn::Add(hn::Set(di, x0), iota);
+    const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
+    const VI xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
+    const VI idx = hn::Add(hn::Set(di, int32_t(row)), xc);
+    const V3 p{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
+    const MF valid = hn::And(lane, hn::Lt(p.z, zero));
+    const V3 n{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
+    V3 v;
+    if (c.perspective) {
+      v = Scale(p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(valid, Dot(p, p), one))));
+    } else {
+      v = Splat(d, c.orthoView);
+    }
+    const VF projected = hn::Div(hn::Set(d, hc.radiusPx), c.perspective ? hn::IfThenElse(valid, hn::Neg(p.z), one) : one);
+    const VF spacing = hn::Div(hn::Mul(hn::Set(d, 4.0f), projected), hn::Set(d, float(hc.steps)));
+    const VF first = hn::Mul(hn::Set(d, 0.5f), spacing);
+    const VF xf = hn::ConvertTo(d, xc);
+    VF sum = zero, open = zero;
+    for (int dIdx = 0; dIdx < 2 * hc.slices; ++dIdx) {
+      const int k = dIdx / 2;
+      const V3 t0 = Splat(d, hc.towards[2 * k]);
+      const VF weight = SliceWeight(d, v, t0, txy, hc.span);
+      MF okSide;
+      const Side front = MakeSide(d, v, t0, n, &okSide);
+      okSide = hn::And(okSide, valid);
+      const Side f = dIdx % 2 ? OtherSide(front) : front;
+      if (dIdx % 2 == 0)
+        open = hn::IfThenElse(okSide, hn::Add(open, hn::Mul(weight, UnoccludedSlice(d, front))), open);
+      const VF unocc = c.falloffLerp ? zero : SideVisibility(d, f, hn::Neg(f.sg));
+      Accum acc{hn::Neg(f.sg), zero};
+      const VF dx = hn::Set(d, hc.dirX[dIdx]), dy = hn::Set(d, hc.dirY[dIdx]);
+      MF alive = okSide;
+      for (int i = 0; i < hc.steps && !hn::AllFalse(d, alive); ++i) {
+        const VF t = hn::Add(first, hn::Mul(hn::Set(d, float(i)), spacing));
+        const VF ox = hn::Sub(xf, hn::Mul(t, dx)), oy = hn::Sub(yf, hn::Mul(t, dy));
+        const MF in = hn::And(hn::And(hn::Ge(ox, zero), hn::Ge(oy, zero)), hn::And(hn::Le(ox, wMax), hn::Le(oy, hMax)));
+        alive = hn::And(alive, in);
+        MF okO;
+        const V3 o = PointAt(d, c, ox, oy, alive, &okO);
+        AddCandidate(d, c, f, p, o, okO, unocc, &acc);
+      }
+      const VF vis = c.falloffLerp ? SideVisibility(d, f, acc.cosMax) : hn::Sub(unocc, acc.occlusion);
+      sum = hn::IfThenElse(okSide, hn::Add(sum, hn::Mul(weight, vis)), sum);
+    }
+    const MF pos = hn::Gt(open, zero);
+    VF value = hn::IfThenElse(pos, hn::Div(sum, hn::IfThenElse(pos, open, one)), one);
+    value = hn::Min(hn::Max(value, hn::Set(d, 0.03f)), one);
+    hn::Store(hn::IfThenElse(valid, value, one), d, out);
+    for (int kk = 0; kk < N && x0 + kk < c.width; ++kk) hc.ao[row + size_t(x0 + kk)] = out[kk];
+  }
+}
+
 void SetupRowImpl(const SetupContext& c, int y) {
   const DF d;
   const DI di;
@@ -472,6 +539,8 @@ HWY_EXPORT(SweepLinesImpl);
 void SweepLines(const GatherContext& c, int di, int l0, int l1) { HWY_DYNAMIC_DISPATCH(SweepLinesImpl)(c, di, l0, l1); }
 HWY_EXPORT(FilterRowImpl);
 HWY_EXPORT(SetupRowImpl);
+HWY_EXPORT(HorizonRowImpl);
+void HorizonRow(const HorizonContext& c, int y) { HWY_DYNAMIC_DISPATCH(HorizonRowImpl)(c, y); }
 void SetupRow(const SetupContext& c, int y) { HWY_DYNAMIC_DISPATCH(SetupRowImpl)(c, y); }
 void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }

@@ -61,6 +61,21 @@ struct GatherContext {
 void SweepLinesScalar(const GatherContext& c, int di, int l0, int l1);
 void SweepLines(const GatherContext& c, int di, int l0, int l1);
 void GatherRowScalar(const GatherContext& c, int y);
+
+// Plain horizon marching (RenderHorizonAo): `gc`'s positions, normals, depth and frame, and
+// per direction (2 slices) its screen direction and view-space step towards the occluders.
+struct HorizonContext {
+  const GatherContext* gc = nullptr;
+  int slices = 0, steps = 0;   // steps 0: every pixel (the brute force)
+  float span = 0;              // pi / slices
+  float radiusPx = 0;          // radius x pixels per metre (at unit distance in perspective)
+  bool falloff = true;
+  const float *dirX = nullptr, *dirY = nullptr;
+  const Vec3f* towards = nullptr;
+  float* ao = nullptr;         // same layout as the planes
+};
+void HorizonRowScalar(const HorizonContext& c, int y);
+void HorizonRow(const HorizonContext& c, int y);  // steps > 0 only
 void GatherRow(const GatherContext& c, int y);
 // The ratio of partial to unoccluded visibility, through the 3x3 filter when c.filter, clamped
 // to [0.03, 1]; 1 without geometry. FilterRow runs the SIMD twin on interior pixels and

@@ -334,8 +334,8 @@ TEST(Lsao, InvalidSettingsAreRejected) {
 
 namespace gloam {
 namespace {
-// The SIMD sweep (its occluders), gather and filter give the bits of their scalar twins on
-// every compiled target: the
+// The SIMD sweep (its occluders), gather, filter and horizon-marching baseline give the bits of
+// their scalar twins on every compiled target: the
 // room, the sphere, and hostile random G-buffers; with and without the interleave and the
 // filter, lerp and weighted falloff, the near-field sample on and off.
 TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
@@ -385,6 +385,21 @@ TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
         for (int y = 0; y < frame.height; ++y)
           ASSERT_EQ(std::memcmp(&ao.at(0, y), &ref.at(0, y), size_t(frame.width) * sizeof(float)), 0)
               << hwy::TargetName(target) << " row " << y;
+      }
+      hwy::SetSupportedTargetsForTest(0);
+    }
+  // The horizon-marching baseline too.
+  for (const auto& [gb, frame] : inputs)
+    for (const LsaoSettings& settings : {variants[0], variants[2], variants[3]}) {
+      Plane<float> ref;
+      RenderHorizonAo(gb, frame, settings, 4, 8, &ref, true);
+      for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+        hwy::SetSupportedTargetsForTest(target);
+        Plane<float> ao;
+        RenderHorizonAo(gb, frame, settings, 4, 8, &ao);
+        for (int y = 0; y < frame.height; ++y)
+          ASSERT_EQ(std::memcmp(&ao.at(0, y), &ref.at(0, y), size_t(frame.width) * sizeof(float)), 0)
+              << "horizon marching, " << hwy::TargetName(target) << " row " << y;
       }
       hwy::SetSupportedTargetsForTest(0);
     }
