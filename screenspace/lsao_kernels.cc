@@ -177,6 +177,31 @@ HWY_INLINE void SamplePointV(DF d, const GatherDirection& g, VF lineF, VI j, VF 
   *y = g.majorX ? minor : major;
 }
 
+// A vector of receivers: the pixels xi of row `row` (lanes with xi >= width read pixel 0 and are
+// not `valid`), their positions, normals and view directions (ViewDirection's twin).
+struct Receivers {
+  VI xc;
+  V3 p, n, v;
+  MF valid;
+};
+HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI xi) {
+  const DI di;
+  const VF one = hn::Set(d, 1.0f);
+  Receivers r;
+  const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
+  r.xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
+  const VI idx = hn::Add(hn::Set(di, int32_t(row)), r.xc);
+  r.p = V3{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
+  r.valid = hn::And(lane, hn::Lt(r.p.z, hn::Zero(d)));
+  r.n = V3{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
+  if (c.perspective) {
+    r.v = Scale(r.p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(r.valid, Dot(r.p, r.p), one))));
+  } else {
+    r.v = Splat(d, c.orthoView);
+  }
+  return r;
+}
+
 void GatherRowImpl(const GatherContext& c, int y) {
   const DF d;
   const DI di;
@@ -192,20 +217,10 @@ void GatherRowImpl(const GatherContext& c, int y) {
     const int gathered = Lsao::GatheredSlices(r, y, c.slices, c.interleave, sliceList);
     const int count = (c.width - r + 2) / 3;  // pixels r, r + 3, ... below width
     for (int i0 = 0; i0 < count; i0 += int(N)) {
-      const VI xi = hn::Add(hn::Set(di, r + 3 * i0), iota3);
-      const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
-      const VI xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
-      const VI idx = hn::Add(hn::Set(di, int32_t(row)), xc);
-      const V3 p{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
-      const MF valid = hn::And(lane, hn::Lt(p.z, zero));
-      const V3 n{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
-      V3 v;
-      if (c.perspective) {
-        const VF l2 = Dot(p, p);
-        v = Scale(p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(valid, l2, one))));
-      } else {
-        v = Splat(d, c.orthoView);
-      }
+      const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, r + 3 * i0), iota3));
+      const VI xc = rc.xc;
+      const V3 p = rc.p, n = rc.n, v = rc.v;
+      const MF valid = rc.valid;
       const VF xf = hn::ConvertTo(d, xc);
       VF sum = zero, open = zero;
       for (int g = 0; g < gathered; ++g) {
@@ -389,19 +404,10 @@ void HorizonRowImpl(const HorizonContext& hc, int y) {
   const VF wMax = hn::Set(d, float(c.width - 1)), hMax = hn::Set(d, float(c.height - 1));
   HWY_ALIGN float out[64];
   for (int x0 = 0; x0 < c.width; x0 += N) {
-    const VI xi = hn::Add(hn::Set(di, x0), iota);
-    const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
-    const VI xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
-    const VI idx = hn::Add(hn::Set(di, int32_t(row)), xc);
-    const V3 p{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
-    const MF valid = hn::And(lane, hn::Lt(p.z, zero));
-    const V3 n{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
-    V3 v;
-    if (c.perspective) {
-      v = Scale(p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(valid, Dot(p, p), one))));
-    } else {
-      v = Splat(d, c.orthoView);
-    }
+    const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0), iota));
+    const VI xc = rc.xc;
+    const V3 p = rc.p, n = rc.n, v = rc.v;
+    const MF valid = rc.valid;
     const VF projected = hn::Div(hn::Set(d, hc.radiusPx), c.perspective ? hn::IfThenElse(valid, hn::Neg(p.z), one) : one);
     const VF spacing = hn::Div(hn::Mul(hn::Set(d, 4.0f), projected), hn::Set(d, float(hc.steps)));
     const VF first = hn::Mul(hn::Set(d, 0.5f), spacing);
