@@ -1,8 +1,9 @@
 // Line-sweep ambient obscurance as Quantum Break ran it (../shared/design/technique.md §2.5):
 // a sweep along 36 screen directions finds each line sample's most contributing occluder with a
 // bounded hull stack; each pixel gathers 4 of the directions (3x3 interleave), re-evaluates the
-// occluders against its own normal (GTAO's horizon integral, with the falloff lerp) and a
-// near-field sample; a depth- and normal-aware 3x3 box filter joins the interleave.
+// occluders against its own normal (GTAO's horizon integral) and a near-field sample; a depth-
+// and normal-aware 3x3 box filter joins the interleave. Every stage is a Highway kernel with a
+// scalar twin (lsao_kernels.h) giving the same bits.
 //
 // Conventions
 // - Reads only the G-buffer (depth, normals, coverage) and the FrameContext. Works in view space
@@ -23,8 +24,10 @@
 //   lsao::SliceWeight), and AO is visibility / visibility-without-occluders over the same slices.
 // - Output: ao in [0.03, 1] (1 = unoccluded) where coverage is set, exactly 1 elsewhere. Sky
 //   pixels (coverage 0) are never occluders and never filter into their neighbours.
-// - Falloff f(d) = 1 / (1 + (d / radius)^2) of the 3D distance d, or 1 when off: the definition of
-//   the AO reference (reference/reference.h).
+// - Falloff f(d) = 1 / (1 + (d / radius)^2) of the 3D distance d, or 1 when off. By default each
+//   occluder's occlusion (the part of the slice below its horizon) is weighted by f(d), the AO
+//   reference's definition 1 - f(d) hit (reference/reference.h); falloffLerp selects GTAO's
+//   lerp of the horizon cosine instead.
 // Thread safety: an Lsao holds the per-frame buffers; one Run at a time per object. Run uses
 //   oneTBB; its output does not depend on the thread count.
 #pragma once
