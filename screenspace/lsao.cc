@@ -50,14 +50,6 @@ int Lsao::GatheredSlices(int x, int y, int slices, bool interleave, int* out) {
   return n;
 }
 
-void Lsao::SamplePoint(const LsaoDirection& d, int line, int j, float jitter, float* x, float* y) {
-  const float step = float(d.majorX ? d.stepX : d.stepY);
-  const float major = float(d.majorStart) + (float(j) + jitter) * step;
-  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
-  *x = d.majorX ? major : minor;
-  *y = d.majorX ? minor : major;
-}
-
 namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
@@ -109,12 +101,9 @@ Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
 void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings, int slices, int steps,
                      Plane<float>* ao, bool reference) {
   // The positions, normals and frame of an LSAO run (its set-up stage), then a plain march.
-  LsaoSettings s = settings;
-  s.interleave = false;
-  s.directions = 2;
+  const LsaoSettings& s = settings;
   Lsao setup;
-  Plane<float> unused;
-  setup.Run(gb, frame, s, &unused);
+  setup.Setup(gb, frame, s, reference);
   const int w = frame.width, h = frame.height;
   if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
   const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
@@ -211,16 +200,6 @@ void lsao::HorizonRowScalar(const HorizonContext& hc, int y) {
 }
 
 
-namespace {
-// SamplePoint on the gather's copy of a direction (same operations).
-void GatherSamplePoint(const lsao::GatherDirection& d, int line, int j, float jitter, float* x, float* y) {
-  const float major = d.majorStart + (float(j) + jitter) * d.stepMajor;
-  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
-  *x = d.majorX ? major : minor;
-  *y = d.majorX ? minor : major;
-}
-}  // namespace
-
 void lsao::GatherRowScalar(const GatherContext& c, int y) {
   const int w = c.width;
   const size_t row = size_t(y) * size_t(c.stride);
@@ -273,17 +252,17 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
             // range.
             float ox, oy;
             if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= d.minAhead) {
-              GatherSamplePoint(d, l, occ[j1], jitter, &ox, &oy);
+              lsao::SamplePoint(d, l, occ[j1], jitter, &ox, &oy);
               consider(ox, oy);
             }
             if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= d.minAhead) {
-              GatherSamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
+              lsao::SamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
               consider(ox, oy);
             }
             // The previous sample's occluder: the hull's answer for a receiver one step back.
             if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != Lsao::kNoOccluder &&
                 (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
-              GatherSamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
+              lsao::SamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
               consider(ox, oy);
             }
           }
@@ -346,7 +325,7 @@ void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
     int count = 0, top = 0;
     for (int j = 0; j < d.samplesPerLine; ++j) {
       float fx, fy;
-      GatherSamplePoint(d, l, j, jitter, &fx, &fy);
+      lsao::SamplePoint(d, l, j, jitter, &fx, &fy);
       occ[j] = Lsao::kNoOccluder;
       Vec3f q;
       if (!PointAt(c.depth, c.stride, c.width, c.height, c.viewFromClip, fx, fy, &q)) continue;
@@ -401,14 +380,10 @@ void lsao::FilterRowScalar(const GatherContext& c, int y) {
   for (int x = 0; x < c.width; ++x) c.ao[size_t(y) * size_t(c.stride) + size_t(x)] = FilterPixel(c, x, y);
 }
 
-void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
-               bool reference) {
+void Lsao::Setup(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, bool reference) {
   if (const std::string e = s.Validate(); !e.empty()) throw std::invalid_argument("LSAO: " + e);
   if (gb.width != frame.width || gb.height != frame.height) throw std::invalid_argument("LSAO: G-buffer and frame sizes differ");
   const int w = frame.width, h = frame.height;
-  LsaoStats st;
-  const auto t0 = Clock::now();
-  if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
   for (Plane<float>* p : {&posX_, &posY_, &posZ_, &nrmX_, &nrmY_, &nrmZ_, &partial_, &unoccluded_, &depth_})
     if (p->width() != w || p->height() != h) p->Allocate(w, h);
 
@@ -448,37 +423,56 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   sc.nrmX = nrmX_.data(), sc.nrmY = nrmY_.data(), sc.nrmZ = nrmZ_.data();
   sc.validDepth = depth_.data();
   tbb::parallel_for(0, h, [&](int y) { reference ? lsao::SetupRowScalar(sc, y) : lsao::SetupRow(sc, y); });
+}
+
+void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
+               bool reference) {
+  LsaoStats st;
+  const auto t0 = Clock::now();
+  Setup(gb, frame, s, reference);
+  const int w = frame.width, h = frame.height;
+  if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
+  const lsao::FrameSetup& fs = frameSetup_;
+  const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
+  const float* m = viewFromClip_;
 
   // Directions and lines.
   const int slices = s.directions / 2;
-  directions_.assign(size_t(s.directions), LsaoDirection{});
+  directions_.assign(size_t(s.directions), lsao::GatherDirection{});
   std::vector<Vec3f> towardsOccluders(size_t(s.directions));
   size_t total = 0;
+  uint32_t lineCount = 0;
   for (int k = 0; k < slices; ++k) {
     const double theta = 3.14159265358979323846 * (k + 0.5) / slices;
     const double c = std::cos(theta), sn = std::sin(theta);
     const double scale = s.stepPixels / std::max(std::abs(c), std::abs(sn));
     const int ix = int(std::lround(c * scale)), iy = int(std::lround(sn * scale));
     for (int side = 0; side < 2; ++side) {
-      LsaoDirection& d = directions_[size_t(2 * k + side)];
+      lsao::GatherDirection& d = directions_[size_t(2 * k + side)];
       d.stepX = side ? -ix : ix;
       d.stepY = side ? -iy : iy;
       const double len = std::sqrt(double(ix) * ix + double(iy) * iy);
       d.dirX = float(d.stepX / len);
       d.dirY = float(d.stepY / len);
-      d.majorX = std::abs(ix) >= std::abs(iy);
+      d.majorX = std::abs(ix) >= std::abs(iy) ? 1 : 0;
       const int major = d.majorX ? d.stepX : d.stepY, minor = d.majorX ? d.stepY : d.stepX;
       const int sizeMajor = d.majorX ? w : h, sizeMinor = d.majorX ? h : w;
+      d.stepMajor = float(major);
       d.slope = float(minor) / float(major);
       d.spacing = float(s.lineSpacing);
       const float m0 = 0.0f, m1 = -d.slope * float(sizeMajor - 1);
       const float lo = std::min(m0, m1), hi = std::max(float(sizeMinor - 1), float(sizeMinor - 1) + m1);
       d.interceptMin = lo;
       d.lines = int(std::floor((hi - lo) / d.spacing)) + 2;
-      d.majorStart = major > 0 ? 0 : sizeMajor - 1;
+      d.majorStart = float(major > 0 ? 0 : sizeMajor - 1);
       d.samplesPerLine = (sizeMajor - 1) / std::abs(major) + 1;
-      d.offset = total;
+      // 5 pixels along the line: the line passes up to spacing / 2 = 1 px beside the pixel, so a
+      // nearer sample lies more than atan(1 / 5) = 11 degrees off the pixel's slice.
+      d.minAhead = 5.0f / std::abs(d.stepMajor);
+      d.offset = uint32_t(total);
+      d.firstLine = lineCount;
       total += size_t(d.lines) * size_t(d.samplesPerLine);
+      lineCount += uint32_t(d.lines);
       // Occluders lie towards -d on screen.
       towardsOccluders[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -d.dirX, -d.dirY);
     }
@@ -488,7 +482,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   {
     std::vector<double> angle(static_cast<size_t>(slices));
     for (int k = 0; k < slices; ++k) {
-      const LsaoDirection& d = directions_[size_t(2 * k)];
+      const lsao::GatherDirection& d = directions_[size_t(2 * k)];
       angle[size_t(k)] = std::atan2(double(d.stepY), double(d.stepX));
       if (angle[size_t(k)] < 0) angle[size_t(k)] += 3.14159265358979323846;
     }
@@ -500,37 +494,14 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   }
   const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
   const Vec3f txy = lsao::Cross(tx, ty);
-  lineJitter_.resize(0);
-  std::vector<size_t> firstLine(directions_.size() + 1, 0);
-  for (size_t d = 0; d < directions_.size(); ++d) firstLine[d + 1] = firstLine[d] + size_t(directions_[d].lines);
-  lineJitter_.resize(firstLine.back());
+  lineJitter_.resize(lineCount);
   for (size_t d = 0; d < directions_.size(); ++d)
     for (int l = 0; l < directions_[d].lines; ++l)
-      lineJitter_[firstLine[d] + size_t(l)] = LineJitter(int(d), l, frame.frameIndex);
-  st.lines = firstLine.back();
+      lineJitter_[directions_[d].firstLine + uint32_t(l)] = LineJitter(int(d), l, frame.frameIndex);
+  st.lines = lineCount;
   const auto t1 = Clock::now();
 
   occluders_.resize(total + 2, kNoOccluder);  // the SIMD kernel reads 4 bytes at a time
-  gatherDirs_.resize(directions_.size());
-  for (size_t d = 0; d < directions_.size(); ++d) {
-    const LsaoDirection& dir = directions_[d];
-    lsao::GatherDirection& g = gatherDirs_[d];
-    g.stepMajor = float(dir.majorX ? dir.stepX : dir.stepY);
-    // 5 pixels along the line: the line passes up to spacing / 2 = 1 px beside the pixel, so a
-    // nearer sample lies more than atan(1 / 5) = 11 degrees off the pixel's slice.
-    g.minAhead = 5.0f / std::abs(g.stepMajor);
-    g.slope = dir.slope;
-    g.interceptMin = dir.interceptMin;
-    g.spacing = dir.spacing;
-    g.majorStart = float(dir.majorStart);
-    g.dirX = dir.dirX;
-    g.dirY = dir.dirY;
-    g.majorX = dir.majorX ? 1 : 0;
-    g.lines = dir.lines;
-    g.samplesPerLine = dir.samplesPerLine;
-    g.firstLine = uint32_t(firstLine[d]);
-    g.offset = uint32_t(dir.offset);
-  }
   lsao::GatherContext gc;
   gc.width = w;
   gc.height = h;
@@ -552,7 +523,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.bias = fs.bias;
   gc.stackSize = s.stackSize;
   gc.lineJitter = lineJitter_.data();
-  gc.dirs = gatherDirs_.data();
+  gc.dirs = directions_.data();
   gc.towards = towardsOccluders.data();
   gc.span = span.data();
   gc.partial = &partial_.at(0, 0);

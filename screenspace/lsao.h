@@ -68,33 +68,20 @@ struct LsaoStats {
   uint64_t lines = 0, lineSamples = 0;
 };
 
-// One direction's screen geometry (shared by the sweep and the gather).
-struct LsaoDirection {
-  int stepX = 0, stepY = 0;   // integer step, pixels
-  float dirX = 0, dirY = 0;   // unit screen direction (x right, y down)
-  bool majorX = true;         // |stepX| >= |stepY|
-  float slope = 0;            // minor / major step
-  float interceptMin = 0;     // minor-axis intercept (at major coordinate 0) of line 0
-  float spacing = 2;          // between the intercepts of neighbouring lines, pixels
-  int lines = 0;              // lines of this direction
-  int samplesPerLine = 0;     // storage stride (the longest line)
-  int majorStart = 0;         // major coordinate of sample 0 (0, or size - 1 when stepping down)
-  size_t offset = 0;          // first entry in the occluder buffer
-};
-
 class Lsao {
  public:
   // The AO of the frame into `ao` (allocated to the frame's size). Throws std::invalid_argument
   // when settings.Validate() fails. `reference` runs the scalar twins of the SIMD kernels (same
-  // bits; the gather is SIMD so far, the sweep and the filter are scalar in both).
+  // bits).
   void Run(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, Plane<float>* ao,
            LsaoStats* stats = nullptr, bool reference = false);
 
   // For tests and the diffuse pass: the directions of the last Run and their occluders: for
   // direction d, line l, sample j, occluders()[dir.offset + l * dir.samplesPerLine + j] is the
-  // index along the same line of the sample's most contributing occluder, or kNoOccluder.
+  // index along the same line of the sample's most contributing occluder, or kNoOccluder
+  // (lsao::SamplePoint gives a sample's screen point).
   static constexpr uint16_t kNoOccluder = 0xFFFF;
-  const std::vector<LsaoDirection>& directions() const { return directions_; }
+  const std::vector<lsao::GatherDirection>& directions() const { return directions_; }
   const std::vector<uint16_t>& occluders() const { return occluders_; }
   // The slices pixel (x, y) gathers (both directions of each): with the interleave, slices
   // p + 9 i (p = x mod 3 + 3 (y mod 3)), so each 3x3 block covers every slice once; without it,
@@ -102,11 +89,13 @@ class Lsao {
   static int GatheredSlices(int x, int y, int slices, bool interleave, int* out);
   // Per-line jitter u in [0, 1) of direction d, line l (frame index f).
   static float LineJitter(int direction, int line, uint32_t frameIndex);
-  // The screen point of sample j of line l of direction dir (may lie off screen).
-  static void SamplePoint(const LsaoDirection& dir, int line, int j, float jitter, float* x, float* y);
 
  private:
-  std::vector<LsaoDirection> directions_;
+  // Validation, frame constants and the set-up stage (positions, normals, depth): all the
+  // horizon-marching baseline needs.
+  void Setup(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, bool reference);
+
+  std::vector<lsao::GatherDirection> directions_;
   std::vector<uint16_t> occluders_;
   std::vector<float> lineJitter_;  // per direction, per line
   // Per pixel, from its gathered slices: the estimated visibility and what it would be with no
@@ -115,7 +104,6 @@ class Lsao {
   Plane<float> posX_, posY_, posZ_, nrmX_, nrmY_, nrmZ_, partial_, unoccluded_;
   float viewFromClip_[16] = {};
   Plane<float> depth_;  // the G-buffer's depth, 0 where there is no geometry
-  std::vector<lsao::GatherDirection> gatherDirs_;
   lsao::FrameSetup frameSetup_;
   friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*, bool);
 };

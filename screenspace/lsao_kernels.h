@@ -10,13 +10,25 @@
 
 namespace gloam::lsao {
 
+// One sweep direction's screen geometry, shared by the sweep and the gather. Coordinates along
+// its major axis (the step's larger component) and minor axis; line l's samples j lie at
+// major = majorStart + (j + jitter_l) stepMajor, minor = interceptMin + l spacing + slope major.
 struct GatherDirection {
-  float stepMajor, slope, interceptMin, spacing, majorStart, dirX, dirY;
+  int32_t stepX, stepY;  // the integer step, pixels
+  float stepMajor, slope, interceptMin, spacing, majorStart, dirX, dirY;  // dir: unit screen direction
   float minAhead;  // line samples closer than this (in samples) along the line are skipped
   int32_t majorX, lines, samplesPerLine;
   uint32_t firstLine;  // index of its line 0 in lineJitter
   uint32_t offset;     // of its line 0 in occluders
 };
+
+// The screen point of sample j of line `line` (may lie off screen). SamplePointV is its twin.
+inline void SamplePoint(const GatherDirection& d, int line, int j, float jitter, float* x, float* y) {
+  const float major = d.majorStart + (float(j) + jitter) * d.stepMajor;
+  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
+  *x = d.majorX ? major : minor;
+  *y = d.majorX ? minor : major;
+}
 
 // The set-up stage: view-space positions and normals of the G-buffer, and its depth with 0
 // where there is no geometry.

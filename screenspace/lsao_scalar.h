@@ -133,16 +133,6 @@ struct SideAccum {
   float occlusion;  // weighted: the largest weighted occlusion so far
 };
 
-// The lerped cosine of candidate occluder o for receiver p: lerp(cos_low, cos_raw, f(d)).
-inline float CandidateCos(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2) {
-  const Vec3f w = Sub(o, p);
-  const float d2 = Dot(w, w);
-  const float low = -f.sg;
-  if (!(d2 > 1e-20f)) return low;
-  const float raw = Dot(w, f.v) / std::sqrt(d2);
-  return low + Falloff(d2, invRadius2) * (raw - low);
-}
-
 // The raw cosine of candidate o (its direction from p against v) and its falloff weight; false
 // for a coincident point.
 inline bool CandidateRaw(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2, float* raw, float* weight) {
