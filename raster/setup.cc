@@ -429,11 +429,7 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
       ++culledCount;
       continue;
     }
-    // glTF alpha = base colour factor alpha x texture alpha; without a sampled texture it is
-    // constant, and a masked material whose constant alpha is below the cutoff draws nothing.
-    const Material& material = scene.materials[mesh.material];
-    const bool sampled = material.baseColorTexture >= 0 && texViews[material.baseColorTexture].texels && !mesh.u.empty();
-    if (material.alphaMode == AlphaMode::Mask && !sampled && !(material.baseColorFactor.w >= material.alphaCutoff)) {
+    if (IsCutOutEverywhere(scene, mesh)) {
       ++culledCount;
       continue;
     }

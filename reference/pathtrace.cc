@@ -99,11 +99,10 @@ class Tracer {
       const Mesh& mesh = s.meshes[in.mesh];
       const Material& m = s.materials[mesh.material];
       if (!(m.emissive.x > 0 || m.emissive.y > 0 || m.emissive.z > 0)) continue;
-      if (m.alphaMode == AlphaMode::Mask) {
-        const bool textured = m.baseColorTexture >= 0 && !mesh.u.empty() &&
-                              !s.textures[size_t(m.baseColorTexture)].mips.empty();
-        if (textured) hitOnly_[i] = 1;  // where the surface exists is known only at hits
-        if (textured || !(m.baseColorFactor.w >= m.alphaCutoff)) continue;
+      if (IsCutOutEverywhere(s, mesh)) continue;
+      if (m.alphaMode == AlphaMode::Mask && SamplesBaseColorTexture(s, mesh)) {
+        hitOnly_[i] = 1;  // where the surface exists is known only at hits
+        continue;
       }
       firstEmitter_[i] = int64_t(emitters_.size());
       for (uint32_t k = 0; k < mesh.triangleCount(); ++k) {
@@ -160,9 +159,15 @@ class Tracer {
   }
 
   // Next-event estimation of the sun and of the emissive triangles from a vertex at `origin`
-  // (already offset); eval gives f cos and the BSDF pdf of a direction.
-  template <typename Eval>
-  void SampleLights(vec3 origin, const Eval& eval, Rng& rng, Split* out, uint64_t* rays) const {
+  // (already offset); eval gives f cos and the BSDF pdf of a direction. When `tinted` is given,
+  // the same light samples (same rays) also add f cos x tint(w) into it: a second BSDF variant
+  // with the first one's sampling pdf (the reflection pass's Fresnel-weighted lobe).
+  struct NoTint {
+    vec3 operator()(vec3) const { return vec3(1.0f); }
+  };
+  template <typename Eval, typename Tint = NoTint>
+  void SampleLights(vec3 origin, const Eval& eval, Rng& rng, Split* out, uint64_t* rays, Split* tinted = nullptr,
+                    const Tint& tint = Tint()) const {
     if (lights_.sun) {
       const double cosT = 1.0 - double(rng.Next()) * (1.0 - cosSunMax_);
       const double sinT = std::sqrt(std::max(0.0, 1.0 - cosT * cosT)), phi = 2 * kPi * double(rng.Next());
@@ -171,8 +176,11 @@ class Tracer {
       const vec3 fcos = eval(w, &pdf);
       if (fcos.x > 0 || fcos.y > 0 || fcos.z > 0) {
         ++*rays;
-        if (scene_.Unoccluded(origin, w, 0.0f, std::numeric_limits<float>::infinity()))
-          out->sun += lights_.sun->radiance * fcos * float(sunSolidAngle_) * Mis(1.0 / sunSolidAngle_, pdf);
+        if (scene_.Unoccluded(origin, w, 0.0f, std::numeric_limits<float>::infinity())) {
+          const float mis = Mis(1.0 / sunSolidAngle_, pdf);
+          out->sun += lights_.sun->radiance * fcos * float(sunSolidAngle_) * mis;
+          if (tinted) tinted->sun += lights_.sun->radiance * (fcos * tint(w)) * float(sunSolidAngle_) * mis;
+        }
       }
     } else {
       rng.Next(), rng.Next();  // keep the dimensions of the other draws where they are
@@ -197,7 +205,9 @@ class Tracer {
     ++*rays;
     if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) return;
     const double pl = prob_[k] * dist2 / (e.area * cosL);
-    out->local += e.radiance * fcos * float(1.0 / pl) * Mis(pl, pdf);
+    const float mis = Mis(pl, pdf);
+    out->local += e.radiance * fcos * float(1.0 / pl) * mis;
+    if (tinted) tinted->local += e.radiance * (fcos * tint(w)) * float(1.0 / pl) * mis;
   }
 
   // Radiance arriving at `origin` from `dir`: `direct` is what this ray meets itself (sky, sun,
@@ -262,8 +272,8 @@ class Tracer {
 };
 
 // One irradiance sample at (p, ng, n): cosine-weighted BSDF sample and light samples.
-void IrradianceSample(const Tracer& tr, const PathDefinition& def, vec3 p, vec3 ng, vec3 n, Rng& rng, Split* direct,
-                      Split* indirect, uint64_t* rays) {
+void IrradianceSample(const Tracer& tr, vec3 p, vec3 ng, vec3 n, Rng& rng, Split* direct, Split* indirect,
+                      uint64_t* rays) {
   const Frame f(n);
   const vec3 o = Offset(p, ng);
   const auto eval = [&](vec3 wi, float* pdf) {
@@ -284,7 +294,6 @@ void IrradianceSample(const Tracer& tr, const PathDefinition& def, vec3 p, vec3 
   const vec3 weight{float(kPi)};
   *direct += d2.Scaled(weight);
   *indirect += i2.Scaled(weight);
-  (void)def;
 }
 
 // Per-pixel running sums of K RGB values per sample.
@@ -312,7 +321,7 @@ IrradianceComponents EstimateIrradiance(const EmbreeScene& scene, const LightSet
   uint64_t rays = 0;
   for (int s = 0; s < spp; ++s) {
     Rng rng(pointKey, uint32_t(s), kPassIrradiance);
-    IrradianceSample(tr, def, p, ng, n, rng, &direct, &indirect, &rays);
+    IrradianceSample(tr, p, ng, n, rng, &direct, &indirect, &rays);
   }
   const float inv = 1.0f / float(spp);
   IrradianceComponents c;
@@ -384,7 +393,7 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
         for (int s = 0; s < spp; ++s) {
           Rng rng(key, uint32_t(s), kPassIrradiance);
           Split d, i;
-          IrradianceSample(tr, def, hit.position, ng, n, rng, &d, &i, &rays);
+          IrradianceSample(tr, hit.position, ng, n, rng, &d, &i, &rays);
           const vec3 comp[kCount] = {d.sun, i.sun, d.sky + i.sky, d.local, i.local, d.Sum() + i.Sum()};
           for (int k = 0; k < kCount; ++k)
             if (slotLayer[k] >= 0) m.Add(slotLayer[k], comp[k]);
@@ -437,22 +446,15 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
         if (!(glm::dot(wi, ng) > 0) || !(wo.z > 0)) return *pdf = 0, vec3(0.0f);
         return vec3(lobe.Eval(wo, f.ToLocal(wi), pdf));
       };
-      const auto evalF = [&](vec3 wi, float* pdf) {
-        const vec3 v = eval(wi, pdf);
-        return *pdf > 0 ? v * fresnel(f.ToLocal(wi)) : v;
-      };
       double sumN[3] = {}, sumN2[3] = {}, sumNA[3] = {}, sumA = 0, sumA2 = 0;
       for (int s = 0; s < spp; ++s) {
         Rng rng(key, uint32_t(s), kPassReflection);
         vec3 numer(0.0f), spec(0.0f);
         float a = 0;
         if (wo.z > 0) {
-          // The same light samples for both variants (a copy of the generator): visibility is
-          // traced twice, the Fresnel factor differs per direction.
-          Rng lightRng = rng;
+          // The same light samples, traced once, for both variants: F = 1 and Schlick's F.
           Split l1, lf;
-          tr.SampleLights(origin, eval, lightRng, &l1, &rays);
-          tr.SampleLights(origin, evalF, rng, &lf, &rays);
+          tr.SampleLights(origin, eval, rng, &l1, &rays, &lf, [&](vec3 wi) { return fresnel(f.ToLocal(wi)); });
           numer = l1.Sum();
           spec = lf.Sum();
           const vec3 hv = SampleGgxVisibleNormal(wo, lobe.alpha, rng.Next(), rng.Next());

@@ -95,13 +95,12 @@ EmbreeScene::EmbreeScene(const Scene& scene) : impl_(std::make_unique<Impl>()), 
     MeshMaterial& mm = m.meshMaterials[i];
     mm.mesh = &mesh;
     mm.material = &scene.materials[mesh.material];
-    const int tex = mm.material->baseColorTexture;
-    if (tex >= 0 && m.texViews[tex].texels && !mesh.u.empty()) mm.texture = &m.texViews[tex];
+    if (SamplesBaseColorTexture(scene, mesh)) mm.texture = &m.texViews[size_t(mm.material->baseColorTexture)];
     RTCScene s = rtcNewScene(m.device);
     rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
     const bool masked = mm.material->alphaMode == AlphaMode::Mask;
-    if (masked && !mm.texture && !(mm.material->baseColorFactor.w >= mm.material->alphaCutoff)) {
-      rtcCommitScene(s);  // constant alpha below the cutoff: invisible, as in the rasterizer
+    if (IsCutOutEverywhere(scene, mesh)) {
+      rtcCommitScene(s);  // invisible, as in the rasterizer
       m.meshScenes[i] = s;
       continue;
     }

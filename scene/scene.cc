@@ -247,6 +247,16 @@ void ValidateScene(const Scene& scene, const std::string& where) {
   }
 }
 
+bool SamplesBaseColorTexture(const Scene& scene, const Mesh& mesh) {
+  const int t = scene.materials[mesh.material].baseColorTexture;
+  return t >= 0 && size_t(t) < scene.textures.size() && !scene.textures[size_t(t)].mips.empty() && !mesh.u.empty();
+}
+
+bool IsCutOutEverywhere(const Scene& scene, const Mesh& mesh) {
+  const Material& m = scene.materials[mesh.material];
+  return m.alphaMode == AlphaMode::Mask && !SamplesBaseColorTexture(scene, mesh) && !(m.baseColorFactor.w >= m.alphaCutoff);
+}
+
 void GenerateMissingNormals(Mesh& mesh) {
   if (!mesh.nx.empty()) return;
   const size_t n = mesh.px.size();

@@ -121,6 +121,14 @@ struct Scene {
 // referring to existing meshes. Throws InputError(where, ...) on the first problem.
 void ValidateScene(const Scene& scene, const std::string& where);
 
+// Whether a mesh's base colour texture is sampled: its material names a loaded texture and the
+// mesh has uvs. The rasterizer and the ray-traced reference decide alike with this.
+bool SamplesBaseColorTexture(const Scene& scene, const Mesh& mesh);
+// glTF alpha is the base colour factor's alpha times the texture's. A masked material without a
+// sampled texture has one constant alpha; below its cutoff the mesh exists nowhere (not drawn,
+// not hit, not a light).
+bool IsCutOutEverywhere(const Scene& scene, const Mesh& mesh);
+
 // Generates area-weighted vertex normals where a mesh has none (nx empty).
 void GenerateMissingNormals(Mesh& mesh);
 // Recomputes Mesh::bounds from the positions.
