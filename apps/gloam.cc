@@ -132,7 +132,7 @@ int Render(const std::vector<std::string>& args) {
     else throw InputError(a, "only one scene may be given (already have '" + sceneSpec + "')");
   }
   if (ao && ropts.depthOnly) throw InputError("--ao", "needs normals: not with --depth-only");
-  if (const std::string e = aoSettings.Validate(); ao && !e.empty()) throw InputError("--ao-directions", e);
+  if (const std::string e = aoSettings.Validate(); ao && !e.empty()) throw InputError("--ao", e);
   if (!SelectIsa(isa))
     throw InputError("--isa", "this CPU or build cannot run the requested target; available: " + SupportedTargetNames());
   std::unique_ptr<tbb::global_control> threadLimit;

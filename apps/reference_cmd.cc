@@ -55,7 +55,7 @@ const char* kUsage =
     "  lights (irradiance, reflection, full; default: the scene's sun, sky and emissive surfaces)\n"
     "  --sun-direction X,Y,Z    direction to the sun, world space (any length > 0)\n"
     "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
-    "  --sun-diameter DEG       its angular diameter (default 0.533)\n"
+    "  --sun-diameter DEG       its angular diameter (default: the scene sun's, else 0.533)\n"
     "  --no-sun, --no-sky, --no-emission   leave that light out\n"
     "  --sky R,G,B | ZR,ZG,ZB,HR,HG,HB,GR,GG,GB   a uniform sky, or zenith, horizon and ground\n"
     "                    radiance of a gradient sky (linear in the direction's height)\n"
@@ -185,8 +185,7 @@ int RunReference(const std::vector<std::string>& args) {
       Sun sun = lights.sun.value_or(Sun{});
       if (sunDirection) sun.directionToSun = *sunDirection;
       if (sunRadiance) sun.radiance = *sunRadiance;
-      sun.angularDiameterRadians = float((sunDiameterDeg ? *sunDiameterDeg : 0.533) * 3.14159265358979323846 / 180.0);
-      if (!sunDiameterDeg && scene.sun) sun.angularDiameterRadians = scene.sun->angularDiameterRadians;
+      if (sunDiameterDeg) sun.angularDiameterRadians = float(*sunDiameterDeg * 3.14159265358979323846 / 180.0);
       lights.sun = sun;
     }
     if (sky) lights.sky = sky;
