@@ -91,6 +91,15 @@ bool PointAt(const float* depth, int stride, int w, int h, const float* m, float
   return true;
 }
 
+// The set-up's view-space point at pixel (x, y); false off screen or without geometry there
+// (the set-up writes z = 1 there). The scalar twin of PixelAt in lsao_kernels.cc.
+bool PixelAt(const lsao::GatherContext& c, int x, int y, Vec3f* out) {
+  if (x < 0 || y < 0 || x >= c.width || y >= c.height) return false;
+  const float z = c.posZ[size_t(y) * size_t(c.stride) + size_t(x)];
+  *out = lsao::PixelPoint(c.rayX, c.rayY, lsao::PixelNdcX(x, c.width), lsao::PixelNdcY(y, c.height), z);
+  return z < 0.0f;
+}
+
 Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
   if (!fs.perspective) return fs.orthoView;
   const float l2 = lsao::Dot(p, p);
@@ -135,6 +144,8 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
   gc.orthoView = fs.orthoView;
   gc.txy = txy;
   gc.viewFromClip = setup.viewFromClip_;
+  std::copy(setup.rayX_, setup.rayX_ + 4, gc.rayX);
+  std::copy(setup.rayY_, setup.rayY_ + 4, gc.rayY);
   gc.posX = setup.posX_.data(), gc.posY = setup.posY_.data(), gc.posZ = setup.posZ_.data();
   gc.nrmX = setup.nrmX_.data(), gc.nrmY = setup.nrmY_.data(), gc.nrmZ = setup.nrmZ_.data();
   gc.depth = setup.depth_.data();
@@ -200,15 +211,14 @@ void lsao::HorizonRowScalar(const HorizonContext& hc, int y) {
 }
 
 
-void lsao::GatherRowScalar(const GatherContext& c, int y) {
+void lsao::GatherRowScalar(const GatherContext& c, int y, int x0, int x1) {
   const int w = c.width;
   const size_t row = size_t(y) * size_t(c.stride);
   lsao::FrameSetup fs;
   fs.perspective = c.perspective;
   fs.orthoView = c.orthoView;
-  const float* m = c.viewFromClip;
   const Vec3f txy = c.txy;
-    for (int x = 0; x < w; ++x) {
+    for (int x = x0; x < x1; ++x) {
       const Vec3f p = {c.posX[row + x], c.posY[row + x], c.posZ[row + x]};
       if (!(p.z < 0.0f)) {
         c.partial[row + x] = c.unoccluded[row + x] = 1.0f;
@@ -231,9 +241,9 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
           const lsao::SideFrame f = side ? lsao::OtherSide(front) : front;
           const float unocc = c.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
           lsao::SideAccum acc = lsao::StartSide(f);
-          auto consider = [&](float ox, float oy) {
+          auto consider = [&](int ox, int oy) {
             Vec3f o;
-            if (!PointAt(c.depth, c.stride, w, c.height, m, ox, oy, &o)) return;
+            if (!PixelAt(c, ox, oy, &o)) return;
             lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
           };
           // The nearest line of d and this pixel's parameter along it.
@@ -241,33 +251,38 @@ void lsao::GatherRowScalar(const GatherContext& c, int y) {
           const float lineF = ((minor - d.slope * major) - d.interceptMin) / d.spacing;
           const int l = int(std::floor(lineF + 0.5f));
           if (l >= 0 && l < d.lines) {
-            const float step = d.stepMajor;
-            const float jitter = c.lineJitter[d.firstLine + uint32_t(l)];
-            const float t = (major - d.majorStart) / step - jitter;
+            const int32_t* start = &c.lineStart[2 * (d.firstLine + uint32_t(l))];
+            const float t = (major - float(start[0])) / d.stepMajor;
             const int j1 = int(std::ceil(t));
             const uint16_t* occ = &c.occluders[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
-            // The line passes up to spacing / 2 beside the pixel, so its samples lie off the
-            // pixel's slice by atan(offset / distance along the line): samples closer than
-            // d.minAhead (5 px) along the line are skipped; the near-field sample covers that
+            // The line passes up to spacing / 2 + 1/2 px beside the pixel, so its samples lie off
+            // the pixel's slice by atan(offset / distance along the line): samples closer than
+            // d.minAhead (6 px) along the line are skipped; the near-field sample covers that
             // range.
-            float ox, oy;
+            int ox, oy;
             if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= d.minAhead) {
-              lsao::SamplePoint(d, l, occ[j1], jitter, &ox, &oy);
+              lsao::SamplePixel(d, start, occ[j1], &ox, &oy);
               consider(ox, oy);
             }
             if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= d.minAhead) {
-              lsao::SamplePoint(d, l, j1 - 1, jitter, &ox, &oy);
+              lsao::SamplePixel(d, start, j1 - 1, &ox, &oy);
               consider(ox, oy);
             }
             // The previous sample's occluder: the hull's answer for a receiver one step back.
             if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != Lsao::kNoOccluder &&
                 (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
-              lsao::SamplePoint(d, l, occ[j1 - 1], jitter, &ox, &oy);
+              lsao::SamplePixel(d, start, occ[j1 - 1], &ox, &oy);
               consider(ox, oy);
             }
           }
-          if (c.nearField > 0)
-            consider(float(x) - c.nearField * d.dirX, float(y) - c.nearField * d.dirY);
+          // The near-field sample, off the pixel grid: bilinear depth (a rounded pixel would lie
+          // off the slice by up to 14 degrees, and a tilted plane would occlude itself).
+          if (c.nearField > 0) {
+            Vec3f o;
+            if (PointAt(c.depth, c.stride, w, c.height, c.viewFromClip, float(x) - c.nearField * d.dirX,
+                        float(y) - c.nearField * d.dirY, &o))
+              lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
+          }
           sum += weight * lsao::FinishSide(f, c.falloffLerp, unocc, acc);
         }
       }
@@ -289,14 +304,14 @@ void lsao::SetupPixel(const SetupContext& c, int x, int y) {
     c.nrmX[i] = c.nrmY[i] = c.nrmZ[i] = 0.0f;
     return;
   }
-  const float ndcX = (float(x) + 0.5f) * (2.0f / float(c.width)) - 1.0f;  // as in PointAt
-  const float ndcY = (float(y) + 0.5f) * (-2.0f / float(c.height)) + 1.0f;
+  const float ndcX = lsao::PixelNdcX(x, c.width), ndcY = lsao::PixelNdcY(y, c.height);  // as in PointAt
   float v[4];
-  for (int r = 0; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+  for (int r = 2; r < 4; ++r) v[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
   const float inv = 1.0f / v[3];
-  c.posX[i] = v[0] * inv;
-  c.posY[i] = v[1] * inv;
-  c.posZ[i] = std::min(v[2] * inv, -1e-30f);
+  const Vec3f p = lsao::PixelPoint(c.rayX, c.rayY, ndcX, ndcY, std::min(v[2] * inv, -1e-30f));
+  c.posX[i] = p.x;
+  c.posY[i] = p.y;
+  c.posZ[i] = p.z;
   const float nx = c.normalX[i], ny = c.normalY[i], nz = c.normalZ[i];
   float n[3];
   for (int r = 0; r < 3; ++r) n[r] = (rot[r] * nx + rot[3 + r] * ny) + rot[6 + r] * nz;
@@ -318,17 +333,17 @@ void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
   fs.orthoView = c.orthoView;
   const int kStack = c.stackSize;
   for (int l = l0; l < l1; ++l) {
-    const float jitter = c.lineJitter[d.firstLine + uint32_t(l)];
+    const int32_t* start = &c.lineStart[2 * (d.firstLine + uint32_t(l))];
     uint16_t* occ = &c.occluderOut[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
     Vec3f stackPos[64];
     uint16_t stackIdx[64];
     int count = 0, top = 0;
     for (int j = 0; j < d.samplesPerLine; ++j) {
-      float fx, fy;
-      lsao::SamplePoint(d, l, j, jitter, &fx, &fy);
+      int px, py;
+      lsao::SamplePixel(d, start, j, &px, &py);
       occ[j] = Lsao::kNoOccluder;
       Vec3f q;
-      if (!PointAt(c.depth, c.stride, c.width, c.height, c.viewFromClip, fx, fy, &q)) continue;
+      if (!PixelAt(c, px, py, &q)) continue;
       const Vec3f vq = ViewDirection(fs, q);
       for (int pops = 0; count >= 2 && pops < kStack - 1; ++pops) {
         const int second = (top + kStack - 1) % kStack;
@@ -400,6 +415,14 @@ void Lsao::Setup(const GBuffer& gb, const FrameContext& frame, const LsaoSetting
     const dvec3 towardsCamera = glm::normalize(dvec3(a) / a.w - dvec3(b) / b.w);
     fs.orthoView = {float(towardsCamera.x), float(towardsCamera.y), float(towardsCamera.z)};
   }
+  // PixelPoint's constants: clip x = P00 x + P20 z + P30, clip y = P11 y + P21 z + P31 and
+  // clip w = P23 z + P33 (P[column][row]), so x = z (ndcX P23 - P20) / P00 + (ndcX P33 - P30) / P00.
+  const dmat4& P = frame.clipFromView;
+  if (P[1][0] != 0 || P[0][1] != 0 || P[0][3] != 0 || P[1][3] != 0 || P[0][0] == 0 || P[1][1] == 0)
+    throw std::invalid_argument("LSAO: the projection mixes view x and y (only perspective and orthographic ones)");
+  const double rx[4] = {P[2][3] / P[0][0], -P[2][0] / P[0][0], P[3][3] / P[0][0], -P[3][0] / P[0][0]};
+  const double ry[4] = {P[2][3] / P[1][1], -P[2][1] / P[1][1], P[3][3] / P[1][1], -P[3][1] / P[1][1]};
+  for (int k = 0; k < 4; ++k) rayX_[k] = float(rx[k]), rayY_[k] = float(ry[k]);
   // Positions and normals in view space; z = +1 marks pixels without geometry (valid points
   // have z < 0).
   float* m = viewFromClip_;
@@ -419,6 +442,8 @@ void Lsao::Setup(const GBuffer& gb, const FrameContext& frame, const LsaoSetting
   sc.normalZ = gb.normalZ.data(), sc.coverage = gb.coverage.data();
   sc.viewFromClip = m;
   std::copy(rot, rot + 9, sc.viewFromWorld);
+  std::copy(rayX_, rayX_ + 4, sc.rayX);
+  std::copy(rayY_, rayY_ + 4, sc.rayY);
   sc.posX = posX_.data(), sc.posY = posY_.data(), sc.posZ = posZ_.data();
   sc.nrmX = nrmX_.data(), sc.nrmY = nrmY_.data(), sc.nrmZ = nrmZ_.data();
   sc.validDepth = depth_.data();
@@ -457,18 +482,21 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
       d.majorX = std::abs(ix) >= std::abs(iy) ? 1 : 0;
       const int major = d.majorX ? d.stepX : d.stepY, minor = d.majorX ? d.stepY : d.stepX;
       const int sizeMajor = d.majorX ? w : h, sizeMinor = d.majorX ? h : w;
+      d.stepMajorI = major;
+      d.stepMinorI = minor;
       d.stepMajor = float(major);
       d.slope = float(minor) / float(major);
       d.spacing = float(s.lineSpacing);
       const float m0 = 0.0f, m1 = -d.slope * float(sizeMajor - 1);
       const float lo = std::min(m0, m1), hi = std::max(float(sizeMinor - 1), float(sizeMinor - 1) + m1);
-      d.interceptMin = lo;
-      d.lines = int(std::floor((hi - lo) / d.spacing)) + 2;
+      d.interceptMin = std::floor(lo);
+      d.lines = int(std::floor((hi - d.interceptMin) / d.spacing)) + 2;
       d.majorStart = float(major > 0 ? 0 : sizeMajor - 1);
       d.samplesPerLine = (sizeMajor - 1) / std::abs(major) + 1;
-      // 5 pixels along the line: the line passes up to spacing / 2 = 1 px beside the pixel, so a
-      // nearer sample lies more than atan(1 / 5) = 11 degrees off the pixel's slice.
-      d.minAhead = 5.0f / std::abs(d.stepMajor);
+      // 6 pixels along the line: the line passes up to spacing / 2 + 1/2 = 1.5 px beside the
+      // pixel, so a nearer sample lies more than atan(1.5 / 6) = 14 degrees off the pixel's
+      // slice (5 px let a grazing plane occlude itself: 0.970 instead of 0.986).
+      d.minAhead = 6.0f / std::abs(d.stepMajor);
       d.offset = uint32_t(total);
       d.firstLine = lineCount;
       total += size_t(d.lines) * size_t(d.samplesPerLine);
@@ -494,10 +522,24 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   }
   const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
   const Vec3f txy = lsao::Cross(tx, ty);
-  lineJitter_.resize(lineCount);
-  for (size_t d = 0; d < directions_.size(); ++d)
-    for (int l = 0; l < directions_[d].lines; ++l)
-      lineJitter_[directions_[d].firstLine + uint32_t(l)] = LineJitter(int(d), l, frame.frameIndex);
+  // Line starts: the jitter is a whole number of pixels below one step, the start the pixel
+  // nearest to the regular line there (exact integer arithmetic, the same on every target).
+  lineStart_.resize(2 * size_t(lineCount));
+  for (size_t d = 0; d < directions_.size(); ++d) {
+    const lsao::GatherDirection& g = directions_[d];
+    const int64_t stepAbs = std::abs(g.stepMajorI);
+    for (int l = 0; l < g.lines; ++l) {
+      const int64_t jitterPx = std::min<int64_t>(stepAbs - 1, int64_t(LineJitter(int(d), l, frame.frameIndex) * float(stepAbs)));
+      const int64_t major0 = int64_t(g.majorStart) + (g.stepMajorI > 0 ? jitterPx : -jitterPx);
+      // round(stepMinor major0 / stepMajor), halves up, in integers.
+      const int64_t num = 2 * int64_t(g.stepMinorI) * major0 * (g.stepMajorI > 0 ? 1 : -1) + stepAbs;
+      const int64_t den = 2 * stepAbs;
+      const int64_t rounded = num >= 0 ? num / den : -((-num + den - 1) / den);
+      const size_t at = 2 * (size_t(g.firstLine) + size_t(l));
+      lineStart_[at] = int32_t(major0);
+      lineStart_[at + 1] = int32_t(int64_t(g.interceptMin) + int64_t(l) * int64_t(g.spacing) + rounded);
+    }
+  }
   st.lines = lineCount;
   const auto t1 = Clock::now();
 
@@ -515,6 +557,8 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.orthoView = fs.orthoView;
   gc.txy = txy;
   gc.viewFromClip = m;
+  std::copy(rayX_, rayX_ + 4, gc.rayX);
+  std::copy(rayY_, rayY_ + 4, gc.rayY);
   gc.posX = &posX_.at(0, 0), gc.posY = &posY_.at(0, 0), gc.posZ = &posZ_.at(0, 0);
   gc.nrmX = &nrmX_.at(0, 0), gc.nrmY = &nrmY_.at(0, 0), gc.nrmZ = &nrmZ_.at(0, 0);
   gc.depth = &depth_.at(0, 0);
@@ -522,7 +566,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.occluderOut = occluders_.data();
   gc.bias = fs.bias;
   gc.stackSize = s.stackSize;
-  gc.lineJitter = lineJitter_.data();
+  gc.lineStart = lineStart_.data();
   gc.dirs = directions_.data();
   gc.towards = towardsOccluders.data();
   gc.span = span.data();
@@ -541,7 +585,15 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
 
   // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
   // next sample, that line's previous sample and its occluder, and the near-field sample.
-  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::GatherRowScalar(gc, y) : lsao::GatherRow(gc, y); });
+  // In tiles of 96 x 16 pixels: a tile reads a few cache lines of each direction's occluders
+  // and positions, where a whole row reads a megabyte (the gather waited on memory: 1.x faster).
+  constexpr int kTileW = 96, kTileH = 16;
+  const int tilesX = (w + kTileW - 1) / kTileW, tilesY = (h + kTileH - 1) / kTileH;
+  tbb::parallel_for(0, tilesX * tilesY, [&](int t) {
+    const int x0 = (t % tilesX) * kTileW, x1 = std::min(x0 + kTileW, w);
+    const int y0 = (t / tilesX) * kTileH, y1 = std::min(y0 + kTileH, h);
+    for (int y = y0; y < y1; ++y) reference ? lsao::GatherRowScalar(gc, y, x0, x1) : lsao::GatherRow(gc, y, x0, x1);
+  });
   const auto t3 = Clock::now();
 
   // The 3x3 depth- and normal-aware box filter; sky pixels neither receive nor give.

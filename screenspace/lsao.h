@@ -79,10 +79,11 @@ class Lsao {
   // For tests and the diffuse pass: the directions of the last Run and their occluders: for
   // direction d, line l, sample j, occluders()[dir.offset + l * dir.samplesPerLine + j] is the
   // index along the same line of the sample's most contributing occluder, or kNoOccluder
-  // (lsao::SamplePoint gives a sample's screen point).
+  // (lsao::SamplePixel gives a sample's pixel from lineStarts()).
   static constexpr uint16_t kNoOccluder = 0xFFFF;
   const std::vector<lsao::GatherDirection>& directions() const { return directions_; }
   const std::vector<uint16_t>& occluders() const { return occluders_; }
+  const std::vector<int32_t>& lineStarts() const { return lineStart_; }
   // The slices pixel (x, y) gathers (both directions of each): with the interleave, slices
   // p + 9 i (p = x mod 3 + 3 (y mod 3)), so each 3x3 block covers every slice once; without it,
   // all. Returns the count written to `out` (room for `slices` entries).
@@ -97,12 +98,13 @@ class Lsao {
 
   std::vector<lsao::GatherDirection> directions_;
   std::vector<uint16_t> occluders_;
-  std::vector<float> lineJitter_;  // per direction, per line
+  std::vector<int32_t> lineStart_;  // per direction, per line: its first sample's pixel (major, minor)
   // Per pixel, from its gathered slices: the estimated visibility and what it would be with no
   // occluder; the output is their ratio (filtered: the ratio of their weighted sums), so any
   // subset of slices (interleave, image borders, rejected neighbours) leaves a plane at 1.
   Plane<float> posX_, posY_, posZ_, nrmX_, nrmY_, nrmZ_, partial_, unoccluded_;
   float viewFromClip_[16] = {};
+  float rayX_[4] = {}, rayY_[4] = {};  // lsao::PixelPoint's
   Plane<float> depth_;  // the G-buffer's depth, 0 where there is no geometry
   lsao::FrameSetup frameSetup_;
   friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*, bool);

@@ -138,6 +138,32 @@ HWY_INLINE V3 PointAt(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF*
   return V3{hn::Mul(v[0], inv), hn::Mul(v[1], inv), hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f))};
 }
 
+// PixelPoint's twin.
+HWY_INLINE V3 PixelPointV(DF d, const float* rx, const float* ry, VF ndcX, VF ndcY, VF z) {
+  const VF ax = hn::Add(hn::Mul(ndcX, hn::Set(d, rx[0])), hn::Set(d, rx[1]));
+  const VF bx = hn::Add(hn::Mul(ndcX, hn::Set(d, rx[2])), hn::Set(d, rx[3]));
+  const VF ay = hn::Add(hn::Mul(ndcY, hn::Set(d, ry[0])), hn::Set(d, ry[1]));
+  const VF by = hn::Add(hn::Mul(ndcY, hn::Set(d, ry[2])), hn::Set(d, ry[3]));
+  return V3{hn::Add(hn::Mul(z, ax), bx), hn::Add(hn::Mul(z, ay), by), z};
+}
+
+// PixelAt on lanes `active` (others read pixel 0 and report false): the set-up's point at
+// integer pixel (x, y).
+HWY_INLINE V3 PixelAtV(DF d, const GatherContext& c, VI x, VI y, MF active, MF* ok) {
+  const DI di;
+  const hn::Mask<DI> in = hn::And(hn::RebindMask(di, active),
+                                  hn::And(hn::And(GeI(x, hn::Zero(di)), GeI(y, hn::Zero(di))),
+                                          hn::And(hn::Lt(x, hn::Set(di, c.width)), hn::Lt(y, hn::Set(di, c.height)))));
+  const VI idx = hn::IfThenElseZero(in, hn::Add(hn::Mul(y, hn::Set(di, c.stride)), x));
+  const VF z = hn::GatherIndex(d, c.posZ, idx);
+  *ok = hn::And(hn::RebindMask(d, in), hn::Lt(z, hn::Zero(d)));
+  const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, x), hn::Set(d, 0.5f)), hn::Set(d, 2.0f / float(c.width))),
+                          hn::Set(d, 1.0f));
+  const VF ndcY = hn::Add(hn::Mul(hn::Add(hn::ConvertTo(d, y), hn::Set(d, 0.5f)), hn::Set(d, -2.0f / float(c.height))),
+                          hn::Set(d, 1.0f));
+  return PixelPointV(d, c.rayX, c.rayY, ndcX, ndcY, z);
+}
+
 struct Accum {
   VF cosMax, occlusion;
 };
@@ -167,12 +193,11 @@ HWY_INLINE VI GatherOccluder(const GatherContext& c, VI index, MF active) {
   return hn::And(raw, hn::Set(di, 0xFFFF));
 }
 
-HWY_INLINE void SamplePointV(DF d, const GatherDirection& g, VF lineF, VI j, VF jitter, VF* x, VF* y) {
+// SamplePixel's twin: lanes' line starts (major0, minor0) and sample indices j.
+HWY_INLINE void SamplePixelV(const GatherDirection& g, VI major0, VI minor0, VI j, VI* x, VI* y) {
   const DI di;
-  const VF major = hn::Add(hn::Set(d, g.majorStart), hn::Mul(hn::Add(hn::ConvertTo(d, j), jitter), hn::Set(d, g.stepMajor)));
-  const VF minor = hn::Add(hn::Add(hn::Set(d, g.interceptMin), hn::Mul(lineF, hn::Set(d, g.spacing))),
-                           hn::Mul(hn::Set(d, g.slope), major));
-  (void)di;
+  const VI major = hn::Add(major0, hn::Mul(j, hn::Set(di, g.stepMajorI)));
+  const VI minor = hn::Add(minor0, hn::Mul(j, hn::Set(di, g.stepMinorI)));
   *x = g.majorX ? major : minor;
   *y = g.majorX ? minor : major;
 }
@@ -184,11 +209,11 @@ struct Receivers {
   V3 p, n, v;
   MF valid;
 };
-HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI xi) {
+HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI xi, int xEnd) {
   const DI di;
   const VF one = hn::Set(d, 1.0f);
   Receivers r;
-  const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
+  const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, xEnd)));
   r.xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
   const VI idx = hn::Add(hn::Set(di, int32_t(row)), r.xc);
   r.p = V3{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
@@ -202,7 +227,7 @@ HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI 
   return r;
 }
 
-void GatherRowImpl(const GatherContext& c, int y) {
+void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
   const DF d;
   const DI di;
   const size_t N = hn::Lanes(d);
@@ -212,85 +237,111 @@ void GatherRowImpl(const GatherContext& c, int y) {
   HWY_ALIGN float outPartial[64], outOpen[64];
   const V3 txy = Splat(d, c.txy);
   const VF one = hn::Set(d, 1.0f), zero = hn::Zero(d);
-  for (int r = 0; r < 3 && r < c.width; ++r) {
+  for (int r = 0; r < 3 && x0 + r < x1; ++r) {
     int sliceList[90];
-    const int gathered = Lsao::GatheredSlices(r, y, c.slices, c.interleave, sliceList);
-    const int count = (c.width - r + 2) / 3;  // pixels r, r + 3, ... below width
+    const int gathered = Lsao::GatheredSlices(x0 + r, y, c.slices, c.interleave, sliceList);
+    const int count = (x1 - x0 - r + 2) / 3;  // pixels x0 + r, x0 + r + 3, ... below x1
     for (int i0 = 0; i0 < count; i0 += int(N)) {
-      const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, r + 3 * i0), iota3));
+      const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0 + r + 3 * i0), iota3), x1);
       const VI xc = rc.xc;
       const V3 p = rc.p, n = rc.n, v = rc.v;
       const MF valid = rc.valid;
       const VF xf = hn::ConvertTo(d, xc);
       VF sum = zero, open = zero;
-      for (int g = 0; g < gathered; ++g) {
-        const int k = sliceList[g];
-        const V3 t0 = Splat(d, c.towards[2 * k]);
-        const VF weight = SliceWeight(d, v, t0, txy, c.span[k]);
-        MF okSide;
-        const Side front = MakeSide(d, v, t0, n, &okSide);
-        okSide = hn::And(okSide, valid);
-        open = hn::IfThenElse(okSide, hn::Add(open, hn::Mul(weight, UnoccludedSlice(d, front))), open);
-        for (int side = 0; side < 2; ++side) {
-          const GatherDirection& gd = c.dirs[2 * k + side];
-          const Side f = side ? OtherSide(front) : front;
-          const VF unocc = c.falloffLerp ? zero : SideVisibility(d, f, hn::Neg(f.sg));
-          Accum acc{hn::Neg(f.sg), zero};
-          auto consider = [&](VF ox, VF oy, MF take) {
-            if (hn::AllFalse(d, hn::And(take, okSide))) return;
-            MF okO;
-            const V3 o = PointAt(d, c, ox, oy, hn::And(take, okSide), &okO);
-            AddCandidate(d, c, f, p, o, okO, unocc, &acc);
-          };
+      // Two slices (4 sides) at a time, in stages, so that each stage's gathers are independent
+      // of each other and overlap: line starts, then occluder entries, then candidate points,
+      // then the arithmetic. (One side after the other waited on three dependent gathers.)
+      for (int g0 = 0; g0 < gathered; g0 += 2) {
+        const int pairCount = std::min(2, gathered - g0);
+        const int sides = 2 * pairCount;
+        Side f[4];
+        MF okSide[4], c1[4], c2[4], c3[4], okO[4][4];
+        VF weight[2], unocc[4], t[4];
+        VI lc[4], major0[4], minor0[4], j1[4], occ1[4], occ0[4];
+        MF okLine[4];
+        V3 o[4][4];
+        for (int q = 0; q < pairCount; ++q) {
+          const int k = sliceList[g0 + q];
+          const V3 t0 = Splat(d, c.towards[2 * k]);
+          weight[q] = SliceWeight(d, v, t0, txy, c.span[k]);
+          MF ok;
+          f[2 * q] = MakeSide(d, v, t0, n, &ok);
+          okSide[2 * q] = okSide[2 * q + 1] = hn::And(ok, valid);
+          f[2 * q + 1] = OtherSide(f[2 * q]);
+          open = hn::IfThenElse(okSide[2 * q], hn::Add(open, hn::Mul(weight[q], UnoccludedSlice(d, f[2 * q]))), open);
+        }
+        for (int sd = 0; sd < sides; ++sd) {
+          const GatherDirection& gd = c.dirs[2 * sliceList[g0 + sd / 2] + sd % 2];
           const VF major = gd.majorX ? xf : yf, minor = gd.majorX ? yf : xf;
           const VF lineF = hn::Div(hn::Sub(hn::Sub(minor, hn::Mul(hn::Set(d, gd.slope), major)), hn::Set(d, gd.interceptMin)),
                                    hn::Set(d, gd.spacing));
-          const VF lRounded = hn::Floor(hn::Add(lineF, hn::Set(d, 0.5f)));
-          const VI l = hn::ConvertTo(di, lRounded);
-          const MF okLine = hn::And(okSide, hn::RebindMask(d, hn::And(GeI(l, hn::Zero(di)), hn::Lt(l, hn::Set(di, gd.lines)))));
-          const VI lc = hn::IfThenElseZero(hn::RebindMask(di, okLine), l);
-          const VF jitter = hn::GatherIndex(d, c.lineJitter + gd.firstLine, lc);
-          const VF t = hn::Sub(hn::Div(hn::Sub(major, hn::Set(d, gd.majorStart)), hn::Set(d, gd.stepMajor)), jitter);
-          const VI j1 = hn::ConvertTo(di, hn::Ceil(t));
+          const VI l = hn::ConvertTo(di, hn::Floor(hn::Add(lineF, hn::Set(d, 0.5f))));
+          okLine[sd] = hn::And(okSide[sd], hn::RebindMask(d, hn::And(GeI(l, hn::Zero(di)), hn::Lt(l, hn::Set(di, gd.lines)))));
+          lc[sd] = hn::IfThenElseZero(hn::RebindMask(di, okLine[sd]), l);
+          const VI startAt = hn::ShiftLeft<1>(hn::Add(lc[sd], hn::Set(di, int32_t(gd.firstLine))));
+          major0[sd] = hn::GatherIndex(di, c.lineStart, startAt);
+          minor0[sd] = hn::GatherIndex(di, c.lineStart + 1, startAt);
+        }
+        MF in0[4];
+        for (int sd = 0; sd < sides; ++sd) {
+          const GatherDirection& gd = c.dirs[2 * sliceList[g0 + sd / 2] + sd % 2];
+          const VF major = gd.majorX ? xf : yf;
+          t[sd] = hn::Div(hn::Sub(major, hn::ConvertTo(d, major0[sd])), hn::Set(d, gd.stepMajor));
+          j1[sd] = hn::ConvertTo(di, hn::Ceil(t[sd]));
           const VI spl = hn::Set(di, gd.samplesPerLine);
-          const VI base = hn::Add(hn::Set(di, int32_t(gd.offset)), hn::Mul(lc, spl));
-          const VI j0 = hn::Sub(j1, hn::Set(di, 1));
-          const MF in1 = hn::And(okLine, hn::RebindMask(d, hn::And(GeI(j1, hn::Zero(di)), hn::Lt(j1, spl))));
-          const MF in0 = hn::And(okLine, hn::RebindMask(d, hn::And(GeI(j1, hn::Set(di, 1)), hn::Lt(j0, spl))));
-          const VI occ1 = GatherOccluder(c, hn::Add(base, j1), in1);
-          const VI occ0 = GatherOccluder(c, hn::Add(base, j0), in0);
+          const VI base = hn::Add(hn::Set(di, int32_t(gd.offset)), hn::Mul(lc[sd], spl));
+          const VI j0 = hn::Sub(j1[sd], hn::Set(di, 1));
+          const MF in1 = hn::And(okLine[sd], hn::RebindMask(d, hn::And(GeI(j1[sd], hn::Zero(di)), hn::Lt(j1[sd], spl))));
+          in0[sd] = hn::And(okLine[sd], hn::RebindMask(d, hn::And(GeI(j1[sd], hn::Set(di, 1)), hn::Lt(j0, spl))));
+          occ1[sd] = GatherOccluder(c, hn::Add(base, j1[sd]), in1);
+          occ0[sd] = GatherOccluder(c, hn::Add(base, j0), in0[sd]);
+          c1[sd] = in1;
+        }
+        for (int sd = 0; sd < sides; ++sd) {
+          const GatherDirection& gd = c.dirs[2 * sliceList[g0 + sd / 2] + sd % 2];
+          const VI spl = hn::Set(di, gd.samplesPerLine);
           const VI none = hn::Set(di, Lsao::kNoOccluder);
-          const VF lcF = hn::ConvertTo(d, lc);
-          VF ox, oy;
+          const VI j0 = hn::Sub(j1[sd], hn::Set(di, 1));
+          const VF minAhead = hn::Set(d, gd.minAhead);
+          VI ox, oy;
           // The occluder of the next sample (at least half a step upstream).
-          const MF c1 = hn::And(in1, hn::And(hn::RebindMask(d, hn::Ne(occ1, none)),
-                                              hn::Ge(hn::Sub(t, hn::ConvertTo(d, occ1)), hn::Set(d, gd.minAhead))));
-          SamplePointV(d, gd, lcF, occ1, jitter, &ox, &oy);
-          consider(ox, oy, c1);
+          c1[sd] = hn::And(c1[sd], hn::And(hn::RebindMask(d, hn::Ne(occ1[sd], none)),
+                                            hn::Ge(hn::Sub(t[sd], hn::ConvertTo(d, occ1[sd])), minAhead)));
+          SamplePixelV(gd, major0[sd], minor0[sd], occ1[sd], &ox, &oy);
+          o[sd][0] = PixelAtV(d, c, ox, oy, c1[sd], &okO[sd][0]);
           // The previous sample itself.
-          const MF c2 = hn::And(in0, hn::Ge(hn::Sub(t, hn::ConvertTo(d, j0)), hn::Set(d, gd.minAhead)));
-          SamplePointV(d, gd, lcF, j0, jitter, &ox, &oy);
-          consider(ox, oy, c2);
+          c2[sd] = hn::And(in0[sd], hn::Ge(hn::Sub(t[sd], hn::ConvertTo(d, j0)), minAhead));
+          SamplePixelV(gd, major0[sd], minor0[sd], j0, &ox, &oy);
+          o[sd][1] = PixelAtV(d, c, ox, oy, c2[sd], &okO[sd][1]);
           // The previous sample's occluder.
-          const MF beyond = hn::RebindMask(d, GeI(j1, spl));
-          const MF c3 = hn::And(in0, hn::And(hn::RebindMask(d, hn::Ne(occ0, none)),
-                                              hn::Or(beyond, hn::RebindMask(d, hn::Ne(occ0, occ1)))));
-          SamplePointV(d, gd, lcF, occ0, jitter, &ox, &oy);
-          consider(ox, oy, c3);
+          const MF beyond = hn::RebindMask(d, GeI(j1[sd], spl));
+          c3[sd] = hn::And(in0[sd], hn::And(hn::RebindMask(d, hn::Ne(occ0[sd], none)),
+                                             hn::Or(beyond, hn::RebindMask(d, hn::Ne(occ0[sd], occ1[sd])))));
+          SamplePixelV(gd, major0[sd], minor0[sd], occ0[sd], &ox, &oy);
+          o[sd][2] = PixelAtV(d, c, ox, oy, c3[sd], &okO[sd][2]);
+          // The near-field sample, off the pixel grid (bilinear depth; see GatherRowScalar).
+          okO[sd][3] = hn::FirstN(d, 0);
           if (c.nearField > 0) {
             const VF nx = hn::Sub(xf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirX)));
             const VF ny = hn::Sub(yf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirY)));
-            consider(nx, ny, okSide);
+            o[sd][3] = PointAt(d, c, nx, ny, okSide[sd], &okO[sd][3]);
+          } else {
+            o[sd][3] = p;
           }
-          const VF vis = c.falloffLerp ? SideVisibility(d, f, acc.cosMax) : hn::Sub(unocc, acc.occlusion);
-          sum = hn::IfThenElse(okSide, hn::Add(sum, hn::Mul(weight, vis)), sum);
+        }
+        for (int sd = 0; sd < sides; ++sd) {
+          unocc[sd] = c.falloffLerp ? zero : SideVisibility(d, f[sd], hn::Neg(f[sd].sg));
+          Accum acc{hn::Neg(f[sd].sg), zero};
+          for (int cand = 0; cand < 4; ++cand) AddCandidate(d, c, f[sd], p, o[sd][cand], okO[sd][cand], unocc[sd], &acc);
+          const VF vis = c.falloffLerp ? SideVisibility(d, f[sd], acc.cosMax) : hn::Sub(unocc[sd], acc.occlusion);
+          sum = hn::IfThenElse(okSide[sd], hn::Add(sum, hn::Mul(weight[sd / 2], vis)), sum);
         }
       }
       hn::Store(hn::IfThenElse(valid, sum, one), d, outPartial);
       hn::Store(hn::IfThenElse(valid, open, one), d, outOpen);
       for (size_t k = 0; k < N; ++k) {
-        const int x = r + 3 * (i0 + int(k));
-        if (x >= c.width) break;
+        const int x = x0 + r + 3 * (i0 + int(k));
+        if (x >= x1) break;
         c.partial[row + size_t(x)] = outPartial[k];
         c.unoccluded[row + size_t(x)] = outOpen[k];
       }
@@ -329,14 +380,15 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
     const VI lineI = hn::Add(hn::Set(di32, lb), lane);
     const MF live = hn::RebindMask(d, hn::Lt(lineI, hn::Set(di32, l1)));
     const VI lineC = hn::IfThenElse(hn::RebindMask(di32, live), lineI, hn::Set(di32, lb));
-    const VF jitter = hn::GatherIndex(d, c.lineJitter + g.firstLine, lineC);
-    const VF lineF = hn::ConvertTo(d, lineC);
+    const VI startAt = hn::ShiftLeft<1>(hn::Add(lineC, hn::Set(di32, int32_t(g.firstLine))));
+    const VI major0 = hn::GatherIndex(di32, c.lineStart, startAt);
+    const VI minor0 = hn::GatherIndex(di32, c.lineStart + 1, startAt);
     VI count = zeroI, top = zeroI;
     for (int j = 0; j < g.samplesPerLine; ++j) {
-      VF fx, fy;
-      SamplePointV(d, g, lineF, hn::Set(di32, j), jitter, &fx, &fy);
+      VI px, py;
+      SamplePixelV(g, major0, minor0, hn::Set(di32, j), &px, &py);
       MF ok;
-      const V3 q = PointAt(d, c, fx, fy, live, &ok);
+      const V3 q = PixelAtV(d, c, px, py, live, &ok);
       V3 vq;
       if (c.perspective) {
         vq = Scale(q, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(ok, Dot(q, q), hn::Set(d, 1.0f)))));
@@ -344,18 +396,25 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
         vq = Splat(d, c.orthoView);
       }
       hn::Mask<DI> popping = hn::And(hn::RebindMask(di32, ok), hn::Gt(count, one));
+      // After a pop the new top is the old second, whose score is known: one score per pop.
+      VF cosTop = hn::Zero(d), scoreTop = hn::Zero(d);
+      if (!hn::AllFalse(di32, popping)) {
+        const VI ti = hn::Add(hn::Mul(top, hn::Set(di32, N)), lane);
+        const V3 pt{hn::GatherIndex(d, sx, ti), hn::GatherIndex(d, sy, ti), hn::GatherIndex(d, sz, ti)};
+        SweepScore(d, q, vq, pt, c.bias, c.invRadius2, &cosTop, &scoreTop);
+      }
       for (int pops = 0; pops < kStack - 1 && !hn::AllFalse(di32, popping); ++pops) {
         const VI second = hn::And(hn::Add(top, hn::Set(di32, kStack - 1)), hn::Set(di32, kStack - 1));
-        const VI ti = hn::Add(hn::Mul(top, hn::Set(di32, N)), lane), si = hn::Add(hn::Mul(second, hn::Set(di32, N)), lane);
-        const V3 pt{hn::GatherIndex(d, sx, ti), hn::GatherIndex(d, sy, ti), hn::GatherIndex(d, sz, ti)};
+        const VI si = hn::Add(hn::Mul(second, hn::Set(di32, N)), lane);
         const V3 ps{hn::GatherIndex(d, sx, si), hn::GatherIndex(d, sy, si), hn::GatherIndex(d, sz, si)};
-        VF cosTop, scoreTop, cosSecond, scoreSecond;
-        SweepScore(d, q, vq, pt, c.bias, c.invRadius2, &cosTop, &scoreTop);
+        VF cosSecond, scoreSecond;
         SweepScore(d, q, vq, ps, c.bias, c.invRadius2, &cosSecond, &scoreSecond);
         const MF worse = hn::And(hn::Le(cosTop, hn::Add(cosSecond, eps)), hn::Le(scoreTop, hn::Add(scoreSecond, eps)));
         popping = hn::And(popping, hn::RebindMask(di32, worse));
         top = hn::IfThenElse(popping, second, top);
         count = hn::IfThenElse(popping, hn::Sub(count, one), count);
+        cosTop = cosSecond;
+        scoreTop = scoreSecond;
         popping = hn::And(popping, hn::Gt(count, one));
       }
       const hn::Mask<DI> okI = hn::RebindMask(di32, ok);
@@ -404,7 +463,7 @@ void HorizonRowImpl(const HorizonContext& hc, int y) {
   const VF wMax = hn::Set(d, float(c.width - 1)), hMax = hn::Set(d, float(c.height - 1));
   HWY_ALIGN float out[64];
   for (int x0 = 0; x0 < c.width; x0 += N) {
-    const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0), iota));
+    const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0), iota), c.width);
     const VI xc = rc.xc;
     const V3 p = rc.p, n = rc.n, v = rc.v;
     const MF valid = rc.valid;
@@ -469,14 +528,15 @@ void SetupRowImpl(const SetupContext& c, int y) {
     const VF xf = hn::ConvertTo(d, hn::Add(hn::Set(di, x), iota));
     const VF ndcX = hn::Sub(hn::Mul(hn::Add(xf, hn::Set(d, 0.5f)), hn::Set(d, 2.0f / float(c.width))), one);
     VF v[4];
-    for (int r = 0; r < 4; ++r)
+    for (int r = 2; r < 4; ++r)
       v[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), ndcX), hn::Mul(hn::Set(d, m[4 + r]), ndcY)),
                              hn::Mul(hn::Set(d, m[8 + r]), depth)),
                      hn::Set(d, m[12 + r]));
     const VF inv = hn::Div(one, hn::IfThenElse(valid, v[3], one));
-    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(v[0], inv)), d, c.posX + i);
-    hn::StoreU(hn::IfThenElseZero(valid, hn::Mul(v[1], inv)), d, c.posY + i);
-    hn::StoreU(hn::IfThenElse(valid, hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f)), one), d, c.posZ + i);
+    const V3 p = PixelPointV(d, c.rayX, c.rayY, ndcX, ndcY, hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f)));
+    hn::StoreU(hn::IfThenElseZero(valid, p.x), d, c.posX + i);
+    hn::StoreU(hn::IfThenElseZero(valid, p.y), d, c.posY + i);
+    hn::StoreU(hn::IfThenElse(valid, p.z, one), d, c.posZ + i);
     const VF nx = hn::LoadU(d, c.normalX + i), ny = hn::LoadU(d, c.normalY + i), nz = hn::LoadU(d, c.normalZ + i);
     VF n[3];
     for (int r = 0; r < 3; ++r)
@@ -548,7 +608,7 @@ HWY_EXPORT(SetupRowImpl);
 HWY_EXPORT(HorizonRowImpl);
 void HorizonRow(const HorizonContext& c, int y) { HWY_DYNAMIC_DISPATCH(HorizonRowImpl)(c, y); }
 void SetupRow(const SetupContext& c, int y) { HWY_DYNAMIC_DISPATCH(SetupRowImpl)(c, y); }
-void GatherRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y); }
+void GatherRow(const GatherContext& c, int y, int x0, int x1) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y, x0, x1); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
 }  // namespace gloam::lsao
 #endif

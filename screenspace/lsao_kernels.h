@@ -11,24 +11,41 @@
 namespace gloam::lsao {
 
 // One sweep direction's screen geometry, shared by the sweep and the gather. Coordinates along
-// its major axis (the step's larger component) and minor axis; line l's samples j lie at
-// major = majorStart + (j + jitter_l) stepMajor, minor = interceptMin + l spacing + slope major.
+// its major axis (the step's larger component) and minor axis. Every line sample lies on a pixel
+// centre, as in ezEngine's LSAO ("all directions are aligned so that we always hit pixels"):
+// line l starts at the integer point (major0_l, minor0_l) = lineStart[2 (firstLine + l) + 0, 1]
+// and sample j lies at start + j (stepMajorI, stepMinorI). Its start is the point of the regular
+// line minor = interceptMin + l spacing + slope major at major0_l = majorStart + the line's
+// jitter (a whole number of pixels below one step), rounded to a pixel: lines run up to half a
+// pixel beside their regular place.
 struct GatherDirection {
-  int32_t stepX, stepY;  // the integer step, pixels
+  int32_t stepX, stepY;          // the integer step, pixels
+  int32_t stepMajorI, stepMinorI;  // the same along the major and minor axes
   float stepMajor, slope, interceptMin, spacing, majorStart, dirX, dirY;  // dir: unit screen direction
   float minAhead;  // line samples closer than this (in samples) along the line are skipped
   int32_t majorX, lines, samplesPerLine;
-  uint32_t firstLine;  // index of its line 0 in lineJitter
+  uint32_t firstLine;  // index of its line 0 in lineStart (pairs)
   uint32_t offset;     // of its line 0 in occluders
 };
 
-// The screen point of sample j of line `line` (may lie off screen). SamplePointV is its twin.
-inline void SamplePoint(const GatherDirection& d, int line, int j, float jitter, float* x, float* y) {
-  const float major = d.majorStart + (float(j) + jitter) * d.stepMajor;
-  const float minor = (d.interceptMin + float(line) * d.spacing) + d.slope * major;
+// The pixel of sample j of the line starting at `start` (major0, minor0; may lie off screen).
+// SamplePixelV is its twin.
+inline void SamplePixel(const GatherDirection& d, const int32_t* start, int j, int* x, int* y) {
+  const int major = start[0] + j * d.stepMajorI, minor = start[1] + j * d.stepMinorI;
   *x = d.majorX ? major : minor;
   *y = d.majorX ? minor : major;
 }
+
+// The view-space point of pixel centre (ndcX, ndcY) at view depth z, for projections whose clip
+// x and y depend on view x and y alone and whose clip w on view z alone (perspective and
+// orthographic ones, centred or not; Lsao checks): x = z (ndcX rx[0] + rx[1]) + (ndcX rx[2] +
+// rx[3]), y likewise with ry. The set-up writes its positions so, and the sweep and the gather
+// rebuild a pixel's point from its z alone: one plane read instead of three.
+inline Vec3f PixelPoint(const float* rx, const float* ry, float ndcX, float ndcY, float z) {
+  return {z * (ndcX * rx[0] + rx[1]) + (ndcX * rx[2] + rx[3]), z * (ndcY * ry[0] + ry[1]) + (ndcY * ry[2] + ry[3]), z};
+}
+inline float PixelNdcX(int x, int width) { return (float(x) + 0.5f) * (2.0f / float(width)) - 1.0f; }
+inline float PixelNdcY(int y, int height) { return (float(y) + 0.5f) * (-2.0f / float(height)) + 1.0f; }
 
 // The set-up stage: view-space positions and normals of the G-buffer, and its depth with 0
 // where there is no geometry.
@@ -39,6 +56,7 @@ struct SetupContext {
   const uint8_t* coverage = nullptr;
   const float* viewFromClip = nullptr;  // 16 floats, column-major
   float viewFromWorld[9] = {};          // its rotation, column-major
+  float rayX[4] = {}, rayY[4] = {};     // PixelPoint's
   float *posX = nullptr, *posY = nullptr, *posZ = nullptr, *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
   float* validDepth = nullptr;
 };
@@ -53,6 +71,7 @@ struct GatherContext {
   float nearField = 2, invRadius2 = 0;
   Vec3f orthoView{0, 0, 1}, txy{0, 0, 0};
   const float* viewFromClip = nullptr;  // 16 floats, column-major
+  float rayX[4] = {}, rayY[4] = {};     // PixelPoint's
   const float *posX = nullptr, *posY = nullptr, *posZ = nullptr;
   const float *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
   const float* depth = nullptr;          // reversed-Z depth, 0 where there is no geometry
@@ -60,7 +79,7 @@ struct GatherContext {
   uint16_t* occluderOut = nullptr;       // the same array, written by the sweep
   float bias = 0.85f;                    // the sweep's fixed tangent
   int stackSize = 16;                    // the sweep's ring stack: 4, 8, 16, 32 or 64 entries
-  const float* lineJitter = nullptr;
+  const int32_t* lineStart = nullptr;    // per line of every direction: major0, minor0
   const GatherDirection* dirs = nullptr;
   const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders
   const float* span = nullptr;           // per slice
@@ -72,7 +91,9 @@ struct GatherContext {
 // The sweep of lines [l0, l1) of direction di: each line sample's occluder (lsao.h).
 void SweepLinesScalar(const GatherContext& c, int di, int l0, int l1);
 void SweepLines(const GatherContext& c, int di, int l0, int l1);
-void GatherRowScalar(const GatherContext& c, int y);
+// Pixels [x0, x1) of row y (x0 a multiple of 3, so the interleave pattern of a lane follows
+// from x mod 3).
+void GatherRowScalar(const GatherContext& c, int y, int x0, int x1);
 
 // Plain horizon marching (RenderHorizonAo): `gc`'s positions, normals, depth and frame, and
 // per direction (2 slices) its screen direction and view-space step towards the occluders.
@@ -88,7 +109,7 @@ struct HorizonContext {
 };
 void HorizonRowScalar(const HorizonContext& c, int y);
 void HorizonRow(const HorizonContext& c, int y);  // steps > 0 only
-void GatherRow(const GatherContext& c, int y);
+void GatherRow(const GatherContext& c, int y, int x0, int x1);
 // The ratio of partial to unoccluded visibility, through the 3x3 filter when c.filter, clamped
 // to [0.03, 1]; 1 without geometry. FilterRow runs the SIMD twin on interior pixels and
 // FilterPixel on the first column and the row's tail.

@@ -50,10 +50,10 @@ Range CoveredRange(const GBuffer& gb, const Plane<float>& ao) {
 }
 
 // A plane seen from 1.5 m at angles 0..85 degrees from its normal is unoccluded: samples on a
-// pixel's own slice lie on its tangent (bilinear depth keeps planes planar), and AO is a ratio
-// to the unoccluded value over the same slices. What remains: line samples beside the pixel's
-// slice (lines pass up to 1 px away; those within half a step are skipped) see the plane rise
-// off-slice. Bound: AO >= 0.98 (measured minimum 0.985, at 85 degrees).
+// pixel's own slice lie on its tangent, and AO is a ratio to the unoccluded value over the same
+// slices. What remains: line samples beside the pixel's slice (whole-pixel lines pass up to
+// 1.5 px away; samples within 6 px along the line are skipped) see the plane rise off-slice.
+// Bound: AO >= 0.98 (measured minimum 0.986).
 TEST(Lsao, OpenPlaneAtAnyAngleIsUnoccluded) {
   const Scene s = OpenPlane(1.0);
   for (double deg : {0.0, 30.0, 60.0, 75.0, 85.0}) {
