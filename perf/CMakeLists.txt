@@ -9,3 +9,7 @@ target_compile_definitions(gloam_raster_bench PRIVATE GLOAM_SHARED_DEFAULT="${PR
 add_executable(gloam_reference_bench reference_bench.cc)
 target_link_libraries(gloam_reference_bench PRIVATE gloam_reference gloam_scene gloam_warnings embree benchmark::benchmark TBB::tbb)
 target_compile_definitions(gloam_reference_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")
+
+add_executable(gloam_lsao_bench lsao_bench.cc)
+target_link_libraries(gloam_lsao_bench PRIVATE gloam_screenspace gloam_raster gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
+target_compile_definitions(gloam_lsao_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")

@@ -254,24 +254,21 @@ void lsao::GatherRowScalar(const GatherContext& c, int y, int x0, int x1) {
             const int32_t* start = &c.lineStart[2 * (d.firstLine + uint32_t(l))];
             const float t = (major - float(start[0])) / d.stepMajor;
             const int j1 = int(std::ceil(t));
-            const uint16_t* occ = &c.occluders[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
+            // Entry j of line l is at offset + j lines + l (lsao.h).
+            auto occ = [&](int j) { return c.occluders[d.offset + uint32_t(j) * uint32_t(d.lines) + uint32_t(l)]; };
             // The line passes up to spacing / 2 + 1/2 px beside the pixel, so its samples lie off
             // the pixel's slice by atan(offset / distance along the line): samples closer than
             // d.minAhead (6 px) along the line are skipped; the near-field sample covers that
             // range.
             int ox, oy;
-            if (j1 >= 0 && j1 < d.samplesPerLine && occ[j1] != Lsao::kNoOccluder && t - float(occ[j1]) >= d.minAhead) {
-              lsao::SamplePixel(d, start, occ[j1], &ox, &oy);
-              consider(ox, oy);
-            }
-            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && t - float(j1 - 1) >= d.minAhead) {
-              lsao::SamplePixel(d, start, j1 - 1, &ox, &oy);
+            if (j1 >= 0 && j1 < d.samplesPerLine && occ(j1) != Lsao::kNoOccluder && t - float(occ(j1)) >= d.minAhead) {
+              lsao::SamplePixel(d, start, occ(j1), &ox, &oy);
               consider(ox, oy);
             }
             // The previous sample's occluder: the hull's answer for a receiver one step back.
-            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ[j1 - 1] != Lsao::kNoOccluder &&
-                (j1 >= d.samplesPerLine || occ[j1 - 1] != occ[j1])) {
-              lsao::SamplePixel(d, start, occ[j1 - 1], &ox, &oy);
+            if (j1 >= 1 && j1 - 1 < d.samplesPerLine && occ(j1 - 1) != Lsao::kNoOccluder &&
+                (j1 >= d.samplesPerLine || occ(j1 - 1) != occ(j1))) {
+              lsao::SamplePixel(d, start, occ(j1 - 1), &ox, &oy);
               consider(ox, oy);
             }
           }
@@ -334,14 +331,14 @@ void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
   const int kStack = c.stackSize;
   for (int l = l0; l < l1; ++l) {
     const int32_t* start = &c.lineStart[2 * (d.firstLine + uint32_t(l))];
-    uint16_t* occ = &c.occluderOut[d.offset + uint32_t(l) * uint32_t(d.samplesPerLine)];
+    uint16_t* occ = &c.occluderOut[d.offset + uint32_t(l)];  // entry j at occ[j * d.lines]
     Vec3f stackPos[64];
     uint16_t stackIdx[64];
     int count = 0, top = 0;
     for (int j = 0; j < d.samplesPerLine; ++j) {
       int px, py;
       lsao::SamplePixel(d, start, j, &px, &py);
-      occ[j] = Lsao::kNoOccluder;
+      occ[size_t(j) * size_t(d.lines)] = Lsao::kNoOccluder;
       Vec3f q;
       if (!PixelAt(c, px, py, &q)) continue;
       const Vec3f vq = ViewDirection(fs, q);
@@ -354,7 +351,7 @@ void lsao::SweepLinesScalar(const GatherContext& c, int di, int l0, int l1) {
         top = second;
         --count;
       }
-      if (count > 0) occ[j] = stackIdx[top];
+      if (count > 0) occ[size_t(j) * size_t(d.lines)] = stackIdx[top];
       top = count > 0 ? (top + 1) % kStack : top;
       stackPos[top] = q;
       stackIdx[top] = uint16_t(j);
@@ -584,9 +581,9 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   const auto t2 = Clock::now();
 
   // Gather: each pixel's directions (4 with the interleave), the occluder of its nearest line's
-  // next sample, that line's previous sample and its occluder, and the near-field sample.
+  // next sample, the occluder of its previous sample, and the near-field sample.
   // In tiles of 96 x 16 pixels: a tile reads a few cache lines of each direction's occluders
-  // and positions, where a whole row reads a megabyte (the gather waited on memory: 1.x faster).
+  // and positions, where a whole row reads about a megabyte (about 1.15x faster than rows).
   constexpr int kTileW = 96, kTileH = 16;
   const int tilesX = (w + kTileW - 1) / kTileW, tilesY = (h + kTileH - 1) / kTileH;
   tbb::parallel_for(0, tilesX * tilesY, [&](int t) {

@@ -77,7 +77,7 @@ class Lsao {
            LsaoStats* stats = nullptr, bool reference = false);
 
   // For tests and the diffuse pass: the directions of the last Run and their occluders: for
-  // direction d, line l, sample j, occluders()[dir.offset + l * dir.samplesPerLine + j] is the
+  // direction d, line l, sample j, occluders()[dir.offset + j * dir.lines + l] is the
   // index along the same line of the sample's most contributing occluder, or kNoOccluder
   // (lsao::SamplePixel gives a sample's pixel from lineStarts()).
   static constexpr uint16_t kNoOccluder = 0xFFFF;

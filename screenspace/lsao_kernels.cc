@@ -102,22 +102,17 @@ HWY_INLINE VF SliceWeight(DF d, V3 v, V3 t, V3 txy, float span) {
   return hn::IfThenElseZero(ok, w);
 }
 
-// PointAt on lanes `active` (others read pixel 0 and report false).
-HWY_INLINE V3 PointAt(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF* ok) {
-  const DI di;
-  const MF inR = hn::And(active, hn::And(hn::And(hn::Ge(fx, hn::Zero(d)), hn::Ge(fy, hn::Zero(d))),
-                                         hn::And(hn::Le(fx, hn::Set(d, float(c.width - 1))),
-                                                 hn::Le(fy, hn::Set(d, float(c.height - 1))))));
-  fx = hn::IfThenElseZero(inR, fx);
-  fy = hn::IfThenElseZero(inR, fy);
-  const VI x0 = hn::ConvertTo(di, fx), y0 = hn::ConvertTo(di, fy);
-  const VI x1 = hn::Min(hn::Add(x0, hn::Set(di, 1)), hn::Set(di, c.width - 1));
-  const VI y1 = hn::Min(hn::Add(y0, hn::Set(di, 1)), hn::Set(di, c.height - 1));
-  const VF tx = hn::Sub(fx, hn::ConvertTo(d, x0)), ty = hn::Sub(fy, hn::ConvertTo(d, y0));
-  const VI stride = hn::Set(di, c.stride);
-  const VI r0 = hn::Mul(y0, stride), r1 = hn::Mul(y1, stride);
-  const VF d00 = hn::GatherIndex(d, c.depth, hn::Add(r0, x0)), d10 = hn::GatherIndex(d, c.depth, hn::Add(r0, x1));
-  const VF d01 = hn::GatherIndex(d, c.depth, hn::Add(r1, x0)), d11 = hn::GatherIndex(d, c.depth, hn::Add(r1, x1));
+// Lanes i = p[3 i]: the pixels x, x + 3, ... of a row by contiguous loads (3 N floats from p
+// must be readable), for lanes that are every third pixel.
+HWY_INLINE VF LoadEvery3(DF d, const float* p) {
+  VF a, b, c;
+  hn::LoadInterleaved3(d, p, a, b, c);
+  return a;
+}
+
+// PointAt's arithmetic from the 4 depths around (fx, fy), lanes `inR` in range.
+HWY_INLINE V3 PointFromDepths(DF d, const GatherContext& c, VF fx, VF fy, VF tx, VF ty, VF d00, VF d10, VF d01, VF d11,
+                              MF inR, MF* ok) {
   const VF zero = hn::Zero(d);
   const MF all4 = hn::And(hn::And(hn::Gt(d00, zero), hn::Gt(d10, zero)), hn::And(hn::Gt(d01, zero), hn::Gt(d11, zero)));
   const VF top = hn::Add(d00, hn::Mul(tx, hn::Sub(d10, d00))), bottom = hn::Add(d01, hn::Mul(tx, hn::Sub(d11, d01)));
@@ -136,6 +131,47 @@ HWY_INLINE V3 PointAt(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF*
                    hn::Set(d, m[12 + r]));
   const VF inv = hn::Div(hn::Set(d, 1.0f), v[3]);
   return V3{hn::Mul(v[0], inv), hn::Mul(v[1], inv), hn::Min(hn::Mul(v[2], inv), hn::Set(d, -1e-30f))};
+}
+
+// PointAt on lanes `active` (others read pixel 0 and report false).
+HWY_INLINE V3 PointAt(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF* ok) {
+  const DI di;
+  const MF inR = hn::And(active, hn::And(hn::And(hn::Ge(fx, hn::Zero(d)), hn::Ge(fy, hn::Zero(d))),
+                                         hn::And(hn::Le(fx, hn::Set(d, float(c.width - 1))),
+                                                 hn::Le(fy, hn::Set(d, float(c.height - 1))))));
+  fx = hn::IfThenElseZero(inR, fx);
+  fy = hn::IfThenElseZero(inR, fy);
+  const VI x0 = hn::ConvertTo(di, fx), y0 = hn::ConvertTo(di, fy);
+  const VI x1 = hn::Min(hn::Add(x0, hn::Set(di, 1)), hn::Set(di, c.width - 1));
+  const VI y1 = hn::Min(hn::Add(y0, hn::Set(di, 1)), hn::Set(di, c.height - 1));
+  const VF tx = hn::Sub(fx, hn::ConvertTo(d, x0)), ty = hn::Sub(fy, hn::ConvertTo(d, y0));
+  const VI stride = hn::Set(di, c.stride);
+  const VI r0 = hn::Mul(y0, stride), r1 = hn::Mul(y1, stride);
+  const VF d00 = hn::GatherIndex(d, c.depth, hn::Add(r0, x0)), d10 = hn::GatherIndex(d, c.depth, hn::Add(r0, x1));
+  const VF d01 = hn::GatherIndex(d, c.depth, hn::Add(r1, x0)), d11 = hn::GatherIndex(d, c.depth, hn::Add(r1, x1));
+  return PointFromDepths(d, c, fx, fy, tx, ty, d00, d10, d01, d11, inR, ok);
+}
+
+// PointAt for lanes spaced 3 pixels apart in one row (fx = x - a, fy = y - b, the same a and b
+// in every lane): when every lane's 4 pixels lie inside the image at the same offsets from its
+// pixel, 4 contiguous loads replace the 4 gathers. Same values as PointAt on the lanes it
+// reports; otherwise it is PointAt.
+HWY_INLINE V3 PointAtEvery3(DF d, const GatherContext& c, VF fx, VF fy, MF active, MF* ok) {
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const VF zero = hn::Zero(d);
+  const MF inside = hn::And(hn::And(hn::Ge(fx, zero), hn::Ge(fy, zero)),
+                            hn::And(hn::Lt(fx, hn::Set(d, float(c.width - 1))), hn::Lt(fy, hn::Set(d, float(c.height - 1)))));
+  if (!hn::AllTrue(d, inside)) return PointAt(d, c, fx, fy, active, ok);
+  const VI x0 = hn::ConvertTo(di, fx);
+  const int first = hn::GetLane(x0), y0 = int(hn::GetLane(hn::ConvertTo(di, fy)));
+  const VI expected = hn::Add(hn::Set(di, first), hn::Mul(hn::Iota(di, 0), hn::Set(di, 3)));
+  if (!hn::AllTrue(di, hn::Eq(x0, expected)) || first + 3 * int(N) + 1 > c.width) return PointAt(d, c, fx, fy, active, ok);
+  const float* row0 = c.depth + size_t(y0) * size_t(c.stride) + size_t(first);
+  const float* row1 = row0 + c.stride;
+  const VF tx = hn::Sub(fx, hn::ConvertTo(d, x0)), ty = hn::Sub(fy, hn::ConvertTo(d, hn::Set(di, y0)));
+  return PointFromDepths(d, c, fx, fy, tx, ty, LoadEvery3(d, row0), LoadEvery3(d, row0 + 1), LoadEvery3(d, row1),
+                         LoadEvery3(d, row1 + 1), active, ok);
 }
 
 // PixelPoint's twin.
@@ -209,16 +245,24 @@ struct Receivers {
   V3 p, n, v;
   MF valid;
 };
-HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI xi, int xEnd) {
+HWY_INLINE Receivers LoadReceivers(DF d, const GatherContext& c, size_t row, VI xi, int xEnd, bool every3 = false,
+                                   int xFirst = 0) {
   const DI di;
   const VF one = hn::Set(d, 1.0f);
   Receivers r;
   const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, xEnd)));
   r.xc = hn::IfThenElseZero(hn::RebindMask(di, lane), xi);
-  const VI idx = hn::Add(hn::Set(di, int32_t(row)), r.xc);
-  r.p = V3{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
+  if (every3 && xFirst + 3 * int(hn::Lanes(d)) <= c.width) {
+    // Lanes every third pixel inside the row: contiguous loads (lanes past xEnd are masked).
+    const size_t at = row + size_t(xFirst);
+    r.p = V3{LoadEvery3(d, c.posX + at), LoadEvery3(d, c.posY + at), LoadEvery3(d, c.posZ + at)};
+    r.n = V3{LoadEvery3(d, c.nrmX + at), LoadEvery3(d, c.nrmY + at), LoadEvery3(d, c.nrmZ + at)};
+  } else {
+    const VI idx = hn::Add(hn::Set(di, int32_t(row)), r.xc);
+    r.p = V3{hn::GatherIndex(d, c.posX, idx), hn::GatherIndex(d, c.posY, idx), hn::GatherIndex(d, c.posZ, idx)};
+    r.n = V3{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
+  }
   r.valid = hn::And(lane, hn::Lt(r.p.z, hn::Zero(d)));
-  r.n = V3{hn::GatherIndex(d, c.nrmX, idx), hn::GatherIndex(d, c.nrmY, idx), hn::GatherIndex(d, c.nrmZ, idx)};
   if (c.perspective) {
     r.v = Scale(r.p, hn::Div(hn::Set(d, -1.0f), hn::Sqrt(hn::IfThenElse(r.valid, Dot(r.p, r.p), one))));
   } else {
@@ -242,7 +286,7 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
     const int gathered = Lsao::GatheredSlices(x0 + r, y, c.slices, c.interleave, sliceList);
     const int count = (x1 - x0 - r + 2) / 3;  // pixels x0 + r, x0 + r + 3, ... below x1
     for (int i0 = 0; i0 < count; i0 += int(N)) {
-      const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0 + r + 3 * i0), iota3), x1);
+      const Receivers rc = LoadReceivers(d, c, row, hn::Add(hn::Set(di, x0 + r + 3 * i0), iota3), x1, true, x0 + r + 3 * i0);
       const VI xc = rc.xc;
       const V3 p = rc.p, n = rc.n, v = rc.v;
       const MF valid = rc.valid;
@@ -255,11 +299,11 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
         const int pairCount = std::min(2, gathered - g0);
         const int sides = 2 * pairCount;
         Side f[4];
-        MF okSide[4], c1[4], c2[4], c3[4], okO[4][4];
+        MF okSide[4], c1[4], c3[4], okO[4][3];
         VF weight[2], unocc[4], t[4];
         VI lc[4], major0[4], minor0[4], j1[4], occ1[4], occ0[4];
         MF okLine[4];
-        V3 o[4][4];
+        V3 o[4][3];
         for (int q = 0; q < pairCount; ++q) {
           const int k = sliceList[g0 + q];
           const V3 t0 = Splat(d, c.towards[2 * k]);
@@ -289,50 +333,46 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
           t[sd] = hn::Div(hn::Sub(major, hn::ConvertTo(d, major0[sd])), hn::Set(d, gd.stepMajor));
           j1[sd] = hn::ConvertTo(di, hn::Ceil(t[sd]));
           const VI spl = hn::Set(di, gd.samplesPerLine);
-          const VI base = hn::Add(hn::Set(di, int32_t(gd.offset)), hn::Mul(lc[sd], spl));
+          const VI base = hn::Add(hn::Set(di, int32_t(gd.offset)), lc[sd]);  // entry j at base + j lines
+          const VI lines = hn::Set(di, gd.lines);
           const VI j0 = hn::Sub(j1[sd], hn::Set(di, 1));
           const MF in1 = hn::And(okLine[sd], hn::RebindMask(d, hn::And(GeI(j1[sd], hn::Zero(di)), hn::Lt(j1[sd], spl))));
           in0[sd] = hn::And(okLine[sd], hn::RebindMask(d, hn::And(GeI(j1[sd], hn::Set(di, 1)), hn::Lt(j0, spl))));
-          occ1[sd] = GatherOccluder(c, hn::Add(base, j1[sd]), in1);
-          occ0[sd] = GatherOccluder(c, hn::Add(base, j0), in0[sd]);
+          occ1[sd] = GatherOccluder(c, hn::Add(base, hn::Mul(j1[sd], lines)), in1);
+          occ0[sd] = GatherOccluder(c, hn::Add(base, hn::Mul(j0, lines)), in0[sd]);
           c1[sd] = in1;
         }
         for (int sd = 0; sd < sides; ++sd) {
           const GatherDirection& gd = c.dirs[2 * sliceList[g0 + sd / 2] + sd % 2];
           const VI spl = hn::Set(di, gd.samplesPerLine);
           const VI none = hn::Set(di, Lsao::kNoOccluder);
-          const VI j0 = hn::Sub(j1[sd], hn::Set(di, 1));
           const VF minAhead = hn::Set(d, gd.minAhead);
           VI ox, oy;
-          // The occluder of the next sample (at least half a step upstream).
+          // The occluder of the next sample (at least minAhead upstream).
           c1[sd] = hn::And(c1[sd], hn::And(hn::RebindMask(d, hn::Ne(occ1[sd], none)),
                                             hn::Ge(hn::Sub(t[sd], hn::ConvertTo(d, occ1[sd])), minAhead)));
           SamplePixelV(gd, major0[sd], minor0[sd], occ1[sd], &ox, &oy);
           o[sd][0] = PixelAtV(d, c, ox, oy, c1[sd], &okO[sd][0]);
-          // The previous sample itself.
-          c2[sd] = hn::And(in0[sd], hn::Ge(hn::Sub(t[sd], hn::ConvertTo(d, j0)), minAhead));
-          SamplePixelV(gd, major0[sd], minor0[sd], j0, &ox, &oy);
-          o[sd][1] = PixelAtV(d, c, ox, oy, c2[sd], &okO[sd][1]);
           // The previous sample's occluder.
           const MF beyond = hn::RebindMask(d, GeI(j1[sd], spl));
           c3[sd] = hn::And(in0[sd], hn::And(hn::RebindMask(d, hn::Ne(occ0[sd], none)),
                                              hn::Or(beyond, hn::RebindMask(d, hn::Ne(occ0[sd], occ1[sd])))));
           SamplePixelV(gd, major0[sd], minor0[sd], occ0[sd], &ox, &oy);
-          o[sd][2] = PixelAtV(d, c, ox, oy, c3[sd], &okO[sd][2]);
+          o[sd][1] = PixelAtV(d, c, ox, oy, c3[sd], &okO[sd][1]);
           // The near-field sample, off the pixel grid (bilinear depth; see GatherRowScalar).
-          okO[sd][3] = hn::FirstN(d, 0);
+          okO[sd][2] = hn::FirstN(d, 0);
           if (c.nearField > 0) {
             const VF nx = hn::Sub(xf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirX)));
             const VF ny = hn::Sub(yf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirY)));
-            o[sd][3] = PointAt(d, c, nx, ny, okSide[sd], &okO[sd][3]);
+            o[sd][2] = PointAtEvery3(d, c, nx, ny, okSide[sd], &okO[sd][2]);
           } else {
-            o[sd][3] = p;
+            o[sd][2] = p;
           }
         }
         for (int sd = 0; sd < sides; ++sd) {
           unocc[sd] = c.falloffLerp ? zero : SideVisibility(d, f[sd], hn::Neg(f[sd].sg));
           Accum acc{hn::Neg(f[sd].sg), zero};
-          for (int cand = 0; cand < 4; ++cand) AddCandidate(d, c, f[sd], p, o[sd][cand], okO[sd][cand], unocc[sd], &acc);
+          for (int cand = 0; cand < 3; ++cand) AddCandidate(d, c, f[sd], p, o[sd][cand], okO[sd][cand], unocc[sd], &acc);
           const VF vis = c.falloffLerp ? SideVisibility(d, f[sd], acc.cosMax) : hn::Sub(unocc[sd], acc.occlusion);
           sum = hn::IfThenElse(okSide[sd], hn::Add(sum, hn::Mul(weight[sd / 2], vis)), sum);
         }
@@ -370,9 +410,10 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
   const int N = int(hn::Lanes(d));
   const GatherDirection& g = c.dirs[di];
   const int kStack = c.stackSize;  // a power of two, at most 64; N is at most 16 lanes
-  HWY_ALIGN float sx[64 * 16], sy[64 * 16], sz[64 * 16];
-  HWY_ALIGN int32_t sIdx[64 * 16];
-  HWY_ALIGN int32_t outOcc[64];
+  HWY_ALIGN float sx[65 * 16], sy[65 * 16], sz[65 * 16];  // the last row takes lanes without a point
+  HWY_ALIGN int32_t sIdx[65 * 16];
+  const hn::Rebind<uint16_t, DI> d16;
+  constexpr int kPrefetchAhead = 4;
   const VI lane = hn::Iota(di32, 0);
   const VI kS = hn::Set(di32, kStack), one = hn::Set(di32, 1), zeroI = hn::Zero(di32);
   const VF eps = hn::Set(d, 1e-3f);
@@ -386,6 +427,16 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
     VI count = zeroI, top = zeroI;
     for (int j = 0; j < g.samplesPerLine; ++j) {
       VI px, py;
+      {
+        // The samples a few steps ahead: a gang's lanes lie on up to 16 rows and move a step a
+        // sample, so the hardware's prefetchers miss them.
+        SamplePixelV(g, major0, minor0, hn::Set(di32, j + kPrefetchAhead), &px, &py);
+        HWY_ALIGN int32_t ahead[16];
+        const VI clampedX = hn::Min(hn::Max(px, zeroI), hn::Set(di32, c.width - 1));
+        const VI clampedY = hn::Min(hn::Max(py, zeroI), hn::Set(di32, c.height - 1));
+        hn::Store(hn::Add(hn::Mul(clampedY, hn::Set(di32, c.stride)), clampedX), di32, ahead);
+        for (int k = 0; k < N; ++k) __builtin_prefetch(c.posZ + ahead[k]);
+      }
       SamplePixelV(g, major0, minor0, hn::Set(di32, j), &px, &py);
       MF ok;
       const V3 q = PixelAtV(d, c, px, py, live, &ok);
@@ -420,29 +471,24 @@ void SweepLinesImpl(const GatherContext& c, int di, int l0, int l1) {
       const hn::Mask<DI> okI = hn::RebindMask(di32, ok);
       const hn::Mask<DI> has = hn::And(okI, hn::Gt(count, zeroI));
       const VI topIdx = hn::GatherIndex(di32, sIdx, hn::Add(hn::Mul(top, hn::Set(di32, N)), lane));
-      hn::Store(hn::IfThenElse(has, topIdx, hn::Set(di32, Lsao::kNoOccluder)), di32, outOcc);
-      // Push: the next entry of the ring when the stack is not empty.
+      // This sample's occluder for lines lb.. (entry j of line l at offset + j lines + l: the
+      // gang's entries are adjacent).
+      const auto occ16 = hn::DemoteTo(d16, hn::IfThenElse(has, topIdx, hn::Set(di32, Lsao::kNoOccluder)));
+      uint16_t* out = c.occluderOut + g.offset + size_t(j) * size_t(g.lines) + size_t(lb);
+      if (lb + N <= l1) {
+        hn::StoreU(occ16, d16, out);
+      } else {
+        hn::BlendedStore(occ16, hn::FirstN(d16, size_t(l1 - lb)), d16, out);
+      }
+      // Push: the next entry of the ring when the stack is not empty; lanes without a point
+      // write to the spare row kStack.
       const VI next = hn::And(hn::Add(top, one), hn::Set(di32, kStack - 1));
       top = hn::IfThenElse(has, next, top);
-      const VI slot = hn::Add(hn::Mul(top, hn::Set(di32, N)), lane);
-      HWY_ALIGN int32_t slots[64];
-      HWY_ALIGN float qx[64], qy[64], qz[64];
-      HWY_ALIGN int32_t okLanes[64];
-      hn::Store(slot, di32, slots);
-      hn::Store(q.x, d, qx);
-      hn::Store(q.y, d, qy);
-      hn::Store(q.z, d, qz);
-      hn::Store(hn::IfThenElseZero(okI, one), di32, okLanes);
-      for (int k = 0; k < N; ++k) {
-        const int line = lb + k;
-        if (line >= l1) break;
-        c.occluderOut[g.offset + uint32_t(line) * uint32_t(g.samplesPerLine) + uint32_t(j)] = uint16_t(outOcc[k]);
-        if (!okLanes[k]) continue;
-        sx[slots[k]] = qx[k];
-        sy[slots[k]] = qy[k];
-        sz[slots[k]] = qz[k];
-        sIdx[slots[k]] = j;
-      }
+      const VI slot = hn::Add(hn::Mul(hn::IfThenElse(okI, top, kS), hn::Set(di32, N)), lane);
+      hn::ScatterIndex(q.x, d, sx, slot);
+      hn::ScatterIndex(q.y, d, sy, slot);
+      hn::ScatterIndex(q.z, d, sz, slot);
+      hn::ScatterIndex(hn::Set(di32, j), di32, sIdx, slot);
       count = hn::IfThenElse(okI, hn::Min(hn::Add(count, one), kS), count);
     }
   }
