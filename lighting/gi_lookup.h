@@ -1,0 +1,116 @@
+// Scalar point lookup and seamless interpolation of the GI voxel tree (technique.md §2.1 "Point
+// lookup", §2.2). This is the reference the SIMD lookup must match lane for lane: every loop has
+// a fixed count and the float operations run in the order written below (no FMA: the project
+// compiles with -ffp-contract=off).
+//
+// Conventions
+// - Positions are world space (+Y up, metres, float). Inside Sample, positions are made relative
+//   to the home cell's origin first (local = p - origin, one float subtraction per axis); lattice
+//   math then multiplies by 1 / s_L, a power of two, so it is exact.
+// - Lookup: the deepest voxel containing p that has a data point: the top-grid voxel (L0), its
+//   L1 child when present, that child's L2 leaf when present ("empty leaf: stop at the parent").
+// - Sample(p, n): level L = Lookup's level (L0 when p is in the home cell but outside its top
+//   grid's layers). u = local / s_L - 0.5, i0 = floor(u), f = u - i0. Corner c (bit 0: x, bit 1:
+//   y, bit 2: z) is lattice point i0 + bits(c) with data point x_c = (i0 + bits + 0.5) s_L and
+//   trilinear weight t_c = (tx * ty) * tz, t_axis = bit ? f : 1 - f.
+//   Geometry weight, when a normal is given: d = x_c - local, len = sqrt((dx dx + dy dy) + dz dz),
+//   g_c = len < 1e-4 ? 1 : max(0, ((nx dx + ny dy) + nz dz) / len)  (QB's max(0, cos theta)); without
+//   a normal (volumetrics, particles), g_c = 1. w_c = t_c g_c, W = sum over c in order; when
+//   W < 1e-4 the weights fall back to w_c = t_c. Normalised weights w_c / W multiply the corner
+//   values, summed over c in order 0..7 starting from 0.
+// - A corner's value: its payload when the lattice point exists; else, at L >= 1, the plain
+//   trilinear interpolation (same u, f, t formulas, sum over j in order) of level L - 1 at x_c;
+//   at L0 (or inside an L0 fill), a missing point is clamped to the nearest point of the home
+//   cell's top grid. Partial dilation guarantees that the L - 1 points of a fill exist whenever
+//   every cell involved is resident, so the fill never recurses; only across a non-resident
+//   neighbour (or with a single-cell resolver near a cell border) can an L1 point of an L2 fill
+//   be missing, and it is then filled from L0 in turn (GiSampleDebug::deepFills counts these):
+//   the depth is bounded by 2.
+// - Cross-cell: lattice points are resolved through a CellResolver in world lattice coordinates
+//   (exact integers). A point in a cell that is not resident counts as missing. All resident
+//   cells must share the component mask and K_tod of the home cell (values of components a
+//   neighbour lacks read as 0).
+// - Payload values are binary16 planes converted to float exactly (half.h).
+// Thread safety: Lookup and Sample only read; resolvers are immutable after construction.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "lighting/gi_file.h"
+
+namespace gloam {
+
+struct GiLookup {
+  int level = -1;      // 0, 1, 2; -1 when p is outside the cell's top grid
+  int32_t index = -1;  // data index of that voxel
+};
+GiLookup Lookup(const CellView& cell, vec3 p);
+
+struct GiPointRef {
+  const CellView* cell = nullptr;
+  int32_t index = -1;  // -1: missing (no such point, or its cell is not resident)
+};
+
+// Resolves world lattice points to resident cells (the world atlas implements it later).
+class CellResolver {
+ public:
+  virtual ~CellResolver() = default;
+  // The resident cell whose 128 m cube contains p, or nullptr.
+  virtual const CellView* Home(vec3 p) const = 0;
+  // Lattice point w (world lattice coordinates of `level`: the voxel with centre (w + 0.5) s_L).
+  virtual GiPointRef Find(int level, ivec3 w) const = 0;
+};
+
+// One resident cell: every point outside it is missing.
+class SingleCellResolver final : public CellResolver {
+ public:
+  explicit SingleCellResolver(const CellView& cell) : cell_(cell) {}
+  const CellView* Home(vec3 p) const override;
+  GiPointRef Find(int level, ivec3 w) const override;
+
+ private:
+  const CellView& cell_;
+};
+
+// A few resident cells, searched linearly (tests and tools; the atlas replaces it). Throws
+// std::invalid_argument when two cells share a key or disagree on components or K_tod.
+class CellListResolver final : public CellResolver {
+ public:
+  explicit CellListResolver(std::vector<const CellView*> cells);
+  const CellView* Home(vec3 p) const override;
+  GiPointRef Find(int level, ivec3 w) const override;
+  const CellView* CellAt(ivec3 key) const;
+
+ private:
+  std::vector<const CellView*> cells_;
+};
+
+// The cell key containing world point p, and the key of world lattice point w at `level`.
+ivec3 CellKeyOf(vec3 p);
+ivec3 CellKeyOfLattice(int level, ivec3 w);
+
+struct GiSample {
+  int level = -1;  // lattice level used; -1 when p is in no resident cell (all values 0)
+  uint32_t components = 0;
+  int sunKeyframes = 0;
+  float localIrr[12] = {};                          // plane order of gi_file.h
+  float sunTransport[12 * kGiMaxSunKeyframes] = {};  // first 12 K_tod used
+  float skyTransport[48] = {};
+};
+constexpr int kGiSampleValues = 12 + 12 * kGiMaxSunKeyframes + 48;
+
+struct GiSampleDebug {
+  vec3 corner[8] = {};     // x_c, world space
+  float trilinear[8] = {}; // t_c
+  float weight[8] = {};    // normalised weights used
+  bool present[8] = {};    // the corner's lattice point exists
+  int fills = 0;           // corners filled from level L - 1
+  int deepFills = 0;       // L1 points of a fill that were missing themselves (0 when resident)
+  int clamps = 0;          // L0 points clamped to the home top grid
+  bool fallback = false;   // W < 1e-4: plain trilinear weights
+};
+
+// `normal` (unit length) or nullptr for points in the air.
+GiSample Sample(const CellResolver& resolver, vec3 p, const vec3* normal, GiSampleDebug* debug = nullptr);
+
+}  // namespace gloam

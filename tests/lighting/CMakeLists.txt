@@ -1,0 +1,3 @@
+gloam_test(gloam_lighting_test
+  SOURCES voxel_tree_test.cc half_test.cc tree_build_test.cc gi_file_test.cc gi_lookup_test.cc
+  LIBS gloam_lighting)
