@@ -19,7 +19,10 @@ namespace {
 
 constexpr int kN1 = 64;          // L1 voxels a cell is wide
 constexpr int kBand = kN1 + 2;   // with the 2 m band: L1 coordinates -1..64
-constexpr int kTriChunk = 256;   // triangles a binning task takes (fixed: the result must not depend on it)
+constexpr int kTriChunk = 256;
+// Candidate voxel ranges from bounds are widened by this (voxel units) against rounding; the
+// exact test then decides.
+constexpr double kRangeEps = 1e-6;   // triangles a binning task takes (fixed: the result must not depend on it)
 
 int CellIndex(int x, int y, int z) { return x + kN1 * (y + kN1 * z); }
 int BandIndex(int x, int y, int z) { return (x + 1) + kBand * ((y + 1) + kBand * (z + 1)); }
@@ -28,6 +31,10 @@ ivec3 CellCoord(int i) { return ivec3(i % kN1, (i / kN1) % kN1, i / (kN1 * kN1))
 struct Triangle {
   dvec3 a, b, c;
 };
+// Triangle t of a soup, in double.
+Triangle TriangleAt(std::span<const vec3> soup, uint32_t t) {
+  return {dvec3(soup[3 * size_t(t)]), dvec3(soup[3 * size_t(t) + 1]), dvec3(soup[3 * size_t(t) + 2])};
+}
 
 // One projection test of the separating axis theorem: the triangle's extent along `axis` against
 // the box's (half extents h, centred at the origin).
@@ -38,20 +45,24 @@ bool SeparatedAlong(const dvec3& axis, const dvec3& v0, const dvec3& v1, const d
 }
 
 // The leaf mask of a subdivided L1 voxel: its L2 slots whose delta2-enlarged box a triangle of
-// `tris` overlaps.
-uint64_t LeafMask(const std::vector<Triangle>& soup, const uint32_t* tris, uint32_t count, const dvec3& voxelLo,
+// `tris` overlaps. Each triangle tests only the slots its bounds reach that are not set yet.
+uint64_t LeafMask(std::span<const vec3> soup, const uint32_t* tris, uint32_t count, const dvec3& voxelLo,
                   double delta2) {
   uint64_t mask = 0;
-  for (int s = 0; s < 64; ++s) {
-    const dvec3 lo = voxelLo + dvec3(s & 3, (s >> 2) & 3, s >> 4) * 0.5 - delta2;
-    const dvec3 hi = lo + (0.5 + 2 * delta2);
-    for (uint32_t k = 0; k < count; ++k) {
-      const Triangle& t = soup[tris[k]];
-      if (TriangleOverlapsBox(t.a, t.b, t.c, lo, hi)) {
-        mask |= uint64_t(1) << s;
-        break;
-      }
-    }
+  for (uint32_t k = 0; k < count && mask != ~uint64_t(0); ++k) {
+    const Triangle t = TriangleAt(soup, tris[k]);
+    const dvec3 lo = (glm::min(t.a, glm::min(t.b, t.c)) - voxelLo - delta2) * 2.0;
+    const dvec3 hi = (glm::max(t.a, glm::max(t.b, t.c)) - voxelLo + delta2) * 2.0;
+    const ivec3 slo(glm::clamp(glm::ceil(lo - kRangeEps) - 1.0, dvec3(0), dvec3(3)));
+    const ivec3 shi(glm::clamp(glm::floor(hi + kRangeEps), dvec3(0), dvec3(3)));
+    for (int z = slo.z; z <= shi.z; ++z)
+      for (int y = slo.y; y <= shi.y; ++y)
+        for (int x = slo.x; x <= shi.x; ++x) {
+          const int s = ChildSlot(x, y, z);
+          if ((mask >> s) & 1) continue;
+          const dvec3 llo = voxelLo + dvec3(x, y, z) * 0.5 - delta2;
+          if (TriangleOverlapsBox(t.a, t.b, t.c, llo, llo + (0.5 + 2 * delta2))) mask |= uint64_t(1) << s;
+        }
   }
   return mask;
 }
@@ -130,36 +141,39 @@ CellTree BuildCellTree(std::span<const vec3> triangleSoup, ivec3 key, const Tree
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
 
   // 1. Triangles near the cell (its box with the 2 m band and delta1), in soup order.
-  std::vector<Triangle> soup;
+  std::vector<uint32_t> near;
   const dvec3 nearLo = origin - (2.0 + d1), nearHi = origin + (double(kGiCellSize) + 2.0 + d1);
-  for (size_t i = 0; i + 2 < triangleSoup.size(); i += 3) {
-    const Triangle t{dvec3(triangleSoup[i]), dvec3(triangleSoup[i + 1]), dvec3(triangleSoup[i + 2])};
+  if (triangleSoup.size() / 3 > kGiMaxIndex) throw InputError("triangle soup", "more than 2^31 triangles");
+  for (uint32_t i = 0; i < uint32_t(triangleSoup.size() / 3); ++i) {
+    const Triangle t = TriangleAt(triangleSoup, i);
     const dvec3 lo = glm::min(t.a, glm::min(t.b, t.c)), hi = glm::max(t.a, glm::max(t.b, t.c));
-    if (glm::all(glm::lessThanEqual(lo, nearHi)) && glm::all(glm::greaterThanEqual(hi, nearLo))) soup.push_back(t);
+    if (glm::all(glm::lessThanEqual(lo, nearHi)) && glm::all(glm::greaterThanEqual(hi, nearLo))) near.push_back(i);
   }
-  st.trianglesUsed = uint32_t(soup.size());
+  st.trianglesUsed = uint32_t(near.size());
 
   // 2. Bin triangles to the L1 voxels (cell + band) whose delta1-enlarged box they overlap: each
   //    task bins a fixed chunk of triangles; chunks are concatenated in order.
-  const size_t chunks = (soup.size() + kTriChunk - 1) / kTriChunk;
-  std::vector<std::vector<std::pair<int, uint32_t>>> chunkPairs(chunks);  // (band index, triangle)
+  const size_t chunks = (near.size() + kTriChunk - 1) / kTriChunk;
+  std::vector<std::vector<std::pair<int, uint32_t>>> chunkPairs(chunks);  // (band index, triangle index)
   arena.execute([&] {
     tbb::parallel_for(size_t(0), chunks, [&](size_t ch) {
       auto& out = chunkPairs[ch];
-      const size_t end = std::min(soup.size(), (ch + 1) * kTriChunk);
-      for (size_t ti = ch * kTriChunk; ti < end; ++ti) {
-        const Triangle& t = soup[ti];
+      const size_t end = std::min(near.size(), (ch + 1) * kTriChunk);
+      for (size_t k = ch * kTriChunk; k < end; ++k) {
+        const uint32_t ti = near[k];
+        const Triangle t = TriangleAt(triangleSoup, ti);
         const dvec3 lo = glm::min(t.a, glm::min(t.b, t.c)) - origin - d1;
         const dvec3 hi = glm::max(t.a, glm::max(t.b, t.c)) - origin + d1;
-        // Clamped in double first: a huge triangle must not overflow the int conversion.
-        const ivec3 vlo(glm::clamp(glm::floor(lo * 0.5) - 1.0, dvec3(-1), dvec3(kN1)));
-        const ivec3 vhi(glm::clamp(glm::floor(hi * 0.5), dvec3(-1), dvec3(kN1)));
+        // Voxel x can overlap when 2 x + 2 >= lo and 2 x <= hi. Clamped in double first: a huge
+        // triangle must not overflow the int conversion.
+        const ivec3 vlo(glm::clamp(glm::ceil(lo * 0.5 - kRangeEps) - 1.0, dvec3(-1), dvec3(kN1)));
+        const ivec3 vhi(glm::clamp(glm::floor(hi * 0.5 + kRangeEps), dvec3(-1), dvec3(kN1)));
         for (int z = vlo.z; z <= vhi.z; ++z)
           for (int y = vlo.y; y <= vhi.y; ++y)
             for (int x = vlo.x; x <= vhi.x; ++x) {
               const dvec3 blo = origin + dvec3(x, y, z) * 2.0 - d1;
               if (TriangleOverlapsBox(t.a, t.b, t.c, blo, blo + (2.0 + 2 * d1)))
-                out.emplace_back(BandIndex(x, y, z), uint32_t(ti));
+                out.emplace_back(BandIndex(x, y, z), ti);
             }
       }
     });
@@ -193,7 +207,7 @@ CellTree BuildCellTree(std::span<const vec3> triangleSoup, ivec3 key, const Tree
     tbb::parallel_for(size_t(0), refinedList.size(), [&](size_t k) {
       const int i = refinedList[k];
       const dvec3 lo = origin + dvec3(CellCoord(i)) * 2.0;
-      leafMask[i] = LeafMask(soup, binTris.data() + binStart[i], binStart[i + 1] - binStart[i], lo, settings.delta2);
+      leafMask[i] = LeafMask(triangleSoup, binTris.data() + binStart[i], binStart[i + 1] - binStart[i], lo, settings.delta2);
     });
   });
   st.subdividedL1 = uint32_t(refinedList.size());

@@ -199,5 +199,36 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
   }
 }
 
+// Byte edits all over the header and the nodes, with the checksum made to match: the validator
+// rejects them or, when it accepts one (a field nothing relies on, or an edit that happens to
+// stay canonical), lookups on it stay in bounds.
+TEST(GiFile, ValidatorSurvivesEditsWithMatchingChecksums) {
+  const test::TestCell c = FloorCell();
+  const size_t nodesEnd = 256 + 12 * size_t(c.view.numNodes());
+  int accepted = 0, rejected = 0;
+  for (uint32_t k = 0; k < 6000; ++k) {
+    CellBuffer b(c.buffer.size());
+    std::memcpy(b.data(), c.buffer.data(), b.size());
+    const size_t at = k < 4480 ? 32 + k / 20 : 256 + test::Hash32(k) % (nodesEnd - 256);
+    b.data()[at] = uint8_t(test::Hash32(k * 31 + 7) | (k % 20 == 0 ? 0x80 : 0));
+    const uint64_t sum = GloamHash64(b.data() + 32, b.size() - 32);
+    std::memcpy(b.data() + 24, &sum, 8);
+    if (!ValidateCell(b.data(), b.size()).empty()) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    const CellView v(b);
+    const SingleCellResolver r(v);
+    for (uint32_t j = 0; j < 20; ++j) {
+      const vec3 p(float(test::Hash32(j) % 128), float(test::Hash32(j + 99) % 128), float(test::Hash32(j + 7) % 128));
+      Lookup(v, p);
+      Sample(r, p, nullptr);
+    }
+  }
+  std::printf("[ edits ] %d rejected, %d accepted\n", rejected, accepted);
+  EXPECT_GT(rejected, 4000);
+}
+
 }  // namespace
 }  // namespace gloam

@@ -5,7 +5,10 @@
 #include <functional>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "lighting/gi_file.h"
+#include "lighting/gi_lookup.h"
 #include "lighting/half.h"
 #include "lighting/tree_build.h"
 #include "tests/test_support.h"
@@ -153,6 +156,40 @@ inline TestCell MakeCell(const std::vector<vec3>& soup, ivec3 key, const Payload
   c.buffer = LinearizeCell(c.tree, MakePayload(c.tree, kTestComponents, kTestKtod, fn));
   c.view = CellView(c.buffer);
   return c;
+}
+
+// Every L1 node with leaves has all 26 L1 neighbours, looked up through the cells' resolver
+// (neighbours in cells not given are skipped). Returns the number of subdivided nodes checked.
+inline int CheckDilation(const std::vector<const CellView*>& cells) {
+  const CellListResolver r(cells);
+  int checked = 0;
+  for (const CellView* c : cells) {
+    std::vector<DataPoint> pts(c->numData());
+    for (uint32_t i = 0; i < c->numNodes(); ++i) {  // recover each L1 node's coordinates
+      const VoxelNode n = c->nodes()[i];
+      if (i < uint32_t(c->topDims().x * c->topDims().y * c->topDims().z)) {
+        const int t = int(i);
+        pts[i] = {0, ivec3(t % 16, c->topLayer0() + t / 16 % c->topDims().y, t / (16 * c->topDims().y))};
+      }
+      if (IsTerminal(n)) continue;
+      for (int s = 0; s < 64; ++s)
+        if (HasChild(n, s)) pts[ChildIndex(n, s)] = {1, pts[i].v * 4 + ivec3(s & 3, (s >> 2) & 3, s >> 4)};
+    }
+    for (uint32_t i = 0; i < c->numNodes(); ++i) {
+      const VoxelNode n = c->nodes()[i];
+      if (!IsTerminal(n) || n.childMask == 0) continue;
+      ++checked;
+      const ivec3 w = pts[i].v + c->key() * 64;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!r.CellAt(CellKeyOfLattice(1, w + ivec3(dx, dy, dz)))) continue;
+            EXPECT_GE(r.Find(1, w + ivec3(dx, dy, dz)).index, 0)
+                << "L1 " << w.x + dx << "," << w.y + dy << "," << w.z + dz << " missing next to a subdivided node";
+          }
+    }
+  }
+  return checked;
 }
 
 }  // namespace gloam::test

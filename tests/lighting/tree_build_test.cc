@@ -72,40 +72,6 @@ TEST(GiBuild, OccupancyEqualsBruteForce) {
   ExpectSameOccupancy(BorderBoxScene(), ivec3(1, 0, 0), "border box");
 }
 
-// Every L1 node with leaves has all 26 L1 neighbours, looked up through the cells' resolver
-// (neighbours in cells not given are skipped). Returns the number of subdivided nodes checked.
-int CheckDilation(const std::vector<const CellView*>& cells) {
-  const CellListResolver r(cells);
-  int checked = 0;
-  for (const CellView* c : cells) {
-    std::vector<DataPoint> pts(c->numData());
-    for (uint32_t i = 0; i < c->numNodes(); ++i) {  // recover each L1 node's coordinates
-      const VoxelNode n = c->nodes()[i];
-      if (i < uint32_t(c->topDims().x * c->topDims().y * c->topDims().z)) {
-        const int t = int(i);
-        pts[i] = {0, ivec3(t % 16, c->topLayer0() + t / 16 % c->topDims().y, t / (16 * c->topDims().y))};
-      }
-      if (IsTerminal(n)) continue;
-      for (int s = 0; s < 64; ++s)
-        if (HasChild(n, s)) pts[ChildIndex(n, s)] = {1, pts[i].v * 4 + ivec3(s & 3, (s >> 2) & 3, s >> 4)};
-    }
-    for (uint32_t i = 0; i < c->numNodes(); ++i) {
-      const VoxelNode n = c->nodes()[i];
-      if (!IsTerminal(n) || n.childMask == 0) continue;
-      ++checked;
-      const ivec3 w = pts[i].v + c->key() * 64;
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            if (!r.CellAt(CellKeyOfLattice(1, w + ivec3(dx, dy, dz)))) continue;
-            EXPECT_GE(r.Find(1, w + ivec3(dx, dy, dz)).index, 0)
-                << "L1 " << w.x + dx << "," << w.y + dy << "," << w.z + dz << " missing next to a subdivided node";
-          }
-    }
-  }
-  return checked;
-}
-
 TEST(GiBuild, DilationInvariantHoldsAcrossCellBorders) {
   auto zero = [](int, int, ivec3) { return 0.0f; };
   const test::TestCell floor = test::MakeCell(FloorScene(), ivec3(0), zero);
@@ -113,10 +79,10 @@ TEST(GiBuild, DilationInvariantHoldsAcrossCellBorders) {
   const test::TestCell a = test::MakeCell(BorderBoxScene(), ivec3(0), zero);
   const test::TestCell b = test::MakeCell(BorderBoxScene(), ivec3(1, 0, 0), zero);
   // The floor [20, 44] m touches L1 x, z = 9..22 (the end voxels through the margins): 14 x 14.
-  EXPECT_EQ(CheckDilation({&floor.view}), 14 * 14);
-  EXPECT_EQ(CheckDilation({&wall.view}), 88);
+  EXPECT_EQ(test::CheckDilation({&floor.view}), 14 * 14);
+  EXPECT_EQ(test::CheckDilation({&wall.view}), 88);
   // The box's L1 voxels with leaves: x = 63 (cell 0) and 0 (cell 1), y = 6, 7, z = 30.
-  EXPECT_EQ(CheckDilation({&a.view, &b.view}), 4);
+  EXPECT_EQ(test::CheckDilation({&a.view, &b.view}), 4);
   // Both cells hold the other side's ring: x = 63 of cell 0 next to x = 0 of cell 1.
   EXPECT_GE(a.view.Find(1, ivec3(63, 8, 31)), 0);
   EXPECT_GE(b.view.Find(1, ivec3(0, 8, 31)), 0);
@@ -146,7 +112,7 @@ TEST(GiBuild, BudgetCoarseningKeepsTheBudgetAndTheInvariant) {
   ASSERT_EQ(ValidateCell(buf.data(), buf.size()), "");
   const CellView v(buf);
   EXPECT_NE(v.header().flags & kGiFlagCoarsened, 0u);
-  EXPECT_GT(CheckDilation({&v}), 3000);
+  EXPECT_GT(test::CheckDilation({&v}), 3000);
 }
 
 // Leaf counts per subdivided L1 voxel (in-cell index) of a tree.
@@ -183,7 +149,7 @@ TEST(GiBuild, CoarseningDropsFewestLeavesFirst) {
   pay.Allocate(t1.numData(), kGiLocalIrr, 0);
   const CellBuffer buf = LinearizeCell(t1, pay);
   const CellView v(buf);
-  EXPECT_GT(CheckDilation({&v}), 10);
+  EXPECT_GT(test::CheckDilation({&v}), 10);
 
   // An unreachable budget keeps the minimum (the top grid and the band's ring) and says so.
   std::vector<vec3> floor;
