@@ -42,7 +42,7 @@ namespace gloam {
 
 struct TreeBuildSettings {
   double delta1 = 0.25;   // L1 margin, metres
-  double delta2 = 0.125;  // L2 margin, metres
+  double delta2 = 0.125;  // L2 margin, metres; at most delta1 (leaves are found from the L1 bins)
   uint32_t budget = kGiDefaultBudget;
   int marginLayers = 1;   // 8 m layers kept above and below the present L1 voxels
   int threads = 0;        // 0: oneTBB's default
