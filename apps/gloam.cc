@@ -13,6 +13,7 @@
 
 #include "apps/compare.h"
 #include "apps/options.h"
+#include "apps/bake_cmd.h"
 #include "apps/reference_cmd.h"
 #include "core/error.h"
 #include "core/timing.h"
@@ -35,6 +36,8 @@ const char* kUsage =
     "  reference  ray-traced ground truth of a pass (Embree), as an EXR\n"
     "  compare    error metrics of one EXR layer against a reference (RMSE, MAE, relMSE, PSNR,\n"
     "             SSIM, max) and an error heat map\n"
+    "  bake       the GI volume of a scene (Embree): one file per 128 m world cell\n"
+    "  info       validate a GI cell file and print its header, counts and memory by level\n"
     "\n"
     "Run 'gloam render --help' for the options of a command.\n";
 
@@ -251,6 +254,8 @@ int main(int argc, char** argv) {
     if (cmd == "render") return gloam::Render(args);
     if (cmd == "reference") return gloam::cli::RunReference(args);
     if (cmd == "compare") return gloam::RunCompare(args);
+    if (cmd == "bake") return gloam::cli::RunBake(args);
+    if (cmd == "info") return gloam::cli::RunInfo(args);
     std::fprintf(stderr, "gloam: error: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
     return 2;
   } catch (const gloam::InputError& e) {

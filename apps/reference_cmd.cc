@@ -10,6 +10,7 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 
+#include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
 #include "io/io.h"
@@ -53,12 +54,7 @@ const char* kUsage =
     "  --no-falloff      f = 1: plain obscurance\n"
     "  --slices N        ao-screenspace: slices (2 directions each), 2..256 (default 32)\n"
     "  lights (irradiance, reflection, full; default: the scene's sun, sky and emissive surfaces)\n"
-    "  --sun-direction X,Y,Z    direction to the sun, world space (any length > 0)\n"
-    "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
-    "  --sun-diameter DEG       its angular diameter (default: the scene sun's, else 0.533)\n"
-    "  --no-sun, --no-sky, --no-emission   leave that light out\n"
-    "  --sky R,G,B | ZR,ZG,ZB,HR,HG,HB,GR,GG,GB   a uniform sky, or zenith, horizon and ground\n"
-    "                    radiance of a gradient sky (linear in the direction's height)\n"
+    "%s"
     "  --max-bounces N   surface vertices between the shading point and a light, 0..1000\n"
     "                    (default 16); the only bias of the estimate\n"
     "  --lambert         every material a Lambertian of its base colour\n"
@@ -89,17 +85,13 @@ int RunReference(const std::vector<std::string>& args) {
   bool quiet = false, haveSpp = false;
   AoDefinition def;
   PathDefinition pathDef;
-  std::optional<vec3> sunDirection, sunRadiance;
-  std::optional<double> sunDiameterDeg;
-  std::optional<Sky> sky;
-  bool noSun = false, noSky = false, noEmission = false;
+  LightOptions lightOptions;
   int slices = 32;
-  auto vec = [](const std::vector<double>& v, size_t i) { return vec3(float(v[i]), float(v[i + 1]), float(v[i + 2])); };
   for (ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
     auto value = [&] { return cursor.Value(); };
     if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
+      std::printf(kUsage, kLightOptionsHelp);
       return 0;
     } else if (a == "--pass") pass = value();
     else if (a == "--spp") {
@@ -118,31 +110,7 @@ int RunReference(const std::vector<std::string>& args) {
       def.radius = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
     } else if (a == "--no-falloff") def.falloff = false;
-    else if (a == "--sun-direction") {
-      const vec3 d = vec(ParseNumbers(a, value(), {3}), 0);
-      if (!(glm::length(d) > 0)) throw InputError(a, "the direction must not be zero");
-      sunDirection = glm::normalize(d);
-    } else if (a == "--sun-radiance") {
-      const vec3 r = vec(ParseNumbers(a, value(), {3}), 0);
-      if (!(r.x >= 0 && r.y >= 0 && r.z >= 0) || !(std::max({r.x, r.y, r.z}) < 1e30f))
-        throw InputError(a, "radiance must be >= 0 and finite");
-      sunRadiance = r;
-    } else if (a == "--sun-diameter") {
-      const double d = ParseNumbers(a, value(), {1})[0];
-      if (!(d > 0 && d < 90)) throw InputError(a, "expected an angular diameter in (0, 90) degrees");
-      sunDiameterDeg = d;
-    } else if (a == "--sky") {
-      const std::vector<double> v = ParseNumbers(a, value(), {3, 9});
-      for (double x : v)
-        if (!(x >= 0 && x < 1e30)) throw InputError(a, "radiance must be >= 0 and finite");
-      Sky k;
-      k.zenith = vec(v, 0);
-      k.horizon = v.size() == 9 ? vec(v, 3) : k.zenith;
-      k.ground = v.size() == 9 ? vec(v, 6) : k.zenith;
-      sky = k;
-    } else if (a == "--no-sun") noSun = true;
-    else if (a == "--no-sky") noSky = true;
-    else if (a == "--no-emission") noEmission = true;
+    else if (lightOptions.Parse(cursor)) continue;
     else if (a == "--lambert") pathDef.lambert = true;
     else if (a == "--max-bounces") {
       const std::string v = value();
@@ -178,29 +146,9 @@ int RunReference(const std::vector<std::string>& args) {
   const std::function<void(double)> report = quiet ? std::function<void(double)>() : progress;
   std::chrono::steady_clock::time_point t0, t1, t2;
   if (!isAo) {
-    LightSetup lights = LightSetup::FromScene(scene);
-    if (sunDirection || sunRadiance || sunDiameterDeg) {
-      if (!lights.sun && !sunRadiance) throw InputError("--sun-radiance", "is needed: the scene has no sun");
-      if (!lights.sun && !sunDirection) throw InputError("--sun-direction", "is needed: the scene has no sun");
-      Sun sun = lights.sun.value_or(Sun{});
-      if (sunDirection) sun.directionToSun = *sunDirection;
-      if (sunRadiance) sun.radiance = *sunRadiance;
-      if (sunDiameterDeg) sun.angularDiameterRadians = float(*sunDiameterDeg * 3.14159265358979323846 / 180.0);
-      lights.sun = sun;
-    }
-    if (sky) lights.sky = sky;
-    if (noSun) lights.sun.reset();
-    if (noSky) lights.sky.reset();
-    if (noEmission) lights.emission = false;
-    size_t emissive = 0;
+    const LightSetup lights = lightOptions.Resolve(scene);
     std::string firstEmissive;
-    for (const Instance& in : scene.instances) {
-      const Material& m = scene.materials[scene.meshes[in.mesh].material];
-      if (m.emissive.x > 0 || m.emissive.y > 0 || m.emissive.z > 0) {
-        if (!emissive) firstEmissive = m.name;
-        ++emissive;
-      }
-    }
+    const size_t emissive = LightOptions::CountEmissive(scene, &firstEmissive);
     if (!quiet && lights.sun && lights.emission && emissive)
       std::fprintf(stderr,
                    "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "

@@ -10,6 +10,7 @@
 #include <functional>
 
 #include "core/camera.h"
+#include "core/hash.h"
 #include "core/math.h"
 
 namespace gloam::refdetail {
@@ -22,14 +23,7 @@ inline void SetEmbreeFloatModes() {
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
-inline uint64_t Mix64(uint64_t x) {  // splitmix64's finaliser
-  x ^= x >> 30;
-  x *= 0xBF58476D1CE4E5B9ull;
-  x ^= x >> 27;
-  x *= 0x94D049BB133111EBull;
-  x ^= x >> 31;
-  return x;
-}
+using gloam::Mix64;  // core/hash.h
 
 // Two uniform numbers in [0, 1), 24 bits each, for (pixel, sample, pass).
 inline void Random2(uint64_t pixelKey, uint32_t sample, uint64_t pass, double* u1, double* u2) {

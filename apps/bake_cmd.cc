@@ -1,0 +1,213 @@
+#include "apps/bake_cmd.h"
+
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "apps/light_options.h"
+#include "apps/options.h"
+#include "core/error.h"
+#include "lighting/bake/bake.h"
+#include "reference/reference.h"
+#include "scene/builtin.h"
+
+namespace gloam::cli {
+
+namespace {
+const char* kBakeUsage =
+    "usage: gloam bake [SCENE] --out DIR [options]\n"
+    "\n"
+    "Bakes the GI volume (technique.md 2.1-2.3) of a scene with Embree: for every 128 m world cell\n"
+    "its geometry touches, the adaptive voxel tree (8 m / 2 m / 0.5 m, refined near geometry, at\n"
+    "most 65,536 data points) and per data point the L1 SH of the incident radiance from the\n"
+    "scene's lights, split so that the renderer can change them without a re-bake: emissive\n"
+    "surfaces after >= 1 bounce, the sun after >= 1 bounce per unit illuminance, and the sky's\n"
+    "transport (direct and bounced). Only the components the scene's lights need are stored.\n"
+    "One file per cell, DIR/cell_X_Y_Z.gloamgi, written to a temporary file and renamed, so an\n"
+    "interrupted bake leaves no broken file. The files are the same bytes for any --threads.\n"
+    "\n"
+    "options:\n"
+    "  --out DIR           the output folder (created)\n"
+    "  --cells X,Y,Z[;X,Y,Z...]   bake only these cells (keys: floor(position / 128 m))\n"
+    "  --directions N      path samples per data point, 16..65536 (default 256)\n"
+    "  --max-bounces N     surface vertices a path may meet, 0..1000 (default 16)\n"
+    "  --threads N         worker threads (default: all cores)\n"
+    "  lights (default: the scene's sun, sky and emissive surfaces)\n"
+    "%s"
+    "  --quiet             no progress or summary\n";
+
+const char* kInfoUsage =
+    "usage: gloam info FILE.gloamgi\n"
+    "\n"
+    "Validates a GI cell file (magic, version, sizes, checksum, every offset and child block) and\n"
+    "prints its header, its data points and memory by level, and its payload components.\n";
+
+std::vector<ivec3> ParseCells(const std::string& option, const std::string& text) {
+  std::vector<ivec3> cells;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t end = std::min(text.find(';', start), text.size());
+    const std::vector<double> v = ParseNumbers(option, text.substr(start, end - start), {3});
+    for (double x : v)
+      if (x != std::floor(x) || std::abs(x) > 1e6) throw InputError(option, "cell keys are integers, got '" + text + "'");
+    cells.push_back(ivec3(int(v[0]), int(v[1]), int(v[2])));
+    start = end + 1;
+  }
+  return cells;
+}
+
+std::string GiCellFileName(ivec3 key) {
+  return "cell_" + std::to_string(key.x) + "_" + std::to_string(key.y) + "_" + std::to_string(key.z) + ".gloamgi";
+}
+
+std::string FormatSeconds(double s) {
+  char buf[32];
+  if (s < 60) std::snprintf(buf, sizeof buf, "%.0f s", s);
+  else std::snprintf(buf, sizeof buf, "%d min %02d s", int(s / 60), int(s) % 60);
+  return buf;
+}
+}  // namespace
+
+int RunBake(const std::vector<std::string>& args) {
+  std::string sceneSpec, outDir, cellsText;
+  int threads = 0;
+  bool quiet = false;
+  BakeSettings settings;
+  LightOptions lightOptions;
+  for (ArgCursor cursor(args); cursor.Next();) {
+    const std::string& a = cursor.Arg();
+    if (a == "--help" || a == "-h") {
+      std::printf(kBakeUsage, kLightOptionsHelp);
+      return 0;
+    } else if (a == "--out") outDir = cursor.Value();
+    else if (a == "--cells") cellsText = cursor.Value();
+    else if (a == "--directions") settings.directions = ParseIntIn(a, cursor.Value(), 16, 65536);
+    else if (a == "--max-bounces") settings.path.maxBounces = ParseIntIn(a, cursor.Value(), 0, 1000);
+    else if (a == "--threads") threads = ParseThreads(a, cursor.Value());
+    else if (a == "--quiet") quiet = true;
+    else if (lightOptions.Parse(cursor)) continue;
+    else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam bake --help)");
+    else if (sceneSpec.empty()) sceneSpec = a;
+    else throw InputError(a, "only one scene may be given");
+  }
+  if (outDir.empty()) throw InputError("--out", "is required: the folder for the cell files");
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+
+  const Scene scene = MakeOrLoadScene(sceneSpec, 1280, 720);
+  const LightSetup lights = lightOptions.Resolve(scene);
+  std::string firstEmissive;
+  const size_t emissive = LightOptions::CountEmissive(scene, &firstEmissive);
+  if (!lights.sun && !lights.sky && !(lights.emission && emissive))
+    throw InputError(scene.name, "has no light to bake: give --sun-direction and --sun-radiance or --sky");
+  if (!quiet && lights.sun && lights.emission && emissive)
+    std::fprintf(stderr,
+                 "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "
+                 "sun, leave it out with --no-emission, or its light counts twice\n",
+                 emissive, firstEmissive.c_str());
+  const std::vector<vec3> soup = SceneTriangleSoup(scene);
+  const std::vector<ivec3> cells = cellsText.empty() ? SceneCells(soup) : ParseCells("--cells", cellsText);
+  if (cells.empty()) throw InputError(scene.name, "has no geometry to bake");
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (!std::filesystem::is_directory(outDir)) throw InputError(outDir, "cannot create the output folder");
+
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const EmbreeScene embree(scene);
+  const double bvhMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (!quiet)
+    std::fprintf(stderr, "bake %s: %zu cell(s), %d directions per data point, BVH %.0f ms\n", scene.name.c_str(),
+                 cells.size(), settings.directions, bvhMs);
+  const auto start = Clock::now();
+  uint64_t totalRays = 0, totalPoints = 0, totalBytes = 0;
+  double totalTraceMs = 0;
+  auto lastPrint = Clock::now() - std::chrono::seconds(1);
+  for (size_t c = 0; c < cells.size(); ++c) {
+    const ivec3 key = cells[c];
+    auto progress = [&](double f) {
+      if (quiet) return;
+      const auto now = Clock::now();
+      if (f < 1.0 && now - lastPrint < std::chrono::milliseconds(250)) return;
+      lastPrint = now;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      const double overall = (double(c) + f) / double(cells.size());
+      const int filled = int(f * 30.0);
+      std::string bar(size_t(filled), '#');
+      bar.resize(30, '.');
+      std::fprintf(stderr, "\rcell %zu/%zu (%d,%d,%d) [%s] %5.1f %%  left ~%s   ", c + 1, cells.size(), key.x, key.y,
+                   key.z, bar.c_str(), 100.0 * f,
+                   overall > 0.001 ? FormatSeconds(elapsed * (1.0 - overall) / overall).c_str() : "?");
+    };
+    BakeCellStats st;
+    const CellBuffer buffer = BakeCell(embree, soup, lights, key, settings, &st, progress);
+    const std::string path = (std::filesystem::path(outDir) / GiCellFileName(key)).string();
+    WriteCellFile(path, buffer);
+    totalRays += st.rays;
+    totalPoints += st.nodes + st.leaves;
+    totalBytes += st.bytes;
+    totalTraceMs += st.traceMs;
+    if (!quiet)
+      std::fprintf(stderr,
+                   "\rcell (%d,%d,%d): %u nodes, %u leaves (%u moved out of geometry, %u filled), tree %.0f ms, trace "
+                   "%.1f s, %.2f Mrays/s, %.2f MB -> %s\n",
+                   key.x, key.y, key.z, st.nodes, st.leaves, st.moved, st.filled, st.treeMs, st.traceMs * 1e-3,
+                   st.traceMs > 0 ? double(st.rays) / (st.traceMs * 1e3) : 0.0, double(st.bytes) / 1e6, path.c_str());
+  }
+  if (!quiet)
+    std::fprintf(stderr, "baked %zu cell(s), %llu data points, %.1f s, %.2f Mrays/s, %.2f MB\n", cells.size(),
+                 (unsigned long long)totalPoints, std::chrono::duration<double>(Clock::now() - start).count(),
+                 totalTraceMs > 0 ? double(totalRays) / (totalTraceMs * 1e3) : 0.0, double(totalBytes) / 1e6);
+  return 0;
+}
+
+int RunInfo(const std::vector<std::string>& args) {
+  std::string path;
+  for (ArgCursor cursor(args); cursor.Next();) {
+    const std::string& a = cursor.Arg();
+    if (a == "--help" || a == "-h") {
+      std::fputs(kInfoUsage, stdout);
+      return 0;
+    } else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam info --help)");
+    else if (path.empty()) path = a;
+    else throw InputError(a, "only one file may be given");
+  }
+  if (path.empty()) throw InputError("info", "needs a cell file (see gloam info --help)");
+  const CellBuffer buffer = ReadCellFile(path);  // validates
+  const CellView view(buffer);
+  const GiCellHeader& h = view.header();
+  std::printf("%s: valid GI cell, format version %u, %llu bytes, checksum %016llx\n", path.c_str(), h.version,
+              (unsigned long long)h.totalBytes, (unsigned long long)h.checksum);
+  std::printf("cell (%d,%d,%d), origin (%.0f, %.0f, %.0f) m, %.0f m; top grid %dx%dx%d from 8 m layer %d\n",
+              h.cellKey[0], h.cellKey[1], h.cellKey[2], h.origin[0], h.origin[1], h.origin[2], h.cellSize,
+              h.topDims[0], h.topDims[1], h.topDims[2], h.topOrigin[1]);
+  std::printf("build: delta %.3f / %.3f m, budget %u data points, %u refinements dropped%s%s\n", h.delta1, h.delta2,
+              h.budget, h.droppedSubdivisions, (h.flags & kGiFlagCoarsened) ? ", coarsened" : "",
+              (h.flags & kGiFlagOverBudget) ? ", OVER BUDGET" : "");
+  // Bytes per data point of the payload: every present component's planes.
+  size_t payloadPerPoint = 0;
+  std::string comps;
+  const char* kNames[kGiComponentCount] = {"LocalIrr", "SunTransport", "SkyTransport", "ProbeVis"};
+  for (int c = 0; c < kGiComponentCount; ++c)
+    if (h.componentMask & (1u << c)) {
+      payloadPerPoint += size_t(GiComponentPlanes(c, int(h.sunKeyframes))) * size_t(GiComponentElementBytes(c));
+      comps += std::string(comps.empty() ? "" : ", ") + kNames[c];
+      if (c == 1) comps += " (" + std::to_string(h.sunKeyframes) + " keyframe(s))";
+    }
+  std::printf("payload: %s; %zu bytes per data point\n", comps.empty() ? "none" : comps.c_str(), payloadPerPoint);
+  const uint32_t top = uint32_t(h.topDims[0] * h.topDims[1] * h.topDims[2]);
+  const uint32_t counts[3] = {top, h.numNodes - top, h.numLeaves};
+  const char* kLevel[3] = {"L0  8 m  ", "L1  2 m  ", "L2  0.5 m"};
+  std::printf("%-10s %10s %14s %14s\n", "level", "points", "topology B", "payload B");
+  for (int l = 0; l < 3; ++l)
+    std::printf("%-10s %10u %14zu %14zu\n", kLevel[l], counts[l], l < 2 ? size_t(counts[l]) * sizeof(VoxelNode) : size_t(0),
+                size_t(counts[l]) * payloadPerPoint);
+  std::printf("%-10s %10u %14zu %14zu\n", "total", h.numNodes + h.numLeaves, size_t(h.numNodes) * sizeof(VoxelNode),
+              size_t(h.numNodes + h.numLeaves) * payloadPerPoint);
+  return 0;
+}
+
+}  // namespace gloam::cli

@@ -1,0 +1,225 @@
+// The GI bake (bake.h).
+#include "lighting/bake/bake.h"
+
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "core/hash.h"
+#include "lighting/gi_lookup.h"
+#include "reference/reference.h"
+#include "reference/transport.h"
+
+namespace gloam {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// A point's key: its level and world lattice coordinates.
+uint64_t PointKey(int level, ivec3 w) {
+  uint64_t h = Mix64(uint64_t(level) + 0x51ED27ull);
+  h = Mix64(h ^ uint64_t(uint32_t(w.x)));
+  h = Mix64(h ^ uint64_t(uint32_t(w.y)));
+  return Mix64(h ^ uint64_t(uint32_t(w.z)));
+}
+
+float Uniform(uint64_t key, uint64_t i, uint64_t dim) {
+  return float(Mix64(key ^ Mix64(i * 0x9E3779B97F4A7C15ull + dim)) >> 40) * (1.0f / 16777216.0f);
+}
+
+// Direction i of n over the sphere: a spherical Fibonacci set (stratified in y, the up axis, so
+// horizons and floors integrate smoothly), turned about y and shifted in y by the point's hash.
+vec3 SphereDirection(uint64_t key, int i, int n) {
+  const float y = 1.0f - (2.0f * float(i) + 2.0f * Uniform(key, 0, 1)) / float(n);
+  const float r = std::sqrt(std::max(0.0f, 1.0f - y * y));
+  const double turns = double(i) * 0.6180339887498949 + double(Uniform(key, 0, 2));
+  const float phi = float(2.0 * kPi * (turns - std::floor(turns)));
+  return vec3(r * std::cos(phi), y, r * std::sin(phi));
+}
+
+// The 26 neighbour directions in a fixed order (faces, edges, corners).
+std::vector<ivec3> NeighbourOffsets() {
+  std::vector<ivec3> out;
+  for (int kind = 1; kind <= 3; ++kind)
+    for (int z = -1; z <= 1; ++z)
+      for (int y = -1; y <= 1; ++y)
+        for (int x = -1; x <= 1; ++x)
+          if (std::abs(x) + std::abs(y) + std::abs(z) == kind) out.push_back(ivec3(x, y, z));
+  return out;
+}
+
+// Planes a point holds: LocalIrr 12, SunTransport 12 (one keyframe), SkyTransport 48.
+struct PointValues {
+  float local[12] = {}, sun[12] = {}, sky[48] = {};
+};
+}  // namespace
+
+std::vector<vec3> SceneTriangleSoup(const Scene& scene) {
+  std::vector<vec3> soup;
+  soup.reserve(size_t(scene.InstancedTriangleCount()) * 3);
+  for (const Instance& inst : scene.instances) {
+    const Mesh& m = scene.meshes[inst.mesh];
+    for (uint32_t i : m.indices) soup.push_back(vec3(inst.worldFromObject * glm::dvec4(m.px[i], m.py[i], m.pz[i], 1.0)));
+  }
+  return soup;
+}
+
+std::vector<ivec3> SceneCells(const std::vector<vec3>& soup) {
+  if (soup.empty()) return {};
+  vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+  for (const vec3& p : soup) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const ivec3 a = CellKeyOf(lo - 2.25f), b = CellKeyOf(hi + 2.25f);
+  std::vector<ivec3> keys;
+  for (int z = a.z; z <= b.z; ++z)
+    for (int y = a.y; y <= b.y; ++y)
+      for (int x = a.x; x <= b.x; ++x) keys.push_back(ivec3(x, y, z));
+  return keys;
+}
+
+CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, const LightSetup& lights, ivec3 key,
+                    const BakeSettings& settings, BakeCellStats* stats, const std::function<void(double)>& progress) {
+  using Clock = std::chrono::steady_clock;
+  BakeCellStats st;
+  st.key = key;
+  const auto t0 = Clock::now();
+  TreeBuildStats treeStats;
+  const CellTree tree = BuildCellTree(soup, key, settings.tree, &treeStats);
+  const std::vector<DataPoint> points = ListDataPoints(tree);
+  const auto t1 = Clock::now();
+  st.nodes = tree.numNodes();
+  st.leaves = tree.numLeaves;
+
+  const IncidentTracer tracer(scene, lights, settings.path);
+  const bool hasLocal = lights.emission && tracer.HasLocal(), hasSun = tracer.HasSun(), hasSky = tracer.HasSky();
+  uint32_t components = 0;
+  if (hasLocal) components |= kGiLocalIrr;
+  if (hasSun) components |= kGiSunTransport;
+  if (hasSky) components |= kGiSkyTransport;
+  st.components = components;
+
+  // A lookup view of the topology (zero payload), for the fill's neighbour search.
+  CellPayload empty;
+  empty.Allocate(tree.numData(), 0, 0);
+  const CellBuffer topology = LinearizeCell(tree, empty);
+  const CellView topoView(topology);
+
+  const size_t n = points.size();
+  std::vector<PointValues> values(n);
+  std::vector<uint8_t> inside(n, 0);
+  const std::vector<ivec3> offsets = NeighbourOffsets();
+  std::atomic<uint64_t> rays{0};
+  std::atomic<size_t> done{0};
+  std::mutex progressMutex;
+  const float weight = float(4.0 * kPi / settings.directions);
+
+  auto isInside = [&](vec3 x, uint64_t pointKey) {
+    int back = 0;
+    for (int r = 0; r < settings.insideRays; ++r)
+      if (tracer.FirstHitSide(x, SphereDirection(pointKey ^ 0x1D5EDull, r, settings.insideRays)) == 2) ++back;
+    return float(back) > settings.insideFraction * float(settings.insideRays);
+  };
+
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16), [&](const tbb::blocked_range<size_t>& range) {
+    IncidentTracer::PrepareThread();
+    uint64_t localRays = 0;
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      const DataPoint& dp = points[i];
+      const ivec3 world = dp.v + key * kGiCellVoxels[dp.level];
+      const uint64_t pointKey = PointKey(dp.level, world);
+      vec3 x = DataPointCentre(key, dp);
+      localRays += uint64_t(settings.insideRays);
+      if (isInside(x, pointKey)) {
+        bool moved = false;
+        for (float frac : {0.25f, 0.5f}) {
+          for (const ivec3& o : offsets) {
+            const vec3 candidate = x + vec3(o) * (frac * kGiLevelSize[dp.level]);
+            localRays += uint64_t(settings.insideRays);
+            if (!isInside(candidate, pointKey)) {
+              x = candidate;
+              moved = true;
+              break;
+            }
+          }
+          if (moved) break;
+        }
+        inside[i] = moved ? 1 : 2;
+        if (!moved) continue;
+      }
+      double local[12] = {}, sun[12] = {}, sky[48] = {};
+      for (int d = 0; d < settings.directions; ++d) {
+        const vec3 w = SphereDirection(pointKey, d, settings.directions);
+        const IncidentSample s = tracer.Trace(x, w, pointKey, uint32_t(d), &localRays);
+        float y[4];
+        for (int j = 0; j < 4; ++j) y[j] = GiShBasis(j, w);
+        for (int j = 0; j < 4; ++j)
+          for (int c = 0; c < 3; ++c) {
+            local[3 * j + c] += double(s.localIndirect[c] * y[j]);
+            sun[3 * j + c] += double(s.sunIndirect[c] * y[j]);
+            for (int k = 0; k < 4; ++k) sky[3 * (4 * j + k) + c] += double(s.skyBasis[k][c] * y[j]);
+          }
+      }
+      PointValues& v = values[i];
+      for (int p = 0; p < 12; ++p) v.local[p] = float(local[p]) * weight, v.sun[p] = float(sun[p]) * weight;
+      for (int p = 0; p < 48; ++p) v.sky[p] = float(sky[p]) * weight;
+    }
+    rays.fetch_add(localRays, std::memory_order_relaxed);
+    const size_t now = done.fetch_add(range.size()) + range.size();
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progressMutex);
+      progress(double(now) / double(n));
+    }
+  });
+  const auto t2 = Clock::now();
+
+  // Fill the points that stayed inside geometry, coarse levels first, in data-index order.
+  for (int level = 0; level < kGiLevels; ++level)
+    for (size_t i = 0; i < n; ++i) {
+      if (points[i].level != level || inside[i] != 2) continue;
+      PointValues sum;
+      int count = 0;
+      for (const ivec3& o : offsets) {
+        const int32_t j = topoView.Find(level, points[i].v + o);
+        if (j < 0 || inside[size_t(j)] == 2) continue;
+        for (int p = 0; p < 12; ++p) sum.local[p] += values[size_t(j)].local[p], sum.sun[p] += values[size_t(j)].sun[p];
+        for (int p = 0; p < 48; ++p) sum.sky[p] += values[size_t(j)].sky[p];
+        ++count;
+      }
+      if (count == 0 && level > 0) {
+        const int32_t parent = topoView.Find(level - 1, points[i].v / 4);
+        if (parent >= 0) sum = values[size_t(parent)], count = 1;
+      }
+      if (count > 0) {
+        const float inv = 1.0f / float(count);
+        for (int p = 0; p < 12; ++p) sum.local[p] *= inv, sum.sun[p] *= inv;
+        for (int p = 0; p < 48; ++p) sum.sky[p] *= inv;
+      }
+      values[i] = sum;
+      inside[i] = 3;  // filled: a valid source for finer levels and later neighbours
+      ++st.filled;
+    }
+  for (uint8_t f : inside) st.moved += f == 1 ? 1 : 0;
+
+  CellPayload payload;
+  payload.Allocate(tree.numData(), components, hasSun ? 1 : 0);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t di = uint32_t(i);
+    for (int p = 0; p < 12; ++p) {
+      if (hasLocal) payload.Set(0, p, di, values[i].local[p]);
+      if (hasSun) payload.Set(1, p, di, values[i].sun[p]);
+    }
+    if (hasSky)
+      for (int p = 0; p < 48; ++p) payload.Set(2, p, di, values[i].sky[p]);
+  }
+  CellBuffer buffer = LinearizeCell(tree, payload);
+  st.rays = rays.load();
+  st.treeMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  st.traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  st.bytes = buffer.size();
+  if (stats) *stats = st;
+  return buffer;
+}
+
+}  // namespace gloam

@@ -1,0 +1,66 @@
+// The GI bake (technique.md §1.1, §2.1-2.3): per 128 m world cell, the voxel tree's topology
+// (tree_build.h) and every data point's payload, traced with Embree (reference/transport.h), into
+// one cell file (gi_file.h). The per-frame renderer reads the files and never links this module.
+//
+// What a data point stores, from `directions` path samples over the sphere around its centre
+// (a spherical Fibonacci set, stratified in y, turned by a hash of the point's world lattice
+// coordinates: a cell bakes the same
+// values alone or with its neighbours, on any number of threads):
+// - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
+//   emission after >= 1 bounce (no bake-only reflector lights exist in our scenes); SunTransport
+//   = sunlight after >= 1 bounce for a white sun of unit illuminance at the scene's sun
+//   direction (one keyframe, time 0); SkyTransport = the 4x4 matrix per channel from the sky's
+//   SH coefficients (column) to the point's incident radiance SH (row), direct and bounced.
+// - Only what the scene has: no emissive surfaces, no LocalIrr; no sun, no SunTransport; no sky,
+//   no SkyTransport.
+// - Inside geometry: a point whose first hits along `insideRays` directions are back faces more
+//   than `insideFraction` of the time lies inside an object. It moves to the first free point
+//   among its 26 neighbour directions at s/4, then s/2 (s its voxel size), in a fixed order; if
+//   none is free it is filled, after tracing, with the mean of its valid 26 neighbours of the
+//   same level, or else its parent's value (levels filled coarse to fine).
+// Thread safety: BakeCell uses oneTBB; the scene and tracer are shared read-only.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "lighting/gi_file.h"
+#include "lighting/tree_build.h"
+#include "reference/pathtrace.h"
+#include "scene/scene.h"
+
+namespace gloam {
+
+struct BakeSettings {
+  int directions = 256;  // path samples per data point
+  int insideRays = 64;
+  float insideFraction = 0.3f;
+  PathDefinition path;   // bounce cap and roulette of the references
+  TreeBuildSettings tree;
+};
+
+struct BakeCellStats {
+  ivec3 key{0};
+  uint32_t nodes = 0, leaves = 0;
+  uint32_t moved = 0, filled = 0;  // data points inside geometry: moved out, filled from neighbours
+  uint64_t rays = 0;
+  double treeMs = 0, traceMs = 0;
+  uint64_t bytes = 0;
+  uint32_t components = 0;
+};
+
+// The world-space triangles of the scene's instances (3 vertices each), for the tree build.
+std::vector<vec3> SceneTriangleSoup(const Scene& scene);
+// The keys of every cell within 2.25 m of the soup's bounds (the cells whose trees can hold data
+// points), in z, y, x order.
+std::vector<ivec3> SceneCells(const std::vector<vec3>& soup);
+
+class EmbreeScene;
+
+// One cell's buffer. `progress` gets the fraction of the cell's data points traced.
+CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, const LightSetup& lights, ivec3 key,
+                    const BakeSettings& settings, BakeCellStats* stats,
+                    const std::function<void(double)>& progress = {});
+
+}  // namespace gloam

@@ -1,0 +1,138 @@
+// The GI bake (lighting/bake): the sky transport of an open point above a black floor against its
+// analytic value, components only for the lights a scene has, points inside geometry moved out
+// or filled, and byte-identical files for any thread count.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+
+#include "lighting/bake/bake.h"
+#include "lighting/gi_file.h"
+#include "lighting/half.h"
+#include "reference/reference.h"
+#include "scene/builtin.h"
+
+namespace gloam {
+namespace {
+
+// A square floor of half-size `half` metres at y = 0 facing +y, of base colour `albedo`.
+Scene Floor(float half, float albedo) {
+  Scene s;
+  Material m;
+  m.baseColorFactor = vec4(albedo, albedo, albedo, 1.0f);
+  m.roughness = 1.0f;
+  m.metallic = 0.0f;
+  s.materials.push_back(m);
+  s.meshes.push_back(MakeGridMesh(4, 0));
+  const dmat4 worldFromObject = glm::rotate(glm::scale(dmat4(1.0), dvec3(half)), -0.5 * 3.14159265358979323846, dvec3(1, 0, 0));
+  s.instances.push_back(Instance{0, worldFromObject, "floor"});
+  return s;
+}
+
+float SkyT(const CellView& v, int32_t i, int row, int col, int channel) {
+  return HalfToFloat(v.ShPlane(2, 3 * (4 * row + col) + channel)[i]);
+}
+
+// A point at height h above the middle of a black floor sees the upper hemisphere of the sky and
+// nothing else, so its transport matrix is T_jk = integral over y > 0 of Y_j Y_k:
+// T_00 = T_yy = T_xx = T_zz = 1/2, T_0y = T_y0 = sqrt(3)/4, every other entry 0. The floor (20 m
+// half-size, points at 0.25 m) hides all but 0.02 sr of the lower hemisphere, which adds at most
+// 0.02 Y_j Y_k <= 0.005. Bound: 0.02 with 256 directions.
+TEST(GiBake, OpenPointAboveABlackFloorSeesTheUpperHemisphere) {
+  Scene s = Floor(20.0f, 0.0f);
+  s.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
+  const EmbreeScene es(s);
+  LightSetup lights = LightSetup::FromScene(s);
+  BakeSettings settings;
+  settings.path.lambert = true;  // black means black: no dielectric specular off the floor
+  BakeCellStats st;
+  const std::vector<vec3> soup = SceneTriangleSoup(s);
+  const CellBuffer buffer = BakeCell(es, soup, lights, ivec3(0, 0, 0), settings, &st);
+  ASSERT_EQ(ValidateCell(buffer.data(), buffer.size()), "");
+  EXPECT_EQ(st.components, uint32_t(kGiSkyTransport));  // only the sky: no sun, no emitters
+  const CellView v(buffer);
+  const float kY0yHalf = float(std::sqrt(3.0) / 4.0);
+  const float expected[4][4] = {{0.5f, kY0yHalf, 0, 0}, {kY0yHalf, 0.5f, 0, 0}, {0, 0, 0.5f, 0}, {0, 0, 0, 0.5f}};
+  int checked = 0;
+  for (int z = 0; z < 4; ++z)
+    for (int x = 0; x < 4; ++x) {
+      const int32_t i = v.Find(2, ivec3(x, 0, z));  // leaves with centres (0.25 + 0.5 x, 0.25, 0.25 + 0.5 z)
+      ASSERT_GE(i, 0);
+      for (int row = 0; row < 4; ++row)
+        for (int col = 0; col < 4; ++col)
+          for (int c = 0; c < 3; ++c) EXPECT_NEAR(SkyT(v, i, row, col, c), expected[row][col], 0.02f) << row << "," << col;
+      ++checked;
+    }
+  EXPECT_EQ(checked, 16);
+}
+
+// Components follow the lights: a sun alone stores only SunTransport; an emitter alone only
+// LocalIrr.
+TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
+  Scene sunny = Floor(4.0f, 0.5f);
+  sunny.sun = Sun{glm::normalize(vec3(0.3f, 1.0f, 0.2f)), vec3(10.0f), 0.0093f};
+  const EmbreeScene es1(sunny);
+  BakeSettings settings;
+  settings.directions = 32;
+  BakeCellStats st;
+  BakeCell(es1, SceneTriangleSoup(sunny), LightSetup::FromScene(sunny), ivec3(0), settings, &st);
+  EXPECT_EQ(st.components, uint32_t(kGiSunTransport));
+
+  Scene lamp = Floor(4.0f, 0.5f);
+  Material glow = lamp.materials[0];
+  glow.emissive = vec3(5.0f);
+  lamp.materials.push_back(glow);
+  lamp.meshes.push_back(MakeBoxMesh(vec3(0.2f), 1));
+  lamp.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0.5, 1.0, 0.5)), "lamp"});
+  const EmbreeScene es2(lamp);
+  const CellBuffer b = BakeCell(es2, SceneTriangleSoup(lamp), LightSetup::FromScene(lamp), ivec3(0), settings, &st);
+  EXPECT_EQ(st.components, uint32_t(kGiLocalIrr));
+  // Light bounced off the floor reaches a point above it: its L00 is positive.
+  const CellView v(b);
+  const int32_t i = v.Find(2, ivec3(2, 0, 2));
+  ASSERT_GE(i, 0);
+  EXPECT_GT(HalfToFloat(v.ShPlane(0, 0)[i]), 0.01f);
+}
+
+// A solid block on the floor holds leaf centres inside it; each moves to a free point or is
+// filled from its neighbours, so every data point of the cell sees some sky (T_00 > 0.05: a
+// point beside the block still sees a quarter of the sphere).
+TEST(GiBake, PointsInsideGeometryAreMovedOutOrFilled) {
+  Scene s = Floor(6.0f, 0.0f);
+  s.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
+  s.meshes.push_back(MakeBoxMesh(vec3(1.1f, 1.1f, 1.1f), 0));
+  s.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(2.0, 1.1, 2.0)), "block"});
+  const EmbreeScene es(s);
+  BakeSettings settings;
+  settings.directions = 64;
+  settings.path.lambert = true;
+  BakeCellStats st;
+  const CellBuffer b = BakeCell(es, SceneTriangleSoup(s), LightSetup::FromScene(s), ivec3(0), settings, &st);
+  EXPECT_GT(st.moved + st.filled, 8u);
+  const CellView v(b);
+  int low = 0;
+  for (uint32_t i = 0; i < v.numData(); ++i)
+    if (!(HalfToFloat(v.ShPlane(2, 0)[i]) > 0.05f)) ++low;
+  EXPECT_EQ(low, 0) << "of " << v.numData() << " data points (" << st.moved << " moved, " << st.filled << " filled)";
+}
+
+// The same cell from 1 and 2 threads: the same bytes.
+TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
+  Scene s = MakeBuiltinRoom();
+  const EmbreeScene es(s);
+  BakeSettings settings;
+  settings.directions = 32;
+  const std::vector<vec3> soup = SceneTriangleSoup(s);
+  auto bake = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    BakeCellStats st;
+    CellBuffer b = BakeCell(es, soup, LightSetup::FromScene(s), ivec3(0, 0, 0), settings, &st);
+    return std::vector<uint8_t>(b.data(), b.data() + b.size());
+  };
+  const std::vector<uint8_t> one = bake(1), two = bake(2);
+  EXPECT_EQ(one.size(), two.size());
+  EXPECT_TRUE(one == two);
+}
+
+}  // namespace
+}  // namespace gloam
