@@ -1,0 +1,124 @@
+// The GI bake's ray throughput beside Embree's raw rate on the same scene (issue 5's goal: at
+// least 70 %), on 2 threads (tbb::task_arena):
+// - BakeCell: one cell of the built-in room, or San Miguel's largest cell when ../shared has it,
+//   32 directions per data point; Mrays/s over every ray the bake traces (inside tests, path
+//   segments, shadow rays), and seconds per cell.
+// - EmbreeRawBakeRays: rtcIntersect1 alone over rays from the same cell's data points in
+//   uniformly distributed directions (closest hit), Mrays/s.
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <xmmintrin.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "core/hash.h"
+#include "lighting/bake/bake.h"
+#include "lighting/tree_build.h"
+#include "reference/reference.h"
+#include "scene/builtin.h"
+#include "scene/load.h"
+
+namespace gloam {
+namespace {
+
+struct Workload {
+  Scene scene;
+  std::unique_ptr<EmbreeScene> embree;
+  std::vector<vec3> soup;
+  ivec3 key{0};
+  std::vector<RTCRayHit> rays;
+};
+
+Workload* Get(const std::string& which) {
+  static std::map<std::string, std::unique_ptr<Workload>> cache;
+  auto& w = cache[which];
+  if (w) return w.get();
+  if (which == "san-miguel") {
+    const char* env = std::getenv("GLOAM_SHARED_DIR");
+    const std::filesystem::path p = std::filesystem::path(env ? env : GLOAM_SHARED_DEFAULT) / "scenes/san-miguel/san-miguel.glb";
+    if (!std::filesystem::exists(p)) return nullptr;
+    w = std::make_unique<Workload>();
+    w->scene = LoadScene(p.string());
+  } else {
+    w = std::make_unique<Workload>();
+    w->scene = MakeBuiltinRoom();
+  }
+  w->embree = std::make_unique<EmbreeScene>(w->scene);
+  w->soup = SceneTriangleSoup(w->scene);
+  const CellTree tree = BuildCellTree(w->soup, w->key);
+  for (const DataPoint& d : ListDataPoints(tree)) {
+    const vec3 o = DataPointCentre(w->key, d);
+    for (int s = 0; s < 8; ++s) {
+      const uint64_t h = Mix64(uint64_t(w->rays.size()) * 0x9E3779B97F4A7C15ull);
+      const float z = 1.0f - 2.0f * float(h >> 40) / 16777216.0f, phi = 6.2831853f * float((h >> 16) & 0xFFFFFF) / 16777216.0f;
+      const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+      RTCRayHit rh{};
+      rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
+      rh.ray.dir_x = r * std::cos(phi), rh.ray.dir_y = r * std::sin(phi), rh.ray.dir_z = z;
+      rh.ray.tnear = 0, rh.ray.tfar = 1e30f, rh.ray.mask = ~0u;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      w->rays.push_back(rh);
+    }
+  }
+  return w.get();
+}
+
+void BakeOneCell(benchmark::State& state, const std::string& which) {
+  Workload* w = Get(which);
+  if (!w) return state.SkipWithError("scene not found (../shared absent)");
+  tbb::task_arena arena(2);
+  BakeSettings settings;
+  settings.directions = 32;
+  BakeCellStats st;
+  LightSetup lights = LightSetup::FromScene(w->scene);
+  if (which == "san-miguel") lights.emission = false, lights.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
+  for (auto _ : state) arena.execute([&] { BakeCell(*w->embree, w->soup, lights, w->key, settings, &st); });
+  state.counters["Mrays/s"] = benchmark::Counter(double(st.rays) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points"] = double(st.nodes + st.leaves);
+}
+
+void EmbreeRawBakeRays(benchmark::State& state, const std::string& which) {
+  Workload* w = Get(which);
+  if (!w) return state.SkipWithError("scene not found (../shared absent)");
+  RTCScene scene = static_cast<RTCScene>(w->embree->NativeScene());
+  tbb::task_arena arena(2);
+  std::vector<unsigned> hits(w->rays.size());
+  for (auto _ : state)
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, w->rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+        _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+          RTCRayHit rh = w->rays[i];
+          rtcIntersect1(scene, &ctx, &rh);
+          hits[i] = rh.hit.geomID;
+        }
+      });
+    });
+  state.counters["Mrays/s"] = benchmark::Counter(double(w->rays.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+const bool kRegistered = [] {
+  for (const std::string s : {"room", "san-miguel"}) {
+    benchmark::RegisterBenchmark(("BakeCell/" + s + "/threads:2").c_str(), [s](benchmark::State& st) { BakeOneCell(st, s); })
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("EmbreeRawBakeRays/" + s + "/threads:2").c_str(),
+                                 [s](benchmark::State& st) { EmbreeRawBakeRays(st, s); })
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+  }
+  return true;
+}();
+
+}  // namespace
+}  // namespace gloam
+
+BENCHMARK_MAIN();
