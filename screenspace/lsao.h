@@ -12,14 +12,18 @@
 // - Screen directions: slice k (of directions / 2) has angle pi (k + 0.5) / slices; direction 2k
 //   steps along +slice, 2k + 1 along -slice. Steps are integer pixel vectors whose Chebyshev
 //   length is stepPixels. Screen coordinates: pixel (i, j) has its centre at (i, j).
-// - Samples off pixel centres (line samples, the near-field sample) take the bilinear
-//   interpolation of the reversed-Z depth of their 4 pixels at their exact screen point.
-//   Reversed-Z depth is affine in screen space on a plane, so a plane stays exactly a plane
-//   (and every sample lies exactly in its slice); where one of the 4 pixels has no geometry,
-//   the nearest pixel's depth is used, and none when it has none.
+// - Line samples lie on pixel centres (ezEngine's "we always hit pixels"): a line starts at a
+//   pixel and moves by the integer step, and a pixel's view-space point is rebuilt from its view
+//   depth alone (lsao::PixelPoint; perspective and orthographic projections). The near-field
+//   sample lies off the grid and takes the bilinear interpolation of the reversed-Z depth of its
+//   4 pixels: reversed-Z depth is affine in screen space on a plane, so a plane stays a plane
+//   (where one of the 4 pixels has no geometry, the nearest pixel's depth is used, and none when
+//   it has none).
 // - The sweep of direction d walks lines along d; a receiver's occluders lie upstream (towards
 //   -d). Lines are lineSpacing pixels apart along the step's minor axis; each line's first sample
-//   is shifted by u * step, u hashed from (direction, line, frame index).
+//   is shifted by floor(u * step) pixels, u hashed from (direction, line, frame index), and its
+//   start rounded to the nearest pixel, so lines run up to half a pixel beside their regular
+//   place.
 // - Slices are weighted by the azimuth around the view direction they stand for (see
 //   lsao::SliceWeight), and AO is visibility / visibility-without-occluders over the same slices.
 // - Output: ao in [0.03, 1] (1 = unoccluded) where coverage is set, exactly 1 elsewhere. Sky
