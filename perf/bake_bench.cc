@@ -2,7 +2,7 @@
 // least 70 %), on 2 threads (tbb::task_arena):
 // - BakeCell: one cell of the built-in room, or San Miguel's largest cell when ../shared has it,
 //   32 directions per data point; Mrays/s over every ray the bake traces (inside tests, path
-//   segments, shadow rays), and seconds per cell.
+//   segments, shadow rays) in its tracing time, the tree build's time, and the cell's time.
 // - EmbreeRawBakeRays: rtcIntersect1 alone over rays from the same cell's data points in
 //   uniformly distributed directions (closest hit), Mrays/s.
 #include <benchmark/benchmark.h>
@@ -80,7 +80,9 @@ void BakeOneCell(benchmark::State& state, const std::string& which) {
   LightSetup lights = LightSetup::FromScene(w->scene);
   if (which == "san-miguel") lights.emission = false, lights.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
   for (auto _ : state) arena.execute([&] { BakeCell(*w->embree, w->soup, lights, w->key, settings, &st); });
-  state.counters["Mrays/s"] = benchmark::Counter(double(st.rays) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  // Rays over the tracing time only (the tree build traces none), and the whole cell's time.
+  state.counters["Mrays/s"] = st.traceMs > 0 ? double(st.rays) / (st.traceMs * 1e3) : 0.0;
+  state.counters["tree_ms"] = st.treeMs;
   state.counters["points"] = double(st.nodes + st.leaves);
 }
 

@@ -115,11 +115,17 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   std::mutex progressMutex;
   const float weight = float(4.0 * kPi / settings.directions);
 
-  auto isInside = [&](vec3 x, uint64_t pointKey) {
+  // Stops as soon as the answer is known: more than the fraction of back faces already, or too
+  // few rays left to get there (the same answer as tracing them all).
+  const int backNeeded = int(std::floor(settings.insideFraction * float(settings.insideRays))) + 1;
+  auto isInside = [&](vec3 x, uint64_t pointKey, uint64_t* traced) {
     int back = 0;
-    for (int r = 0; r < settings.insideRays; ++r)
+    for (int r = 0; r < settings.insideRays; ++r) {
+      if (back >= backNeeded || back + (settings.insideRays - r) < backNeeded) break;
+      ++*traced;
       if (tracer.FirstHitSide(x, SphereDirection(pointKey ^ 0x1D5EDull, r, settings.insideRays)) == 2) ++back;
-    return float(back) > settings.insideFraction * float(settings.insideRays);
+    }
+    return back >= backNeeded;
   };
 
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16), [&](const tbb::blocked_range<size_t>& range) {
@@ -130,14 +136,12 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
       const ivec3 world = dp.v + key * kGiCellVoxels[dp.level];
       const uint64_t pointKey = PointKey(dp.level, world);
       vec3 x = DataPointCentre(key, dp);
-      localRays += uint64_t(settings.insideRays);
-      if (isInside(x, pointKey)) {
+      if (isInside(x, pointKey, &localRays)) {
         bool moved = false;
         for (float frac : {0.25f, 0.5f}) {
           for (const ivec3& o : offsets) {
             const vec3 candidate = x + vec3(o) * (frac * kGiLevelSize[dp.level]);
-            localRays += uint64_t(settings.insideRays);
-            if (!isInside(candidate, pointKey)) {
+            if (!isInside(candidate, pointKey, &localRays)) {
               x = candidate;
               moved = true;
               break;
