@@ -88,6 +88,15 @@ class CellListResolver final : public CellResolver {
 // The cell key containing world point p, and the key of world lattice point w at `level`.
 ivec3 CellKeyOf(vec3 p);
 ivec3 CellKeyOfLattice(int level, ivec3 w);
+// A resolver's Find from its key lookup: cellAt(key) returns the resident cell or nullptr.
+template <class CellAtFn>
+GiPointRef FindThrough(const CellAtFn& cellAt, int level, ivec3 w) {
+  const ivec3 key = CellKeyOfLattice(level, w);
+  const CellView* c = cellAt(key);
+  if (!c) return {};
+  const int32_t i = c->Find(level, w - key * kGiCellVoxels[level]);
+  return i >= 0 ? GiPointRef{c, i} : GiPointRef{};
+}
 
 struct GiSample {
   int level = -1;  // lattice level used; -1 when p is in no resident cell (all values 0)

@@ -11,6 +11,7 @@
 #include "lighting/gi_lookup.h"
 #include "lighting/half.h"
 #include "lighting/tree_build.h"
+#include "tests/lighting/gi_world_util.h"
 #include "tests/test_support.h"
 
 namespace gloam::test {
@@ -45,26 +46,6 @@ inline std::vector<vec3> BorderBoxScene() {
   return s;
 }
 
-// Payload of every data point from a function of (plane index over all SH planes, level, cell-
-// local lattice point); SH planes are numbered LocalIrr 0..11, SunTransport 12.., SkyTransport
-// after (of the components present).
-using PayloadFn = std::function<float(int plane, int level, ivec3 v)>;
-inline CellPayload MakePayload(const CellTree& tree, uint32_t components, int sunKeyframes, const PayloadFn& fn) {
-  CellPayload pay;
-  pay.Allocate(tree.numData(), components, sunKeyframes);
-  for (int k = 0; k < pay.sunKeyframes; ++k) pay.sunTimes[k] = 6.0f + 2.0f * float(k);
-  const std::vector<DataPoint> points = ListDataPoints(tree);
-  int base = 0;
-  for (int c = 0; c < 3; ++c) {
-    if (!(components >> c & 1)) continue;
-    const int planes = GiComponentPlanes(c, pay.sunKeyframes);
-    for (int p = 0; p < planes; ++p)
-      for (uint32_t i = 0; i < tree.numData(); ++i) pay.Set(c, p, i, fn(base + p, points[i].level, points[i].v));
-    base += planes;
-  }
-  for (size_t i = 0; i < pay.probeVis.size(); ++i) pay.probeVis[i] = uint8_t(i * 7);
-  return pay;
-}
 constexpr uint32_t kTestComponents = kGiLocalIrr | kGiSunTransport | kGiSkyTransport | kGiProbeVis;
 constexpr int kTestKtod = 2;
 constexpr int kTestShPlanes = 12 + 12 * kTestKtod + 48;

@@ -1,0 +1,201 @@
+#include "lighting/gi_atlas.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <tuple>
+
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+
+namespace gloam {
+namespace {
+
+bool KeyLess(ivec3 a, ivec3 b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); }
+
+// Distance from p to the cube of cell `key`, double.
+double CellDistance(vec3 p, ivec3 key) {
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = double(key[a]) * kGiCellSize, hi = lo + kGiCellSize, x = p[a];
+    const double e = x < lo ? lo - x : x > hi ? x - hi : 0.0;
+    d2 += e * e;
+  }
+  return std::sqrt(d2);
+}
+
+}  // namespace
+
+struct GiAtlas::Resident {
+  ivec3 key;
+  CellBuffer buffer;
+  CellView view;
+};
+
+std::string GiCellFileName(ivec3 key) {
+  return "cell_" + std::to_string(key.x) + "_" + std::to_string(key.y) + "_" + std::to_string(key.z) + ".gloamgi";
+}
+
+GiAtlas::GiAtlas() { Rebuild(); }
+GiAtlas::GiAtlas(std::string directory) : directory_(std::move(directory)) { Rebuild(); }
+GiAtlas::~GiAtlas() = default;
+
+GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
+  UpdateResult r;
+  std::vector<std::unique_ptr<Resident>> keep;
+  for (auto& c : cells_) {
+    if (CellDistance(camera, c->key) <= double(radius))
+      keep.push_back(std::move(c));
+    else
+      r.dropped.push_back(c->key);
+  }
+  cells_ = std::move(keep);
+  if (!directory_.empty()) {
+    const ivec3 lo = CellKeyOf(camera - vec3(radius)), hi = CellKeyOf(camera + vec3(radius));
+    for (int z = lo.z; z <= hi.z; ++z)
+      for (int y = lo.y; y <= hi.y; ++y)
+        for (int x = lo.x; x <= hi.x; ++x) {
+          const ivec3 key(x, y, z);
+          if (CellDistance(camera, key) > double(radius) || CellAt(key)) continue;
+          const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
+          std::error_code ec;
+          if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
+          auto res = std::make_unique<Resident>();
+          res->key = key;
+          res->buffer = ReadCellFile(path);
+          res->view = CellView(res->buffer);
+          if (res->view.key() != key)
+            throw InputError(path, "holds cell (" + std::to_string(res->view.key().x) + "," +
+                                       std::to_string(res->view.key().y) + "," + std::to_string(res->view.key().z) +
+                                       "), not the cell its name says");
+          cells_.push_back(std::move(res));
+          r.loaded.push_back(key);
+        }
+  }
+  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return KeyLess(a->key, b->key); });
+  std::sort(r.loaded.begin(), r.loaded.end(), KeyLess);
+  std::sort(r.dropped.begin(), r.dropped.end(), KeyLess);
+  if (!r.loaded.empty() || !r.dropped.empty()) Rebuild();
+  return r;
+}
+
+void GiAtlas::AddCell(CellBuffer buffer, const std::string& where) {
+  if (std::string problem = ValidateCell(buffer.data(), buffer.size()); !problem.empty())
+    throw InputError(where, problem);
+  auto res = std::make_unique<Resident>();
+  res->buffer = std::move(buffer);
+  res->view = CellView(res->buffer);
+  res->key = res->view.key();
+  RemoveCell(res->key);
+  cells_.push_back(std::move(res));
+  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return KeyLess(a->key, b->key); });
+  Rebuild();
+}
+
+void GiAtlas::RemoveCell(ivec3 key) {
+  const auto it = std::find_if(cells_.begin(), cells_.end(), [&](const auto& c) { return c->key == key; });
+  if (it == cells_.end()) return;
+  cells_.erase(it);
+  Rebuild();
+}
+
+void GiAtlas::Rebuild() {
+  const size_t n = cells_.size();
+  ivec3 lo(0), hi(-1);
+  for (size_t i = 0; i < n; ++i) {
+    lo = i == 0 ? cells_[i]->key : glm::min(lo, cells_[i]->key);
+    hi = i == 0 ? cells_[i]->key : glm::max(hi, cells_[i]->key);
+  }
+  const ivec3 dims = n ? hi - lo + 1 : ivec3(0);
+  // Every table keeps at least one entry: the sampler gathers entry 0 for lanes it masks out.
+  slotOfKey_.assign(std::max<size_t>(1, size_t(dims.x) * dims.y * dims.z), -1);
+  const size_t slots = std::max<size_t>(1, n);
+  nodeBase_.assign(slots, 0);
+  topLayer0_.assign(slots, 0);
+  topDimsY_.assign(slots, 0);
+  relitBase_.assign(slots, 0);
+  planeStride_.assign(slots, 0);
+  nodeWords_.clear();
+  size_t relitFloats = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const CellView& v = cells_[i]->view;
+    const ivec3 r = v.key() - lo;
+    slotOfKey_[size_t(r.x) + size_t(dims.x) * (size_t(r.y) + size_t(dims.y) * size_t(r.z))] = int32_t(i);
+    nodeBase_[i] = int32_t(nodeWords_.size() / 3);
+    topLayer0_[i] = v.topLayer0();
+    topDimsY_[i] = v.topDims().y;
+    relitBase_[i] = int32_t(relitFloats);
+    planeStride_[i] = int32_t(v.planeStride());
+    const size_t w0 = nodeWords_.size();
+    nodeWords_.resize(w0 + size_t(v.numNodes()) * 3);
+    std::memcpy(nodeWords_.data() + w0, v.nodes(), size_t(v.numNodes()) * sizeof(VoxelNode));
+    relitFloats += size_t(12) * v.planeStride();
+  }
+  if (nodeWords_.empty()) nodeWords_.assign(3, 0);
+  relitBuffer_ = CellBuffer(std::max<size_t>(64, relitFloats) * sizeof(float));
+  flat_.keyLo = lo;
+  flat_.keyDims = dims;
+  flat_.slotOfKey = slotOfKey_.data();
+  flat_.nodeWords = nodeWords_.data();
+  flat_.nodeBase = nodeBase_.data();
+  flat_.topLayer0 = topLayer0_.data();
+  flat_.topDimsY = topDimsY_.data();
+  flat_.relitBase = relitBase_.data();
+  flat_.planeStride = planeStride_.data();
+  flat_.relit = reinterpret_cast<const float*>(relitBuffer_.data());
+  relit_ = false;
+  if (haveLighting_) Relight(lighting_, relitReference_);
+}
+
+void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
+  lighting_ = lighting;
+  haveLighting_ = true;
+  relitReference_ = reference;
+  float* base = reinterpret_cast<float*>(relitBuffer_.data());
+  tbb::parallel_for(size_t(0), cells_.size(), [&](size_t i) {
+    float* out = base + relitBase_[i];
+    if (reference)
+      RelightCellScalar(cells_[i]->view, lighting, out);
+    else
+      RelightCell(cells_[i]->view, lighting, out);
+  });
+  relit_ = true;
+}
+
+std::vector<ivec3> GiAtlas::ResidentKeys() const {
+  std::vector<ivec3> keys;
+  for (const auto& c : cells_) keys.push_back(c->key);
+  return keys;
+}
+
+int32_t GiAtlas::SlotOf(ivec3 key) const {
+  const ivec3 r = key - flat_.keyLo;
+  if (glm::any(glm::lessThan(r, ivec3(0))) || glm::any(glm::greaterThanEqual(r, flat_.keyDims))) return -1;
+  return slotOfKey_[size_t(r.x) + size_t(flat_.keyDims.x) * (size_t(r.y) + size_t(flat_.keyDims.y) * size_t(r.z))];
+}
+
+const CellView* GiAtlas::CellAt(ivec3 key) const {
+  const int32_t s = SlotOf(key);
+  return s >= 0 ? &cells_[size_t(s)]->view : nullptr;
+}
+
+size_t GiAtlas::bytes() const {
+  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4;
+  for (const auto& c : cells_) b += c->buffer.size();
+  return b;
+}
+
+const CellView* GiAtlas::Home(vec3 p) const { return CellAt(CellKeyOf(p)); }
+
+GiPointRef GiAtlas::Find(int level, ivec3 w) const {
+  return FindThrough([this](ivec3 key) { return CellAt(key); }, level, w);
+}
+
+GiRelitCell GiAtlas::Relit(const CellView& cell) const {
+  const int32_t s = SlotOf(cell.key());
+  return {reinterpret_cast<const float*>(relitBuffer_.data()) + relitBase_[size_t(s)], cell.planeStride()};
+}
+
+}  // namespace gloam

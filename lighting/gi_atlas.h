@@ -1,0 +1,87 @@
+// The world atlas (technique.md §2.1 "World atlas"): the GI cells resident around the camera,
+// streamed from a directory of cell files, with each resident cell's relit planes.
+//
+// Conventions
+// - Files: one per world cell, named GiCellFileName(key) = "cell_<x>_<y>_<z>.gloamgi" with the
+//   cell key's integers in decimal, a leading '-' for negative ones (e.g. cell_-1_0_2.gloamgi),
+//   directly in the atlas directory. The bake writes exactly this scheme. A file's header key
+//   must equal the key of its name.
+// - Residency: Update(camera, radius) wants every cell whose 128 m cube lies within `radius`
+//   metres of the camera (Euclidean distance from the camera to the cube's nearest point, in
+//   double, <= radius). It loads wanted cells that are not resident and whose file exists (a
+//   missing file means the cell is absent: its points are missing, which gi_lookup.h fills from
+//   the parent level or clamps to the home top grid, never black) and drops resident cells that
+//   are no longer wanted. Every file is validated on load (ReadCellFile); an unreadable or
+//   invalid one throws InputError naming the file.
+// - Slots: resident cells are kept sorted by key (z, then y, then x), so slot numbers, tables
+//   and results do not depend on load order.
+// - Relit planes: after Relight(lighting) each resident cell holds its 12 relit float planes
+//   (gi_relight.h), 64-byte aligned, with the cell's file planeStride, all in one buffer. Update
+//   re-lights with the last lighting when it changes the resident set.
+// - The atlas is a CellResolver (Sample, SampleIrradiance) and a RelitResolver, and exposes the
+//   flat tables of the SIMD sampler (flat()): a dense key table over the bounding box of the
+//   resident keys, every cell's nodes copied into one word array, per-slot entries.
+// - Cells may differ in components and K_tod for SampleIrradiance (relighting reads each cell's
+//   own); Sample's payload interpolation needs them to agree (gi_lookup.h).
+// Thread safety: Update, AddCell, RemoveCell and Relight are not thread-safe; everything else is
+// read-only and may run concurrently (between those calls).
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lighting/gi_irradiance.h"
+
+namespace gloam {
+
+std::string GiCellFileName(ivec3 key);
+
+class GiAtlas final : public CellResolver, public RelitResolver {
+ public:
+  GiAtlas();  // no directory: cells come from AddCell only
+  explicit GiAtlas(std::string directory);
+  ~GiAtlas() override;
+  GiAtlas(const GiAtlas&) = delete;
+  GiAtlas& operator=(const GiAtlas&) = delete;
+
+  struct UpdateResult {
+    std::vector<ivec3> loaded, dropped;  // sorted (z, y, x)
+  };
+  UpdateResult Update(vec3 cameraWorldPos, float radius);
+  // Makes a validated buffer resident (tests, tools); replaces a resident cell of the same key.
+  // Throws InputError(where, ...) when the buffer is not a valid cell.
+  void AddCell(CellBuffer buffer, const std::string& where = "<memory>");
+  void RemoveCell(ivec3 key);
+
+  // Relights every resident cell (RelightCell; `reference`: RelightCellScalar, same bits).
+  void Relight(const GiLighting& lighting, bool reference = false);
+  bool relit() const { return relit_; }
+
+  std::vector<ivec3> ResidentKeys() const;  // sorted (z, y, x)
+  size_t residentCount() const { return cells_.size(); }
+  const CellView* CellAt(ivec3 key) const;
+  const GiFlatWorld& flat() const { return flat_; }
+  const std::string& directory() const { return directory_; }
+  // Bytes held: cell buffers, node copy, relit planes, tables.
+  size_t bytes() const;
+
+  const CellView* Home(vec3 p) const override;
+  GiPointRef Find(int level, ivec3 w) const override;
+  GiRelitCell Relit(const CellView& cell) const override;
+
+ private:
+  struct Resident;
+  void Rebuild();
+  int32_t SlotOf(ivec3 key) const;
+
+  std::string directory_;
+  std::vector<std::unique_ptr<Resident>> cells_;  // sorted by key
+  std::vector<int32_t> slotOfKey_, nodeBase_, topLayer0_, topDimsY_, relitBase_, planeStride_;
+  std::vector<uint32_t> nodeWords_;
+  CellBuffer relitBuffer_;
+  GiFlatWorld flat_;
+  GiLighting lighting_;
+  bool haveLighting_ = false, relit_ = false, relitReference_ = false;
+};
+
+}  // namespace gloam

@@ -1,0 +1,114 @@
+// Internal to lighting/: the scalar seamless interpolation of gi_lookup.h written once for any
+// per-point value vector, so Sample (the 132 payload values) and SampleIrradiance (the 12 relit
+// values, gi_irradiance.h) follow the same lookup, weights, fill rules and operation order.
+// gi_lookup.h documents the rules; the SIMD twin is SampleIrradianceBatch (gi_kernels.cc).
+#pragma once
+#include <algorithm>
+#include <cmath>
+
+#include "lighting/gi_lookup.h"
+
+namespace gloam::gi_detail {
+
+// Fetch(const GiPointRef& ref, float* out) writes the N values of an existing point.
+template <int N, class Fetch>
+struct Interpolator {
+  const CellResolver& resolver;
+  const CellView& home;
+  const Fetch& fetch;
+  GiSampleDebug* debug;
+
+  GiPointRef Resolve(int level, ivec3 v) const { return resolver.Find(level, v + home.key() * kGiCellVoxels[level]); }
+
+  // Value of home-local lattice point v of `level` with home-local centre x; `inFill` when it is
+  // a point of a fill.
+  void PointValue(int level, ivec3 v, vec3 x, bool inFill, float* out) const {
+    const GiPointRef ref = Resolve(level, v);
+    if (ref.index >= 0) return fetch(ref, out);
+    if (level == 0) {
+      const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
+      if (debug) ++debug->clamps;
+      return fetch(GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))}, out);
+    }
+    if (debug) ++(inFill ? debug->deepFills : debug->fills);
+    FillPlain(level - 1, x, out);
+  }
+
+  // Plain trilinear interpolation of `level` at home-local position x.
+  void FillPlain(int level, vec3 x, float* out) const {
+    const float s = kGiLevelSize[level];
+    const vec3 u = x * kGiLevelInvSize[level] - 0.5f;
+    const vec3 fl = glm::floor(u);
+    const ivec3 i0(fl);
+    const vec3 f = u - fl;
+    for (int k = 0; k < N; ++k) out[k] = 0;
+    float val[N];
+    for (int j = 0; j < 8; ++j) {
+      const ivec3 b(j & 1, (j >> 1) & 1, j >> 2);
+      const float tx = b.x ? f.x : 1.0f - f.x, ty = b.y ? f.y : 1.0f - f.y, tz = b.z ? f.z : 1.0f - f.z;
+      const float t = (tx * ty) * tz;
+      const ivec3 v = i0 + b;
+      PointValue(level, v, (vec3(v) + 0.5f) * s, true, val);
+      for (int k = 0; k < N; ++k) out[k] += t * val[k];
+    }
+  }
+};
+
+// The interpolated N values at world point p (home = the resident cell containing p); returns
+// the lattice level used. `normal` may be null (no geometry weights).
+template <int N, class Fetch>
+int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, const vec3* normal, const Fetch& fetch,
+                float* out, GiSampleDebug* debug) {
+  if (debug) *debug = GiSampleDebug{};
+  const Interpolator<N, Fetch> in{resolver, home, fetch, debug};
+  const int level = std::max(Lookup(home, p).level, 0);
+  const float s = kGiLevelSize[level];
+  const vec3 local = p - home.origin();
+  const vec3 u = local * kGiLevelInvSize[level] - 0.5f;
+  const vec3 fl = glm::floor(u);
+  const ivec3 i0(fl);
+  const vec3 f = u - fl;
+  float corner[8][N];
+  float t[8], w[8];
+  for (int c = 0; c < 8; ++c) {
+    const ivec3 b(c & 1, (c >> 1) & 1, c >> 2);
+    const ivec3 v = i0 + b;
+    const vec3 xc = (vec3(v) + 0.5f) * s;
+    const float tx = b.x ? f.x : 1.0f - f.x, ty = b.y ? f.y : 1.0f - f.y, tz = b.z ? f.z : 1.0f - f.z;
+    t[c] = (tx * ty) * tz;
+    float g = 1.0f;
+    if (normal) {
+      const vec3 d = xc - local;
+      const float len = std::sqrt((d.x * d.x + d.y * d.y) + d.z * d.z);
+      if (len >= 1e-4f) g = std::max(0.0f, ((normal->x * d.x + normal->y * d.y) + normal->z * d.z) / len);
+    }
+    w[c] = t[c] * g;
+    if (debug) {
+      debug->corner[c] = home.origin() + xc;
+      debug->trilinear[c] = t[c];
+      debug->present[c] = in.Resolve(level, v).index >= 0;
+    }
+    in.PointValue(level, v, xc, false, corner[c]);
+  }
+  float sum = 0;
+  for (int c = 0; c < 8; ++c) sum += w[c];
+  if (sum < 1e-4f) {
+    sum = 0;
+    for (int c = 0; c < 8; ++c) {
+      w[c] = t[c];
+      sum += w[c];
+    }
+    if (debug) debug->fallback = true;
+  }
+  for (int c = 0; c < 8; ++c) w[c] = w[c] / sum;
+  if (debug)
+    for (int c = 0; c < 8; ++c) debug->weight[c] = w[c];
+  for (int k = 0; k < N; ++k) {
+    float a = 0;
+    for (int c = 0; c < 8; ++c) a += w[c] * corner[c][k];
+    out[k] = a;
+  }
+  return level;
+}
+
+}  // namespace gloam::gi_detail

@@ -1,0 +1,81 @@
+// Irradiance from the relit GI tree (technique.md §2.2, §2.3): the seamless interpolation of
+// gi_lookup.h applied to the 12 relit values of each data point (gi_relight.h), then
+//
+//   E(n) = pi L00 Y00 + (2 pi / 3) (L1-1 Y1-1(n) + L10 Y10(n) + L11 Y11(n))
+//
+// with Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x. Per channel ch, in
+// this order (float, no FMA): E = kGiE0 L[ch] + kGiE1 ((L[3 + ch] ny + L[6 + ch] nz) + L[9 + ch] nx),
+// kGiE0 = pi 0.282095 and kGiE1 = (2 pi / 3) 0.488603 rounded once from double, and deringing:
+// E = E > 0 ? E : 0.
+//
+// Two implementations that give the same bits:
+// - SampleIrradiance: the scalar reference, through a CellResolver and a RelitResolver; it runs
+//   gi_lookup.h's Sample code (lighting/gi_interp.h) on 12 values instead of the payload.
+// - SampleIrradianceBatch / SampleShBatch: Highway (AVX3, AVX2, SSE4, scalar fallback), lanes
+//   are query points, reading a GiFlatWorld (the atlas's flat tables). Per lane: the home cell
+//   from a dense key table, Lookup's descent (child bit and popcount rank on the two 32-bit
+//   halves of the child mask), the lattice and weights, and for each of the 8 corners the
+//   point's descent from the top grid in its own cell (any resident cell), the empty-point fills
+//   from level L - 1 and, when a point of a fill is missing too, from L0 (the "deep fill" of a
+//   non-resident neighbour), and the clamp to the home top grid at L0; all with fixed loop
+//   counts, masked lanes and gathers, no recursion (the fill depth is a template parameter <= 2).
+// Thread safety: read-only; call from any number of threads.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "lighting/gi_lookup.h"
+#include "lighting/gi_relight.h"
+
+namespace gloam {
+
+constexpr float kGiE0 = float(3.14159265358979323846 * 0.282095);
+constexpr float kGiE1 = float(2.0 * 3.14159265358979323846 / 3.0 * 0.488603);
+
+// Relit planes of one cell: plane p (gi_relight.h order) at planes + p * planeStride.
+struct GiRelitCell {
+  const float* planes = nullptr;
+  uint32_t planeStride = 0;
+};
+// Maps a resident cell (as a CellResolver returns it) to its relit planes.
+class RelitResolver {
+ public:
+  virtual ~RelitResolver() = default;
+  virtual GiRelitCell Relit(const CellView& cell) const = 0;
+};
+
+// E(n) of 12 SH values, per channel, deringed (above).
+void EvalIrradiance(const float sh[12], vec3 n, float rgb[3]);
+
+struct GiIrradiance {
+  int level = -1;      // lattice level used; -1 when p is in no resident cell (all 0)
+  float sh[12] = {};   // interpolated relit SH (with the normal's geometry weights when given)
+  float rgb[3] = {};   // E(n) with a normal; 0 without
+};
+// `normal` unit length, or nullptr for points in the air.
+GiIrradiance SampleIrradiance(const CellResolver& resolver, const RelitResolver& relit, vec3 p, const vec3* normal,
+                              GiSampleDebug* debug = nullptr);
+
+// The flat tables the SIMD sampler gathers from; GiAtlas builds them (gi_atlas.h). Cells are
+// numbered by slot 0..cells-1. All indices are int32.
+struct GiFlatWorld {
+  ivec3 keyLo{0}, keyDims{0};        // dense key table over keys [keyLo, keyLo + keyDims)
+  const int32_t* slotOfKey = nullptr;  // (k - keyLo).x + keyDims.x ((k - keyLo).y + keyDims.y (k - keyLo).z): slot or -1
+  const uint32_t* nodeWords = nullptr; // every resident cell's nodes, 3 words each: mask bits 0..31, 32..63, offsetTerminal
+  // Per slot:
+  const int32_t* nodeBase = nullptr;    // first node of the cell in nodeWords (node units)
+  const int32_t* topLayer0 = nullptr;   // the cell's first 8 m layer
+  const int32_t* topDimsY = nullptr;    // Gy (Gx = Gz = 16, as the validator requires)
+  const int32_t* relitBase = nullptr;   // the cell's relit plane 0 in `relit` (floats)
+  const int32_t* planeStride = nullptr; // the cell's planeStride
+  const float* relit = nullptr;
+};
+
+// n query points (x, y, z arrays, world space) with unit normals: E RGB into outR/G/B. Any n.
+void SampleIrradianceBatch(const GiFlatWorld& world, size_t n, const float* px, const float* py, const float* pz,
+                           const float* nx, const float* ny, const float* nz, float* outR, float* outG, float* outB);
+// The same without normals (points in the air): the 12 interpolated SH values into out[p][i].
+void SampleShBatch(const GiFlatWorld& world, size_t n, const float* px, const float* py, const float* pz,
+                   float* const out[12]);
+
+}  // namespace gloam

@@ -1,0 +1,76 @@
+#include "lighting/gi_pass.h"
+
+#include <chrono>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "core/check.h"
+#include "lighting/gi_pass_kernels.h"
+
+namespace gloam {
+namespace gi_detail {
+
+// Twin of GiRow, one pixel at a time through the scalar sampler.
+void GiRowScalar(const GiAtlas& atlas, const GiRowContext& c, int y) {
+  const size_t row = size_t(y) * size_t(c.strideF);
+  const float ndcY = PixelNdcY(y, c.height);
+  for (int x = 0; x < c.width; ++x) {
+    const size_t i = row + size_t(x);
+    float rgb[3] = {0, 0, 0};
+    if (c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
+      const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
+      const vec3 n(c.normalX[i], c.normalY[i], c.normalZ[i]);
+      const GiIrradiance e = SampleIrradiance(atlas, atlas, p, &n);
+      for (int k = 0; k < 3; ++k) rgb[k] = e.rgb[k];
+    }
+    c.outR[i] = rgb[0];
+    c.outG[i] = rgb[1];
+    c.outB[i] = rgb[2];
+  }
+}
+
+}  // namespace gi_detail
+
+void RenderGi(const GiAtlas& atlas, const GBuffer& gb, const FrameContext& frame, Plane<float> out[3],
+              GiPassStats* stats, bool reference) {
+  const auto start = std::chrono::steady_clock::now();
+  GLOAM_CHECK(atlas.relit());
+  for (int k = 0; k < 3; ++k)
+    if (out[k].width() != gb.width || out[k].height() != gb.height) out[k].Allocate(gb.width, gb.height);
+  gi_detail::GiRowContext c;
+  c.width = gb.width;
+  c.height = gb.height;
+  c.strideF = gb.depth.rowStride();
+  c.strideB = gb.coverage.rowStride();
+  GLOAM_CHECK(gb.normalX.rowStride() == c.strideF && out[0].rowStride() == c.strideF);
+  c.depth = gb.depth.data();
+  c.normalX = gb.normalX.data();
+  c.normalY = gb.normalY.data();
+  c.normalZ = gb.normalZ.data();
+  c.coverage = gb.coverage.data();
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  for (int col = 0; col < 4; ++col)
+    for (int r = 0; r < 4; ++r) c.worldFromClip[4 * col + r] = float(worldFromClip[col][r]);
+  c.world = &atlas.flat();
+  c.outR = out[0].data();
+  c.outG = out[1].data();
+  c.outB = out[2].data();
+  tbb::parallel_for(tbb::blocked_range<int>(0, gb.height, 4), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      if (reference)
+        gi_detail::GiRowScalar(atlas, c, y);
+      else
+        gi_detail::GiRow(c, y);
+    }
+  });
+  if (stats) {
+    stats->milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    long covered = 0;
+    for (int y = 0; y < gb.height; ++y)
+      for (int x = 0; x < gb.width; ++x) covered += gb.coverage.at(x, y) != 0;
+    stats->covered = covered;
+  }
+}
+
+}  // namespace gloam

@@ -1,0 +1,34 @@
+// Internal to lighting/: the per-row work of RenderGi (gi_pass.h). GiRowScalar (gi_pass.cc) and
+// GiRow (gi_kernels.cc, Highway) give the same bits: world positions come from PixelWorld's
+// operations in PixelWorld's order on every lane, and the sampler pair of gi_irradiance.h.
+#pragma once
+#include <cstdint>
+
+#include "lighting/gi_irradiance.h"
+
+namespace gloam::gi_detail {
+
+struct GiRowContext {
+  int width = 0, height = 0;
+  int strideF = 0, strideB = 0;  // of the float planes (inputs and outputs) and of coverage
+  const float *depth = nullptr, *normalX = nullptr, *normalY = nullptr, *normalZ = nullptr;
+  const uint8_t* coverage = nullptr;
+  float worldFromClip[16] = {};  // column-major, inverse(clipFromWorld) rounded once to float
+  const GiFlatWorld* world = nullptr;
+  float *outR = nullptr, *outG = nullptr, *outB = nullptr;
+};
+
+inline float PixelNdcX(int x, int width) { return (float(x) + 0.5f) * (2.0f / float(width)) - 1.0f; }
+inline float PixelNdcY(int y, int height) { return (float(y) + 0.5f) * (-2.0f / float(height)) + 1.0f; }
+// World point of NDC (ndcX, ndcY, depth): h = worldFromClip (ndcX, ndcY, depth, 1), summed
+// ((m0 x + m4 y) + m8 d) + m12 per row, then h.xyz * (1 / h.w).
+inline vec3 PixelWorld(const float* m, float ndcX, float ndcY, float depth) {
+  float h[4];
+  for (int r = 0; r < 4; ++r) h[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
+  const float inv = 1.0f / h[3];
+  return vec3(h[0] * inv, h[1] * inv, h[2] * inv);
+}
+
+void GiRow(const GiRowContext& c, int y);  // Highway
+
+}  // namespace gloam::gi_detail
