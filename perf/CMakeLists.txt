@@ -13,3 +13,21 @@ target_compile_definitions(gloam_reference_bench PRIVATE GLOAM_SHARED_DEFAULT="$
 add_executable(gloam_lsao_bench lsao_bench.cc)
 target_link_libraries(gloam_lsao_bench PRIVATE gloam_screenspace gloam_raster gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
 target_compile_definitions(gloam_lsao_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")
+
+# GI lookup benchmark. The OpenVDB / NanoVDB peers are optional (Debian libopenvdb-dev
+# libnanovdb-dev libboost-dev): without them the benchmark builds and skips the peers.
+find_path(GLOAM_OPENVDB_INCLUDE openvdb/openvdb.h)
+find_path(GLOAM_NANOVDB_INCLUDE nanovdb/NanoVDB.h)
+find_path(GLOAM_BOOST_INCLUDE boost/version.hpp)
+find_library(GLOAM_OPENVDB_LIB openvdb)
+find_library(GLOAM_IMATH_LIB NAMES Imath-3_1 Imath)
+add_executable(gloam_gi_bench gi_bench.cc)
+target_link_libraries(gloam_gi_bench PRIVATE gloam_lighting gloam_raster gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
+target_include_directories(gloam_gi_bench PRIVATE ${PROJECT_SOURCE_DIR})
+if(GLOAM_OPENVDB_INCLUDE AND GLOAM_NANOVDB_INCLUDE AND GLOAM_BOOST_INCLUDE AND GLOAM_OPENVDB_LIB AND GLOAM_IMATH_LIB)
+  message(STATUS "gloam_gi_bench: OpenVDB and NanoVDB peers on")
+  target_compile_definitions(gloam_gi_bench PRIVATE GLOAM_HAVE_VDB)
+  target_link_libraries(gloam_gi_bench PRIVATE ${GLOAM_OPENVDB_LIB} ${GLOAM_IMATH_LIB})
+else()
+  message(STATUS "gloam_gi_bench: OpenVDB/NanoVDB not found, peers skipped")
+endif()
