@@ -11,6 +11,7 @@
 #include "apps/options.h"
 #include "core/error.h"
 #include "lighting/bake/bake.h"
+#include "lighting/gi_atlas.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
 
@@ -57,10 +58,6 @@ std::vector<ivec3> ParseCells(const std::string& option, const std::string& text
     start = end + 1;
   }
   return cells;
-}
-
-std::string GiCellFileName(ivec3 key) {
-  return "cell_" + std::to_string(key.x) + "_" + std::to_string(key.y) + "_" + std::to_string(key.z) + ".gloamgi";
 }
 
 std::string FormatSeconds(double s) {

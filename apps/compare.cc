@@ -66,12 +66,15 @@ std::string Join(const std::vector<std::string>& v) {
   return s.empty() ? "(none)" : s;
 }
 
-// The channels NAME stands for in img: itself, or every NAME.* channel; empty when neither exists.
+// The channels NAME stands for in img: itself, or every NAME.X channel (X without a dot: the
+// channels of layer NAME itself, not of a sub-layer such as NAME.stderr.X); empty when neither
+// exists.
 std::vector<std::string> Resolve(const ExrImage& img, const std::string& name) {
   if (img.Find(name)) return {name};
   std::vector<std::string> out;
   for (const std::string& n : img.names)
-    if (n.size() > name.size() + 1 && n.compare(0, name.size(), name) == 0 && n[name.size()] == '.')
+    if (n.size() > name.size() + 1 && n.compare(0, name.size(), name) == 0 && n[name.size()] == '.' &&
+        n.find('.', name.size() + 1) == std::string::npos)
       out.push_back(n);
   return out;
 }

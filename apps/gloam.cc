@@ -14,6 +14,7 @@
 #include "apps/compare.h"
 #include "apps/options.h"
 #include "apps/bake_cmd.h"
+#include "apps/gi_render.h"
 #include "apps/reference_cmd.h"
 #include "core/error.h"
 #include "core/timing.h"
@@ -73,6 +74,7 @@ const char* kRenderUsage =
     "                       occluder's occlusion by f(d), the reference's definition\n"
     "  --ao-horizon SxM     instead of LSAO, plain per-pixel horizon marching (GTAO-like, the\n"
     "                       baseline): S slices, M samples a side over 4 radii\n"
+    "%s"
     "  --quiet              print nothing but errors\n"
     "\n"
     "EXR layers: depth (reversed-Z, 1 = near plane, 0 = nothing), normal.X/Y/Z (world space),\n"
@@ -91,11 +93,12 @@ int Render(const std::vector<std::string>& args) {
   int horizonSlices = 0, horizonSteps = 0;
   RasterOptions ropts;
   LsaoSettings aoSettings;
+  cli::GiRenderOptions giOptions;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
     auto value = [&] { return cursor.Value(); };
     if (a == "--help" || a == "-h") {
-      std::fputs(kRenderUsage, stdout);
+      std::printf(kRenderUsage, cli::kGiOptionsHelp);
       return 0;
     } else if (a == "--camera") cameraName = value();
     else if (a == "--size") cli::ParseSize(a, value(), &width, &height);
@@ -130,11 +133,19 @@ int Render(const std::vector<std::string>& args) {
       horizonSteps = cli::ParseIntIn(a, v.substr(xpos + 1), 1, 1024);
     }
     else if (a == "--quiet") quiet = true;
+    else if (giOptions.Parse(cursor)) continue;
     else if (!a.empty() && a[0] == '-') throw InputError(a, "unknown option (see gloam render --help)");
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given (already have '" + sceneSpec + "')");
   }
   if (ao && ropts.depthOnly) throw InputError("--ao", "needs normals: not with --depth-only");
+  const bool gi = !giOptions.directory.empty();
+  if (gi && ropts.depthOnly) throw InputError("--gi", "needs normals: not with --depth-only");
+  {
+    const cli::LightOptions& l = giOptions.lights;
+    if (!gi && (l.sunRadiance || l.sunDiameterDeg || l.sky || l.noSun || l.noSky || giOptions.components))
+      throw InputError("--gi", "is needed: the light options and --gi-components light the GI volume");
+  }
   if (const std::string e = aoSettings.Validate(); ao && !e.empty()) throw InputError("--ao", e);
   if (!SelectIsa(isa))
     throw InputError("--isa", "this CPU or build cannot run the requested target; available: " + SupportedTargetNames());
@@ -151,6 +162,12 @@ int Render(const std::vector<std::string>& args) {
   }
   const Camera camera = cli::PickCamera(scene, "--camera", cameraName);
   const FrameContext frame = FrameContext::Make(camera, width, height);
+  std::unique_ptr<cli::GiRenderer> giRenderer;
+  if (gi) {
+    ScopedPassTimer t(&loadTimes, "load GI cells");
+    giRenderer = std::make_unique<cli::GiRenderer>(giOptions, scene, frame);
+  }
+  cli::GiRenderResult giResult;
   Rasterizer rasterizer;
   GBuffer gbuffer;
   RasterStats stats;
@@ -171,6 +188,11 @@ int Render(const std::vector<std::string>& args) {
       times.Add("lsao gather", aoStats.gatherMs);
       times.Add("lsao filter", aoStats.filterMs);
     }
+    if (gi) {
+      giRenderer->Render(gbuffer, frame, &giResult);
+      times.Add("gi relight", giResult.relightMs);
+      times.Add("gi", giResult.passMs);
+    }
   }
   PassTimes writeTimes;
   if (!noOutput) {
@@ -182,9 +204,16 @@ int Render(const std::vector<std::string>& args) {
     ScopedPassTimer t(&writeTimes, "write images");
     std::vector<ExrLayer> extra;
     if (ao) extra.push_back({"ao", &aoPlane, nullptr});
+    const char* kRgb[3] = {".R", ".G", ".B"};
+    if (gi) {
+      for (int c = 0; c < 3; ++c) extra.push_back({std::string("gi") + kRgb[c], &giResult.total[c], nullptr});
+      for (const auto& [name, planes] : giResult.parts)
+        for (int c = 0; c < 3; ++c) extra.push_back({name + kRgb[c], &planes[c], nullptr});
+    }
     WriteGBufferExr(outExr, gbuffer, extra);
     WriteAlbedoPng(outPng, gbuffer);
     if (ao) WriteUnitPlanePng(SiblingPng(outPng, "-ao"), aoPlane);
+    if (gi) cli::WriteExposedPng(SiblingPng(outPng, "-gi"), giResult.total, gbuffer);
     WriteDepthPng(SiblingPng(outPng, "-depth"), gbuffer);
     WriteNormalPng(SiblingPng(outPng, "-normal"), gbuffer);
   }
@@ -219,6 +248,13 @@ int Render(const std::vector<std::string>& args) {
                  {"falloff_lerp", aoSettings.falloffLerp}, {"stack", aoSettings.stackSize},
                  {"method", horizonSlices > 0 ? "horizon" : "lsao"}, {"horizon_slices", horizonSlices},
                  {"horizon_steps", horizonSteps}, {"lines", aoStats.lines}, {"line_samples", aoStats.lineSamples}};
+    if (gi)
+      j["gi"] = {{"directory", giOptions.directory}, {"radius", giOptions.radius},
+                 {"resident_cells", giResult.resident}, {"bytes", giResult.bytes},
+                 {"components", giResult.components},
+                 {"sun_illuminance", {giResult.lighting.sunIlluminance.x, giResult.lighting.sunIlluminance.y,
+                                      giResult.lighting.sunIlluminance.z}},
+                 {"sky_sh", std::vector<float>(giResult.lighting.skySh, giResult.lighting.skySh + 12)}};
     j["load_ms"] = loadTimes.Total();
     for (const PassTime& p : times.entries()) j["passes_ms"][p.pass] = p.milliseconds;
     j["frame_ms"] = times.Total();

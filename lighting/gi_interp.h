@@ -63,7 +63,7 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
   const Interpolator<N, Fetch> in{resolver, home, fetch, debug};
   const int level = std::max(Lookup(home, p).level, 0);
   const float s = kGiLevelSize[level];
-  const vec3 local = p - home.origin();
+  const vec3 local = CellLocal(home, p);
   const vec3 u = local * kGiLevelInvSize[level] - 0.5f;
   const vec3 fl = glm::floor(u);
   const ivec3 i0(fl);

@@ -369,9 +369,13 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   *homeOk = c.h.ok;
   const MF okF = ToF(c.h.ok);
   const VF cell = hn::Set(d, kGiCellSize);
-  const VF lx = hn::IfThenElseZero(okF, hn::Sub(px, hn::Mul(hn::ConvertTo(d, c.h.kx), cell)));
-  const VF ly = hn::IfThenElseZero(okF, hn::Sub(py, hn::Mul(hn::ConvertTo(d, c.h.ky), cell)));
-  const VF lz = hn::IfThenElseZero(okF, hn::Sub(pz, hn::Mul(hn::ConvertTo(d, c.h.kz), cell)));
+  // CellLocal's clamp: the home cell comes from floor(p / 128), so the subtraction's rounding
+  // is the only way out of [0, 128).
+  const VF maxLocal = hn::Set(d, kGiMaxCellLocal), zeroF = hn::Zero(d);
+  auto localOf = [&](VF pc, VI k) {
+    return hn::IfThenElseZero(okF, hn::Min(hn::Max(hn::Sub(pc, hn::Mul(hn::ConvertTo(d, k), cell)), zeroF), maxLocal));
+  };
+  const VF lx = localOf(px, c.h.kx), ly = localOf(py, c.h.ky), lz = localOf(pz, c.h.kz);
   const VI L = LookupLevel(c, lx, ly, lz);
   const VF s = PerLevel(L, kGiLevelSize), inv = PerLevel(L, kGiLevelInvSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
   const VF ux = hn::Sub(hn::Mul(lx, inv), half), uy = hn::Sub(hn::Mul(ly, inv), half), uz = hn::Sub(hn::Mul(lz, inv), half);

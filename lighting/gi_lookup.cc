@@ -34,8 +34,14 @@ ivec3 CellKeyOfLattice(int level, ivec3 w) {
   return ivec3(FloorDiv(w.x, n), FloorDiv(w.y, n), FloorDiv(w.z, n));
 }
 
+vec3 CellLocal(const CellView& cell, vec3 p) {
+  vec3 local = p - cell.origin();
+  if (CellKeyOf(p) == cell.key()) local = glm::clamp(local, vec3(0.0f), vec3(kGiMaxCellLocal));
+  return local;
+}
+
 GiLookup Lookup(const CellView& cell, vec3 p) {
-  const vec3 local = p - cell.origin();
+  const vec3 local = CellLocal(cell, p);
   const float y0 = float(cell.topLayer0()) * kGiLevelSize[0];
   const float y1 = y0 + float(cell.topDims().y) * kGiLevelSize[0];
   if (!(local.x >= 0 && local.x < kGiCellSize && local.z >= 0 && local.z < kGiCellSize && local.y >= y0 &&

@@ -46,6 +46,13 @@ struct GiLookup {
 };
 GiLookup Lookup(const CellView& cell, vec3 p);
 
+// p relative to the cell's origin. For a p inside the cell (CellKeyOf(p) == its key) the float
+// subtraction can round up to the cell's size (p.y = -1e-6 in cell y = -1 gives 128.0): such
+// coordinates are clamped to [0, kGiMaxCellLocal], the largest float below 128, so the point
+// stays in its cell's last voxel.
+constexpr float kGiMaxCellLocal = 127.99999237f;  // nextafter(128, 0)
+vec3 CellLocal(const CellView& cell, vec3 p);
+
 struct GiPointRef {
   const CellView* cell = nullptr;
   int32_t index = -1;  // -1: missing (no such point, or its cell is not resident)

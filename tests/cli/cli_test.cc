@@ -252,6 +252,80 @@ TEST(Cli, ReferenceIrradianceWritesTheComponentsOfTheLightsGiven) {
   EXPECT_EQ(s.Find("sun_direct.R"), nullptr);
 }
 
+// The GI volume end to end: bake the room, validate a cell with info, render its irradiance
+// (with components), relight it with another sky; bad input fails cleanly.
+TEST(Cli, BakeInfoAndRenderGi) {
+  const fs::path dir = test::ScratchDir("cli-gi");
+  const std::string cells = (dir / "cells").string();
+  const CliRun b = Gloam("bake room --out " + cells + " --directions 16 --max-bounces 2 --quiet");
+  ASSERT_EQ(b.status, 0) << b.output;
+  const std::string cell = (dir / "cells" / "cell_0_0_0.gloamgi").string();
+  ASSERT_TRUE(fs::exists(cell));
+  const CliRun info = Gloam("info " + cell);
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("valid GI cell"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("SunTransport (1 keyframe(s)), SkyTransport"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("L2  0.5 m"), std::string::npos) << info.output;
+
+  const std::string exr = (dir / "gi.exr").string(), png = (dir / "gi.png").string();
+  const CliRun r = Gloam("render room --gi " + cells + " --gi-components --size 64x36 --quiet --out " + exr + " --png " + png);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const ExrImage img = ReadExr(exr);
+  for (const char* name : {"gi.R", "gi.B", "sky.G", "sun_indirect.R"}) EXPECT_NE(img.Find(name), nullptr) << name;
+  EXPECT_EQ(img.Find("local_indirect.R"), nullptr);  // the room has no emissive surface
+  EXPECT_TRUE(fs::exists(dir / "gi-gi.png"));
+  double sum = 0;
+  const Plane<float>& g = *img.Find("gi.G");
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 64; ++x) sum += g.at(x, y);
+  EXPECT_GT(sum, 0.0);
+  // Relit with another sky, sun off: the volume's transport is linear, so a sky twice as bright
+  // gives exactly twice the irradiance at every pixel (powers of two scale exactly), no re-bake.
+  auto relit = [&](const std::string& sky, const std::string& name) {
+    const CliRun rr = Gloam("render room --gi " + cells + " --no-sun --sky " + sky + " --size 64x36 --quiet --out " +
+                            (dir / (name + ".exr")).string() + " --png " + (dir / (name + ".png")).string());
+    EXPECT_EQ(rr.status, 0) << rr.output;
+    return ReadExr((dir / (name + ".exr")).string());
+  };
+  const ExrImage i1 = relit("1,1,1,1,1,1,0.25,0.25,0.25", "gi1"), i2 = relit("2,2,2,2,2,2,0.5,0.5,0.5", "gi2");
+  int differ = 0;
+  double s1 = 0;
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 64; ++x) {
+      s1 += i1.Find("gi.G")->at(x, y);
+      differ += i2.Find("gi.G")->at(x, y) != 2.0f * i1.Find("gi.G")->at(x, y);
+    }
+  EXPECT_GT(s1, 0.0);
+  EXPECT_EQ(differ, 0);
+
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{
+           {"bake room --directions 16", "--out"},
+           {"bake room --out " + cells + " --directions 4", "--directions"},
+           {"bake room --out " + cells + " --cells 1,2", "--cells"},
+           {"info " + (dir / "missing.gloamgi").string(), "missing.gloamgi"},
+           {"render room --size 16x16 --quiet --no-output --gi " + (dir / "nowhere").string(), "nowhere"},
+           {"render room --size 16x16 --quiet --no-output --sky 1,1,1", "--gi"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --sun-direction 0,1,0", "--sun-direction"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-radius 0", "--gi-radius"}}) {
+    const CliRun bad = Gloam(c.first);
+    EXPECT_EQ(bad.status, 2) << c.first << "\n" << bad.output;
+    EXPECT_NE(bad.output.find(c.second), std::string::npos) << c.first << "\n" << bad.output;
+  }
+  // A truncated cell file is rejected by name, by info and by render.
+  {
+    std::ifstream in(cell, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream out((dir / "cells" / "cell_0_0_0.gloamgi").string(), std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size() / 2));
+  }
+  const CliRun t = Gloam("info " + cell);
+  EXPECT_EQ(t.status, 2) << t.output;
+  EXPECT_NE(t.output.find("cell_0_0_0.gloamgi"), std::string::npos) << t.output;
+  const CliRun tr = Gloam("render room --size 16x16 --quiet --no-output --gi " + cells);
+  EXPECT_EQ(tr.status, 2) << tr.output;
+  EXPECT_NE(tr.output.find("cell_0_0_0.gloamgi"), std::string::npos) << tr.output;
+}
+
 }  // namespace
 }  // namespace gloam
 

@@ -279,6 +279,28 @@ TEST(GiIrradiance, SimdEqualsScalarBitForBitOnEveryTarget) {
   }
 }
 
+// A floor on the cell border y = 0: points a hair below it (p.y = -1e-6 lies in cell y = -1,
+// but p.y + 128 rounds to 128) stay in their cell's finest level instead of leaving the cell
+// and falling back to 8 m voxels, which blended in data points far from the floor (the built-in
+// room's floor showed a bright staircase). SIMD and scalar agree there too.
+TEST(GiIrradiance, PointsAHairBelowACellBorderKeepTheirLevel) {
+  std::vector<vec3> soup;
+  test::AddQuad(soup, {4, 0, 4}, {20, 0, 4}, {20, 0, 20}, {4, 0, 20});
+  World w;
+  w.cells.push_back(test::MakeCell(soup, ivec3(0, -1, 0), test::HashValue));
+  w.cells.push_back(test::MakeCell(soup, ivec3(0, 0, 0), test::HashValue));
+  Fill(w, TestLighting());
+  std::vector<vec3> pts;
+  for (float dy : {-7e-6f, -3e-6f, -1e-6f, -1e-7f, -1e-30f, 0.0f, 1e-6f})
+    for (uint32_t k = 0; k < 50; ++k) {
+      const vec3 q = RandomPoint(k, vec3(6, 0, 6), vec3(18, 0, 18));
+      pts.push_back(vec3(q.x, dy, q.z));
+    }
+  const vec3 up(0, 1, 0);
+  for (const vec3& q : pts) EXPECT_EQ(SampleIrradiance(w.atlas, w.atlas, q, &up).level, 2) << q.y;
+  ExpectSimdEqualsScalar(w.atlas, pts, "floor on a cell border");
+}
+
 TEST(GiIrradiance, SimdEqualsScalarOnSanMiguel) {
   const std::string shared = test::SharedDir();
   const std::string path = shared + "/scenes/san-miguel/san-miguel.glb";

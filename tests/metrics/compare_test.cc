@@ -94,6 +94,22 @@ class CompareCommand : public testing::Test {
   std::string test_, ref_;
 };
 
+// A reference's per-channel standard errors are a sub-layer (albedo.stderr.R, ... as gloam
+// reference writes them): --layer albedo means albedo's own channels, not the sub-layer's.
+TEST_F(CompareCommand, ALayerDoesNotTakeItsSubLayers) {
+  std::vector<Layer> r;
+  auto refAlbedo = [](int x, int y) { return float(x + 8 * y) / 64.0f; };
+  for (const char* c : {"albedo.R", "albedo.G", "albedo.B"}) AddLayer(&r, c, kW, kH, refAlbedo);
+  for (const char* c : {"albedo.stderr.R", "albedo.stderr.G", "albedo.stderr.B"})
+    AddLayer(&r, c, kW, kH, [](int, int) { return 0.01f; });
+  AddLayer(&r, "coverage", kW, kH, [](int x, int) { return x == kW - 1 ? 0.0f : 1.0f; });
+  const std::string withErrors = (dir_ / "ref-stderr.exr").string();
+  Write(withErrors, r);
+  const std::string out = RunCapture({test_, withErrors, "--layer", "albedo", "--mask", "coverage"});
+  EXPECT_TRUE(Has(out, "RMSE        0.25\n")) << out;
+  EXPECT_TRUE(Has(out, "layer       albedo (albedo.B, albedo.G, albedo.R), 8x6")) << out;
+}
+
 TEST_F(CompareCommand, PrintsTheTableAndWritesTheFiles) {
   const std::string png = (dir_ / "maps" / "err.png").string(), json = (dir_ / "m.json").string();
   const std::string out =
