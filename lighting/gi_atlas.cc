@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <tuple>
@@ -53,26 +54,34 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
   }
   cells_ = std::move(keep);
   if (!directory_.empty()) {
-    const ivec3 lo = CellKeyOf(camera - vec3(radius)), hi = CellKeyOf(camera + vec3(radius));
-    for (int z = lo.z; z <= hi.z; ++z)
-      for (int y = lo.y; y <= hi.y; ++y)
-        for (int x = lo.x; x <= hi.x; ++x) {
-          const ivec3 key(x, y, z);
-          if (CellDistance(camera, key) > double(radius) || CellAt(key)) continue;
-          const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
-          std::error_code ec;
-          if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
-          auto res = std::make_unique<Resident>();
-          res->key = key;
-          res->buffer = ReadCellFile(path);
-          res->view = CellView(res->buffer);
-          if (res->view.key() != key)
-            throw InputError(path, "holds cell (" + std::to_string(res->view.key().x) + "," +
-                                       std::to_string(res->view.key().y) + "," + std::to_string(res->view.key().z) +
-                                       "), not the cell its name says");
-          cells_.push_back(std::move(res));
-          r.loaded.push_back(key);
-        }
+    // The cells the folder holds (one listing; probing every key of the radius's box would take
+    // (2 r / 128)^3 file lookups: a large radius would hang), in key order.
+    std::vector<ivec3> present;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(directory_, ec)) {
+      const std::string name = entry.path().filename().string();
+      int kx, ky, kz;
+      char tail;
+      if (std::sscanf(name.c_str(), "cell_%d_%d_%d.gloamg%c", &kx, &ky, &kz, &tail) != 4) continue;
+      const ivec3 key(kx, ky, kz);
+      if (GiCellFileName(key) == name) present.push_back(key);
+    }
+    std::sort(present.begin(), present.end(), KeyLess);
+    for (const ivec3& key : present) {
+      if (CellDistance(camera, key) > double(radius) || CellAt(key)) continue;
+      const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
+      if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
+      auto res = std::make_unique<Resident>();
+      res->key = key;
+      res->buffer = ReadCellFile(path);
+      res->view = CellView(res->buffer);
+      if (res->view.key() != key)
+        throw InputError(path, "holds cell (" + std::to_string(res->view.key().x) + "," +
+                                   std::to_string(res->view.key().y) + "," + std::to_string(res->view.key().z) +
+                                   "), not the cell its name says");
+      cells_.push_back(std::move(res));
+      r.loaded.push_back(key);
+    }
   }
   std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return KeyLess(a->key, b->key); });
   std::sort(r.loaded.begin(), r.loaded.end(), KeyLess);

@@ -35,3 +35,8 @@ if(GLOAM_OPENVDB_INCLUDE AND GLOAM_NANOVDB_INCLUDE AND GLOAM_BOOST_INCLUDE AND G
 else()
   message(STATUS "gloam_gi_bench: OpenVDB/NanoVDB not found, peers skipped")
 endif()
+
+# The GI volume's error split (SH truncation against the path tracer, seams): a tool, not a test.
+add_executable(gloam_gi_accuracy gi_accuracy.cc ${PROJECT_SOURCE_DIR}/apps/light_options.cc)
+target_include_directories(gloam_gi_accuracy PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(gloam_gi_accuracy PRIVATE gloam_cli gloam_lighting gloam_reference gloam_scene gloam_warnings TBB::tbb)
