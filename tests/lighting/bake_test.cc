@@ -5,8 +5,11 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "lighting/bake/bake.h"
+#include "lighting/gi_atlas.h"
+#include "lighting/gi_relight.h"
 #include "lighting/gi_file.h"
 #include "lighting/half.h"
 #include "reference/reference.h"
@@ -132,6 +135,77 @@ TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
   const std::vector<uint8_t> one = bake(1), two = bake(2);
   EXPECT_EQ(one.size(), two.size());
   EXPECT_TRUE(one == two);
+}
+
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+
+// A closed room of 10 cm slabs under a uniform sky: nothing lights its inside, so the exact
+// irradiance there is 0. The GI volume's trilinear cells straddle the walls: corners outside
+// the room in front of a receiver's normal (max(0, cos) > 0) leak the sky in, so do data points
+// inside the wall (moved to the first free point, which may lie outside) and fills from the
+// 2 m level, whose cells span the wall. Receivers on the floor inside at 5 cm .. 2 m from a wall
+// (normal +y) against the same points mirrored outside. Measured E_in / E_out: 0.88 at 5 cm,
+// 0.51 at 25 cm, 0.11 at 1 m, 0.10 at 2 m (the room's middle: fills of the empty 0.5 m points
+// above the floor come from the 2 m level, plain trilinear, whose points below the ground took
+// sky-lit values when the bake filled them); bounds a little above. The leak is the method's
+// (QB's geometry weights alone); lowering it needs per-point validity weights in the lookup and
+// fills that do not cross solids, which this version does not have.
+TEST(GiBake, ThinWallLeakIsBounded) {
+  Scene s;
+  Material m;
+  m.baseColorFactor = vec4(0.5f, 0.5f, 0.5f, 1.0f);
+  m.roughness = 1.0f;
+  s.materials.push_back(m);
+  // Interior x in [0.3, 4.3], y in [0.3, 3.3], z in [0.3, 4.3]; slabs 0.1 m thick around it,
+  // standing on a ground slab.
+  const vec3 lo(0.3f, 0.3f, 0.3f), hi(4.3f, 3.3f, 4.3f);
+  const float t = 0.1f;
+  auto slab = [&](vec3 a, vec3 b) {
+    s.meshes.push_back(MakeBoxMesh((b - a) * 0.5f, 0));
+    s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1), glm::translate(dmat4(1.0), dvec3((a + b) * 0.5f)), "slab"});
+  };
+  slab({lo.x - t, lo.y - t, lo.z - t}, {hi.x + t, lo.y, hi.z + t});  // floor
+  slab({lo.x - t, hi.y, lo.z - t}, {hi.x + t, hi.y + t, hi.z + t});  // ceiling
+  slab({lo.x - t, lo.y, lo.z - t}, {lo.x, hi.y, hi.z + t});          // wall x = lo
+  slab({hi.x, lo.y, lo.z - t}, {hi.x + t, hi.y, hi.z + t});          // wall x = hi
+  slab({lo.x, lo.y, lo.z - t}, {hi.x, hi.y, lo.z});                  // wall z = lo
+  slab({lo.x, lo.y, hi.z}, {hi.x, hi.y, hi.z + t});                  // wall z = hi
+  slab({-8.0f, lo.y - t - 0.1f, -8.0f}, {12.0f, lo.y - t, 12.0f});   // the ground outside
+  s.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
+  const EmbreeScene es(s);
+  BakeSettings settings;
+  settings.directions = 128;
+  settings.path.maxBounces = 3;
+  const std::vector<vec3> soup = SceneTriangleSoup(s);
+  GiAtlas atlas;
+  for (const ivec3& key : SceneCells(soup)) {
+    BakeCellStats st;
+    atlas.AddCell(BakeCell(es, soup, LightSetup::FromScene(s), key, settings, &st));
+  }
+  GiLighting lighting;
+  ProjectSkyToSh(vec3(1.0f), vec3(1.0f), vec3(1.0f), lighting.skySh);
+  atlas.Relight(lighting);
+  const vec3 up(0, 1, 0);
+  auto irradiance = [&](vec3 p) { return SampleIrradiance(atlas, atlas, p, &up).rgb[1]; };
+  struct Case {
+    float distance, bound;
+  };
+  for (const Case c : {Case{0.05f, 0.95f}, Case{0.25f, 0.6f}, Case{1.0f, 0.15f}, Case{2.0f, 0.13f}}) {
+    double in = 0, out = 0;
+    for (int k = 0; k < 16; ++k) {
+      const float z = 0.8f + 0.2f * float(k);
+      in += irradiance(vec3(lo.x + c.distance, lo.y + 0.01f, z));            // inside, near wall x = lo
+      out += irradiance(vec3(lo.x - t - c.distance, lo.y - t + 0.01f, z));  // outside, on the ground
+    }
+    ASSERT_GT(out, 16 * 1.0) << "the open ground sees the sky";
+    const double ratio = in / out;
+    std::printf("[ thin wall ] %.2f m from the wall: E_in / E_out = %.3f\n", c.distance, ratio);
+    EXPECT_LE(ratio, c.bound + 1e-6) << c.distance << " m from the wall";
+  }
 }
 
 }  // namespace
