@@ -137,6 +137,27 @@ TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
   EXPECT_TRUE(one == two);
 }
 
+// Relighting equals re-baking exactly: the bake stores transport per unit sun illuminance and
+// per sky basis function, so another sky or sun colour bakes the same bytes, and the renderer's
+// relight of those bytes is all a re-bake could give.
+TEST(GiBake, AnotherSkyOrSunColourBakesTheSameBytes) {
+  Scene s = MakeBuiltinRoom();
+  const EmbreeScene es(s);
+  BakeSettings settings;
+  settings.directions = 32;
+  const std::vector<vec3> soup = SceneTriangleSoup(s);
+  auto bake = [&](const LightSetup& lights) {
+    BakeCellStats st;
+    CellBuffer b = BakeCell(es, soup, lights, ivec3(0, 0, 0), settings, &st);
+    return std::vector<uint8_t>(b.data(), b.data() + b.size());
+  };
+  LightSetup a = LightSetup::FromScene(s), b = a;
+  ASSERT_TRUE(b.sun && b.sky);
+  b.sun->radiance = vec3(1000.0f, 500.0f, 200.0f);
+  b.sky = Sky{vec3(0.1f, 0.2f, 0.9f), vec3(0.3f), vec3(0.05f)};
+  EXPECT_TRUE(bake(a) == bake(b));
+}
+
 }  // namespace
 }  // namespace gloam
 
