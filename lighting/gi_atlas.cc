@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "lighting/gi_interp.h"
 
 namespace gloam {
 namespace {
@@ -134,6 +135,45 @@ void GiAtlas::Rebuild() {
     relitFloats += size_t(12) * v.planeStride();
   }
   if (nodeWords_.empty()) nodeWords_.assign(3, 0);
+  // Bricks: the L0 brick of each cell, then L1 bricks of its top nodes with children and L2
+  // bricks of its L1 nodes with leaves, in node order.
+  bricks_.clear();
+  cellEntry_.assign(slots * kGiCellEntryWords, 0);
+  nodeQuads_.assign(std::max<size_t>(4, nodeWords_.size() / 3 * 4), 0);
+  int32_t points = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const CellView& v = cells_[i]->view;
+    int32_t* e = &cellEntry_[i * kGiCellEntryWords];
+    e[0] = v.topLayer0();
+    e[1] = v.topDims().y;
+    e[2] = nodeBase_[i];
+    e[3] = points;
+    bricks_.push_back({int32_t(i), 0, points, ivec3(-1)});
+    points += kGiL0BrickPoints;
+    const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
+    std::vector<ivec3> coord(v.numNodes());  // cell-local lattice coordinates of each node
+    for (uint32_t t = 0; t < v.numNodes(); ++t) {
+      if (t < top) {
+        const int gx = v.topDims().x, gy = v.topDims().y;
+        coord[t] = ivec3(int(t) % gx, v.topLayer0() + (int(t) / gx) % gy, int(t) / (gx * gy));
+      }
+      const VoxelNode nd = v.nodes()[t];
+      uint32_t* q = &nodeQuads_[(size_t(nodeBase_[i]) + t) * 4];
+      q[0] = uint32_t(nd.childMask);
+      q[1] = uint32_t(nd.childMask >> 32);
+      q[2] = nd.offsetTerminal;
+      if (nd.childMask == 0) continue;
+      const int level = t < top ? 1 : 2;
+      if (!IsTerminal(nd))
+        for (int s = 0; s < 64; ++s)
+          if (HasChild(nd, s)) coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
+      q[3] = uint32_t(points);
+      bricks_.push_back({int32_t(i), level, points, 4 * coord[t] - 1});
+      points += kGiBrickPoints;
+    }
+  }
+  if (n == 0) points = kGiL0BrickPoints;  // lanes without a cell read point 0 + offsets safely
+  brickValues_ = CellBuffer(size_t(points) * 12 * sizeof(float));
   relitBuffer_ = CellBuffer(std::max<size_t>(64, relitFloats) * sizeof(float));
   flat_.keyLo = lo;
   flat_.keyDims = dims;
@@ -145,6 +185,9 @@ void GiAtlas::Rebuild() {
   flat_.relitBase = relitBase_.data();
   flat_.planeStride = planeStride_.data();
   flat_.relit = reinterpret_cast<const float*>(relitBuffer_.data());
+  flat_.nodeQuads = nodeQuads_.data();
+  flat_.cellEntry = cellEntry_.data();
+  flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   relit_ = false;
   if (haveLighting_) Relight(lighting_, relitReference_);
 }
@@ -161,7 +204,28 @@ void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
     else
       RelightCell(cells_[i]->view, lighting, out);
   });
+  FillBricks();
   relit_ = true;
+}
+
+void GiAtlas::FillBricks() {
+  auto fetch = [this](const GiPointRef& ref, float* v) {
+    const GiRelitCell c = Relit(*ref.cell);
+    for (int k = 0; k < 12; ++k) v[k] = c.planes[size_t(k) * c.planeStride + uint32_t(ref.index)];
+  };
+  float* values = reinterpret_cast<float*>(brickValues_.data());
+  tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
+    const Brick& br = bricks_[b];
+    const gi_detail::Interpolator<12, decltype(fetch)> in{*this, cells_[size_t(br.slot)]->view, fetch, nullptr};
+    const int dim = br.level == 0 ? kGiL0BrickDim : kGiBrickDim;
+    const float s = kGiLevelSize[br.level];
+    for (int c = 0; c < dim; ++c)
+      for (int bb = 0; bb < dim; ++bb)
+        for (int a = 0; a < dim; ++a) {
+          const ivec3 v = br.origin + ivec3(a, bb, c);
+          in.PointValue(br.level, v, (vec3(v) + 0.5f) * s, false, values + size_t(br.first + a + dim * (bb + dim * c)) * 12);
+        }
+  });
 }
 
 std::vector<ivec3> GiAtlas::ResidentKeys() const {
@@ -182,7 +246,8 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 }
 
 size_t GiAtlas::bytes() const {
-  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4;
+  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
+             nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick);
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
 }

@@ -21,6 +21,18 @@
 // - The atlas is a CellResolver (Sample, SampleIrradiance) and a RelitResolver, and exposes the
 //   flat tables of the SIMD sampler (flat()): a dense key table over the bounding box of the
 //   resident keys, every cell's nodes copied into one word array, per-slot entries.
+// - Bricks (the lookup stencils of the SIMD sampler, gi_irradiance.h): every corner value a
+//   query can need, precomputed at Relight so a lookup never fills. Each value is exactly what
+//   gi_lookup.h's rules give for that lattice point with the brick's cell as home (present point,
+//   fill from level L - 1 incl. deep fills, L0 clamp), computed by the scalar reference code
+//   itself, 12 floats per point (relit plane order). Kinds, each a dense box of points:
+//     L0 brick of a cell: L0 lattice points (-1..16)^3, cell-local (18^3 points);
+//     L1 brick of a top node with children: L1 points 4 v0 - 1 + (0..5)^3 (v0 the node's L0 coordinates);
+//     L2 brick of an L1 node with leaves: L2 points 4 v1 - 1 + (0..5)^3.
+//   Together they cover every trilinear neighbourhood of a query whose level is that node's
+//   child level (or L0 anywhere in the cell). The 4th word of a node in nodeQuads is the first
+//   point of its brick (0 when it has none). Bricks are laid out at Rebuild (resident set
+//   changes: the only allocation) and their values computed at every Relight.
 // - Cells may differ in components and K_tod for SampleIrradiance (relighting reads each cell's
 //   own); Sample's payload interpolation needs them to agree (gi_lookup.h).
 // Thread safety: Update, AddCell, RemoveCell and Relight are not thread-safe; everything else is
@@ -72,12 +84,20 @@ class GiAtlas final : public CellResolver, public RelitResolver {
  private:
   struct Resident;
   void Rebuild();
+  void FillBricks();
   int32_t SlotOf(ivec3 key) const;
 
   std::string directory_;
   std::vector<std::unique_ptr<Resident>> cells_;  // sorted by key
   std::vector<int32_t> slotOfKey_, nodeBase_, topLayer0_, topDimsY_, relitBase_, planeStride_;
-  std::vector<uint32_t> nodeWords_;
+  std::vector<uint32_t> nodeWords_, nodeQuads_;
+  std::vector<int32_t> cellEntry_;
+  struct Brick {
+    int32_t slot, level, first;
+    ivec3 origin;  // cell-local lattice coordinates of point (0, 0, 0)
+  };
+  std::vector<Brick> bricks_;
+  CellBuffer brickValues_;
   CellBuffer relitBuffer_;
   GiFlatWorld flat_;
   GiLighting lighting_;

@@ -69,7 +69,17 @@ struct GiFlatWorld {
   const int32_t* relitBase = nullptr;   // the cell's relit plane 0 in `relit` (floats)
   const int32_t* planeStride = nullptr; // the cell's planeStride
   const float* relit = nullptr;
+  // Stencil bricks (gi_atlas.h "Bricks"), what SampleIrradianceBatch / SampleShBatch read:
+  const uint32_t* nodeQuads = nullptr;  // every node, 4 words: mask lo, mask hi, offsetTerminal, brick
+  const int32_t* cellEntry = nullptr;   // per slot, kGiCellEntryWords words: layer0, Gy, nodeBase, L0 brick
+  const float* brickValues = nullptr;   // 12 floats (relit plane order) per brick point
 };
+constexpr int kGiCellEntryWords = 4;
+// Brick shapes: an L1 or L2 brick is 6 x 6 x 6 points, the L0 brick of a cell 18 x 18 x 18; point
+// (a, b, c) of a brick with d points per axis is brick + a + d (b + d c).
+constexpr int kGiBrickDim = 6, kGiL0BrickDim = 18;
+constexpr int kGiBrickPoints = kGiBrickDim * kGiBrickDim * kGiBrickDim;
+constexpr int kGiL0BrickPoints = kGiL0BrickDim * kGiL0BrickDim * kGiL0BrickDim;
 
 // n query points (x, y, z arrays, world space) with unit normals: E RGB into outR/G/B. Any n.
 void SampleIrradianceBatch(const GiFlatWorld& world, size_t n, const float* px, const float* py, const float* pz,

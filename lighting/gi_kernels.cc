@@ -16,6 +16,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <cstdint>
 
 #include "lighting/gi_irradiance.h"
 #include "lighting/gi_pass_kernels.h"
@@ -90,51 +91,62 @@ void RelightImpl(const CellView& cell, const GiLighting& lighting, float* out) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Sampler
+// Sampler (bricks: gi_atlas.h)
+//
+// Per vector of query points: the home cell, Lookup's descent (node words from nodeQuads: one
+// broadcast load when the lanes agree on the node, else gathers), the lattice, the weights, and
+// the index of corner 0 in the level's brick (corner c at + bx + d by + d^2 bz, d = 6 or 18).
+// The 8 x 12 corner values: lanes that share corner 0 form a group, read with broadcast loads;
+// after kGroups groups, the remaining lanes gather. Each lane's arithmetic is the same whichever
+// way its values arrive.
 
-// A lane's home cell (the resident cell containing its point) and that cell's table entries.
-struct Home {
-  MI ok;
-  VI kx, ky, kz, layer0, gy, nodeBase, relitBase, stride;
+template <int N>
+struct Vals {
+  VF v[N];
 };
 
-// A resolved lattice point: value index of relit plane 0 and the cell's plane stride.
-struct Ref {
-  MI ok;
-  VI value, stride;
-};
-
-struct Ctx {
-  const GiFlatWorld& w;
-  Home h;
-};
-
-// Slot of cell keys (kx, ky, kz) from the dense table; -1 where absent.
-HWY_INLINE VI SlotOf(const GiFlatWorld& w, VI kx, VI ky, VI kz) {
+// Per-lane table[L] of a 3-entry level table (kGiLevelSize, kGiLevelInvSize).
+HWY_INLINE VF PerLevel(VI L, const float* table) {
+  const DF d;
   const DI di;
-  const VI rx = hn::Sub(kx, hn::Set(di, w.keyLo.x)), ry = hn::Sub(ky, hn::Set(di, w.keyLo.y)),
-           rz = hn::Sub(kz, hn::Set(di, w.keyLo.z));
-  const VI zero = hn::Zero(di);
-  const MI in = hn::And(hn::And(hn::And(GeI(rx, zero), hn::Lt(rx, hn::Set(di, w.keyDims.x))),
-                                hn::And(GeI(ry, zero), hn::Lt(ry, hn::Set(di, w.keyDims.y)))),
-                        hn::And(GeI(rz, zero), hn::Lt(rz, hn::Set(di, w.keyDims.z))));
-  VI t = hn::Add(rx, hn::Mul(hn::Set(di, w.keyDims.x), hn::Add(ry, hn::Mul(hn::Set(di, w.keyDims.y), rz))));
-  t = hn::IfThenElseZero(in, t);
-  return hn::IfThenElse(in, hn::GatherIndex(di, w.slotOfKey, t), hn::Set(di, -1));
+  return hn::IfThenElse(ToF(hn::Eq(L, hn::Zero(di))), hn::Set(d, table[0]),
+                        hn::IfThenElse(ToF(hn::Eq(L, hn::Set(di, 1))), hn::Set(d, table[1]), hn::Set(d, table[2])));
 }
 
-struct NodeWords {
-  VU lo, hi, ot;
-};
-HWY_INLINE NodeWords GatherNode(const GiFlatWorld& w, VI node) {
-  const DU du;
-  const VI i3 = hn::Add(hn::Add(node, node), node);
+// Whether the lanes of `active` (at least one) all hold the same v; *value = the smallest.
+HWY_INLINE bool Uniform(VI v, MI active, int32_t* value) {
   const DI di;
-  return {hn::GatherIndex(du, w.nodeWords, i3), hn::GatherIndex(du, w.nodeWords, hn::Add(i3, hn::Set(di, 1))),
-          hn::GatherIndex(du, w.nodeWords, hn::Add(i3, hn::Set(di, 2)))};
+  const int32_t mn = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(active, v, hn::Set(di, INT32_MAX))));
+  const int32_t mx = hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElse(active, v, hn::Set(di, INT32_MIN))));
+  *value = mn;
+  return mn == mx;
+}
+
+// table[idx + j] for j < W, per lane: broadcasts when the active lanes agree, else gathers (idx
+// must be a valid index in every lane).
+template <int W>
+HWY_INLINE void LoadRow(const int32_t* table, VI idx, MI active, VI* out) {
+  const DI di;
+  int32_t u;
+  if (Uniform(idx, active, &u)) {
+    for (int j = 0; j < W; ++j) out[j] = hn::Set(di, table[u + j]);
+  } else {
+    for (int j = 0; j < W; ++j) out[j] = hn::GatherIndex(di, table + j, idx);
+  }
+}
+
+struct Quad {
+  VU lo, hi, ot;
+  VI brick;
+};
+HWY_INLINE Quad NodeQuad(const GiFlatWorld& w, VI node, MI active) {
+  const DU du;
+  VI q[4];
+  LoadRow<4>(reinterpret_cast<const int32_t*>(w.nodeQuads), hn::ShiftLeft<2>(hn::IfThenElseZero(active, node)), active, q);
+  return {hn::BitCast(du, q[0]), hn::BitCast(du, q[1]), hn::BitCast(du, q[2]), q[3]};
 }
 // Child slot s (0..63) of a node: whether it is present, and ChildIndex.
-HWY_INLINE void Child(const NodeWords& n, VI s, MI* present, VI* index) {
+HWY_INLINE void Child(const Quad& n, VI s, MI* present, VI* index) {
   const DU du;
   const DI di;
   const VU su = hn::BitCast(du, s);
@@ -148,246 +160,202 @@ HWY_INLINE void Child(const NodeWords& n, VI s, MI* present, VI* index) {
   *present = hn::RebindMask(di, hn::Eq(bit, hn::Set(du, 1u)));
   *index = hn::BitCast(di, hn::Add(hn::And(n.ot, hn::Set(du, kGiMaxIndex)), rank));
 }
-HWY_INLINE MI Terminal(const NodeWords& n) {
-  const DU du;
-  return hn::RebindMask(DI(), hn::Eq(hn::ShiftRight<31>(n.ot), hn::Set(du, 1u)));
-}
 HWY_INLINE VI SlotIndex(VI cx, VI cy, VI cz) {
   return hn::Add(hn::Add(cx, hn::ShiftLeft<2>(cy)), hn::ShiftLeft<4>(cz));
 }
 
-// The twin of resolver.Find(L, v + homeKey n_L) followed by CellView::Find: home-local lattice
-// point v of level L (per lane), lanes `active`.
-HWY_INLINE Ref FindPoint(const Ctx& c, VI L, VI vx, VI vy, VI vz, MI active) {
+// Slot of the cell containing each point (-1 where none is resident).
+HWY_INLINE VI HomeSlot(const GiFlatWorld& w, VI kx, VI ky, VI kz) {
   const DI di;
-  const DU du;
-  const Home& h = c.h;
-  const VI twoL = hn::Add(L, L);
-  const VI shiftKey = hn::Add(hn::Set(di, 4), twoL);  // n_L = 16 << 2L
-  const VU shiftKeyU = hn::BitCast(du, shiftKey);
-  auto world = [&](VI v, VI k) { return hn::Add(v, hn::BitCast(di, hn::Shl(hn::BitCast(du, k), shiftKeyU))); };
-  const VI wx = world(vx, h.kx), wy = world(vy, h.ky), wz = world(vz, h.kz);
-  const VI kx = hn::Shr(wx, shiftKey), ky = hn::Shr(wy, shiftKey), kz = hn::Shr(wz, shiftKey);
-  const VI nMask = hn::Sub(hn::BitCast(di, hn::Shl(hn::Set(du, 16u), hn::BitCast(du, twoL))), hn::Set(di, 1));
-  const VI lx = hn::And(wx, nMask), ly = hn::And(wy, nMask), lz = hn::And(wz, nMask);
-
-  MI ok = active;
-  VI layer0 = h.layer0, gy = h.gy, nodeBase = h.nodeBase, relitBase = h.relitBase, stride = h.stride;
-  const MI same = hn::And(hn::And(hn::Eq(kx, h.kx), hn::Eq(ky, h.ky)), hn::Eq(kz, h.kz));
-  const MI other = hn::AndNot(same, active);
-  if (!hn::AllFalse(di, other)) {
-    const VI slot = SlotOf(c.w, kx, ky, kz);
-    const MI absent = hn::Lt(slot, hn::Zero(di));
-    ok = hn::AndNot(hn::And(other, absent), ok);
-    const VI safe = hn::IfThenElseZero(hn::AndNot(absent, other), slot);
-    layer0 = hn::IfThenElse(other, hn::GatherIndex(di, c.w.topLayer0, safe), layer0);
-    gy = hn::IfThenElse(other, hn::GatherIndex(di, c.w.topDimsY, safe), gy);
-    nodeBase = hn::IfThenElse(other, hn::GatherIndex(di, c.w.nodeBase, safe), nodeBase);
-    relitBase = hn::IfThenElse(other, hn::GatherIndex(di, c.w.relitBase, safe), relitBase);
-    stride = hn::IfThenElse(other, hn::GatherIndex(di, c.w.planeStride, safe), stride);
-  }
-  // Top grid: t = (l >> 2L) - (0, layer0, 0), 0 <= t.y < Gy (x and z are in [0, 16) already).
-  const VI tx = hn::Shr(lx, twoL), ty = hn::Sub(hn::Shr(ly, twoL), layer0), tz = hn::Shr(lz, twoL);
-  ok = hn::And(ok, hn::And(GeI(ty, hn::Zero(di)), hn::Lt(ty, gy)));
-  VI index = hn::Add(tx, hn::ShiftLeft<4>(hn::Add(ty, hn::Mul(gy, tz))));
-  for (int depth = 1; depth < kGiLevels; ++depth) {
-    const VI dv = hn::Set(di, depth);
-    const MI act = hn::And(ok, GeI(L, dv));
-    if (hn::AllFalse(di, act)) break;
-    const VI sh = hn::IfThenElseZero(act, hn::Sub(twoL, hn::Add(dv, dv)));
-    const VI three = hn::Set(di, 3);
-    const VI s = SlotIndex(hn::And(hn::Shr(lx, sh), three), hn::And(hn::Shr(ly, sh), three),
-                           hn::And(hn::Shr(lz, sh), three));
-    const NodeWords n = GatherNode(c.w, hn::IfThenElseZero(act, hn::Add(nodeBase, index)));
-    MI present;
-    VI child;
-    Child(n, s, &present, &child);
-    // Missing: slot empty, or a terminal node above the level wanted.
-    const MI fail = hn::Or(hn::Not(present), hn::And(Terminal(n), hn::Lt(dv, L)));
-    ok = hn::AndNot(hn::And(act, fail), ok);
-    index = hn::IfThenElse(act, child, index);
-  }
-  return {ok, hn::IfThenElseZero(ok, hn::Add(relitBase, index)), stride};
+  const VI rx = hn::Sub(kx, hn::Set(di, w.keyLo.x)), ry = hn::Sub(ky, hn::Set(di, w.keyLo.y)),
+           rz = hn::Sub(kz, hn::Set(di, w.keyLo.z));
+  const VI zero = hn::Zero(di);
+  const MI in = hn::And(hn::And(hn::And(GeI(rx, zero), hn::Lt(rx, hn::Set(di, w.keyDims.x))),
+                                hn::And(GeI(ry, zero), hn::Lt(ry, hn::Set(di, w.keyDims.y)))),
+                        hn::And(GeI(rz, zero), hn::Lt(rz, hn::Set(di, w.keyDims.z))));
+  VI t = hn::Add(rx, hn::Mul(hn::Set(di, w.keyDims.x), hn::Add(ry, hn::Mul(hn::Set(di, w.keyDims.y), rz))));
+  t = hn::IfThenElseZero(in, t);
+  VI slot;
+  LoadRow<1>(w.slotOfKey, t, hn::MaskFromVec(hn::Set(di, -1)), &slot);
+  return hn::IfThenElse(in, slot, hn::Set(di, -1));
 }
 
-template <int N>
-struct Vals {
-  VF v[N];
+// Where a vector of query points reads its corners.
+struct Stencil {
+  MI ok;          // the point has a home cell
+  VF lx, ly, lz;  // home-local position (0 where !ok)
+  VI level;
+  VI ix, iy, iz;  // i0
+  VF fx, fy, fz;
+  VI corner0;     // brick point of corner 0 (a safe point where !ok)
+  VI big;         // 1: an L0 brick (d = 18), 0: d = 6
 };
 
-template <int N>
-HWY_INLINE void Fetch(const GiFlatWorld& w, VI value, VI stride, Vals<N>& out) {
-  const DF d;
-  VI i = value;
-  for (int k = 0; k < N; ++k) {
-    out.v[k] = hn::GatherIndex(d, w.relit, i);
-    i = hn::Add(i, stride);
-  }
-}
-template <int N>
-HWY_INLINE void Blend(MI m, const Vals<N>& a, Vals<N>& out) {
-  const MF mf = ToF(m);
-  for (int k = 0; k < N; ++k) out.v[k] = hn::IfThenElse(mf, a.v[k], out.v[k]);
-}
-
-// Per-lane table[L] of a 3-entry level table (kGiLevelSize, kGiLevelInvSize).
-HWY_INLINE VF PerLevel(VI L, const float* table) {
+// The lattice of level L at the home-local point (st.lx, ly, lz) and corner 0's brick point, for
+// the voxel v of level L containing the point (any v at L0).
+HWY_INLINE Stencil Lattice(Stencil st, VI level, VI brick, VI vx, VI vy, VI vz) {
   const DF d;
   const DI di;
-  return hn::IfThenElse(ToF(hn::Eq(L, hn::Zero(di))), hn::Set(d, table[0]),
-                        hn::IfThenElse(ToF(hn::Eq(L, hn::Set(di, 1))), hn::Set(d, table[1]), hn::Set(d, table[2])));
+  const VF lx = st.lx, ly = st.ly, lz = st.lz;
+  st.level = level;
+  // Lattice.
+  const VF inv = PerLevel(level, kGiLevelInvSize), half = hn::Set(d, 0.5f);
+  const VF ux = hn::Sub(hn::Mul(lx, inv), half), uy = hn::Sub(hn::Mul(ly, inv), half), uz = hn::Sub(hn::Mul(lz, inv), half);
+  const VF flx = hn::Floor(ux), fly = hn::Floor(uy), flz = hn::Floor(uz);
+  st.ix = hn::ConvertTo(di, flx);
+  st.iy = hn::ConvertTo(di, fly);
+  st.iz = hn::ConvertTo(di, flz);
+  st.fx = hn::Sub(ux, flx);
+  st.fy = hn::Sub(uy, fly);
+  st.fz = hn::Sub(uz, flz);
+  // Brick origin: 4 (v >> 2) - 1 at L1 and L2, -1 at L0.
+  const MI l0 = hn::Eq(level, hn::Zero(di));
+  const VI notThree = hn::Set(di, ~3), minusOne = hn::Set(di, -1);
+  const VI ox = hn::IfThenElse(l0, minusOne, hn::Sub(hn::And(vx, notThree), hn::Set(di, 1)));
+  const VI oy = hn::IfThenElse(l0, minusOne, hn::Sub(hn::And(vy, notThree), hn::Set(di, 1)));
+  const VI oz = hn::IfThenElse(l0, minusOne, hn::Sub(hn::And(vz, notThree), hn::Set(di, 1)));
+  const VI dim = hn::IfThenElse(l0, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
+  st.big = hn::IfThenElseZero(l0, hn::Set(di, 1));
+  const VI rel = hn::Add(hn::Sub(st.ix, ox),
+                         hn::Mul(dim, hn::Add(hn::Sub(st.iy, oy), hn::Mul(dim, hn::Sub(st.iz, oz)))));
+  st.corner0 = hn::IfThenElseZero(st.ok, hn::Add(brick, rel));
+  return st;
 }
 
-template <int N, int Depth>
-void FillPlain(const Ctx& c, VI L, VF x, VF y, VF z, MI active, Vals<N>& out);
-
-// Twin of Interpolator::PointValue: the value of home-local lattice point v of level L with
-// home-local centre (x, y, z). Depth counts the fills around it (0 for a query's corner); a fill
-// lowers L by one and L <= 2, so at Depth 2 only L0 points remain and they clamp: the fill code
-// is never instantiated there.
-template <int N, int Depth>
-HWY_INLINE void PointValue(const Ctx& c, VI L, VI vx, VI vy, VI vz, VF x, VF y, VF z, MI active, Vals<N>& out) {
+// Twin of Lookup(home, p) then max(level, 0), plus the brick. When every lane is in the same L1
+// voxel of the same cell (the usual case for coherent points), the descent down to that voxel
+// runs once in scalar code; only the L2 slot differs per lane.
+HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
+  const DF d;
   const DI di;
-  const Ref r = FindPoint(c, L, vx, vy, vz, active);
-  Fetch<N>(c.w, r.value, r.stride, out);
-  const MI missing = hn::AndNot(r.ok, active);
-  if (hn::AllFalse(di, missing)) return;
-  const MI atL0 = hn::Eq(L, hn::Zero(di));
-  const MI clamp = hn::And(missing, atL0);
-  if (!hn::AllFalse(di, clamp)) {
-    // Nearest point of the home top grid: (clamp(vx, 0, 15), clamp(vy, layer0, layer0 + Gy - 1), ...).
-    const Home& h = c.h;
-    const VI zero = hn::Zero(di), fifteen = hn::Set(di, 15);
-    const VI cx = hn::Min(hn::Max(vx, zero), fifteen), cz = hn::Min(hn::Max(vz, zero), fifteen);
-    const VI cy = hn::Min(hn::Max(vy, h.layer0), hn::Sub(hn::Add(h.layer0, h.gy), hn::Set(di, 1)));
-    const VI index = hn::Add(cx, hn::ShiftLeft<4>(hn::Add(hn::Sub(cy, h.layer0), hn::Mul(h.gy, cz))));
-    Vals<N> v;
-    Fetch<N>(c.w, hn::IfThenElseZero(clamp, hn::Add(h.relitBase, index)), h.stride, v);
-    Blend<N>(clamp, v, out);
-  }
-  if constexpr (Depth < 2) {
-    const MI fill = hn::AndNot(atL0, missing);
-    if (!hn::AllFalse(di, fill)) {
-      Vals<N> v;
-      FillPlain<N, Depth + 1>(c, hn::Sub(L, hn::Set(di, 1)), x, y, z, fill, v);
-      Blend<N>(fill, v, out);
+  Stencil st;
+  const VF invCell = hn::Set(d, 1.0f / kGiCellSize);
+  const VF fkx = hn::Floor(hn::Mul(px, invCell)), fky = hn::Floor(hn::Mul(py, invCell)), fkz = hn::Floor(hn::Mul(pz, invCell));
+  const VI kx = hn::ConvertTo(di, fkx), ky = hn::ConvertTo(di, fky), kz = hn::ConvertTo(di, fkz);
+  const VF cell = hn::Set(d, kGiCellSize);
+  const VF rawX = hn::Sub(px, hn::Mul(fkx, cell)), rawY = hn::Sub(py, hn::Mul(fky, cell)), rawZ = hn::Sub(pz, hn::Mul(fkz, cell));
+  const VF inv1 = hn::Set(d, kGiLevelInvSize[1]), inv2 = hn::Set(d, kGiLevelInvSize[2]);
+  const VI three = hn::Set(di, 3);
+  VI level, brick, vx, vy, vz;
+  {
+    const VI ux = hn::ConvertTo(di, hn::Floor(hn::Mul(rawX, inv1))), uy = hn::ConvertTo(di, hn::Floor(hn::Mul(rawY, inv1))),
+             uz = hn::ConvertTo(di, hn::Floor(hn::Mul(rawZ, inv1)));
+    const int32_t k0x = hn::GetLane(kx), k0y = hn::GetLane(ky), k0z = hn::GetLane(kz);
+    const int32_t u0x = hn::GetLane(ux), u0y = hn::GetLane(uy), u0z = hn::GetLane(uz);
+    const MI same = hn::And(hn::And(hn::And(hn::Eq(kx, hn::Set(di, k0x)), hn::Eq(ky, hn::Set(di, k0y))),
+                                    hn::And(hn::Eq(kz, hn::Set(di, k0z)), hn::Eq(ux, hn::Set(di, u0x)))),
+                            hn::And(hn::Eq(uy, hn::Set(di, u0y)), hn::Eq(uz, hn::Set(di, u0z))));
+    if (hn::AllTrue(di, same)) {
+      const ivec3 r = ivec3(k0x, k0y, k0z) - w.keyLo;
+      int32_t slot = -1;
+      if (r.x >= 0 && r.y >= 0 && r.z >= 0 && r.x < w.keyDims.x && r.y < w.keyDims.y && r.z < w.keyDims.z)
+        slot = w.slotOfKey[r.x + w.keyDims.x * (r.y + w.keyDims.y * r.z)];
+      const bool ok = slot >= 0;
+      st.ok = ok ? hn::MaskFromVec(hn::Set(di, -1)) : hn::MaskFromVec(hn::Zero(di));
+      const int32_t* e = w.cellEntry + (ok ? slot : 0) * kGiCellEntryWords;  // layer0, Gy, nodeBase, L0 brick
+      st.lx = ok ? rawX : hn::Zero(d);
+      st.ly = ok ? rawY : hn::Zero(d);
+      st.lz = ok ? rawZ : hn::Zero(d);
+      level = hn::Zero(di);
+      brick = hn::Set(di, e[3]);
+      vx = hn::Zero(di), vy = hn::Zero(di), vz = hn::Zero(di);
+      const bool inTop = ok && u0x >= 0 && u0x < 64 && u0z >= 0 && u0z < 64 && u0y >= 4 * e[0] && u0y < 4 * (e[0] + e[1]);
+      if (inTop) {
+        const int32_t top = (u0x >> 2) + 16 * (((u0y >> 2) - e[0]) + e[1] * (u0z >> 2));
+        const uint32_t* q0 = w.nodeQuads + size_t(e[2] + top) * 4;
+        const VoxelNode n0 = MakeNode(uint64_t(q0[0]) | (uint64_t(q0[1]) << 32), q0[2] & kGiMaxIndex, false);
+        const int s1 = ChildSlot(u0x & 3, u0y & 3, u0z & 3);
+        if (HasChild(n0, s1)) {
+          const uint32_t* q1 = w.nodeQuads + size_t(e[2] + int32_t(ChildIndex(n0, s1))) * 4;
+          const DU du;
+          const Quad qv{hn::Set(du, q1[0]), hn::Set(du, q1[1]), hn::Set(du, q1[2]), hn::Set(di, int32_t(q1[3]))};
+          const VI v2x = hn::ConvertTo(di, hn::Floor(hn::Mul(rawX, inv2))), v2y = hn::ConvertTo(di, hn::Floor(hn::Mul(rawY, inv2))),
+                   v2z = hn::ConvertTo(di, hn::Floor(hn::Mul(rawZ, inv2)));
+          MI present2;
+          VI leaf;
+          Child(qv, SlotIndex(hn::And(v2x, three), hn::And(v2y, three), hn::And(v2z, three)), &present2, &leaf);
+          level = hn::IfThenElse(present2, hn::Set(di, 2), hn::Set(di, 1));
+          brick = hn::IfThenElse(present2, qv.brick, hn::Set(di, int32_t(q0[3])));
+          vx = hn::IfThenElse(present2, v2x, ux);
+          vy = hn::IfThenElse(present2, v2y, uy);
+          vz = hn::IfThenElse(present2, v2z, uz);
+        }
+      }
+      return Lattice(st, level, brick, vx, vy, vz);
     }
   }
-}
-
-// Twin of Interpolator::FillPlain: plain trilinear interpolation of level L at home-local (x, y, z).
-template <int N, int Depth>
-void FillPlain(const Ctx& c, VI L, VF x, VF y, VF z, MI active, Vals<N>& out) {
-  const DF d;
-  const DI di;
-  const VF s = PerLevel(L, kGiLevelSize), inv = PerLevel(L, kGiLevelInvSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
-  const VF ux = hn::Sub(hn::Mul(x, inv), half), uy = hn::Sub(hn::Mul(y, inv), half), uz = hn::Sub(hn::Mul(z, inv), half);
-  const VF flx = hn::Floor(ux), fly = hn::Floor(uy), flz = hn::Floor(uz);
-  const VI ix = hn::ConvertTo(di, flx), iy = hn::ConvertTo(di, fly), iz = hn::ConvertTo(di, flz);
-  const VF fx = hn::Sub(ux, flx), fy = hn::Sub(uy, fly), fz = hn::Sub(uz, flz);
-  for (int k = 0; k < N; ++k) out.v[k] = hn::Zero(d);
-  Vals<N> val;
-  for (int j = 0; j < 8; ++j) {
-    const int bx = j & 1, by = (j >> 1) & 1, bz = j >> 2;
-    const VF tx = bx ? fx : hn::Sub(one, fx), ty = by ? fy : hn::Sub(one, fy), tz = bz ? fz : hn::Sub(one, fz);
-    const VF t = hn::Mul(hn::Mul(tx, ty), tz);
-    const VI vx = hn::Add(ix, hn::Set(di, bx)), vy = hn::Add(iy, hn::Set(di, by)), vz = hn::Add(iz, hn::Set(di, bz));
-    PointValue<N, Depth>(c, L, vx, vy, vz, hn::Mul(hn::Add(hn::ConvertTo(d, vx), half), s),
-                         hn::Mul(hn::Add(hn::ConvertTo(d, vy), half), s), hn::Mul(hn::Add(hn::ConvertTo(d, vz), half), s),
-                         active, val);
-    for (int k = 0; k < N; ++k) out.v[k] = hn::Add(out.v[k], hn::Mul(t, val.v[k]));
-  }
-}
-
-// The home cell of points p and its table entries (lanes without one: ok false, entries of slot 0).
-HWY_INLINE Home HomeOf(const GiFlatWorld& w, VF px, VF py, VF pz) {
-  const DF d;
-  const DI di;
-  const VF inv = hn::Set(d, 1.0f / kGiCellSize);
-  Home h;
-  h.kx = hn::ConvertTo(di, hn::Floor(hn::Mul(px, inv)));
-  h.ky = hn::ConvertTo(di, hn::Floor(hn::Mul(py, inv)));
-  h.kz = hn::ConvertTo(di, hn::Floor(hn::Mul(pz, inv)));
-  const VI slot = SlotOf(w, h.kx, h.ky, h.kz);
-  h.ok = GeI(slot, hn::Zero(di));
-  const VI safe = hn::IfThenElseZero(h.ok, slot);
-  h.layer0 = hn::GatherIndex(di, w.topLayer0, safe);
-  h.gy = hn::GatherIndex(di, w.topDimsY, safe);
-  h.nodeBase = hn::GatherIndex(di, w.nodeBase, safe);
-  h.relitBase = hn::GatherIndex(di, w.relitBase, safe);
-  h.stride = hn::GatherIndex(di, w.planeStride, safe);
-  return h;
-}
-
-// Twin of Lookup(home, p) (then max(level, 0)): local point l.
-HWY_INLINE VI LookupLevel(const Ctx& c, VF lx, VF ly, VF lz) {
-  const DF d;
-  const DI di;
-  const Home& h = c.h;
-  const VF zero = hn::Zero(d), cell = hn::Set(d, kGiCellSize);
-  const VF y0 = hn::Mul(hn::ConvertTo(d, h.layer0), hn::Set(d, kGiLevelSize[0]));
-  const VF y1 = hn::Add(y0, hn::Mul(hn::ConvertTo(d, h.gy), hn::Set(d, kGiLevelSize[0])));
+  const VI slot = HomeSlot(w, kx, ky, kz);
+  st.ok = GeI(slot, hn::Zero(di));
+  VI e[kGiCellEntryWords];  // layer0, Gy, nodeBase, L0 brick
+  LoadRow<kGiCellEntryWords>(w.cellEntry, hn::Mul(hn::IfThenElseZero(st.ok, slot), hn::Set(di, kGiCellEntryWords)), st.ok, e);
+  const MF okF = ToF(st.ok);
+  st.lx = hn::IfThenElseZero(okF, rawX);
+  st.ly = hn::IfThenElseZero(okF, rawY);
+  st.lz = hn::IfThenElseZero(okF, rawZ);
+  const VF lx = st.lx, ly = st.ly, lz = st.lz;
+  // Descent.
+  const VF zero = hn::Zero(d);
+  const VF y0 = hn::Mul(hn::ConvertTo(d, e[0]), hn::Set(d, kGiLevelSize[0]));
+  const VF y1 = hn::Add(y0, hn::Mul(hn::ConvertTo(d, e[1]), hn::Set(d, kGiLevelSize[0])));
   const MF inTop = hn::And(hn::And(hn::And(hn::Ge(lx, zero), hn::Lt(lx, cell)), hn::And(hn::Ge(lz, zero), hn::Lt(lz, cell))),
                            hn::And(hn::Ge(ly, y0), hn::Lt(ly, y1)));
-  MI going = hn::And(h.ok, ToI(inTop));
-  // Lanes outside the top grid compute on a safe point and stay at L0.
-  const VF sx = hn::IfThenElseZero(ToF(going), lx), sy = hn::IfThenElse(ToF(going), ly, y0),
-           sz = hn::IfThenElseZero(ToF(going), lz);
-  const VF inv0 = hn::Set(d, kGiLevelInvSize[0]);
-  const VI gx = hn::ConvertTo(di, hn::Floor(hn::Mul(sx, inv0)));
-  const VI gyv = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(sy, inv0))), h.layer0);
-  const VI gz = hn::ConvertTo(di, hn::Floor(hn::Mul(sz, inv0)));
-  VI index = hn::Add(gx, hn::ShiftLeft<4>(hn::Add(gyv, hn::Mul(h.gy, gz))));
-  VI level = hn::Zero(di);
-  const VI three = hn::Set(di, 3);
-  for (int lv = 1; lv < kGiLevels; ++lv) {
-    if (hn::AllFalse(di, going)) break;
-    const VF inv = hn::Set(d, kGiLevelInvSize[lv]);
-    const VI s = SlotIndex(hn::And(hn::ConvertTo(di, hn::Floor(hn::Mul(sx, inv))), three),
-                           hn::And(hn::ConvertTo(di, hn::Floor(hn::Mul(sy, inv))), three),
-                           hn::And(hn::ConvertTo(di, hn::Floor(hn::Mul(sz, inv))), three));
-    const NodeWords n = GatherNode(c.w, hn::IfThenElseZero(going, hn::Add(h.nodeBase, index)));
-    MI present;
-    VI child;
-    Child(n, s, &present, &child);
-    going = hn::And(going, present);
-    level = hn::IfThenElse(going, hn::Set(di, lv), level);
-    index = hn::IfThenElse(going, child, index);
-    going = hn::AndNot(Terminal(n), going);
+  const MI going0 = hn::And(st.ok, ToI(inTop));
+  const MF g0F = ToF(going0);
+  const VF sx = hn::IfThenElseZero(g0F, lx), sy = hn::IfThenElse(g0F, ly, y0), sz = hn::IfThenElseZero(g0F, lz);
+  const VI v1x = hn::ConvertTo(di, hn::Floor(hn::Mul(sx, inv1))), v1y = hn::ConvertTo(di, hn::Floor(hn::Mul(sy, inv1))),
+           v1z = hn::ConvertTo(di, hn::Floor(hn::Mul(sz, inv1)));
+  const VI v2x = hn::ConvertTo(di, hn::Floor(hn::Mul(sx, inv2))), v2y = hn::ConvertTo(di, hn::Floor(hn::Mul(sy, inv2))),
+           v2z = hn::ConvertTo(di, hn::Floor(hn::Mul(sz, inv2)));
+  // Top voxel = v1 >> 2 (floor(x / 8) = floor(floor(x / 2) / 4) for x >= 0).
+  const VI top = hn::Add(hn::ShiftRight<2>(v1x),
+                         hn::ShiftLeft<4>(hn::Add(hn::Sub(hn::ShiftRight<2>(v1y), e[0]), hn::Mul(e[1], hn::ShiftRight<2>(v1z)))));
+  const Quad q0 = NodeQuad(w, hn::Add(e[2], top), going0);
+  MI present1;
+  VI n1;
+  Child(q0, SlotIndex(hn::And(v1x, three), hn::And(v1y, three), hn::And(v1z, three)), &present1, &n1);
+  const MI going1 = hn::And(going0, present1);
+  level = hn::IfThenElse(going1, hn::Set(di, 1), hn::Zero(di));
+  brick = hn::IfThenElse(going1, q0.brick, e[3]);
+  vx = v1x, vy = v1y, vz = v1z;
+  if (!hn::AllFalse(di, going1)) {
+    const Quad q1 = NodeQuad(w, hn::Add(e[2], n1), going1);
+    MI present2;
+    VI leaf;
+    Child(q1, SlotIndex(hn::And(v2x, three), hn::And(v2y, three), hn::And(v2z, three)), &present2, &leaf);
+    const MI going2 = hn::And(going1, present2);  // L1 nodes are terminal: L2 is the last level
+    level = hn::IfThenElse(going2, hn::Set(di, 2), level);
+    brick = hn::IfThenElse(going2, q1.brick, brick);
+    vx = hn::IfThenElse(going2, v2x, vx);
+    vy = hn::IfThenElse(going2, v2y, vy);
+    vz = hn::IfThenElse(going2, v2z, vz);
   }
-  return level;
+  return Lattice(st, level, brick, vx, vy, vz);
 }
 
-// One vector of query points: the interpolated N values (twin of gi_detail::Interpolate).
+constexpr int kGroups = 64;
+
+// One vector of query points: the interpolated 12 values (twin of gi_detail::Interpolate).
 // `normal` false: no geometry weights. Lanes without a home cell give 0.
-template <int N>
-HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool normal, VF nx, VF ny, VF nz, Vals<N>& acc,
+HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool normal, VF nx, VF ny, VF nz, Vals<12>& acc,
                              MI* homeOk) {
   const DF d;
   const DI di;
-  Ctx c{w, HomeOf(w, px, py, pz)};
-  *homeOk = c.h.ok;
-  const MF okF = ToF(c.h.ok);
-  const VF cell = hn::Set(d, kGiCellSize);
-  const VF lx = hn::IfThenElseZero(okF, hn::Sub(px, hn::Mul(hn::ConvertTo(d, c.h.kx), cell)));
-  const VF ly = hn::IfThenElseZero(okF, hn::Sub(py, hn::Mul(hn::ConvertTo(d, c.h.ky), cell)));
-  const VF lz = hn::IfThenElseZero(okF, hn::Sub(pz, hn::Mul(hn::ConvertTo(d, c.h.kz), cell)));
-  const VI L = LookupLevel(c, lx, ly, lz);
-  const VF s = PerLevel(L, kGiLevelSize), inv = PerLevel(L, kGiLevelInvSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
-  const VF ux = hn::Sub(hn::Mul(lx, inv), half), uy = hn::Sub(hn::Mul(ly, inv), half), uz = hn::Sub(hn::Mul(lz, inv), half);
-  const VF flx = hn::Floor(ux), fly = hn::Floor(uy), flz = hn::Floor(uz);
-  const VI ix = hn::ConvertTo(di, flx), iy = hn::ConvertTo(di, fly), iz = hn::ConvertTo(di, flz);
-  const VF fx = hn::Sub(ux, flx), fy = hn::Sub(uy, fly), fz = hn::Sub(uz, flz);
+  const Stencil st = Locate(w, px, py, pz);
+  *homeOk = st.ok;
+  const MF okF = ToF(st.ok);
+  const VF s = PerLevel(st.level, kGiLevelSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
   VF t[8], wgt[8];
+#pragma GCC unroll 8
   for (int k = 0; k < 8; ++k) {
     const int bx = k & 1, by = (k >> 1) & 1, bz = k >> 2;
-    const VF tx = bx ? fx : hn::Sub(one, fx), ty = by ? fy : hn::Sub(one, fy), tz = bz ? fz : hn::Sub(one, fz);
+    const VF tx = bx ? st.fx : hn::Sub(one, st.fx), ty = by ? st.fy : hn::Sub(one, st.fy),
+             tz = bz ? st.fz : hn::Sub(one, st.fz);
     t[k] = hn::Mul(hn::Mul(tx, ty), tz);
     VF g = one;
     if (normal) {
-      const VF dx = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(ix, hn::Set(di, bx))), half), s), lx);
-      const VF dy = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(iy, hn::Set(di, by))), half), s), ly);
-      const VF dz = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(iz, hn::Set(di, bz))), half), s), lz);
+      const VF dx = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.ix, hn::Set(di, bx))), half), s), st.lx);
+      const VF dy = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iy, hn::Set(di, by))), half), s), st.ly);
+      const VF dz = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iz, hn::Set(di, bz))), half), s), st.lz);
       const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy)), hn::Mul(dz, dz)));
       const MF far = hn::Ge(len, hn::Set(d, 1e-4f));
       const VF dot = hn::Add(hn::Add(hn::Mul(nx, dx), hn::Mul(ny, dy)), hn::Mul(nz, dz));
@@ -407,19 +375,50 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     sum = hn::IfThenElse(fallback, tsum, sum);
   }
   for (int k = 0; k < 8; ++k) wgt[k] = hn::Div(wgt[k], sum);
-  for (int k = 0; k < N; ++k) acc.v[k] = hn::Zero(d);
-  Vals<N> val;
-  for (int k = 0; k < 8; ++k) {
-    const int bx = k & 1, by = (k >> 1) & 1, bz = k >> 2;
-    const VI vx = hn::Add(ix, hn::Set(di, bx)), vy = hn::Add(iy, hn::Set(di, by)), vz = hn::Add(iz, hn::Set(di, bz));
-    PointValue<N, 0>(c, L, vx, vy, vz, hn::Mul(hn::Add(hn::ConvertTo(d, vx), half), s),
-                     hn::Mul(hn::Add(hn::ConvertTo(d, vy), half), s), hn::Mul(hn::Add(hn::ConvertTo(d, vz), half), s),
-                     c.h.ok, val);
-    for (int j = 0; j < N; ++j) acc.v[j] = hn::Add(acc.v[j], hn::Mul(wgt[k], val.v[j]));
+  for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
+  const float* values = w.brickValues;
+  // Groups of lanes sharing corner 0: key = 2 corner0 + big.
+  const VI key = hn::Add(hn::Add(st.corner0, st.corner0), st.big);
+  MI remaining = st.ok;
+  for (int g = 0; g < kGroups && !hn::AllFalse(di, remaining); ++g) {
+    // if (g > 0 && hn::CountTrue(di, remaining) > hn::Lanes(di) / 2) break;
+    const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
+    const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
+    const int dim = (lead & 1) ? kGiL0BrickDim : kGiBrickDim;
+    const float* base = values + size_t(lead >> 1) * 12;
+    VF a[12];
+    for (int k = 0; k < 12; ++k) a[k] = hn::Zero(d);
+    for (int c = 0; c < 8; ++c) {
+      const float* v = base + size_t((c & 1) + dim * (((c >> 1) & 1) + dim * (c >> 2))) * 12;
+      for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::Set(d, v[k])));
+    }
+    if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && g == 0) {
+      for (int k = 0; k < 12; ++k) acc.v[k] = a[k];
+    } else {
+      const MF mf = ToF(m);
+      for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElse(mf, a[k], acc.v[k]);
+    }
+    remaining = hn::AndNot(m, remaining);
   }
-  for (int k = 0; k < N; ++k) acc.v[k] = hn::IfThenElseZero(okF, acc.v[k]);
+  if (!hn::AllFalse(di, remaining)) {
+    const VI dim = hn::IfThenElse(hn::Eq(st.big, hn::Zero(di)), hn::Set(di, kGiBrickDim), hn::Set(di, kGiL0BrickDim));
+    const VI dim2 = hn::Mul(dim, dim);
+    const VI c12 = hn::Mul(st.corner0, hn::Set(di, 12));
+    const VI d12 = hn::Mul(dim, hn::Set(di, 12)), dd12 = hn::Mul(dim2, hn::Set(di, 12));
+    VF a[12];
+    for (int k = 0; k < 12; ++k) a[k] = hn::Zero(d);
+    for (int c = 0; c < 8; ++c) {
+      VI idx = c12;
+      if (c & 1) idx = hn::Add(idx, hn::Set(di, 12));
+      if (c & 2) idx = hn::Add(idx, d12);
+      if (c & 4) idx = hn::Add(idx, dd12);
+      for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::GatherIndex(d, values + k, idx)));
+    }
+    const MF mf = ToF(remaining);
+    for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElse(mf, a[k], acc.v[k]);
+  }
+  for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElseZero(okF, acc.v[k]);
 }
-
 // Twin of EvalIrradiance for channel ch.
 HWY_INLINE VF Irradiance(const Vals<12>& sh, int ch, VF nx, VF ny, VF nz) {
   const DF d;
@@ -430,7 +429,8 @@ HWY_INLINE VF Irradiance(const Vals<12>& sh, int ch, VF nx, VF ny, VF nz) {
 }
 
 // Loads n <= Lanes values of p (the rest `fill`).
-HWY_INLINE VF LoadPart(const float* p, size_t n, float fill) {
+HWY_INLINE VF LoadPart(const float* p, size_t n) {
+  const float fill = p[n - 1];  // the last point again: a tail lane falls in the same groups
   const DF d;
   if (n == hn::Lanes(d)) return hn::LoadU(d, p);
   HWY_ALIGN float buf[64];  // >= any target's lanes
@@ -453,11 +453,11 @@ void SampleIrradianceBatchImpl(const GiFlatWorld& w, size_t n, const float* px, 
   float* out[3] = {outR, outG, outB};
   for (size_t i = 0; i < n; i += N) {
     const size_t m = std::min(N, n - i);
-    const VF x = LoadPart(px + i, m, 0), y = LoadPart(py + i, m, 0), z = LoadPart(pz + i, m, 0);
-    const VF a = LoadPart(nx + i, m, 0), b = LoadPart(ny + i, m, 1), c = LoadPart(nz + i, m, 0);
+    const VF x = LoadPart(px + i, m), y = LoadPart(py + i, m), z = LoadPart(pz + i, m);
+    const VF a = LoadPart(nx + i, m), b = LoadPart(ny + i, m), c = LoadPart(nz + i, m);
     Vals<12> sh;
     MI ok;
-    SampleVector<12>(w, x, y, z, true, a, b, c, sh, &ok);
+    SampleVector(w, x, y, z, true, a, b, c, sh, &ok);
     for (int ch = 0; ch < 3; ++ch) StorePart(hn::IfThenElseZero(ToF(ok), Irradiance(sh, ch, a, b, c)), out[ch] + i, m);
   }
 }
@@ -469,10 +469,10 @@ void SampleShBatchImpl(const GiFlatWorld& w, size_t n, const float* px, const fl
   const VF zero = hn::Zero(d);
   for (size_t i = 0; i < n; i += N) {
     const size_t m = std::min(N, n - i);
-    const VF x = LoadPart(px + i, m, 0), y = LoadPart(py + i, m, 0), z = LoadPart(pz + i, m, 0);
+    const VF x = LoadPart(px + i, m), y = LoadPart(py + i, m), z = LoadPart(pz + i, m);
     Vals<12> sh;
     MI ok;
-    SampleVector<12>(w, x, y, z, false, zero, zero, zero, sh, &ok);
+    SampleVector(w, x, y, z, false, zero, zero, zero, sh, &ok);
     for (int k = 0; k < 12; ++k) StorePart(sh.v[k], out[k] + i, m);
   }
 }
