@@ -334,6 +334,19 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
 
 constexpr int kGroups = 64;
 
+// a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
+// points per axis starting at `base`; summed from corner 0's product (see SampleVector's end).
+template <int Dim>
+HWY_INLINE void GroupSum(const float* base, const VF* wgt, VF* a) {
+  const DF d;
+  for (int k = 0; k < 12; ++k) a[k] = hn::Mul(wgt[0], hn::Set(d, base[k]));
+#pragma GCC unroll 8
+  for (int c = 1; c < 8; ++c) {
+    const float* v = base + ((c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))) * 12;
+    for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::Set(d, v[k])));
+  }
+}
+
 // One vector of query points: the interpolated 12 values (twin of gi_detail::Interpolate).
 // `normal` false: no geometry weights. Lanes without a home cell give 0.
 HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool normal, VF nx, VF ny, VF nz, Vals<12>& acc,
@@ -384,14 +397,12 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     // if (g > 0 && hn::CountTrue(di, remaining) > hn::Lanes(di) / 2) break;
     const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
     const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
-    const int dim = (lead & 1) ? kGiL0BrickDim : kGiBrickDim;
     const float* base = values + size_t(lead >> 1) * 12;
     VF a[12];
-    for (int k = 0; k < 12; ++k) a[k] = hn::Zero(d);
-    for (int c = 0; c < 8; ++c) {
-      const float* v = base + size_t((c & 1) + dim * (((c >> 1) & 1) + dim * (c >> 2))) * 12;
-      for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::Set(d, v[k])));
-    }
+    if (lead & 1)
+      GroupSum<kGiL0BrickDim>(base, wgt, a);
+    else
+      GroupSum<kGiBrickDim>(base, wgt, a);
     if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && g == 0) {
       for (int k = 0; k < 12; ++k) acc.v[k] = a[k];
     } else {
@@ -406,18 +417,23 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     const VI c12 = hn::Mul(st.corner0, hn::Set(di, 12));
     const VI d12 = hn::Mul(dim, hn::Set(di, 12)), dd12 = hn::Mul(dim2, hn::Set(di, 12));
     VF a[12];
-    for (int k = 0; k < 12; ++k) a[k] = hn::Zero(d);
     for (int c = 0; c < 8; ++c) {
       VI idx = c12;
       if (c & 1) idx = hn::Add(idx, hn::Set(di, 12));
       if (c & 2) idx = hn::Add(idx, d12);
       if (c & 4) idx = hn::Add(idx, dd12);
-      for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::GatherIndex(d, values + k, idx)));
+      for (int k = 0; k < 12; ++k) {
+        const VF p = hn::Mul(wgt[c], hn::GatherIndex(d, values + k, idx));
+        a[k] = c == 0 ? p : hn::Add(a[k], p);
+      }
     }
     const MF mf = ToF(remaining);
     for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElse(mf, a[k], acc.v[k]);
   }
-  for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElseZero(okF, acc.v[k]);
+  // The reference sums from 0: ((0 + p0) + p1) + ... Summing from p0 differs only when p0 is
+  // -0 and every later partial sum stays a zero (then -0 instead of +0); adding +0 once at the
+  // end turns that -0 into +0 and leaves every other value as it is.
+  for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElseZero(okF, hn::Add(acc.v[k], hn::Zero(d)));
 }
 // Twin of EvalIrradiance for channel ch.
 HWY_INLINE VF Irradiance(const Vals<12>& sh, int ch, VF nx, VF ny, VF nz) {
@@ -478,60 +494,51 @@ void SampleShBatchImpl(const GiFlatWorld& w, size_t n, const float* px, const fl
 }
 
 // ---------------------------------------------------------------------------------------------
-// RenderGi's row: world points of covered pixels (PixelWorld's twin), compacted, sampled, and
-// scattered back; uncovered pixels get 0.
+// RenderGi's rows: vectors of consecutive pixels, world points computed as PixelWorld does and
+// sampled in place. Uncovered lanes of a vector that has covered ones take the first covered
+// lane's point and normal (so they fall in its groups and never slow the vector down) and are
+// written as 0, like wholly uncovered vectors.
 
-void GiRowImpl(const GiRowContext& c, int y) {
+void GiBandImpl(const GiRowContext& c, int y0, int y1) {
   const DF d;
   const DI di;
   const size_t N = hn::Lanes(d);
-  constexpr int kChunk = 256;
-  HWY_ALIGN float qx[kChunk + 64], qy[kChunk + 64], qz[kChunk + 64], qnx[kChunk + 64], qny[kChunk + 64],
-      qnz[kChunk + 64], er[kChunk + 64], eg[kChunk + 64], eb[kChunk + 64];
-  HWY_ALIGN int32_t qpix[kChunk + 64];
-  const size_t row = size_t(y) * size_t(c.strideF);
-  const float* depth = c.depth + row;
-  const float* nxr = c.normalX + row;
-  const float* nyr = c.normalY + row;
-  const float* nzr = c.normalZ + row;
-  const uint8_t* cov = c.coverage + size_t(y) * size_t(c.strideB);
-  float* outs[3] = {c.outR + row, c.outG + row, c.outB + row};
   const float* m = c.worldFromClip;
-  const VF ndcY = hn::Set(d, PixelNdcY(y, c.height));
-  const VF half = hn::Set(d, 0.5f), sx = hn::Set(d, 2.0f / float(c.width)), one = hn::Set(d, 1.0f);
+  const VF half = hn::Set(d, 0.5f), sxs = hn::Set(d, 2.0f / float(c.width)), one = hn::Set(d, 1.0f);
   const hn::Rebind<uint8_t, DI> d8;
-  for (int x0 = 0; x0 < c.width; x0 += kChunk) {
-    const int x1 = std::min(c.width, x0 + kChunk);
-    size_t count = 0;
-    for (int x = x0; x < x1; x += int(N)) {
+  for (int y = y0; y < y1; ++y) {
+    const size_t row = size_t(y) * size_t(c.strideF);
+    const uint8_t* cov = c.coverage + size_t(y) * size_t(c.strideB);
+    const VF ndcY = hn::Set(d, PixelNdcY(y, c.height));
+    for (int x = 0; x < c.width; x += int(N)) {  // the rows are padded to whole vectors
       const VI xi = hn::Add(hn::Set(di, x), hn::Iota(di, 0));
-      const MI covered = hn::And(hn::Lt(xi, hn::Set(di, x1)),
+      const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)),
                                  hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di))));
-      for (int k = 0; k < 3; ++k) hn::StoreU(hn::Zero(d), d, outs[k] + x);  // the row is padded to whole vectors
-      if (hn::AllFalse(di, covered)) continue;
-      const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, xi), half), sx), one);
-      const VF dep = hn::LoadU(d, depth + x);
+      float* outs[3] = {c.outR + row + x, c.outG + row + x, c.outB + row + x};
+      if (hn::AllFalse(di, covered)) {
+        for (int k = 0; k < 3; ++k) hn::StoreU(hn::Zero(d), d, outs[k]);
+        continue;
+      }
+      const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, xi), half), sxs), one);
+      const VF dep = hn::LoadU(d, c.depth + row + x);
       VF h[4];
-      for (int r = 0; r < 4; ++r)
-        h[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), ndcX), hn::Mul(hn::Set(d, m[4 + r]), ndcY)),
-                               hn::Mul(hn::Set(d, m[8 + r]), dep)),
-                       hn::Set(d, m[12 + r]));
+      for (int k = 0; k < 4; ++k)
+        h[k] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[k]), ndcX), hn::Mul(hn::Set(d, m[4 + k]), ndcY)),
+                               hn::Mul(hn::Set(d, m[8 + k]), dep)),
+                       hn::Set(d, m[12 + k]));
       const VF inv = hn::Div(one, h[3]);
+      VF p[6] = {hn::Mul(h[0], inv), hn::Mul(h[1], inv), hn::Mul(h[2], inv),
+                 hn::LoadU(d, c.normalX + row + x), hn::LoadU(d, c.normalY + row + x), hn::LoadU(d, c.normalZ + row + x)};
       const MF cf = ToF(covered);
-      hn::CompressStore(hn::Mul(h[0], inv), cf, d, qx + count);
-      hn::CompressStore(hn::Mul(h[1], inv), cf, d, qy + count);
-      hn::CompressStore(hn::Mul(h[2], inv), cf, d, qz + count);
-      hn::CompressStore(hn::LoadU(d, nxr + x), cf, d, qnx + count);
-      hn::CompressStore(hn::LoadU(d, nyr + x), cf, d, qny + count);
-      hn::CompressStore(hn::LoadU(d, nzr + x), cf, d, qnz + count);
-      count += hn::CompressStore(xi, covered, di, qpix + count);
-    }
-    if (count == 0) continue;
-    SampleIrradianceBatchImpl(*c.world, count, qx, qy, qz, qnx, qny, qnz, er, eg, eb);
-    for (size_t i = 0; i < count; ++i) {
-      outs[0][qpix[i]] = er[i];
-      outs[1][qpix[i]] = eg[i];
-      outs[2][qpix[i]] = eb[i];
+      if (!hn::AllTrue(di, covered)) {
+        const size_t first = size_t(hn::FindFirstTrue(di, covered));
+        for (int k = 0; k < 6; ++k) p[k] = hn::IfThenElse(cf, p[k], hn::Set(d, hn::ExtractLane(p[k], first)));
+      }
+      Vals<12> sh;
+      MI ok;
+      SampleVector(*c.world, p[0], p[1], p[2], true, p[3], p[4], p[5], sh, &ok);
+      const MF keep = hn::And(cf, ToF(ok));
+      for (int ch = 0; ch < 3; ++ch) hn::StoreU(hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5])), d, outs[ch]);
     }
   }
 }
@@ -545,8 +552,8 @@ namespace gi_detail {
 HWY_EXPORT(RelightImpl);
 HWY_EXPORT(SampleIrradianceBatchImpl);
 HWY_EXPORT(SampleShBatchImpl);
-HWY_EXPORT(GiRowImpl);
-void GiRow(const GiRowContext& c, int y) { HWY_DYNAMIC_DISPATCH(GiRowImpl)(c, y); }
+HWY_EXPORT(GiBandImpl);
+void GiBand(const GiRowContext& c, int y0, int y1) { HWY_DYNAMIC_DISPATCH(GiBandImpl)(c, y0, y1); }
 }  // namespace gi_detail
 
 void RelightCell(const CellView& cell, const GiLighting& lighting, float* out) {

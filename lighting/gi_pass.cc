@@ -1,5 +1,6 @@
 #include "lighting/gi_pass.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include <tbb/blocked_range.h>
@@ -56,12 +57,14 @@ void RenderGi(const GiAtlas& atlas, const GBuffer& gb, const FrameContext& frame
   c.outR = out[0].data();
   c.outG = out[1].data();
   c.outB = out[2].data();
-  tbb::parallel_for(tbb::blocked_range<int>(0, gb.height, 4), [&](const tbb::blocked_range<int>& rows) {
-    for (int y = rows.begin(); y < rows.end(); ++y) {
+  const int bands = (gb.height + gi_detail::kGiBandRows - 1) / gi_detail::kGiBandRows;
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands), [&](const tbb::blocked_range<int>& range) {
+    for (int b = range.begin(); b < range.end(); ++b) {
+      const int y0 = b * gi_detail::kGiBandRows, y1 = std::min(gb.height, y0 + gi_detail::kGiBandRows);
       if (reference)
-        gi_detail::GiRowScalar(atlas, c, y);
+        for (int y = y0; y < y1; ++y) gi_detail::GiRowScalar(atlas, c, y);
       else
-        gi_detail::GiRow(c, y);
+        gi_detail::GiBand(c, y0, y1);
     }
   });
   if (stats) {

@@ -8,9 +8,9 @@
 //   rounded once to float; then float arithmetic in a fixed order (gi_pass_kernels.h PixelWorld),
 //   the same on every target.
 // - The atlas must be relit (GiAtlas::Relight).
-// - reference = false: Highway rows (compacted covered pixels, SampleIrradianceBatch);
-//   reference = true: the scalar SampleIrradiance per pixel. Both give the same bits, for any
-//   thread count (rows are independent; oneTBB over rows).
+// - reference = false: Highway, vectors of consecutive pixels of a row sampled in place (the
+//   sampler of SampleIrradianceBatch), oneTBB over bands of 4 rows; reference = true: the
+//   scalar SampleIrradiance per pixel. Both give the same bits, for any thread count.
 #pragma once
 #include "core/camera.h"
 #include "core/gbuffer.h"

@@ -1,5 +1,5 @@
-// Internal to lighting/: the per-row work of RenderGi (gi_pass.h). GiRowScalar (gi_pass.cc) and
-// GiRow (gi_kernels.cc, Highway) give the same bits: world positions come from PixelWorld's
+// Internal to lighting/: the per-row work of RenderGi (gi_pass.h). GiRowScalar (gi_pass.cc, one
+// row) and GiBand (gi_kernels.cc, Highway, rows [y0, y1)) give the same bits: world positions come from PixelWorld's
 // operations in PixelWorld's order on every lane, and the sampler pair of gi_irradiance.h.
 #pragma once
 #include <cstdint>
@@ -29,6 +29,7 @@ inline vec3 PixelWorld(const float* m, float ndcX, float ndcY, float depth) {
   return vec3(h[0] * inv, h[1] * inv, h[2] * inv);
 }
 
-void GiRow(const GiRowContext& c, int y);  // Highway
+constexpr int kGiBandRows = 4;
+void GiBand(const GiRowContext& c, int y0, int y1);  // Highway
 
 }  // namespace gloam::gi_detail

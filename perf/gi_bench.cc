@@ -15,6 +15,10 @@
 //     exactly the values the grid holds, so the three means must agree (to 1e-4; checked, the
 //     benchmark fails otherwise). Bytes per data point for each structure are counters.
 // (c) RenderGi at 1280x720 on the room's overview camera, 2 threads.
+// Another scene: GLOAM_GI_SCENE (a scene spec for MakeOrLoadScene, e.g. the San Miguel .glb)
+// replaces the room for the point sets' bounds, the cells' centre and the G-buffer, seen from
+// the camera named GLOAM_GI_CAMERA (default: its first). Bake that scene's cells first
+// (gloam bake) and point GLOAM_GI_DIR at them.
 // Run: build/release/perf/gloam_gi_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
@@ -71,6 +75,7 @@ struct Data {
   Points coherent, random, coherentL2, randomL2;
   FrameContext frame;
   GBuffer gb;
+  GiLighting lighting;
 #ifdef GLOAM_HAVE_VDB
   openvdb::Vec3SGrid::Ptr vdb;
   nanovdb::GridHandle<nanovdb::HostBuffer> nano;
@@ -93,7 +98,12 @@ const Data& Get() {
   if (data) return *data;
   data = std::make_unique<Data>();
   Data& d = *data;
-  d.room = MakeBuiltinRoom();
+  const char* sceneSpec = std::getenv("GLOAM_GI_SCENE");
+  d.room = sceneSpec ? MakeOrLoadScene(sceneSpec, 1280, 720) : MakeBuiltinRoom();
+  Camera camera = d.room.cameras.empty() ? Camera() : d.room.cameras[0];
+  if (const char* name = std::getenv("GLOAM_GI_CAMERA"))
+    for (const Camera& c : d.room.cameras)
+      if (c.name == name) camera = c;
   const std::vector<vec3> soup = test::SceneSoup(d.room, &d.bounds);
   GiLighting lighting;
   lighting.time = 7.0f;
@@ -101,7 +111,7 @@ const Data& Get() {
   ProjectSkyToSh(vec3(0.3f, 0.5f, 1.0f), vec3(0.8f, 0.8f, 0.9f), vec3(0.2f, 0.15f, 0.1f), lighting.skySh);
   if (const char* dir = std::getenv("GLOAM_GI_DIR")) {
     d.atlas = std::make_unique<GiAtlas>(dir);
-    d.atlas->Update(vec3(d.room.cameras[0].worldFromView[3]), 1000.0f);
+    d.atlas->Update(vec3(camera.worldFromView[3]), 1000.0f);
   } else {
     d.atlas = std::make_unique<GiAtlas>();
     auto smooth = [](int plane, vec3 c) {
@@ -112,6 +122,7 @@ const Data& Get() {
       d.atlas->AddCell(std::move(b));
   }
   d.atlas->Relight(lighting);
+  d.lighting = lighting;
   for (ivec3 k : d.atlas->ResidentKeys()) {
     d.dataPoints += d.atlas->CellAt(k)->numData();
     d.payloadBytes += d.atlas->CellAt(k)->header().totalBytes;
@@ -132,7 +143,7 @@ const Data& Get() {
       const vec3 q(from->px[i], from->py[i], from->pz[i]);
       if (PlainL2(*d.atlas, q)) to->Add(q, vec3(from->nx[i], from->ny[i], from->nz[i]));
     }
-  d.frame = FrameContext::Make(d.room.cameras[0], 1280, 720);
+  d.frame = FrameContext::Make(camera, 1280, 720);
   Rasterizer().Render(d.room, d.frame, {}, d.gb);
 #ifdef GLOAM_HAVE_VDB
   openvdb::initialize();
@@ -287,6 +298,13 @@ void BM_RenderGi(benchmark::State& state) {
   state.counters["ms"] = benchmark::Counter(1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
+// Relighting every resident cell, bricks included (2 threads).
+void BM_GiRelight(benchmark::State& state) {
+  const Data& d = Get();
+  tbb::task_arena arena(2);
+  for (auto _ : state) arena.execute([&] { d.atlas->Relight(d.lighting); });
+}
+
 void LookupArgs(benchmark::internal::Benchmark* b) {
   b->ArgNames({"coherent", "normals", "plainL2"});
   for (int peers : {0, 1})
@@ -295,7 +313,8 @@ void LookupArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_GiSimd)->Apply(LookupArgs);
 BENCHMARK(BM_GiScalar)->Apply(LookupArgs);
-BENCHMARK(BM_RenderGi)->ArgNames({"threads"})->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GiRelight)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderGi)->ArgNames({"threads"})->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace gloam
