@@ -9,7 +9,6 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
-#include "lighting/gi_interp.h"
 
 namespace gloam {
 namespace {
@@ -148,10 +147,12 @@ void GiAtlas::Rebuild() {
     e[1] = v.topDims().y;
     e[2] = nodeBase_[i];
     e[3] = points;
-    bricks_.push_back({int32_t(i), 0, points, ivec3(-1)});
+    const int32_t l0 = points;
+    bricks_.push_back({int32_t(i), 0, points, -1, ivec3(-1), ivec3(0)});
     points += kGiL0BrickPoints;
     const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
     std::vector<ivec3> coord(v.numNodes());  // cell-local lattice coordinates of each node
+    std::vector<uint32_t> parent(v.numNodes(), 0);
     for (uint32_t t = 0; t < v.numNodes(); ++t) {
       if (t < top) {
         const int gx = v.topDims().x, gy = v.topDims().y;
@@ -166,9 +167,15 @@ void GiAtlas::Rebuild() {
       const int level = t < top ? 1 : 2;
       if (!IsTerminal(nd))
         for (int s = 0; s < 64; ++s)
-          if (HasChild(nd, s)) coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
+          if (HasChild(nd, s)) {
+            coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
+            parent[ChildIndex(nd, s)] = t;
+          }
       q[3] = uint32_t(points);
-      bricks_.push_back({int32_t(i), level, points, 4 * coord[t] - 1});
+      // The level below: the cell's L0 brick for an L1 brick, the parent top node's L1 brick for an L2 one.
+      const int32_t from = level == 1 ? l0 : int32_t(nodeQuads_[(size_t(nodeBase_[i]) + parent[t]) * 4 + 3]);
+      const ivec3 fromOrigin = level == 1 ? ivec3(-1) : 4 * coord[parent[t]] - 1;
+      bricks_.push_back({int32_t(i), level, points, from, 4 * coord[t] - 1, fromOrigin});
       points += kGiBrickPoints;
     }
   }
@@ -188,6 +195,27 @@ void GiAtlas::Rebuild() {
   flat_.nodeQuads = nodeQuads_.data();
   flat_.cellEntry = cellEntry_.data();
   flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
+  // Where each brick point's value comes from: a relit point (present, or the L0 clamp) or,
+  // when missing at L1 / L2, the fill from the brick below.
+  brickSrc_.assign(size_t(points), BrickSrc{-1, 0});
+  tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
+    const Brick& br = bricks_[b];
+    const CellView& home = cells_[size_t(br.slot)]->view;
+    const int dim = br.level == 0 ? kGiL0BrickDim : kGiBrickDim;
+    for (int c = 0; c < dim; ++c)
+      for (int bb = 0; bb < dim; ++bb)
+        for (int a = 0; a < dim; ++a) {
+          const ivec3 v = br.origin + ivec3(a, bb, c);
+          GiPointRef ref = Find(br.level, v + home.key() * kGiCellVoxels[br.level]);
+          if (ref.index < 0 && br.level == 0) {  // gi_lookup.h: clamp to the home top grid
+            const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
+            ref = GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))};
+          }
+          if (ref.index < 0) continue;
+          const int32_t s = SlotOf(ref.cell->key());
+          brickSrc_[size_t(br.first + a + dim * (bb + dim * c))] = {relitBase_[size_t(s)] + ref.index, planeStride_[size_t(s)]};
+        }
+  });
   relit_ = false;
   if (haveLighting_) Relight(lighting_, relitReference_);
 }
@@ -208,24 +236,49 @@ void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
   relit_ = true;
 }
 
+// The values of gi_lookup.h's rules for home = the brick's cell, level by level: a present point
+// (or an L0 clamp) is its relit value; a missing L1 or L2 point is Interpolator::FillPlain of
+// level L - 1 at its centre, whose points are PointValue(L - 1, .) = the brick below's values
+// (its box covers every point of such a fill: L0 -1..16 around any L1 point of the cell, the
+// parent's L1 box 4 v0 - 1 .. 4 v0 + 4 around the L1 neighbours c1 +- 1 of an L2 point). The
+// same float operations in the same order as FillPlain, so the same bits.
 void GiAtlas::FillBricks() {
-  auto fetch = [this](const GiPointRef& ref, float* v) {
-    const GiRelitCell c = Relit(*ref.cell);
-    for (int k = 0; k < 12; ++k) v[k] = c.planes[size_t(k) * c.planeStride + uint32_t(ref.index)];
-  };
   float* values = reinterpret_cast<float*>(brickValues_.data());
-  tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
-    const Brick& br = bricks_[b];
-    const gi_detail::Interpolator<12, decltype(fetch)> in{*this, cells_[size_t(br.slot)]->view, fetch, nullptr};
-    const int dim = br.level == 0 ? kGiL0BrickDim : kGiBrickDim;
-    const float s = kGiLevelSize[br.level];
-    for (int c = 0; c < dim; ++c)
-      for (int bb = 0; bb < dim; ++bb)
-        for (int a = 0; a < dim; ++a) {
-          const ivec3 v = br.origin + ivec3(a, bb, c);
-          in.PointValue(br.level, v, (vec3(v) + 0.5f) * s, false, values + size_t(br.first + a + dim * (bb + dim * c)) * 12);
-        }
-  });
+  const float* relit = reinterpret_cast<const float*>(relitBuffer_.data());
+  for (int level = 0; level < kGiLevels; ++level)
+    tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
+      const Brick& br = bricks_[b];
+      if (br.level != level) return;
+      const int dim = level == 0 ? kGiL0BrickDim : kGiBrickDim, fromDim = level == 1 ? kGiL0BrickDim : kGiBrickDim;
+      const float s = kGiLevelSize[level];
+      for (int c = 0; c < dim; ++c)
+        for (int bb = 0; bb < dim; ++bb)
+          for (int a = 0; a < dim; ++a) {
+            const size_t i = size_t(br.first + a + dim * (bb + dim * c));
+            float* out = values + i * 12;
+            const BrickSrc src = brickSrc_[i];
+            if (src.offset >= 0) {
+              for (int k = 0; k < 12; ++k) out[k] = relit[size_t(src.offset) + size_t(k) * size_t(src.stride)];
+              continue;
+            }
+            // FillPlain(level - 1, x) (level >= 1 here: L0 points always have a source).
+            const ivec3 v = br.origin + ivec3(a, bb, c);
+            const vec3 x = (vec3(v) + 0.5f) * s;
+            const vec3 u = x * kGiLevelInvSize[level - 1] - 0.5f;
+            const vec3 fl = glm::floor(u);
+            const ivec3 i0(fl);
+            const vec3 f = u - fl;
+            for (int k = 0; k < 12; ++k) out[k] = 0;
+            for (int j = 0; j < 8; ++j) {
+              const ivec3 bj(j & 1, (j >> 1) & 1, j >> 2);
+              const float tx = bj.x ? f.x : 1.0f - f.x, ty = bj.y ? f.y : 1.0f - f.y, tz = bj.z ? f.z : 1.0f - f.z;
+              const float t = (tx * ty) * tz;
+              const ivec3 r = i0 + bj - br.fromOrigin;
+              const float* val = values + size_t(br.from + r.x + fromDim * (r.y + fromDim * r.z)) * 12;
+              for (int k = 0; k < 12; ++k) out[k] += t * val[k];
+            }
+          }
+    });
 }
 
 std::vector<ivec3> GiAtlas::ResidentKeys() const {
@@ -247,7 +300,8 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 
 size_t GiAtlas::bytes() const {
   size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
-             nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick);
+             nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
+             brickSrc_.size() * sizeof(BrickSrc);
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
 }

@@ -24,15 +24,17 @@
 // - Bricks (the lookup stencils of the SIMD sampler, gi_irradiance.h): every corner value a
 //   query can need, precomputed at Relight so a lookup never fills. Each value is exactly what
 //   gi_lookup.h's rules give for that lattice point with the brick's cell as home (present point,
-//   fill from level L - 1 incl. deep fills, L0 clamp), computed by the scalar reference code
-//   itself, 12 floats per point (relit plane order). Kinds, each a dense box of points:
+//   fill from level L - 1 incl. deep fills, L0 clamp), with the same float operations in the
+//   same order, 12 floats per point (relit plane order). Kinds, each a dense box of points:
 //     L0 brick of a cell: L0 lattice points (-1..16)^3, cell-local (18^3 points);
 //     L1 brick of a top node with children: L1 points 4 v0 - 1 + (0..5)^3 (v0 the node's L0 coordinates);
 //     L2 brick of an L1 node with leaves: L2 points 4 v1 - 1 + (0..5)^3.
 //   Together they cover every trilinear neighbourhood of a query whose level is that node's
 //   child level (or L0 anywhere in the cell). The 4th word of a node in nodeQuads is the first
-//   point of its brick (0 when it has none). Bricks are laid out at Rebuild (resident set
-//   changes: the only allocation) and their values computed at every Relight.
+//   point of its brick (0 when it has none). Bricks and each point's source (a relit point, or
+//   a fill from the brick one level down, which holds every point such a fill reads) are laid
+//   out at Rebuild (resident set changes: the only allocation); Relight computes the values,
+//   L0 bricks first, then L1, then L2.
 // - Cells may differ in components and K_tod for SampleIrradiance (relighting reads each cell's
 //   own); Sample's payload interpolation needs them to agree (gi_lookup.h).
 // Thread safety: Update, AddCell, RemoveCell and Relight are not thread-safe; everything else is
@@ -94,9 +96,14 @@ class GiAtlas final : public CellResolver, public RelitResolver {
   std::vector<int32_t> cellEntry_;
   struct Brick {
     int32_t slot, level, first;
-    ivec3 origin;  // cell-local lattice coordinates of point (0, 0, 0)
+    int32_t from;  // first point of the brick the fills read (level - 1), -1 at L0
+    ivec3 origin, fromOrigin;  // cell-local lattice coordinates of point (0, 0, 0) of each
+  };
+  struct BrickSrc {
+    int32_t offset, stride;  // relit value k at offset + k stride; offset -1: a fill
   };
   std::vector<Brick> bricks_;
+  std::vector<BrickSrc> brickSrc_;
   CellBuffer brickValues_;
   CellBuffer relitBuffer_;
   GiFlatWorld flat_;
