@@ -12,13 +12,14 @@
 // - SampleIrradiance: the scalar reference, through a CellResolver and a RelitResolver; it runs
 //   gi_lookup.h's Sample code (lighting/gi_interp.h) on 12 values instead of the payload.
 // - SampleIrradianceBatch / SampleShBatch: Highway (AVX3, AVX2, SSE4, scalar fallback), lanes
-//   are query points, reading a GiFlatWorld (the atlas's flat tables). Per lane: the home cell
-//   from a dense key table, Lookup's descent (child bit and popcount rank on the two 32-bit
-//   halves of the child mask), the lattice and weights, and for each of the 8 corners the
-//   point's descent from the top grid in its own cell (any resident cell), the empty-point fills
-//   from level L - 1 and, when a point of a fill is missing too, from L0 (the "deep fill" of a
-//   non-resident neighbour), and the clamp to the home top grid at L0; all with fixed loop
-//   counts, masked lanes and gathers, no recursion (the fill depth is a template parameter <= 2).
+//   are query points, reading a GiFlatWorld (the atlas's flat tables). Per vector: the home cell
+//   from a dense key table and Lookup's descent (child bit and popcount rank on the two 32-bit
+//   halves of the child mask; when every lane is in the same L1 voxel of the same cell, the
+//   descent to it runs once in scalar code), the lattice and weights, then the 8 corner values
+//   from the level's stencil brick (gi_atlas.h "Bricks": every value a corner can take,
+//   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
+//   at a constant offset from corner 0. Lanes that share corner 0 read their corners with
+//   broadcast loads, one group after the other. No fill, no recursion, no allocation per query.
 // Thread safety: read-only; call from any number of threads.
 #pragma once
 #include <cstddef>

@@ -3,10 +3,12 @@
 // row (twin of GiRowScalar). simd/simd.h's rules: only exact lane operations, no MulAdd, the
 // scalar operation order. Lanes a scalar branch would skip compute anyway and are blended out;
 // branches on AllFalse/AllTrue only skip work whose lanes would be blended out, so the bits of a
-// lane never depend on its neighbours.
+// lane never depend on its neighbours. Likewise the sampler's broadcast-or-gather choices
+// (uniform lanes, groups of lanes sharing a corner) change only where a lane's inputs are read
+// from, never its operations.
 //
-// Lookup per lane. Everything is int32 lanes; a node is 3 gathered words (mask bits 0..31, mask
-// bits 32..63, offsetTerminal). For child slot s, with sl = s & 31 and hi = s >= 32:
+// Lookup per lane: int32 lanes; a node is 4 words of GiFlatWorld::nodeQuads (mask bits 0..31,
+// mask bits 32..63, offsetTerminal, brick). For child slot s, with sl = s & 31 and hi = s >= 32:
 //   present = ((hi ? maskHi : maskLo) >> sl) & 1
 //   rank    = hi ? popcount(maskLo) + popcount(maskHi & ((1 << sl) - 1)) : popcount(maskLo & ((1 << sl) - 1))
 // (Highway's PopulationCount on u32 lanes: native on AVX3_DL, bit tricks elsewhere; exact.)
@@ -96,9 +98,10 @@ void RelightImpl(const CellView& cell, const GiLighting& lighting, float* out) {
 // Per vector of query points: the home cell, Lookup's descent (node words from nodeQuads: one
 // broadcast load when the lanes agree on the node, else gathers), the lattice, the weights, and
 // the index of corner 0 in the level's brick (corner c at + bx + d by + d^2 bz, d = 6 or 18).
-// The 8 x 12 corner values: lanes that share corner 0 form a group, read with broadcast loads;
-// after kGroups groups, the remaining lanes gather. Each lane's arithmetic is the same whichever
-// way its values arrive.
+// The 8 x 12 corner values: lanes that share corner 0 form a group whose corners are read with
+// broadcast loads, one group after the other until every lane has its values (at most one group
+// per lane; on these machines 96 gathers cost as much as a dozen groups). Each lane's arithmetic
+// is the same whichever group it is in.
 
 template <int N>
 struct Vals {
@@ -332,8 +335,6 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
   return Lattice(st, level, brick, vx, vy, vz);
 }
 
-constexpr int kGroups = 64;
-
 // a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
 // points per axis starting at `base`; summed from corner 0's product (see SampleVector's end).
 template <int Dim>
@@ -393,8 +394,7 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   // Groups of lanes sharing corner 0: key = 2 corner0 + big.
   const VI key = hn::Add(hn::Add(st.corner0, st.corner0), st.big);
   MI remaining = st.ok;
-  for (int g = 0; g < kGroups && !hn::AllFalse(di, remaining); ++g) {
-    // if (g > 0 && hn::CountTrue(di, remaining) > hn::Lanes(di) / 2) break;
+  for (int g = 0; !hn::AllFalse(di, remaining); ++g) {
     const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
     const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
     const float* base = values + size_t(lead >> 1) * 12;
@@ -410,25 +410,6 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
       for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElse(mf, a[k], acc.v[k]);
     }
     remaining = hn::AndNot(m, remaining);
-  }
-  if (!hn::AllFalse(di, remaining)) {
-    const VI dim = hn::IfThenElse(hn::Eq(st.big, hn::Zero(di)), hn::Set(di, kGiBrickDim), hn::Set(di, kGiL0BrickDim));
-    const VI dim2 = hn::Mul(dim, dim);
-    const VI c12 = hn::Mul(st.corner0, hn::Set(di, 12));
-    const VI d12 = hn::Mul(dim, hn::Set(di, 12)), dd12 = hn::Mul(dim2, hn::Set(di, 12));
-    VF a[12];
-    for (int c = 0; c < 8; ++c) {
-      VI idx = c12;
-      if (c & 1) idx = hn::Add(idx, hn::Set(di, 12));
-      if (c & 2) idx = hn::Add(idx, d12);
-      if (c & 4) idx = hn::Add(idx, dd12);
-      for (int k = 0; k < 12; ++k) {
-        const VF p = hn::Mul(wgt[c], hn::GatherIndex(d, values + k, idx));
-        a[k] = c == 0 ? p : hn::Add(a[k], p);
-      }
-    }
-    const MF mf = ToF(remaining);
-    for (int k = 0; k < 12; ++k) acc.v[k] = hn::IfThenElse(mf, a[k], acc.v[k]);
   }
   // The reference sums from 0: ((0 + p0) + p1) + ... Summing from p0 differs only when p0 is
   // -0 and every later partial sum stays a zero (then -0 instead of +0); adding +0 once at the

@@ -70,8 +70,10 @@ void RenderGi(const GiAtlas& atlas, const GBuffer& gb, const FrameContext& frame
   if (stats) {
     stats->milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     long covered = 0;
-    for (int y = 0; y < gb.height; ++y)
-      for (int x = 0; x < gb.width; ++x) covered += gb.coverage.at(x, y) != 0;
+    for (int y = 0; y < gb.height; ++y) {
+      const uint8_t* row = gb.coverage.row(y);
+      for (int x = 0; x < gb.width; ++x) covered += row[x] != 0;
+    }
     stats->covered = covered;
   }
 }

@@ -279,6 +279,35 @@ TEST(GiIrradiance, SimdEqualsScalarBitForBitOnEveryTarget) {
   }
 }
 
+// Dense grids (11 cm steps: consecutive lanes mostly share a stencil, sometimes split across
+// trilinear cells, levels, bricks and cells) and a coherent walk, so the sampler's broadcast,
+// group and gather paths all run; then a second lighting, so stale bricks would show.
+TEST(GiIrradiance, SimdEqualsScalarOnDenseGridsAndAfterRelighting) {
+  std::vector<vec3> grid;
+  for (float z = 58.0f; z < 63.0f; z += 0.11f)
+    for (float y = 11.0f; y < 14.0f; y += 0.11f)
+      for (float x = 124.0f; x < 132.0f; x += 0.11f) grid.push_back(vec3(x, y, z));
+  std::vector<vec3> walk;
+  vec3 p(126, 12, 60);
+  for (uint32_t k = 0; k < 20000; ++k) {
+    p = glm::clamp(p + 0.04f * RandomNormal(k + 31337u), vec3(123.5f, 10.5f, 57.5f), vec3(132.5f, 16.5f, 63.5f));
+    walk.push_back(p);
+  }
+  for (int cells : {1, 2}) {
+    World w;
+    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue));
+    if (cells == 2) w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(1, 0, 0), test::HashValue));
+    Fill(w, TestLighting());
+    const std::string name = "border box, " + std::to_string(cells) + " cell(s)";
+    ExpectSimdEqualsScalar(w.atlas, grid, (name + ", grid").c_str());
+    ExpectSimdEqualsScalar(w.atlas, walk, (name + ", walk").c_str());
+    GiLighting other = TestLighting(11.0f);
+    other.sunIlluminance = vec3(0.5f, 1.5f, 4.0f);
+    w.atlas.Relight(other);
+    ExpectSimdEqualsScalar(w.atlas, walk, (name + ", walk, relit").c_str());
+  }
+}
+
 TEST(GiIrradiance, SimdEqualsScalarOnSanMiguel) {
   const std::string shared = test::SharedDir();
   const std::string path = shared + "/scenes/san-miguel/san-miguel.glb";
