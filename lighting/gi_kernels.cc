@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 
 #include "lighting/gi_irradiance.h"
 #include "lighting/gi_pass_kernels.h"
@@ -475,53 +476,114 @@ void SampleShBatchImpl(const GiFlatWorld& w, size_t n, const float* px, const fl
 }
 
 // ---------------------------------------------------------------------------------------------
-// RenderGi's rows: vectors of consecutive pixels, world points computed as PixelWorld does and
-// sampled in place. Uncovered lanes of a vector that has covered ones take the first covered
-// lane's point and normal (so they fall in its groups and never slow the vector down) and are
-// written as 0, like wholly uncovered vectors.
+// RenderGi: vectors of neighbouring pixels, world points computed as PixelWorld does and
+// sampled in place. On 16- and 8-lane targets a vector is a 4 x 4 or 4 x 2 pixel tile of a band
+// of 4 rows (screen neighbours share more stencils than a run of one row); elsewhere, and for a
+// band's rows left over, a run of consecutive pixels of one row. Uncovered lanes of a vector
+// that has covered ones take the first covered lane's point and normal (so they join its groups)
+// and are written as 0, like wholly uncovered vectors. Each lane's operations are the same in
+// every layout.
 
-void GiBandImpl(const GiRowContext& c, int y0, int y1) {
+// Samples one vector of pixels (x, y per lane) and returns E RGB, 0 where not covered.
+HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF dep, VF* p3, VF out[3]) {
+  const DF d;
+  const DI di;
+  const float* m = c.worldFromClip;
+  const VF half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
+  if (hn::AllFalse(di, covered)) {
+    for (int k = 0; k < 3; ++k) out[k] = hn::Zero(d);
+    return;
+  }
+  const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, xi), half), hn::Set(d, 2.0f / float(c.width))), one);
+  const VF ndcY = hn::Add(hn::Mul(hn::Add(hn::ConvertTo(d, yi), half), hn::Set(d, -2.0f / float(c.height))), one);
+  VF h[4];
+  for (int k = 0; k < 4; ++k)
+    h[k] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[k]), ndcX), hn::Mul(hn::Set(d, m[4 + k]), ndcY)),
+                           hn::Mul(hn::Set(d, m[8 + k]), dep)),
+                   hn::Set(d, m[12 + k]));
+  const VF inv = hn::Div(one, h[3]);
+  VF p[6] = {hn::Mul(h[0], inv), hn::Mul(h[1], inv), hn::Mul(h[2], inv), p3[0], p3[1], p3[2]};
+  const MF cf = ToF(covered);
+  if (!hn::AllTrue(di, covered)) {
+    const size_t first = size_t(hn::FindFirstTrue(di, covered));
+    for (int k = 0; k < 6; ++k) p[k] = hn::IfThenElse(cf, p[k], hn::Set(d, hn::ExtractLane(p[k], first)));
+  }
+  Vals<12> sh;
+  MI ok;
+  SampleVector(*c.world, p[0], p[1], p[2], true, p[3], p[4], p[5], sh, &ok);
+  const MF keep = hn::And(cf, ToF(ok));
+  for (int ch = 0; ch < 3; ++ch) out[ch] = hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5]));
+}
+
+void GiRowRun(const GiRowContext& c, int y) {
   const DF d;
   const DI di;
   const size_t N = hn::Lanes(d);
-  const float* m = c.worldFromClip;
-  const VF half = hn::Set(d, 0.5f), sxs = hn::Set(d, 2.0f / float(c.width)), one = hn::Set(d, 1.0f);
   const hn::Rebind<uint8_t, DI> d8;
-  for (int y = y0; y < y1; ++y) {
-    const size_t row = size_t(y) * size_t(c.strideF);
-    const uint8_t* cov = c.coverage + size_t(y) * size_t(c.strideB);
-    const VF ndcY = hn::Set(d, PixelNdcY(y, c.height));
-    for (int x = 0; x < c.width; x += int(N)) {  // the rows are padded to whole vectors
-      const VI xi = hn::Add(hn::Set(di, x), hn::Iota(di, 0));
-      const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)),
-                                 hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di))));
-      float* outs[3] = {c.outR + row + x, c.outG + row + x, c.outB + row + x};
-      if (hn::AllFalse(di, covered)) {
-        for (int k = 0; k < 3; ++k) hn::StoreU(hn::Zero(d), d, outs[k]);
-        continue;
+  const size_t row = size_t(y) * size_t(c.strideF);
+  const uint8_t* cov = c.coverage + size_t(y) * size_t(c.strideB);
+  for (int x = 0; x < c.width; x += int(N)) {  // the rows are padded to whole vectors
+    const VI xi = hn::Add(hn::Set(di, x), hn::Iota(di, 0));
+    const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)),
+                               hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di))));
+    VF nrm[3] = {hn::LoadU(d, c.normalX + row + x), hn::LoadU(d, c.normalY + row + x), hn::LoadU(d, c.normalZ + row + x)};
+    VF e[3];
+    ShadePixels(c, xi, hn::Set(di, y), covered, hn::LoadU(d, c.depth + row + x), nrm, e);
+    hn::StoreU(e[0], d, c.outR + row + x);
+    hn::StoreU(e[1], d, c.outG + row + x);
+    hn::StoreU(e[2], d, c.outB + row + x);
+  }
+}
+
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
+constexpr int kTileRows = HWY_TARGET == HWY_AVX2 ? 2 : 4;  // 4 columns x kTileRows rows = lanes
+// Rows r of 4 floats at p + r * stride, as one vector (lane 4 r + j = p[r stride + j]).
+HWY_INLINE VF LoadTile(const float* p, size_t stride) {
+  const hn::Full128<float> d4;
+#if HWY_TARGET == HWY_AVX2
+  return hn::Combine(DF(), hn::LoadU(d4, p + stride), hn::LoadU(d4, p));
+#else
+  const hn::Full256<float> d8;
+  return hn::Combine(DF(), hn::Combine(d8, hn::LoadU(d4, p + 3 * stride), hn::LoadU(d4, p + 2 * stride)),
+                     hn::Combine(d8, hn::LoadU(d4, p + stride), hn::LoadU(d4, p)));
+#endif
+}
+HWY_INLINE void StoreTile(VF v, float* p, size_t stride) {
+  HWY_ALIGN float buf[16];
+  hn::Store(v, DF(), buf);
+  for (int r = 0; r < kTileRows; ++r) std::memcpy(p + size_t(r) * stride, buf + 4 * r, 16);
+}
+#endif
+
+void GiBandImpl(const GiRowContext& c, int y0, int y1) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
+  const DF d;
+  const DI di;
+  const size_t sf = size_t(c.strideF);
+  const VI iota = hn::Iota(di, 0), col = hn::And(iota, hn::Set(di, 3)), rowOf = hn::ShiftRight<2>(iota);
+  for (; y0 + kTileRows <= y1; y0 += kTileRows) {
+    const size_t row = size_t(y0) * sf;
+    for (int x = 0; x < c.width; x += 4) {  // rows are padded to whole vectors (of >= 4 floats)
+      const VI xi = hn::Add(hn::Set(di, x), col);
+      uint64_t bits = 0;
+      for (int r = 0; r < kTileRows; ++r) {
+        const uint8_t* cv = c.coverage + size_t(y0 + r) * size_t(c.strideB) + x;
+        for (int j = 0; j < 4 && x + j < c.width; ++j) bits |= uint64_t(cv[j] != 0) << (4 * r + j);
       }
-      const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, xi), half), sxs), one);
-      const VF dep = hn::LoadU(d, c.depth + row + x);
-      VF h[4];
-      for (int k = 0; k < 4; ++k)
-        h[k] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[k]), ndcX), hn::Mul(hn::Set(d, m[4 + k]), ndcY)),
-                               hn::Mul(hn::Set(d, m[8 + k]), dep)),
-                       hn::Set(d, m[12 + k]));
-      const VF inv = hn::Div(one, h[3]);
-      VF p[6] = {hn::Mul(h[0], inv), hn::Mul(h[1], inv), hn::Mul(h[2], inv),
-                 hn::LoadU(d, c.normalX + row + x), hn::LoadU(d, c.normalY + row + x), hn::LoadU(d, c.normalZ + row + x)};
-      const MF cf = ToF(covered);
-      if (!hn::AllTrue(di, covered)) {
-        const size_t first = size_t(hn::FindFirstTrue(di, covered));
-        for (int k = 0; k < 6; ++k) p[k] = hn::IfThenElse(cf, p[k], hn::Set(d, hn::ExtractLane(p[k], first)));
-      }
-      Vals<12> sh;
-      MI ok;
-      SampleVector(*c.world, p[0], p[1], p[2], true, p[3], p[4], p[5], sh, &ok);
-      const MF keep = hn::And(cf, ToF(ok));
-      for (int ch = 0; ch < 3; ++ch) hn::StoreU(hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5])), d, outs[ch]);
+      uint8_t maskBytes[8];
+      std::memcpy(maskBytes, &bits, 8);
+      const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)), hn::LoadMaskBits(di, maskBytes));
+      const size_t at = row + size_t(x);
+      VF nrm[3] = {LoadTile(c.normalX + at, sf), LoadTile(c.normalY + at, sf), LoadTile(c.normalZ + at, sf)};
+      VF e[3];
+      ShadePixels(c, xi, hn::Add(hn::Set(di, y0), rowOf), covered, LoadTile(c.depth + at, sf), nrm, e);
+      StoreTile(e[0], c.outR + at, sf);
+      StoreTile(e[1], c.outG + at, sf);
+      StoreTile(e[2], c.outB + at, sf);
     }
   }
+#endif
+  for (int y = y0; y < y1; ++y) GiRowRun(c, y);
 }
 
 }  // namespace gloam::gi_detail::HWY_NAMESPACE

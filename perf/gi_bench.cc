@@ -21,6 +21,7 @@
 // (gloam bake) and point GLOAM_GI_DIR at them.
 // Run: build/release/perf/gloam_gi_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <cmath>
@@ -305,6 +306,21 @@ void BM_GiRelight(benchmark::State& state) {
   for (auto _ : state) arena.execute([&] { d.atlas->Relight(d.lighting); });
 }
 
+// The cells' relit planes alone (what Relight did before the bricks), for the bricks' share.
+void BM_GiRelightPlanesOnly(benchmark::State& state) {
+  const Data& d = Get();
+  const std::vector<ivec3> keys = d.atlas->ResidentKeys();
+  std::vector<CellBuffer> out;
+  for (ivec3 k : keys) out.emplace_back(size_t(12) * d.atlas->CellAt(k)->planeStride() * sizeof(float));
+  tbb::task_arena arena(2);
+  for (auto _ : state)
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
+        RelightCell(*d.atlas->CellAt(keys[i]), d.lighting, reinterpret_cast<float*>(out[i].data()));
+      });
+    });
+}
+
 void LookupArgs(benchmark::internal::Benchmark* b) {
   b->ArgNames({"coherent", "normals", "plainL2"});
   for (int peers : {0, 1})
@@ -314,6 +330,7 @@ void LookupArgs(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_GiSimd)->Apply(LookupArgs);
 BENCHMARK(BM_GiScalar)->Apply(LookupArgs);
 BENCHMARK(BM_GiRelight)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GiRelightPlanesOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderGi)->ArgNames({"threads"})->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

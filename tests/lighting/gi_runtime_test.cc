@@ -462,13 +462,14 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
     atlas.AddCell(std::move(b));
   atlas.Relight(TestLighting());
   EXPECT_EQ(atlas.residentCount(), 8u);
-  const FrameContext frame = FrameContext::Make(room.cameras[0], 192, 108);
+  for (const ivec2 size : {ivec2(192, 108), ivec2(97, 59)}) {  // the second: partial tiles and bands
+  const FrameContext frame = FrameContext::Make(room.cameras[0], size.x, size.y);
   GBuffer gb;
   Rasterizer().Render(room, frame, {}, gb);
   Plane<float> ref[3];
   GiPassStats st;
   RenderGi(atlas, gb, frame, ref, &st, true);
-  EXPECT_GT(st.covered, 192 * 108 / 2);
+  EXPECT_GT(st.covered, size.x * size.y / 2);
   double sum = 0;
   for (int y = 0; y < gb.height; ++y)
     for (int x = 0; x < gb.width; ++x) {
@@ -500,6 +501,7 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
       RenderGi(atlas, gb, frame, out, nullptr, true);
       same(out, "reference, " + std::to_string(threads) + " threads");
     });
+  }
   }
 }
 
