@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <tuple>
+#include <unordered_map>
 
 #include <tbb/parallel_for.h>
 
@@ -147,12 +148,10 @@ void GiAtlas::Rebuild() {
     e[1] = v.topDims().y;
     e[2] = nodeBase_[i];
     e[3] = points;
-    const int32_t l0 = points;
-    bricks_.push_back({int32_t(i), 0, points, -1, ivec3(-1), ivec3(0)});
+    bricks_.push_back({int32_t(i), 0, points, ivec3(-1)});
     points += kGiL0BrickPoints;
     const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
     std::vector<ivec3> coord(v.numNodes());  // cell-local lattice coordinates of each node
-    std::vector<uint32_t> parent(v.numNodes(), 0);
     for (uint32_t t = 0; t < v.numNodes(); ++t) {
       if (t < top) {
         const int gx = v.topDims().x, gy = v.topDims().y;
@@ -167,20 +166,13 @@ void GiAtlas::Rebuild() {
       const int level = t < top ? 1 : 2;
       if (!IsTerminal(nd))
         for (int s = 0; s < 64; ++s)
-          if (HasChild(nd, s)) {
-            coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
-            parent[ChildIndex(nd, s)] = t;
-          }
+          if (HasChild(nd, s)) coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
       q[3] = uint32_t(points);
-      // The level below: the cell's L0 brick for an L1 brick, the parent top node's L1 brick for an L2 one.
-      const int32_t from = level == 1 ? l0 : int32_t(nodeQuads_[(size_t(nodeBase_[i]) + parent[t]) * 4 + 3]);
-      const ivec3 fromOrigin = level == 1 ? ivec3(-1) : 4 * coord[parent[t]] - 1;
-      bricks_.push_back({int32_t(i), level, points, from, 4 * coord[t] - 1, fromOrigin});
+      bricks_.push_back({int32_t(i), level, points, 4 * coord[t] - 1});
       points += kGiBrickPoints;
     }
   }
   if (n == 0) points = kGiL0BrickPoints;  // lanes without a cell read point 0 + offsets safely
-  brickValues_ = CellBuffer(size_t(points) * 12 * sizeof(float));
   relitBuffer_ = CellBuffer(std::max<size_t>(64, relitFloats) * sizeof(float));
   flat_.keyLo = lo;
   flat_.keyDims = dims;
@@ -194,28 +186,52 @@ void GiAtlas::Rebuild() {
   flat_.relit = reinterpret_cast<const float*>(relitBuffer_.data());
   flat_.nodeQuads = nodeQuads_.data();
   flat_.cellEntry = cellEntry_.data();
-  flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
-  // Where each brick point's value comes from: a relit point (present, or the L0 clamp) or,
-  // when missing at L1 / L2, the fill from the brick below.
-  brickSrc_.assign(size_t(points), BrickSrc{-1, 0});
-  tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
-    const Brick& br = bricks_[b];
-    const CellView& home = cells_[size_t(br.slot)]->view;
+  // Value ids of the brick points: the data points of every cell first (point j of slot i is
+  // dataBase_[i] + j), then one fill per home cell, level and missing lattice point a brick (or
+  // an L2 fill, the deep fill) needs. A point's id is what gi_lookup.h's PointValue reads with
+  // the brick's cell as home: the point when it exists, the clamp at L0, else the fill.
+  dataBase_.assign(slots, 0);
+  int32_t numData = 0;
+  for (size_t i = 0; i < n; ++i) {
+    dataBase_[i] = numData;
+    numData += int32_t(cells_[i]->view.numData());
+  }
+  fills_.clear();
+  std::unordered_map<uint64_t, int32_t> fillOf;
+  auto pointId = [&](auto& self, int32_t slot, int level, ivec3 v) -> int32_t {
+    const CellView& home = cells_[size_t(slot)]->view;
+    GiPointRef ref = Find(level, v + home.key() * kGiCellVoxels[level]);
+    if (ref.index < 0 && level == 0) {  // gi_lookup.h: clamp to the home top grid
+      const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
+      ref = GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))};
+    }
+    if (ref.index >= 0) return dataBase_[size_t(SlotOf(ref.cell->key()))] + ref.index;
+    const uint64_t key = (uint64_t(uint32_t(slot)) << 34) | (uint64_t(level) << 32) | (uint64_t(uint32_t(v.x + 512) & 1023) << 20) |
+                         (uint64_t(uint32_t(v.y + 512) & 1023) << 10) | uint64_t(uint32_t(v.z + 512) & 1023);
+    if (const auto it = fillOf.find(key); it != fillOf.end()) return numData + it->second;
+    Fill f{slot, level, v, {}};
+    const vec3 u = (vec3(v) + 0.5f) * kGiLevelSize[level] * kGiLevelInvSize[level - 1] - 0.5f;  // FillPlain's lattice
+    const ivec3 i0(glm::floor(u));
+    for (int j = 0; j < 8; ++j) f.src[j] = self(self, slot, level - 1, i0 + ivec3(j & 1, (j >> 1) & 1, j >> 2));
+    const int32_t id = int32_t(fills_.size());
+    fills_.push_back(f);
+    fillOf.emplace(key, id);
+    return numData + id;
+  };
+  brickIds_.assign(size_t(points), 0);
+  for (const Brick& br : bricks_) {
     const int dim = br.level == 0 ? kGiL0BrickDim : kGiBrickDim;
     for (int c = 0; c < dim; ++c)
       for (int bb = 0; bb < dim; ++bb)
-        for (int a = 0; a < dim; ++a) {
-          const ivec3 v = br.origin + ivec3(a, bb, c);
-          GiPointRef ref = Find(br.level, v + home.key() * kGiCellVoxels[br.level]);
-          if (ref.index < 0 && br.level == 0) {  // gi_lookup.h: clamp to the home top grid
-            const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
-            ref = GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))};
-          }
-          if (ref.index < 0) continue;
-          const int32_t s = SlotOf(ref.cell->key());
-          brickSrc_[size_t(br.first + a + dim * (bb + dim * c))] = {relitBase_[size_t(s)] + ref.index, planeStride_[size_t(s)]};
-        }
-  });
+        for (int a = 0; a < dim; ++a)
+          brickIds_[size_t(br.first + a + dim * (bb + dim * c))] = pointId(pointId, br.slot, br.level, br.origin + ivec3(a, bb, c));
+  }
+  for (auto& l : fillsOfLevel_) l.clear();
+  for (size_t f = 0; f < fills_.size(); ++f) fillsOfLevel_[size_t(fills_[f].level - 1)].push_back(int32_t(f));
+  numData_ = numData;
+  brickValues_ = CellBuffer((size_t(numData) + fills_.size() + 1) * 12 * sizeof(float));
+  flat_.brickIds = brickIds_.data();
+  flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   relit_ = false;
   if (haveLighting_) Relight(lighting_, relitReference_);
 }
@@ -236,48 +252,35 @@ void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
   relit_ = true;
 }
 
-// The values of gi_lookup.h's rules for home = the brick's cell, level by level: a present point
-// (or an L0 clamp) is its relit value; a missing L1 or L2 point is Interpolator::FillPlain of
-// level L - 1 at its centre, whose points are PointValue(L - 1, .) = the brick below's values
-// (its box covers every point of such a fill: L0 -1..16 around any L1 point of the cell, the
-// parent's L1 box 4 v0 - 1 .. 4 v0 + 4 around the L1 neighbours c1 +- 1 of an L2 point). The
-// same float operations in the same order as FillPlain, so the same bits.
+// The values of the ids: each cell's relit points, then the fills, L1 fills (of L0 points)
+// before L2 fills (of L1 points, some of them L1 fills): Interpolator::FillPlain's float
+// operations in its order (its lattice, weights and sum from 0), so the same bits.
 void GiAtlas::FillBricks() {
   float* values = reinterpret_cast<float*>(brickValues_.data());
   const float* relit = reinterpret_cast<const float*>(relitBuffer_.data());
-  for (int level = 0; level < kGiLevels; ++level)
-    tbb::parallel_for(size_t(0), bricks_.size(), [&](size_t b) {
-      const Brick& br = bricks_[b];
-      if (br.level != level) return;
-      const int dim = level == 0 ? kGiL0BrickDim : kGiBrickDim, fromDim = level == 1 ? kGiL0BrickDim : kGiBrickDim;
-      const float s = kGiLevelSize[level];
-      for (int c = 0; c < dim; ++c)
-        for (int bb = 0; bb < dim; ++bb)
-          for (int a = 0; a < dim; ++a) {
-            const size_t i = size_t(br.first + a + dim * (bb + dim * c));
-            float* out = values + i * 12;
-            const BrickSrc src = brickSrc_[i];
-            if (src.offset >= 0) {
-              for (int k = 0; k < 12; ++k) out[k] = relit[size_t(src.offset) + size_t(k) * size_t(src.stride)];
-              continue;
-            }
-            // FillPlain(level - 1, x) (level >= 1 here: L0 points always have a source).
-            const ivec3 v = br.origin + ivec3(a, bb, c);
-            const vec3 x = (vec3(v) + 0.5f) * s;
-            const vec3 u = x * kGiLevelInvSize[level - 1] - 0.5f;
-            const vec3 fl = glm::floor(u);
-            const ivec3 i0(fl);
-            const vec3 f = u - fl;
-            for (int k = 0; k < 12; ++k) out[k] = 0;
-            for (int j = 0; j < 8; ++j) {
-              const ivec3 bj(j & 1, (j >> 1) & 1, j >> 2);
-              const float tx = bj.x ? f.x : 1.0f - f.x, ty = bj.y ? f.y : 1.0f - f.y, tz = bj.z ? f.z : 1.0f - f.z;
-              const float t = (tx * ty) * tz;
-              const ivec3 r = i0 + bj - br.fromOrigin;
-              const float* val = values + size_t(br.from + r.x + fromDim * (r.y + fromDim * r.z)) * 12;
-              for (int k = 0; k < 12; ++k) out[k] += t * val[k];
-            }
-          }
+  tbb::parallel_for(size_t(0), cells_.size(), [&](size_t i) {
+    const size_t stride = planeStride_[i], n = cells_[i]->view.numData();
+    const float* in = relit + relitBase_[i];
+    float* out = values + size_t(dataBase_[i]) * 12;
+    for (size_t j = 0; j < n; ++j)
+      for (int k = 0; k < 12; ++k) out[j * 12 + size_t(k)] = in[size_t(k) * stride + j];
+  });
+  for (const std::vector<int32_t>& list : fillsOfLevel_)
+    tbb::parallel_for(size_t(0), list.size(), [&](size_t li) {
+      const Fill& f = fills_[size_t(list[li])];
+      const vec3 x = (vec3(f.v) + 0.5f) * kGiLevelSize[f.level];
+      const vec3 u = x * kGiLevelInvSize[f.level - 1] - 0.5f;
+      const vec3 fl = glm::floor(u);
+      const vec3 fr = u - fl;
+      float* out = values + (size_t(numData_) + size_t(list[li])) * 12;
+      for (int k = 0; k < 12; ++k) out[k] = 0;
+      for (int j = 0; j < 8; ++j) {
+        const int bx = j & 1, by = (j >> 1) & 1, bz = j >> 2;
+        const float tx = bx ? fr.x : 1.0f - fr.x, ty = by ? fr.y : 1.0f - fr.y, tz = bz ? fr.z : 1.0f - fr.z;
+        const float t = (tx * ty) * tz;
+        const float* val = values + size_t(f.src[j]) * 12;
+        for (int k = 0; k < 12; ++k) out[k] += t * val[k];
+      }
     });
 }
 
@@ -301,9 +304,15 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 size_t GiAtlas::bytes() const {
   size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
              nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
-             brickSrc_.size() * sizeof(BrickSrc);
+             brickIds_.size() * 4 + fills_.size() * (sizeof(Fill) + 4) + dataBase_.size() * 4;
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
+}
+
+GiAtlas::BrickStats GiAtlas::brickStats() const {
+  return {bricks_.size(), brickIds_.size(), fills_.size(),
+          brickIds_.size() * 4 + brickValues_.size() + fills_.size() * (sizeof(Fill) + 4) + nodeQuads_.size() * 4 +
+              bricks_.size() * sizeof(Brick)};
 }
 
 const CellView* GiAtlas::Home(vec3 p) const { return CellAt(CellKeyOf(p)); }

@@ -25,16 +25,17 @@
 //   query can need, precomputed at Relight so a lookup never fills. Each value is exactly what
 //   gi_lookup.h's rules give for that lattice point with the brick's cell as home (present point,
 //   fill from level L - 1 incl. deep fills, L0 clamp), with the same float operations in the
-//   same order, 12 floats per point (relit plane order). Kinds, each a dense box of points:
+//   same order. A brick point holds a value id; values are 12 floats (relit plane order) per
+//   id: every resident data point, then every distinct fill (home cell, level, lattice point).
+//   Kinds of brick, each a dense box of points:
 //     L0 brick of a cell: L0 lattice points (-1..16)^3, cell-local (18^3 points);
 //     L1 brick of a top node with children: L1 points 4 v0 - 1 + (0..5)^3 (v0 the node's L0 coordinates);
 //     L2 brick of an L1 node with leaves: L2 points 4 v1 - 1 + (0..5)^3.
 //   Together they cover every trilinear neighbourhood of a query whose level is that node's
 //   child level (or L0 anywhere in the cell). The 4th word of a node in nodeQuads is the first
-//   point of its brick (0 when it has none). Bricks and each point's source (a relit point, or
-//   a fill from the brick one level down, which holds every point such a fill reads) are laid
-//   out at Rebuild (resident set changes: the only allocation); Relight computes the values,
-//   L0 bricks first, then L1, then L2.
+//   point of its brick (0 when it has none). Bricks, ids and fills (each fill's 8 source ids)
+//   are laid out at Rebuild (resident set changes: the only allocation); Relight computes the
+//   values: the relit points, then the L1 fills, then the L2 fills.
 // - Cells may differ in components and K_tod for SampleIrradiance (relighting reads each cell's
 //   own); Sample's payload interpolation needs them to agree (gi_lookup.h).
 // Thread safety: Update, AddCell, RemoveCell and Relight are not thread-safe; everything else is
@@ -76,8 +77,12 @@ class GiAtlas final : public CellResolver, public RelitResolver {
   const CellView* CellAt(ivec3 key) const;
   const GiFlatWorld& flat() const { return flat_; }
   const std::string& directory() const { return directory_; }
-  // Bytes held: cell buffers, node copy, relit planes, tables.
+  // Bytes held: cell buffers, node copy, relit planes, tables (bricks included).
   size_t bytes() const;
+  struct BrickStats {
+    size_t bricks = 0, points = 0, fills = 0, bytes = 0;  // bytes: ids, values, fills, node quads
+  };
+  BrickStats brickStats() const;
 
   const CellView* Home(vec3 p) const override;
   GiPointRef Find(int level, ivec3 w) const override;
@@ -96,14 +101,18 @@ class GiAtlas final : public CellResolver, public RelitResolver {
   std::vector<int32_t> cellEntry_;
   struct Brick {
     int32_t slot, level, first;
-    int32_t from;  // first point of the brick the fills read (level - 1), -1 at L0
-    ivec3 origin, fromOrigin;  // cell-local lattice coordinates of point (0, 0, 0) of each
+    ivec3 origin;  // cell-local lattice coordinates of point (0, 0, 0)
   };
-  struct BrickSrc {
-    int32_t offset, stride;  // relit value k at offset + k stride; offset -1: a fill
+  struct Fill {
+    int32_t slot, level;  // home cell, level of the missing point (1 or 2)
+    ivec3 v;              // its home-local lattice coordinates
+    int32_t src[8];       // value ids of FillPlain's 8 points of level - 1
   };
   std::vector<Brick> bricks_;
-  std::vector<BrickSrc> brickSrc_;
+  std::vector<int32_t> brickIds_, dataBase_;
+  std::vector<Fill> fills_;
+  std::vector<int32_t> fillsOfLevel_[2];
+  int32_t numData_ = 0;
   CellBuffer brickValues_;
   CellBuffer relitBuffer_;
   GiFlatWorld flat_;

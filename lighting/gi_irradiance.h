@@ -73,7 +73,8 @@ struct GiFlatWorld {
   // Stencil bricks (gi_atlas.h "Bricks"), what SampleIrradianceBatch / SampleShBatch read:
   const uint32_t* nodeQuads = nullptr;  // every node, 4 words: mask lo, mask hi, offsetTerminal, brick
   const int32_t* cellEntry = nullptr;   // per slot, kGiCellEntryWords words: layer0, Gy, nodeBase, L0 brick
-  const float* brickValues = nullptr;   // 12 floats (relit plane order) per brick point
+  const int32_t* brickIds = nullptr;    // per brick point: its value id
+  const float* brickValues = nullptr;   // 12 floats (relit plane order) per value id
 };
 constexpr int kGiCellEntryWords = 4;
 // Brick shapes: an L1 or L2 brick is 6 x 6 x 6 points, the L0 brick of a cell 18 x 18 x 18; point

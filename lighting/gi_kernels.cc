@@ -337,14 +337,15 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
 }
 
 // a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
-// points per axis starting at `base`; summed from corner 0's product (see SampleVector's end).
+// points per axis, corner 0's id at ids[0]; summed from corner 0's product (see SampleVector's end).
 template <int Dim>
-HWY_INLINE void GroupSum(const float* base, const VF* wgt, VF* a) {
+HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt, VF* a) {
   const DF d;
-  for (int k = 0; k < 12; ++k) a[k] = hn::Mul(wgt[0], hn::Set(d, base[k]));
+  const float* v0 = values + size_t(ids[0]) * 12;
+  for (int k = 0; k < 12; ++k) a[k] = hn::Mul(wgt[0], hn::Set(d, v0[k]));
 #pragma GCC unroll 8
   for (int c = 1; c < 8; ++c) {
-    const float* v = base + ((c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))) * 12;
+    const float* v = values + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 12;
     for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::Set(d, v[k])));
   }
 }
@@ -398,12 +399,12 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   for (int g = 0; !hn::AllFalse(di, remaining); ++g) {
     const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
     const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
-    const float* base = values + size_t(lead >> 1) * 12;
+    const int32_t* ids = w.brickIds + (lead >> 1);
     VF a[12];
     if (lead & 1)
-      GroupSum<kGiL0BrickDim>(base, wgt, a);
+      GroupSum<kGiL0BrickDim>(ids, values, wgt, a);
     else
-      GroupSum<kGiBrickDim>(base, wgt, a);
+      GroupSum<kGiBrickDim>(ids, values, wgt, a);
     if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && g == 0) {
       for (int k = 0; k < 12; ++k) acc.v[k] = a[k];
     } else {

@@ -164,6 +164,10 @@ const Data& Get() {
 #endif
   std::printf("[ gi data ] %zu cells, %zu data points, %zu coherent / %zu random points plain-L2 (of %zu)\n",
               d.atlas->residentCount(), d.dataPoints, d.coherentL2.size(), d.randomL2.size(), kPoints);
+  const GiAtlas::BrickStats bs = d.atlas->brickStats();
+  std::printf("[ gi bricks ] %zu bricks, %zu brick points, %zu fills, %.1f bytes per data point (atlas total %.1f)\n",
+              bs.bricks, bs.points, bs.fills, double(bs.bytes) / double(d.dataPoints),
+              double(d.atlas->bytes()) / double(d.dataPoints));
   return d;
 }
 
