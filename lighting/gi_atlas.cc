@@ -7,9 +7,11 @@
 #include <tuple>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "lighting/gi_pass_kernels.h"
 
 namespace gloam {
 namespace {
@@ -196,7 +198,12 @@ void GiAtlas::Rebuild() {
     dataBase_[i] = numData;
     numData += int32_t(cells_[i]->view.numData());
   }
-  fills_.clear();
+  struct Fill {
+    int level;
+    float t[8];
+    int32_t src[8];
+  };
+  std::vector<Fill> fills;
   std::unordered_map<uint64_t, int32_t> fillOf;
   auto pointId = [&](auto& self, int32_t slot, int level, ivec3 v) -> int32_t {
     const CellView& home = cells_[size_t(slot)]->view;
@@ -209,12 +216,21 @@ void GiAtlas::Rebuild() {
     const uint64_t key = (uint64_t(uint32_t(slot)) << 34) | (uint64_t(level) << 32) | (uint64_t(uint32_t(v.x + 512) & 1023) << 20) |
                          (uint64_t(uint32_t(v.y + 512) & 1023) << 10) | uint64_t(uint32_t(v.z + 512) & 1023);
     if (const auto it = fillOf.find(key); it != fillOf.end()) return numData + it->second;
-    Fill f{slot, level, v, {}};
-    const vec3 u = (vec3(v) + 0.5f) * kGiLevelSize[level] * kGiLevelInvSize[level - 1] - 0.5f;  // FillPlain's lattice
-    const ivec3 i0(glm::floor(u));
-    for (int j = 0; j < 8; ++j) f.src[j] = self(self, slot, level - 1, i0 + ivec3(j & 1, (j >> 1) & 1, j >> 2));
-    const int32_t id = int32_t(fills_.size());
-    fills_.push_back(f);
+    // Interpolator::FillPlain(level - 1, x): its lattice and weights, operation for operation.
+    Fill f{level, {}, {}};
+    const vec3 x = (vec3(v) + 0.5f) * kGiLevelSize[level];
+    const vec3 u = x * kGiLevelInvSize[level - 1] - 0.5f;
+    const vec3 fl = glm::floor(u);
+    const ivec3 i0(fl);
+    const vec3 fr = u - fl;
+    for (int j = 0; j < 8; ++j) {
+      const ivec3 b(j & 1, (j >> 1) & 1, j >> 2);
+      const float tx = b.x ? fr.x : 1.0f - fr.x, ty = b.y ? fr.y : 1.0f - fr.y, tz = b.z ? fr.z : 1.0f - fr.z;
+      f.t[j] = (tx * ty) * tz;
+      f.src[j] = self(self, slot, level - 1, i0 + b);
+    }
+    const int32_t id = int32_t(fills.size());
+    fills.push_back(f);
     fillOf.emplace(key, id);
     return numData + id;
   };
@@ -226,10 +242,27 @@ void GiAtlas::Rebuild() {
         for (int a = 0; a < dim; ++a)
           brickIds_[size_t(br.first + a + dim * (bb + dim * c))] = pointId(pointId, br.slot, br.level, br.origin + ivec3(a, bb, c));
   }
-  for (auto& l : fillsOfLevel_) l.clear();
-  for (size_t f = 0; f < fills_.size(); ++f) fillsOfLevel_[size_t(fills_[f].level - 1)].push_back(int32_t(f));
+  // Renumber the fills: L1 fills first, so each level is one range computed after the one below.
+  std::vector<int32_t> order(fills.size());
+  numL1Fills_ = 0;
+  for (const Fill& f : fills) numL1Fills_ += f.level == 1;
+  {
+    size_t next1 = 0, next2 = numL1Fills_;
+    for (size_t f = 0; f < fills.size(); ++f) order[f] = int32_t(fills[f].level == 1 ? next1++ : next2++);
+  }
+  auto renumber = [&](int32_t id) { return id >= numData && !order.empty() ? numData + order[size_t(id - numData)] : id; };
+  for (int32_t& id : brickIds_) id = renumber(id);
+  numFills_ = fills.size();
+  fillWeights_.assign(std::max<size_t>(1, numFills_) * 8, 0.0f);
+  fillSrc_.assign(std::max<size_t>(1, numFills_) * 8, 0);
+  for (size_t f = 0; f < fills.size(); ++f)
+    for (int j = 0; j < 8; ++j) {
+      fillWeights_[size_t(order[f]) * 8 + size_t(j)] = fills[f].t[j];
+      fillSrc_[size_t(order[f]) * 8 + size_t(j)] = renumber(fills[f].src[j]);
+    }
   numData_ = numData;
-  brickValues_ = CellBuffer((size_t(numData) + fills_.size() + 1) * 12 * sizeof(float));
+  // One value of slack: the fill kernel loads whole vectors from the last value.
+  brickValues_ = CellBuffer((size_t(numData) + numFills_ + 2) * 12 * sizeof(float));
   flat_.brickIds = brickIds_.data();
   flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   relit_ = false;
@@ -253,8 +286,8 @@ void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
 }
 
 // The values of the ids: each cell's relit points, then the fills, L1 fills (of L0 points)
-// before L2 fills (of L1 points, some of them L1 fills): Interpolator::FillPlain's float
-// operations in its order (its lattice, weights and sum from 0), so the same bits.
+// before L2 fills (of L1 points, some of them L1 fills): FillPlain's weights (from Rebuild) and
+// its sum from 0 in its order, so the same bits.
 void GiAtlas::FillBricks() {
   float* values = reinterpret_cast<float*>(brickValues_.data());
   const float* relit = reinterpret_cast<const float*>(relitBuffer_.data());
@@ -265,22 +298,11 @@ void GiAtlas::FillBricks() {
     for (size_t j = 0; j < n; ++j)
       for (int k = 0; k < 12; ++k) out[j * 12 + size_t(k)] = in[size_t(k) * stride + j];
   });
-  for (const std::vector<int32_t>& list : fillsOfLevel_)
-    tbb::parallel_for(size_t(0), list.size(), [&](size_t li) {
-      const Fill& f = fills_[size_t(list[li])];
-      const vec3 x = (vec3(f.v) + 0.5f) * kGiLevelSize[f.level];
-      const vec3 u = x * kGiLevelInvSize[f.level - 1] - 0.5f;
-      const vec3 fl = glm::floor(u);
-      const vec3 fr = u - fl;
-      float* out = values + (size_t(numData_) + size_t(list[li])) * 12;
-      for (int k = 0; k < 12; ++k) out[k] = 0;
-      for (int j = 0; j < 8; ++j) {
-        const int bx = j & 1, by = (j >> 1) & 1, bz = j >> 2;
-        const float tx = bx ? fr.x : 1.0f - fr.x, ty = by ? fr.y : 1.0f - fr.y, tz = bz ? fr.z : 1.0f - fr.z;
-        const float t = (tx * ty) * tz;
-        const float* val = values + size_t(f.src[j]) * 12;
-        for (int k = 0; k < 12; ++k) out[k] += t * val[k];
-      }
+  const size_t ranges[2][2] = {{0, numL1Fills_}, {numL1Fills_, numFills_}};
+  for (const auto& range : ranges)
+    tbb::parallel_for(tbb::blocked_range<size_t>(range[0], range[1], 256), [&](const tbb::blocked_range<size_t>& r) {
+      gi_detail::EvalFills(fillWeights_.data() + r.begin() * 8, fillSrc_.data() + r.begin() * 8, r.size(), values,
+                           values + (size_t(numData_) + r.begin()) * 12);
     });
 }
 
@@ -304,15 +326,15 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 size_t GiAtlas::bytes() const {
   size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
              nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
-             brickIds_.size() * 4 + fills_.size() * (sizeof(Fill) + 4) + dataBase_.size() * 4;
+             brickIds_.size() * 4 + fillWeights_.size() * 4 + fillSrc_.size() * 4 + dataBase_.size() * 4;
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
 }
 
 GiAtlas::BrickStats GiAtlas::brickStats() const {
-  return {bricks_.size(), brickIds_.size(), fills_.size(),
-          brickIds_.size() * 4 + brickValues_.size() + fills_.size() * (sizeof(Fill) + 4) + nodeQuads_.size() * 4 +
-              bricks_.size() * sizeof(Brick)};
+  return {bricks_.size(), brickIds_.size(), numFills_,
+          brickIds_.size() * 4 + brickValues_.size() + fillWeights_.size() * 4 + fillSrc_.size() * 4 +
+              nodeQuads_.size() * 4 + bricks_.size() * sizeof(Brick)};
 }
 
 const CellView* GiAtlas::Home(vec3 p) const { return CellAt(CellKeyOf(p)); }

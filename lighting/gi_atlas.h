@@ -103,15 +103,13 @@ class GiAtlas final : public CellResolver, public RelitResolver {
     int32_t slot, level, first;
     ivec3 origin;  // cell-local lattice coordinates of point (0, 0, 0)
   };
-  struct Fill {
-    int32_t slot, level;  // home cell, level of the missing point (1 or 2)
-    ivec3 v;              // its home-local lattice coordinates
-    int32_t src[8];       // value ids of FillPlain's 8 points of level - 1
-  };
   std::vector<Brick> bricks_;
   std::vector<int32_t> brickIds_, dataBase_;
-  std::vector<Fill> fills_;
-  std::vector<int32_t> fillsOfLevel_[2];
+  // Fill f (value id numData_ + f): FillPlain's 8 weights and the 8 value ids they weigh; L1
+  // fills [0, numL1Fills_) first, then the L2 fills.
+  std::vector<float> fillWeights_;
+  std::vector<int32_t> fillSrc_;
+  size_t numFills_ = 0, numL1Fills_ = 0;
   int32_t numData_ = 0;
   CellBuffer brickValues_;
   CellBuffer relitBuffer_;

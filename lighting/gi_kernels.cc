@@ -587,6 +587,24 @@ void GiBandImpl(const GiRowContext& c, int y0, int y1) {
   for (int y = y0; y < y1; ++y) GiRowRun(c, y);
 }
 
+// The fills of GiAtlas (EvalFills): the 12 values of a fill in one or more vectors (lanes = k).
+void EvalFillsImpl(const float* t, const int32_t* src, size_t count, const float* values, float* out) {
+  const DF d;
+  const size_t N = hn::Lanes(d);
+  for (size_t f = 0; f < count; ++f) {
+    for (size_t k0 = 0; k0 < 12; k0 += N) {
+      const size_t m = std::min(N, 12 - k0);
+      const MF part = hn::FirstN(d, m);
+      VF acc = hn::Zero(d);
+      for (int j = 0; j < 8; ++j) {
+        const float* v = values + size_t(src[8 * f + size_t(j)]) * 12 + k0;
+        acc = hn::Add(acc, hn::Mul(hn::Set(d, t[8 * f + size_t(j)]), hn::MaskedLoad(part, d, v)));
+      }
+      hn::BlendedStore(acc, part, d, out + 12 * f + k0);
+    }
+  }
+}
+
 }  // namespace gloam::gi_detail::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -597,6 +615,10 @@ HWY_EXPORT(RelightImpl);
 HWY_EXPORT(SampleIrradianceBatchImpl);
 HWY_EXPORT(SampleShBatchImpl);
 HWY_EXPORT(GiBandImpl);
+HWY_EXPORT(EvalFillsImpl);
+void EvalFills(const float* t, const int32_t* src, size_t count, const float* values, float* out) {
+  HWY_DYNAMIC_DISPATCH(EvalFillsImpl)(t, src, count, values, out);
+}
 void GiBand(const GiRowContext& c, int y0, int y1) { HWY_DYNAMIC_DISPATCH(GiBandImpl)(c, y0, y1); }
 }  // namespace gi_detail
 
