@@ -463,45 +463,45 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
   atlas.Relight(TestLighting());
   EXPECT_EQ(atlas.residentCount(), 8u);
   for (const ivec2 size : {ivec2(192, 108), ivec2(97, 59)}) {  // the second: partial tiles and bands
-  const FrameContext frame = FrameContext::Make(room.cameras[0], size.x, size.y);
-  GBuffer gb;
-  Rasterizer().Render(room, frame, {}, gb);
-  Plane<float> ref[3];
-  GiPassStats st;
-  RenderGi(atlas, gb, frame, ref, &st, true);
-  EXPECT_GT(st.covered, size.x * size.y / 2);
-  double sum = 0;
-  for (int y = 0; y < gb.height; ++y)
-    for (int x = 0; x < gb.width; ++x) {
-      for (int c = 0; c < 3; ++c) {
-        EXPECT_TRUE(std::isfinite(ref[c].at(x, y)));
-        if (!gb.coverage.at(x, y)) {
-          EXPECT_EQ(ref[c].at(x, y), 0.0f);
+    const FrameContext frame = FrameContext::Make(room.cameras[0], size.x, size.y);
+    GBuffer gb;
+    Rasterizer().Render(room, frame, {}, gb);
+    Plane<float> ref[3];
+    GiPassStats st;
+    RenderGi(atlas, gb, frame, ref, &st, true);
+    EXPECT_GT(st.covered, size.x * size.y / 2);
+    double sum = 0;
+    for (int y = 0; y < gb.height; ++y)
+      for (int x = 0; x < gb.width; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_TRUE(std::isfinite(ref[c].at(x, y)));
+          if (!gb.coverage.at(x, y)) {
+            EXPECT_EQ(ref[c].at(x, y), 0.0f);
+          }
+          sum += ref[c].at(x, y);
         }
-        sum += ref[c].at(x, y);
       }
-    }
-  EXPECT_GT(sum, 0.0);
-  auto same = [&](Plane<float>* out, const std::string& what) {
-    int bad = 0;
-    for (int c = 0; c < 3; ++c)
-      for (int y = 0; y < gb.height; ++y)
-        bad += std::memcmp(out[c].row(y), ref[c].row(y), size_t(gb.width) * 4) != 0;
-    EXPECT_EQ(bad, 0) << what;
-  };
-  for (int threads : {1, 2}) {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      ForEachTarget([&](const char* target) {
+    EXPECT_GT(sum, 0.0);
+    auto same = [&](Plane<float>* out, const std::string& what) {
+      int bad = 0;
+      for (int c = 0; c < 3; ++c)
+        for (int y = 0; y < gb.height; ++y)
+          bad += std::memcmp(out[c].row(y), ref[c].row(y), size_t(gb.width) * 4) != 0;
+      EXPECT_EQ(bad, 0) << what;
+    };
+    for (int threads : {1, 2}) {
+      tbb::task_arena arena(threads);
+      arena.execute([&] {
+        ForEachTarget([&](const char* target) {
+          Plane<float> out[3];
+          RenderGi(atlas, gb, frame, out);
+          same(out, std::string(target) + ", " + std::to_string(threads) + " threads");
+        });
         Plane<float> out[3];
-        RenderGi(atlas, gb, frame, out);
-        same(out, std::string(target) + ", " + std::to_string(threads) + " threads");
+        RenderGi(atlas, gb, frame, out, nullptr, true);
+        same(out, "reference, " + std::to_string(threads) + " threads");
       });
-      Plane<float> out[3];
-      RenderGi(atlas, gb, frame, out, nullptr, true);
-      same(out, "reference, " + std::to_string(threads) + " threads");
-    });
-  }
+    }
   }
 }
 
