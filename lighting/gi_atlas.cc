@@ -6,10 +6,13 @@
 #include <cstring>
 #include <filesystem>
 #include <tuple>
+#include <unordered_map>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "lighting/gi_pass_kernels.h"
 
 namespace gloam {
 namespace {
@@ -143,6 +146,44 @@ void GiAtlas::Rebuild() {
     relitFloats += size_t(12) * v.planeStride();
   }
   if (nodeWords_.empty()) nodeWords_.assign(3, 0);
+  // Bricks: the L0 brick of each cell, then L1 bricks of its top nodes with children and L2
+  // bricks of its L1 nodes with leaves, in node order.
+  bricks_.clear();
+  cellEntry_.assign(slots * kGiCellEntryWords, 0);
+  nodeQuads_.assign(std::max<size_t>(4, nodeWords_.size() / 3 * 4), 0);
+  int32_t points = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const CellView& v = cells_[i]->view;
+    int32_t* e = &cellEntry_[i * kGiCellEntryWords];
+    e[0] = v.topLayer0();
+    e[1] = v.topDims().y;
+    e[2] = nodeBase_[i];
+    e[3] = points;
+    bricks_.push_back({int32_t(i), 0, points, ivec3(-1)});
+    points += kGiL0BrickPoints;
+    const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
+    std::vector<ivec3> coord(v.numNodes());  // cell-local lattice coordinates of each node
+    for (uint32_t t = 0; t < v.numNodes(); ++t) {
+      if (t < top) {
+        const int gx = v.topDims().x, gy = v.topDims().y;
+        coord[t] = ivec3(int(t) % gx, v.topLayer0() + (int(t) / gx) % gy, int(t) / (gx * gy));
+      }
+      const VoxelNode nd = v.nodes()[t];
+      uint32_t* q = &nodeQuads_[(size_t(nodeBase_[i]) + t) * 4];
+      q[0] = uint32_t(nd.childMask);
+      q[1] = uint32_t(nd.childMask >> 32);
+      q[2] = nd.offsetTerminal;
+      if (nd.childMask == 0) continue;
+      const int level = t < top ? 1 : 2;
+      if (!IsTerminal(nd))
+        for (int s = 0; s < 64; ++s)
+          if (HasChild(nd, s)) coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
+      q[3] = uint32_t(points);
+      bricks_.push_back({int32_t(i), level, points, 4 * coord[t] - 1});
+      points += kGiBrickPoints;
+    }
+  }
+  if (n == 0) points = kGiL0BrickPoints;  // lanes without a cell read point 0 + offsets safely
   relitBuffer_ = CellBuffer(std::max<size_t>(64, relitFloats) * sizeof(float));
   flat_.keyLo = lo;
   flat_.keyDims = dims;
@@ -154,6 +195,85 @@ void GiAtlas::Rebuild() {
   flat_.relitBase = relitBase_.data();
   flat_.planeStride = planeStride_.data();
   flat_.relit = reinterpret_cast<const float*>(relitBuffer_.data());
+  flat_.nodeQuads = nodeQuads_.data();
+  flat_.cellEntry = cellEntry_.data();
+  // Value ids of the brick points: the data points of every cell first (point j of slot i is
+  // dataBase_[i] + j), then one fill per home cell, level and missing lattice point a brick (or
+  // an L2 fill, the deep fill) needs. A point's id is what gi_lookup.h's PointValue reads with
+  // the brick's cell as home: the point when it exists, the clamp at L0, else the fill.
+  dataBase_.assign(slots, 0);
+  int32_t numData = 0;
+  for (size_t i = 0; i < n; ++i) {
+    dataBase_[i] = numData;
+    numData += int32_t(cells_[i]->view.numData());
+  }
+  struct Fill {
+    int level;
+    float t[8];
+    int32_t src[8];
+  };
+  std::vector<Fill> fills;
+  std::unordered_map<uint64_t, int32_t> fillOf;
+  auto pointId = [&](auto& self, int32_t slot, int level, ivec3 v) -> int32_t {
+    const CellView& home = cells_[size_t(slot)]->view;
+    GiPointRef ref = Find(level, v + home.key() * kGiCellVoxels[level]);
+    if (ref.index < 0 && level == 0) {  // gi_lookup.h: clamp to the home top grid
+      const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
+      ref = GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))};
+    }
+    if (ref.index >= 0) return dataBase_[size_t(SlotOf(ref.cell->key()))] + ref.index;
+    const uint64_t key = (uint64_t(uint32_t(slot)) << 34) | (uint64_t(level) << 32) | (uint64_t(uint32_t(v.x + 512) & 1023) << 20) |
+                         (uint64_t(uint32_t(v.y + 512) & 1023) << 10) | uint64_t(uint32_t(v.z + 512) & 1023);
+    if (const auto it = fillOf.find(key); it != fillOf.end()) return numData + it->second;
+    // Interpolator::FillPlain(level - 1, x): its lattice and weights, operation for operation.
+    Fill f{level, {}, {}};
+    const vec3 x = (vec3(v) + 0.5f) * kGiLevelSize[level];
+    const vec3 u = x * kGiLevelInvSize[level - 1] - 0.5f;
+    const vec3 fl = glm::floor(u);
+    const ivec3 i0(fl);
+    const vec3 fr = u - fl;
+    for (int j = 0; j < 8; ++j) {
+      const ivec3 b(j & 1, (j >> 1) & 1, j >> 2);
+      const float tx = b.x ? fr.x : 1.0f - fr.x, ty = b.y ? fr.y : 1.0f - fr.y, tz = b.z ? fr.z : 1.0f - fr.z;
+      f.t[j] = (tx * ty) * tz;
+      f.src[j] = self(self, slot, level - 1, i0 + b);
+    }
+    const int32_t id = int32_t(fills.size());
+    fills.push_back(f);
+    fillOf.emplace(key, id);
+    return numData + id;
+  };
+  brickIds_.assign(size_t(points), 0);
+  for (const Brick& br : bricks_) {
+    const int dim = br.level == 0 ? kGiL0BrickDim : kGiBrickDim;
+    for (int c = 0; c < dim; ++c)
+      for (int bb = 0; bb < dim; ++bb)
+        for (int a = 0; a < dim; ++a)
+          brickIds_[size_t(br.first + a + dim * (bb + dim * c))] = pointId(pointId, br.slot, br.level, br.origin + ivec3(a, bb, c));
+  }
+  // Renumber the fills: L1 fills first, so each level is one range computed after the one below.
+  std::vector<int32_t> order(fills.size());
+  numL1Fills_ = 0;
+  for (const Fill& f : fills) numL1Fills_ += f.level == 1;
+  {
+    size_t next1 = 0, next2 = numL1Fills_;
+    for (size_t f = 0; f < fills.size(); ++f) order[f] = int32_t(fills[f].level == 1 ? next1++ : next2++);
+  }
+  auto renumber = [&](int32_t id) { return id >= numData && !order.empty() ? numData + order[size_t(id - numData)] : id; };
+  for (int32_t& id : brickIds_) id = renumber(id);
+  numFills_ = fills.size();
+  fillWeights_.assign(std::max<size_t>(1, numFills_) * 8, 0.0f);
+  fillSrc_.assign(std::max<size_t>(1, numFills_) * 8, 0);
+  for (size_t f = 0; f < fills.size(); ++f)
+    for (int j = 0; j < 8; ++j) {
+      fillWeights_[size_t(order[f]) * 8 + size_t(j)] = fills[f].t[j];
+      fillSrc_[size_t(order[f]) * 8 + size_t(j)] = renumber(fills[f].src[j]);
+    }
+  numData_ = numData;
+  // One value of slack: the fill kernel loads whole vectors from the last value.
+  brickValues_ = CellBuffer((size_t(numData) + numFills_ + 2) * 12 * sizeof(float));
+  flat_.brickIds = brickIds_.data();
+  flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   relit_ = false;
   if (haveLighting_) Relight(lighting_, relitReference_);
 }
@@ -170,7 +290,29 @@ void GiAtlas::Relight(const GiLighting& lighting, bool reference) {
     else
       RelightCell(cells_[i]->view, lighting, out);
   });
+  FillBricks();
   relit_ = true;
+}
+
+// The values of the ids: each cell's relit points, then the fills, L1 fills (of L0 points)
+// before L2 fills (of L1 points, some of them L1 fills): FillPlain's weights (from Rebuild) and
+// its sum from 0 in its order, so the same bits.
+void GiAtlas::FillBricks() {
+  float* values = reinterpret_cast<float*>(brickValues_.data());
+  const float* relit = reinterpret_cast<const float*>(relitBuffer_.data());
+  tbb::parallel_for(size_t(0), cells_.size(), [&](size_t i) {
+    const size_t stride = planeStride_[i], n = cells_[i]->view.numData();
+    const float* in = relit + relitBase_[i];
+    float* out = values + size_t(dataBase_[i]) * 12;
+    for (size_t j = 0; j < n; ++j)
+      for (int k = 0; k < 12; ++k) out[j * 12 + size_t(k)] = in[size_t(k) * stride + j];
+  });
+  const size_t ranges[2][2] = {{0, numL1Fills_}, {numL1Fills_, numFills_}};
+  for (const auto& range : ranges)
+    tbb::parallel_for(tbb::blocked_range<size_t>(range[0], range[1], 256), [&](const tbb::blocked_range<size_t>& r) {
+      gi_detail::EvalFills(fillWeights_.data() + r.begin() * 8, fillSrc_.data() + r.begin() * 8, r.size(), values,
+                           values + (size_t(numData_) + r.begin()) * 12);
+    });
 }
 
 std::vector<ivec3> GiAtlas::ResidentKeys() const {
@@ -191,9 +333,17 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 }
 
 size_t GiAtlas::bytes() const {
-  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4;
+  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
+             nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
+             brickIds_.size() * 4 + fillWeights_.size() * 4 + fillSrc_.size() * 4 + dataBase_.size() * 4;
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
+}
+
+GiAtlas::BrickStats GiAtlas::brickStats() const {
+  return {bricks_.size(), brickIds_.size(), numFills_,
+          brickIds_.size() * 4 + brickValues_.size() + fillWeights_.size() * 4 + fillSrc_.size() * 4 +
+              nodeQuads_.size() * 4 + bricks_.size() * sizeof(Brick)};
 }
 
 const CellView* GiAtlas::Home(vec3 p) const { return CellAt(CellKeyOf(p)); }

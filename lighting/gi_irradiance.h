@@ -12,13 +12,14 @@
 // - SampleIrradiance: the scalar reference, through a CellResolver and a RelitResolver; it runs
 //   gi_lookup.h's Sample code (lighting/gi_interp.h) on 12 values instead of the payload.
 // - SampleIrradianceBatch / SampleShBatch: Highway (AVX3, AVX2, SSE4, scalar fallback), lanes
-//   are query points, reading a GiFlatWorld (the atlas's flat tables). Per lane: the home cell
-//   from a dense key table, Lookup's descent (child bit and popcount rank on the two 32-bit
-//   halves of the child mask), the lattice and weights, and for each of the 8 corners the
-//   point's descent from the top grid in its own cell (any resident cell), the empty-point fills
-//   from level L - 1 and, when a point of a fill is missing too, from L0 (the "deep fill" of a
-//   non-resident neighbour), and the clamp to the home top grid at L0; all with fixed loop
-//   counts, masked lanes and gathers, no recursion (the fill depth is a template parameter <= 2).
+//   are query points, reading a GiFlatWorld (the atlas's flat tables). Per vector: the home cell
+//   from a dense key table and Lookup's descent (child bit and popcount rank on the two 32-bit
+//   halves of the child mask; when every lane is in the same L1 voxel of the same cell, the
+//   descent to it runs once in scalar code), the lattice and weights, then the 8 corner values
+//   from the level's stencil brick (gi_atlas.h "Bricks": every value a corner can take,
+//   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
+//   at a constant offset from corner 0. Lanes that share corner 0 read their corners with
+//   broadcast loads, one group after the other. No fill, no recursion, no allocation per query.
 // Thread safety: read-only; call from any number of threads.
 #pragma once
 #include <cstddef>
@@ -62,6 +63,7 @@ struct GiFlatWorld {
   ivec3 keyLo{0}, keyDims{0};        // dense key table over keys [keyLo, keyLo + keyDims)
   const int32_t* slotOfKey = nullptr;  // (k - keyLo).x + keyDims.x ((k - keyLo).y + keyDims.y (k - keyLo).z): slot or -1
   const uint32_t* nodeWords = nullptr; // every resident cell's nodes, 3 words each: mask bits 0..31, 32..63, offsetTerminal
+                                       // (the brick sampler reads nodeQuads below instead)
   // Per slot:
   const int32_t* nodeBase = nullptr;    // first node of the cell in nodeWords (node units)
   const int32_t* topLayer0 = nullptr;   // the cell's first 8 m layer
@@ -69,7 +71,18 @@ struct GiFlatWorld {
   const int32_t* relitBase = nullptr;   // the cell's relit plane 0 in `relit` (floats)
   const int32_t* planeStride = nullptr; // the cell's planeStride
   const float* relit = nullptr;
+  // Stencil bricks (gi_atlas.h "Bricks"), what SampleIrradianceBatch / SampleShBatch read:
+  const uint32_t* nodeQuads = nullptr;  // every node, 4 words: mask lo, mask hi, offsetTerminal, brick
+  const int32_t* cellEntry = nullptr;   // per slot, kGiCellEntryWords words: layer0, Gy, nodeBase, L0 brick
+  const int32_t* brickIds = nullptr;    // per brick point: its value id
+  const float* brickValues = nullptr;   // 12 floats (relit plane order) per value id
 };
+constexpr int kGiCellEntryWords = 4;
+// Brick shapes: an L1 or L2 brick is 6 x 6 x 6 points, the L0 brick of a cell 18 x 18 x 18; point
+// (a, b, c) of a brick with d points per axis is brick + a + d (b + d c).
+constexpr int kGiBrickDim = 6, kGiL0BrickDim = 18;
+constexpr int kGiBrickPoints = kGiBrickDim * kGiBrickDim * kGiBrickDim;
+constexpr int kGiL0BrickPoints = kGiL0BrickDim * kGiL0BrickDim * kGiL0BrickDim;
 
 // n query points (x, y, z arrays, world space) with unit normals: E RGB into outR/G/B. Any n.
 void SampleIrradianceBatch(const GiFlatWorld& world, size_t n, const float* px, const float* py, const float* pz,

@@ -301,6 +301,35 @@ TEST(GiIrradiance, PointsAHairBelowACellBorderKeepTheirLevel) {
   ExpectSimdEqualsScalar(w.atlas, pts, "floor on a cell border");
 }
 
+// Dense grids (11 cm steps: consecutive lanes mostly share a stencil, sometimes split across
+// trilinear cells, levels, bricks and cells) and a coherent walk, so the sampler's broadcast,
+// group and gather paths all run; then a second lighting, so stale bricks would show.
+TEST(GiIrradiance, SimdEqualsScalarOnDenseGridsAndAfterRelighting) {
+  std::vector<vec3> grid;
+  for (float z = 58.0f; z < 63.0f; z += 0.11f)
+    for (float y = 11.0f; y < 14.0f; y += 0.11f)
+      for (float x = 124.0f; x < 132.0f; x += 0.11f) grid.push_back(vec3(x, y, z));
+  std::vector<vec3> walk;
+  vec3 p(126, 12, 60);
+  for (uint32_t k = 0; k < 20000; ++k) {
+    p = glm::clamp(p + 0.04f * RandomNormal(k + 31337u), vec3(123.5f, 10.5f, 57.5f), vec3(132.5f, 16.5f, 63.5f));
+    walk.push_back(p);
+  }
+  for (int cells : {1, 2}) {
+    World w;
+    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue));
+    if (cells == 2) w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(1, 0, 0), test::HashValue));
+    Fill(w, TestLighting());
+    const std::string name = "border box, " + std::to_string(cells) + " cell(s)";
+    ExpectSimdEqualsScalar(w.atlas, grid, (name + ", grid").c_str());
+    ExpectSimdEqualsScalar(w.atlas, walk, (name + ", walk").c_str());
+    GiLighting other = TestLighting(11.0f);
+    other.sunIlluminance = vec3(0.5f, 1.5f, 4.0f);
+    w.atlas.Relight(other);
+    ExpectSimdEqualsScalar(w.atlas, walk, (name + ", walk, relit").c_str());
+  }
+}
+
 TEST(GiIrradiance, SimdEqualsScalarOnSanMiguel) {
   const std::string shared = test::SharedDir();
   const std::string path = shared + "/scenes/san-miguel/san-miguel.glb";
@@ -455,44 +484,46 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
     atlas.AddCell(std::move(b));
   atlas.Relight(TestLighting());
   EXPECT_EQ(atlas.residentCount(), 8u);
-  const FrameContext frame = FrameContext::Make(room.cameras[0], 192, 108);
-  GBuffer gb;
-  Rasterizer().Render(room, frame, {}, gb);
-  Plane<float> ref[3];
-  GiPassStats st;
-  RenderGi(atlas, gb, frame, ref, &st, true);
-  EXPECT_GT(st.covered, 192 * 108 / 2);
-  double sum = 0;
-  for (int y = 0; y < gb.height; ++y)
-    for (int x = 0; x < gb.width; ++x) {
-      for (int c = 0; c < 3; ++c) {
-        EXPECT_TRUE(std::isfinite(ref[c].at(x, y)));
-        if (!gb.coverage.at(x, y)) {
-          EXPECT_EQ(ref[c].at(x, y), 0.0f);
+  for (const ivec2 size : {ivec2(192, 108), ivec2(97, 59)}) {  // the second: partial tiles and bands
+    const FrameContext frame = FrameContext::Make(room.cameras[0], size.x, size.y);
+    GBuffer gb;
+    Rasterizer().Render(room, frame, {}, gb);
+    Plane<float> ref[3];
+    GiPassStats st;
+    RenderGi(atlas, gb, frame, ref, &st, true);
+    EXPECT_GT(st.covered, size.x * size.y / 2);
+    double sum = 0;
+    for (int y = 0; y < gb.height; ++y)
+      for (int x = 0; x < gb.width; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_TRUE(std::isfinite(ref[c].at(x, y)));
+          if (!gb.coverage.at(x, y)) {
+            EXPECT_EQ(ref[c].at(x, y), 0.0f);
+          }
+          sum += ref[c].at(x, y);
         }
-        sum += ref[c].at(x, y);
       }
-    }
-  EXPECT_GT(sum, 0.0);
-  auto same = [&](Plane<float>* out, const std::string& what) {
-    int bad = 0;
-    for (int c = 0; c < 3; ++c)
-      for (int y = 0; y < gb.height; ++y)
-        bad += std::memcmp(out[c].row(y), ref[c].row(y), size_t(gb.width) * 4) != 0;
-    EXPECT_EQ(bad, 0) << what;
-  };
-  for (int threads : {1, 2}) {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      ForEachTarget([&](const char* target) {
+    EXPECT_GT(sum, 0.0);
+    auto same = [&](Plane<float>* out, const std::string& what) {
+      int bad = 0;
+      for (int c = 0; c < 3; ++c)
+        for (int y = 0; y < gb.height; ++y)
+          bad += std::memcmp(out[c].row(y), ref[c].row(y), size_t(gb.width) * 4) != 0;
+      EXPECT_EQ(bad, 0) << what;
+    };
+    for (int threads : {1, 2}) {
+      tbb::task_arena arena(threads);
+      arena.execute([&] {
+        ForEachTarget([&](const char* target) {
+          Plane<float> out[3];
+          RenderGi(atlas, gb, frame, out);
+          same(out, std::string(target) + ", " + std::to_string(threads) + " threads");
+        });
         Plane<float> out[3];
-        RenderGi(atlas, gb, frame, out);
-        same(out, std::string(target) + ", " + std::to_string(threads) + " threads");
+        RenderGi(atlas, gb, frame, out, nullptr, true);
+        same(out, "reference, " + std::to_string(threads) + " threads");
       });
-      Plane<float> out[3];
-      RenderGi(atlas, gb, frame, out, nullptr, true);
-      same(out, "reference, " + std::to_string(threads) + " threads");
-    });
+    }
   }
 }
 
