@@ -71,7 +71,8 @@ bool Has(const std::string& text, const std::string& part) { return text.find(pa
 class CompareCommand : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = test::ScratchDir("compare");
+    // One folder per test: ctest runs the fixture's tests in parallel processes.
+    dir_ = test::ScratchDir(std::string("compare-") + testing::UnitTest::GetInstance()->current_test_info()->name());
     test_ = (dir_ / "test.exr").string();
     ref_ = (dir_ / "ref.exr").string();
     // 8 x 6: albedo.R/G/B, depth, coverage (the last column uncovered). The test's albedo is the
