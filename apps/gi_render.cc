@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "apps/options.h"
@@ -64,9 +65,13 @@ void GiRenderer::Render(const GBuffer& gbuffer, const FrameContext& frame, GiRen
   out->lighting = lighting_;
   out->resident = atlas_.residentCount();
   out->components = components_;
+  // Relights only when the lighting differs from the atlas's last (a still frame reuses it).
   auto pass = [&](const GiLighting& l, Plane<float> planes[3]) {
     const auto t0 = Clock::now();
-    atlas_.Relight(l);
+    if (!atlas_.relit() || std::memcmp(&l, &litWith_, sizeof l) != 0) {
+      atlas_.Relight(l);
+      litWith_ = l;
+    }
     const auto t1 = Clock::now();
     RenderGi(atlas_, gbuffer, frame, planes);
     const auto t2 = Clock::now();
@@ -102,7 +107,6 @@ void GiRenderer::Render(const GBuffer& gbuffer, const FrameContext& frame, GiRen
   if (components_ & kGiSkyTransport)
     add("sky", [&](int c, int x, int y) { return out->total[c].at(x, y) - b[c].at(x, y); });
   if (components_ & kGiLocalIrr) add("local_indirect", [&](int c, int x, int y) { return a[c].at(x, y); });
-  atlas_.Relight(lighting_);
 }
 
 void WriteExposedPng(const std::string& path, const Plane<float> rgb[3], const GBuffer& gbuffer) {

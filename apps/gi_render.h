@@ -43,7 +43,7 @@ class GiRenderer {
  private:
   GiRenderOptions options_;
   GiAtlas atlas_;
-  GiLighting lighting_;
+  GiLighting lighting_, litWith_;
   uint32_t components_ = 0;
 };
 
