@@ -3,6 +3,7 @@
 #include <tbb/global_control.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -34,6 +35,9 @@ const char* kBakeUsage =
     "  --out DIR           the output folder (created)\n"
     "  --cells X,Y,Z[;X,Y,Z...]   bake only these cells (keys: floor(position / 128 m))\n"
     "  --directions N      path samples per data point, 16..65536 (default 256)\n"
+    "  --sun-keyframes T:X,Y,Z[;T:X,Y,Z...]   up to 8 sun directions along the scene's sun path\n"
+    "                      at increasing times T; 'gloam render --gi-time T' interpolates them\n"
+    "                      (default: one keyframe, time 0, the scene's sun direction)\n"
     "  --max-bounces N     surface vertices a path may meet, 0..1000 (default 16)\n"
     "  --threads N         worker threads (default: all cores)\n"
     "  lights (default: the scene's sun, sky and emissive surfaces)\n"
@@ -60,6 +64,26 @@ std::vector<ivec3> ParseCells(const std::string& option, const std::string& text
   return cells;
 }
 
+std::vector<std::pair<float, vec3>> ParseSunKeyframes(const std::string& option, const std::string& text) {
+  std::vector<std::pair<float, vec3>> keys;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t end = std::min(text.find(';', start), text.size());
+    const std::string item = text.substr(start, end - start);
+    const size_t colon = item.find(':');
+    if (colon == std::string::npos) throw InputError(option, "expected TIME:X,Y,Z items separated by ';', got '" + item + "'");
+    const double t = ParseNumbers(option, item.substr(0, colon), {1})[0];
+    const std::vector<double> d = ParseNumbers(option, item.substr(colon + 1), {3});
+    const vec3 dir{float(d[0]), float(d[1]), float(d[2])};
+    if (!std::isfinite(t) || !(glm::length(dir) > 0)) throw InputError(option, "a keyframe needs a finite time and a non-zero direction");
+    if (!keys.empty() && !(float(t) > keys.back().first)) throw InputError(option, "keyframe times must increase");
+    keys.push_back({float(t), glm::normalize(dir)});
+    start = end + 1;
+  }
+  if (keys.size() > 8) throw InputError(option, "at most 8 keyframes");
+  return keys;
+}
+
 std::string FormatSeconds(double s) {
   char buf[32];
   if (s < 60) std::snprintf(buf, sizeof buf, "%.0f s", s);
@@ -81,6 +105,7 @@ int RunBake(const std::vector<std::string>& args) {
       return 0;
     } else if (a == "--out") outDir = cursor.Value();
     else if (a == "--cells") cellsText = cursor.Value();
+    else if (a == "--sun-keyframes") settings.sunKeyframes = ParseSunKeyframes(a, cursor.Value());
     else if (a == "--directions") settings.directions = ParseIntIn(a, cursor.Value(), 16, 65536);
     else if (a == "--max-bounces") settings.path.maxBounces = ParseIntIn(a, cursor.Value(), 0, 1000);
     else if (a == "--threads") threads = ParseThreads(a, cursor.Value());
@@ -105,6 +130,8 @@ int RunBake(const std::vector<std::string>& args) {
                  "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "
                  "sun, leave it out with --no-emission, or its light counts twice\n",
                  emissive, firstEmissive.c_str());
+  if (!settings.sunKeyframes.empty() && !lights.sun)
+    throw InputError("--sun-keyframes", "needs a sun: the scene has none (give --sun-direction and --sun-radiance)");
   const std::vector<vec3> soup = SceneTriangleSoup(scene);
   const std::vector<ivec3> cells = cellsText.empty() ? SceneCells(soup) : ParseCells("--cells", cellsText);
   if (cells.empty()) throw InputError(scene.name, "has no geometry to bake");

@@ -20,6 +20,8 @@ const char* kGiOptionsHelp =
     "  --sun-radiance R,G,B, --sun-diameter DEG, --sky R,G,B | 9 numbers, --no-sun, --no-sky\n"
     "                       (as for 'gloam reference'; the volume is relit, not re-baked)\n"
     "  --gi-radius R        metres around the camera whose cells are loaded (default 384)\n"
+    "  --gi-time T          the time along the sun keyframes baked with --sun-keyframes\n"
+    "                       (interpolated; clamped to the first and last)\n"
     "  --gi-components      also the layers sun_indirect, sky and local_indirect, named as the\n"
     "                       path-traced reference's ('gloam reference --pass irradiance')\n";
 
@@ -32,6 +34,10 @@ bool GiRenderOptions::Parse(ArgCursor& cursor) {
     if (!(radius > 0 && radius <= 1e6)) throw InputError(a, "expected a radius in (0, 1e6] m");
   } else if (a == "--gi-components") {
     components = true;
+  } else if (a == "--gi-time") {
+    const double t = ParseNumbers(a, cursor.Value(), {1})[0];
+    if (!std::isfinite(t)) throw InputError(a, "expected a finite time");
+    time = float(t);
   } else if (a == "--sun-direction" || a == "--no-emission") {
     throw InputError(a, a == "--sun-direction"
                             ? "the GI volume holds the sun's transport for the baked direction; re-bake for another"
@@ -58,6 +64,7 @@ GiRenderer::GiRenderer(const GiRenderOptions& options, const Scene& scene, const
     lighting_.sunIlluminance = lights.sun->radiance * float(2.0 * 3.14159265358979323846 * (1.0 - cosMax));
   }
   if (lights.sky) ProjectSkyToSh(lights.sky->zenith, lights.sky->horizon, lights.sky->ground, lighting_.skySh);
+  lighting_.time = options.time;
 }
 
 void GiRenderer::Render(const GBuffer& gbuffer, const FrameContext& frame, GiRenderResult* out) {

@@ -17,6 +17,7 @@ struct GiRenderOptions {
   std::string directory;    // empty: no GI
   double radius = 384;      // metres around the camera whose cells are resident
   bool components = false;  // also write sun_indirect, sky and local_indirect
+  float time = 0;           // sun keyframe time (--gi-time)
   LightOptions lights;
   // Consumes the current option of `cursor` when it is a GI option.
   bool Parse(ArgCursor& cursor);

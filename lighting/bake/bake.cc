@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <mutex>
 
 #include "core/hash.h"
@@ -94,6 +95,28 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
 
   const IncidentTracer tracer(scene, lights, settings.path);
   const bool hasLocal = lights.emission && tracer.HasLocal(), hasSun = tracer.HasSun(), hasSky = tracer.HasSky();
+  // One tracer per sun keyframe whose direction is not the scene's (that one is `tracer`).
+  std::vector<std::pair<float, vec3>> keys = settings.sunKeyframes;
+  if (hasSun && keys.empty()) keys.push_back({0.0f, lights.sun->directionToSun});
+  if (keys.size() > size_t(kGiMaxSunKeyframes)) throw std::invalid_argument("at most 8 sun keyframes");
+  for (size_t k = 1; k < keys.size(); ++k)
+    if (!(keys[k].first > keys[k - 1].first)) throw std::invalid_argument("sun keyframe times must increase");
+  std::vector<std::unique_ptr<IncidentTracer>> keyTracers;
+  std::unique_ptr<IncidentTracer> firstKey;
+  if (hasSun) {
+    for (size_t k = 0; k < keys.size(); ++k) {
+      // The same lights but the sun's direction, so the paths draw the same random numbers
+      // (their sun part is all that is kept).
+      LightSetup l = lights;
+      l.sun->directionToSun = glm::normalize(keys[k].second);
+      if (k == 0 && keys[0].second == lights.sun->directionToSun) {
+        keyTracers.push_back(nullptr);  // the main tracer's sun is keyframe 0's
+        continue;
+      }
+      keyTracers.push_back(std::make_unique<IncidentTracer>(scene, l, settings.path));
+    }
+  }
+  const int keyCount = hasSun ? int(keys.size()) : 0;
   uint32_t components = 0;
   if (hasLocal) components |= kGiLocalIrr;
   if (hasSun) components |= kGiSunTransport;
@@ -108,6 +131,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
 
   const size_t n = points.size();
   std::vector<PointValues> values(n);
+  std::vector<float> sunKeys(size_t(n) * size_t(std::max(0, keyCount - 1)) * 12, 0.0f);  // keyframes 1..
   std::vector<uint8_t> inside(n, 0);
   const std::vector<ivec3> offsets = NeighbourOffsets();
   std::atomic<uint64_t> rays{0};
@@ -153,9 +177,11 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         if (!moved) continue;
       }
       double local[12] = {}, sun[12] = {}, sky[48] = {};
+      std::vector<double> keySun(size_t(std::max(0, keyCount - 1)) * 12, 0.0);
       for (int d = 0; d < settings.directions; ++d) {
         const vec3 w = SphereDirection(pointKey, d, settings.directions);
-        const IncidentSample s = tracer.Trace(x, w, pointKey, uint32_t(d), &localRays);
+        IncidentSample s = tracer.Trace(x, w, pointKey, uint32_t(d), &localRays);
+        if (keyCount > 0 && keyTracers[0]) s.sunIndirect = keyTracers[0]->Trace(x, w, pointKey, uint32_t(d), &localRays).sunIndirect;
         float y[4];
         for (int j = 0; j < 4; ++j) y[j] = GiShBasis(j, w);
         for (int j = 0; j < 4; ++j)
@@ -164,10 +190,16 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
             sun[3 * j + c] += double(s.sunIndirect[c] * y[j]);
             for (int k = 0; k < 4; ++k) sky[3 * (4 * j + k) + c] += double(s.skyBasis[k][c] * y[j]);
           }
+        for (int k = 1; k < keyCount; ++k) {
+          const vec3 sk = keyTracers[size_t(k)]->Trace(x, w, pointKey, uint32_t(d), &localRays).sunIndirect;
+          for (int j = 0; j < 4; ++j)
+            for (int c = 0; c < 3; ++c) keySun[size_t(k - 1) * 12 + size_t(3 * j + c)] += double(sk[c] * y[j]);
+        }
       }
       PointValues& v = values[i];
       for (int p = 0; p < 12; ++p) v.local[p] = float(local[p]) * weight, v.sun[p] = float(sun[p]) * weight;
       for (int p = 0; p < 48; ++p) v.sky[p] = float(sky[p]) * weight;
+      for (size_t q = 0; q < keySun.size(); ++q) sunKeys[i * keySun.size() + q] = float(keySun[q]) * weight;
     }
     rays.fetch_add(localRays, std::memory_order_relaxed);
     const size_t now = done.fetch_add(range.size()) + range.size();
@@ -183,37 +215,49 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
     for (size_t i = 0; i < n; ++i) {
       if (points[i].level != level || inside[i] != 2) continue;
       PointValues sum;
+      const size_t keyed = size_t(std::max(0, keyCount - 1)) * 12;
+      std::vector<float> keySum(keyed, 0.0f);
       int count = 0;
+      auto addFrom = [&](size_t j) {
+        for (int p = 0; p < 12; ++p) sum.local[p] += values[j].local[p], sum.sun[p] += values[j].sun[p];
+        for (int p = 0; p < 48; ++p) sum.sky[p] += values[j].sky[p];
+        for (size_t q = 0; q < keyed; ++q) keySum[q] += sunKeys[j * keyed + q];
+        ++count;
+      };
       for (const ivec3& o : offsets) {
         const int32_t j = topoView.Find(level, points[i].v + o);
         if (j < 0 || inside[size_t(j)] == 2) continue;
-        for (int p = 0; p < 12; ++p) sum.local[p] += values[size_t(j)].local[p], sum.sun[p] += values[size_t(j)].sun[p];
-        for (int p = 0; p < 48; ++p) sum.sky[p] += values[size_t(j)].sky[p];
-        ++count;
+        addFrom(size_t(j));
       }
       if (count == 0 && level > 0) {
         const int32_t parent = topoView.Find(level - 1, points[i].v / 4);
-        if (parent >= 0) sum = values[size_t(parent)], count = 1;
+        if (parent >= 0) addFrom(size_t(parent));
       }
       if (count > 0) {
         const float inv = 1.0f / float(count);
         for (int p = 0; p < 12; ++p) sum.local[p] *= inv, sum.sun[p] *= inv;
         for (int p = 0; p < 48; ++p) sum.sky[p] *= inv;
+        for (float& k : keySum) k *= inv;
       }
       values[i] = sum;
+      for (size_t q = 0; q < keyed; ++q) sunKeys[i * keyed + q] = keySum[q];
       inside[i] = 3;  // filled: a valid source for finer levels and later neighbours
       ++st.filled;
     }
   for (uint8_t f : inside) st.moved += f == 1 ? 1 : 0;
 
   CellPayload payload;
-  payload.Allocate(tree.numData(), components, hasSun ? 1 : 0);
+  payload.Allocate(tree.numData(), components, keyCount);
+  for (int k = 0; k < keyCount; ++k) payload.sunTimes[k] = keys[size_t(k)].first;
+  const size_t perPoint = size_t(std::max(0, keyCount - 1)) * 12;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t di = uint32_t(i);
     for (int p = 0; p < 12; ++p) {
       if (hasLocal) payload.Set(0, p, di, values[i].local[p]);
       if (hasSun) payload.Set(1, p, di, values[i].sun[p]);
     }
+    for (int k = 1; k < keyCount; ++k)
+      for (int p = 0; p < 12; ++p) payload.Set(1, 12 * k + p, di, sunKeys[i * perPoint + size_t(k - 1) * 12 + size_t(p)]);
     if (hasSky)
       for (int p = 0; p < 48; ++p) payload.Set(2, p, di, values[i].sky[p]);
   }

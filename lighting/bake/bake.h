@@ -8,8 +8,8 @@
 // values alone or with its neighbours, on any number of threads):
 // - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
 //   emission after >= 1 bounce (no bake-only reflector lights exist in our scenes); SunTransport
-//   = sunlight after >= 1 bounce for a white sun of unit illuminance at the scene's sun
-//   direction (one keyframe, time 0); SkyTransport = the 4x4 matrix per channel from the sky's
+//   = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun keyframe
+//   (BakeSettings::sunKeyframes; by default one, time 0, the scene's sun direction); SkyTransport = the 4x4 matrix per channel from the sky's
 //   SH coefficients (column) to the point's incident radiance SH (row), direct and bounced.
 // - Only what the scene has: no emissive surfaces, no LocalIrr; no sun, no SunTransport; no sky,
 //   no SkyTransport.
@@ -38,6 +38,12 @@ struct BakeSettings {
   float insideFraction = 0.3f;
   PathDefinition path;   // bounce cap and roulette of the references
   TreeBuildSettings tree;
+  // Sun keyframes along the scene's sun path (time, direction to the sun), times increasing, at
+  // most 8: SunTransport holds one transport per keyframe and the renderer interpolates between
+  // them in time (gi_relight.h). Empty: one keyframe at time 0 in the scene's sun direction.
+  // Each keyframe's paths use the same random numbers, so a keyframe equals a one-keyframe
+  // bake in its direction, bit for bit.
+  std::vector<std::pair<float, vec3>> sunKeyframes;
 };
 
 struct BakeCellStats {

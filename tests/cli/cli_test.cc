@@ -298,10 +298,39 @@ TEST(Cli, BakeInfoAndRenderGi) {
   EXPECT_GT(s1, 0.0);
   EXPECT_EQ(differ, 0);
 
+  // A sun path: two keyframes; at a keyframe's time the render equals the one-keyframe bake's.
+  const std::string path = (dir / "path").string();
+  const CliRun bp = Gloam("bake room --out " + path + " --directions 16 --max-bounces 2 --quiet --sun-keyframes '6:" +
+                          "0.3,0.8,0.4;18:-0.4,0.8,0.3'");
+  ASSERT_EQ(bp.status, 0) << bp.output;
+  const CliRun ip = Gloam("info " + (dir / "path" / "cell_0_0_0.gloamgi").string());
+  EXPECT_NE(ip.output.find("SunTransport (2 keyframe(s))"), std::string::npos) << ip.output;
+  const CliRun one = Gloam("bake room --out " + (dir / "one").string() + " --directions 16 --max-bounces 2 --quiet " +
+                           "--sun-direction 0.3,0.8,0.4");
+  ASSERT_EQ(one.status, 0) << one.output;
+  auto render = [&](const std::string& cellsDir, const std::string& extra, const std::string& name) {
+    const CliRun rr = Gloam("render room --gi " + cellsDir + " " + extra + " --size 64x36 --quiet --out " +
+                            (dir / (name + ".exr")).string() + " --png " + (dir / (name + ".png")).string());
+    EXPECT_EQ(rr.status, 0) << rr.output;
+    return ReadExr((dir / (name + ".exr")).string());
+  };
+  const ExrImage atKey = render(path, "--gi-time 6", "key6"), single = render((dir / "one").string(), "", "single");
+  const ExrImage late = render(path, "--gi-time 18", "key18");
+  int differKey = 0, moved = 0;
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 64; ++x) {
+      differKey += atKey.Find("gi.G")->at(x, y) != single.Find("gi.G")->at(x, y);
+      moved += late.Find("gi.G")->at(x, y) != atKey.Find("gi.G")->at(x, y);
+    }
+  EXPECT_EQ(differKey, 0);
+  EXPECT_GT(moved, 100);
+
   for (const auto& c : std::vector<std::pair<std::string, std::string>>{
            {"bake room --directions 16", "--out"},
            {"bake room --out " + cells + " --directions 4", "--directions"},
            {"bake room --out " + cells + " --cells 1,2", "--cells"},
+           {"bake room --out " + cells + " --sun-keyframes '6:0,1,0;2:1,1,0'", "--sun-keyframes"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-time nan", "--gi-time"},
            {"info " + (dir / "missing.gloamgi").string(), "missing.gloamgi"},
            {"render room --size 16x16 --quiet --no-output --gi " + (dir / "nowhere").string(), "nowhere"},
            {"render room --size 16x16 --quiet --no-output --sky 1,1,1", "--gi"},

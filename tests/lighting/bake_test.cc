@@ -137,6 +137,43 @@ TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
   EXPECT_TRUE(one == two);
 }
 
+// Sun keyframes along a path: each keyframe's SunTransport is the one-keyframe bake in its
+// direction, bit for bit (same random numbers), so moving the sun along the path needs no
+// re-bake at the keyframes; the renderer interpolates between them.
+TEST(GiBake, SunKeyframesEqualOneKeyframeBakesInTheirDirections) {
+  Scene s = MakeBuiltinRoom();
+  ASSERT_TRUE(s.sun);
+  const vec3 a = s.sun->directionToSun, b = glm::normalize(vec3(-0.4f, 0.8f, 0.3f));
+  const EmbreeScene es(s);
+  const std::vector<vec3> soup = SceneTriangleSoup(s);
+  BakeSettings settings;
+  settings.directions = 16;
+  auto bake = [&](const LightSetup& lights, const BakeSettings& st) {
+    BakeCellStats stats;
+    return BakeCell(es, soup, lights, ivec3(0, 0, 0), st, &stats);
+  };
+  BakeSettings two = settings;
+  two.sunKeyframes = {{6.0f, a}, {18.0f, b}};
+  const CellBuffer both = bake(LightSetup::FromScene(s), two);
+  LightSetup atB = LightSetup::FromScene(s);
+  atB.sun->directionToSun = b;
+  const CellBuffer onlyA = bake(LightSetup::FromScene(s), settings), onlyB = bake(atB, settings);
+  const CellView v2(both), va(onlyA), vb(onlyB);
+  ASSERT_EQ(v2.sunKeyframes(), 2);
+  EXPECT_EQ(v2.header().sunTimes[0], 6.0f);
+  EXPECT_EQ(v2.header().sunTimes[1], 18.0f);
+  int differA = 0, differB = 0, differAB = 0;
+  for (int p = 0; p < 12; ++p)
+    for (uint32_t i = 0; i < v2.numData(); ++i) {
+      differA += v2.ShPlane(1, p)[i] != va.ShPlane(1, p)[i];
+      differB += v2.ShPlane(1, 12 + p)[i] != vb.ShPlane(1, p)[i];
+      differAB += va.ShPlane(1, p)[i] != vb.ShPlane(1, p)[i];
+    }
+  EXPECT_EQ(differA, 0);
+  EXPECT_EQ(differB, 0);
+  EXPECT_GT(differAB, 100);  // the two directions light the room differently
+}
+
 // Relighting equals re-baking exactly: the bake stores transport per unit sun illuminance and
 // per sky basis function, so another sky or sun colour bakes the same bytes, and the renderer's
 // relight of those bytes is all a re-bake could give.
