@@ -75,7 +75,8 @@ std::vector<std::pair<float, vec3>> ParseSunKeyframes(const std::string& option,
     const double t = ParseNumbers(option, item.substr(0, colon), {1})[0];
     const std::vector<double> d = ParseNumbers(option, item.substr(colon + 1), {3});
     const vec3 dir{float(d[0]), float(d[1]), float(d[2])};
-    if (!std::isfinite(t) || !(glm::length(dir) > 0)) throw InputError(option, "a keyframe needs a finite time and a non-zero direction");
+    if (!std::isfinite(float(t)) || !(glm::length(dir) > 0))
+      throw InputError(option, "a keyframe needs a finite time (as a float) and a non-zero direction");
     if (!keys.empty() && !(float(t) > keys.back().first)) throw InputError(option, "keyframe times must increase");
     keys.push_back({float(t), glm::normalize(dir)});
     start = end + 1;
@@ -169,7 +170,13 @@ int RunBake(const std::vector<std::string>& args) {
     BakeCellStats st;
     const CellBuffer buffer = BakeCell(embree, soup, lights, key, settings, &st, progress);
     const std::string path = (std::filesystem::path(outDir) / GiCellFileName(key)).string();
+    // The bake's own output must pass the reader's validator before it replaces a file.
+    if (const std::string problem = ValidateCell(buffer.data(), buffer.size()); !problem.empty())
+      throw InputError(path, "the baked cell is invalid, not written: " + problem);
     WriteCellFile(path, buffer);
+    if (st.clamped && !quiet)
+      std::fprintf(stderr, "\rnote: cell (%d,%d,%d): %llu payload values beyond binary16's 65504 were clamped (lights "
+                           "this bright need a scale)\n", key.x, key.y, key.z, (unsigned long long)st.clamped);
     totalRays += st.rays;
     totalPoints += st.nodes + st.leaves;
     totalBytes += st.bytes;

@@ -19,7 +19,8 @@ const char* kGiOptionsHelp =
     "                       EXR layer and FILE-gi.png; lit by the scene's sun and sky, or by\n"
     "  --sun-radiance R,G,B, --sun-diameter DEG, --sky R,G,B | 9 numbers, --no-sun, --no-sky\n"
     "                       (as for 'gloam reference'; the volume is relit, not re-baked)\n"
-    "  --gi-radius R        metres around the camera whose cells are loaded (default 384)\n"
+    "  --gi-radius R        metres around the camera whose cells are loaded (default 384, at\n"
+    "                       most 16384)\n"
     "  --gi-time T          the time along the sun keyframes baked with --sun-keyframes\n"
     "                       (interpolated; clamped to the first and last)\n"
     "  --gi-components      also the layers sun_indirect, sky and local_indirect, named as the\n"
@@ -31,7 +32,7 @@ bool GiRenderOptions::Parse(ArgCursor& cursor) {
     directory = cursor.Value();
   } else if (a == "--gi-radius") {
     radius = ParseNumbers(a, cursor.Value(), {1})[0];
-    if (!(radius > 0 && radius <= 1e6)) throw InputError(a, "expected a radius in (0, 1e6] m");
+    if (!(radius > 0 && radius <= 16384)) throw InputError(a, "expected a radius in (0, 16384] m");
   } else if (a == "--gi-components") {
     components = true;
   } else if (a == "--gi-time") {
@@ -65,6 +66,16 @@ GiRenderer::GiRenderer(const GiRenderOptions& options, const Scene& scene, const
   }
   if (lights.sky) ProjectSkyToSh(lights.sky->zenith, lights.sky->horizon, lights.sky->ground, lighting_.skySh);
   lighting_.time = options.time;
+  // A light and the volume's components should agree; say so when they do not (the result is
+  // still what the options ask for).
+  if (lights.sky && !(components_ & kGiSkyTransport))
+    notes_.push_back("the GI volume has no sky transport (bake with --sky): the sky adds no GI");
+  if (!lights.sky && !options.lights.noSky && (components_ & kGiSkyTransport))
+    notes_.push_back("the GI volume holds sky transport but the scene has no sky: give --sky, or its GI is dark");
+  if (lights.sun && !(components_ & kGiSunTransport))
+    notes_.push_back("the GI volume has no sun transport (bake with a sun): the sun adds no GI");
+  if (!lights.sun && !options.lights.noSun && (components_ & kGiSunTransport))
+    notes_.push_back("the GI volume holds sun transport but the scene has no sun: give --sun-radiance and --sun-direction");
 }
 
 void GiRenderer::Render(const GBuffer& gbuffer, const FrameContext& frame, GiRenderResult* out) {

@@ -40,11 +40,14 @@ class GiRenderer {
  public:
   GiRenderer(const GiRenderOptions& options, const Scene& scene, const FrameContext& frame);
   void Render(const GBuffer& gbuffer, const FrameContext& frame, GiRenderResult* out);
+  // Where the scene's lights and the volume's components disagree, one line each.
+  const std::vector<std::string>& notes() const { return notes_; }
 
  private:
   GiRenderOptions options_;
   GiAtlas atlas_;
   GiLighting lighting_, litWith_;
+  std::vector<std::string> notes_;
   uint32_t components_ = 0;
 };
 

@@ -166,6 +166,8 @@ int Render(const std::vector<std::string>& args) {
   if (gi) {
     ScopedPassTimer t(&loadTimes, "load GI cells");
     giRenderer = std::make_unique<cli::GiRenderer>(giOptions, scene, frame);
+    if (!quiet)
+      for (const std::string& n : giRenderer->notes()) std::fprintf(stderr, "note: %s\n", n.c_str());
   }
   cli::GiRenderResult giResult;
   Rasterizer rasterizer;

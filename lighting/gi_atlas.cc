@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -121,6 +122,27 @@ void GiAtlas::Rebuild() {
     hi = i == 0 ? cells_[i]->key : glm::max(hi, cells_[i]->key);
   }
   const ivec3 dims = n ? hi - lo + 1 : ivec3(0);
+  // Limits, checked before anything is allocated: the key table is dense over the resident
+  // cells' bounding box, and the sampler's indices are 32-bit (values are read at id * 12).
+  {
+    const std::string where = directory_.empty() ? "GI atlas" : directory_;
+    const size_t box = size_t(dims.x) * size_t(dims.y) * size_t(dims.z);
+    if (box > (size_t(1) << 24))
+      throw InputError(where, "the resident cells span " + std::to_string(dims.x) + " x " + std::to_string(dims.y) +
+                                  " x " + std::to_string(dims.z) + " cells, more than 2^24: use a smaller radius");
+    size_t relit = 0, nodes = 0, values = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const CellView& v = cells_[i]->view;
+      relit += size_t(12) * v.planeStride();
+      nodes += v.numNodes();
+      size_t bricks = 0;
+      for (uint32_t t = 0; t < v.numNodes(); ++t) bricks += v.nodes()[t].childMask != 0;
+      values += v.numData() + size_t(kGiL0BrickPoints) + bricks * size_t(kGiBrickPoints);  // fills <= brick points
+    }
+    const size_t kMax = size_t(INT32_MAX);
+    if (relit > kMax || nodes * 4 > kMax || values * 12 > kMax)
+      throw InputError(where, "the " + std::to_string(n) + " resident cells need more than 2^31 table entries: use a smaller radius");
+  }
   // Every table keeps at least one entry: the sampler gathers entry 0 for lanes it masks out.
   slotOfKey_.assign(std::max<size_t>(1, size_t(dims.x) * dims.y * dims.z), -1);
   const size_t slots = std::max<size_t>(1, n);

@@ -3,11 +3,13 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <mutex>
+#include <tuple>
 
 #include "core/hash.h"
 #include "lighting/gi_lookup.h"
@@ -69,14 +71,21 @@ std::vector<vec3> SceneTriangleSoup(const Scene& scene) {
 }
 
 std::vector<ivec3> SceneCells(const std::vector<vec3>& soup) {
-  if (soup.empty()) return {};
-  vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
-  for (const vec3& p : soup) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  const ivec3 a = CellKeyOf(lo - 2.25f), b = CellKeyOf(hi + 2.25f);
+  // The keys within 2.25 m of each triangle's bounds (not the scene's bounding box: a sparse
+  // scene would bake every empty cell between its parts).
   std::vector<ivec3> keys;
-  for (int z = a.z; z <= b.z; ++z)
-    for (int y = a.y; y <= b.y; ++y)
-      for (int x = a.x; x <= b.x; ++x) keys.push_back(ivec3(x, y, z));
+  for (size_t t = 0; t + 2 < soup.size(); t += 3) {
+    const vec3 lo = glm::min(glm::min(soup[t], soup[t + 1]), soup[t + 2]) - 2.25f;
+    const vec3 hi = glm::max(glm::max(soup[t], soup[t + 1]), soup[t + 2]) + 2.25f;
+    const ivec3 a = CellKeyOf(lo), b = CellKeyOf(hi);
+    for (int z = a.z; z <= b.z; ++z)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int x = a.x; x <= b.x; ++x)
+          if (keys.empty() || keys.back() != ivec3(x, y, z)) keys.push_back(ivec3(x, y, z));
+  }
+  auto zyx = [](const ivec3& u, const ivec3& v) { return std::tie(u.z, u.y, u.x) < std::tie(v.z, v.y, v.x); };
+  std::sort(keys.begin(), keys.end(), zyx);
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   return keys;
 }
 
@@ -246,20 +255,27 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
     }
   for (uint8_t f : inside) st.moved += f == 1 ? 1 : 0;
 
+  // binary16 holds at most 65504: larger values (very bright emitters in physical units) are
+  // clamped and counted, so the file stays valid; the CLI reports them.
   CellPayload payload;
+  auto set = [&](int c, int p, uint32_t di, float v) {
+    const float clamped = std::min(std::max(v, -65504.0f), 65504.0f);
+    if (clamped != v) ++st.clamped;
+    payload.Set(c, p, di, clamped);
+  };
   payload.Allocate(tree.numData(), components, keyCount);
   for (int k = 0; k < keyCount; ++k) payload.sunTimes[k] = keys[size_t(k)].first;
   const size_t perPoint = size_t(std::max(0, keyCount - 1)) * 12;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t di = uint32_t(i);
     for (int p = 0; p < 12; ++p) {
-      if (hasLocal) payload.Set(0, p, di, values[i].local[p]);
-      if (hasSun) payload.Set(1, p, di, values[i].sun[p]);
+      if (hasLocal) set(0, p, di, values[i].local[p]);
+      if (hasSun) set(1, p, di, values[i].sun[p]);
     }
     for (int k = 1; k < keyCount; ++k)
-      for (int p = 0; p < 12; ++p) payload.Set(1, 12 * k + p, di, sunKeys[i * perPoint + size_t(k - 1) * 12 + size_t(p)]);
+      for (int p = 0; p < 12; ++p) set(1, 12 * k + p, di, sunKeys[i * perPoint + size_t(k - 1) * 12 + size_t(p)]);
     if (hasSky)
-      for (int p = 0; p < 48; ++p) payload.Set(2, p, di, values[i].sky[p]);
+      for (int p = 0; p < 48; ++p) set(2, p, di, values[i].sky[p]);
   }
   CellBuffer buffer = LinearizeCell(tree, payload);
   st.rays = rays.load();

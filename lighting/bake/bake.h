@@ -50,6 +50,7 @@ struct BakeCellStats {
   ivec3 key{0};
   uint32_t nodes = 0, leaves = 0;
   uint32_t moved = 0, filled = 0;  // data points inside geometry: moved out, filled from neighbours
+  uint64_t clamped = 0;            // payload values beyond binary16's range (65504), clamped
   uint64_t rays = 0;
   double treeMs = 0, traceMs = 0;
   uint64_t bytes = 0;
@@ -58,8 +59,8 @@ struct BakeCellStats {
 
 // The world-space triangles of the scene's instances (3 vertices each), for the tree build.
 std::vector<vec3> SceneTriangleSoup(const Scene& scene);
-// The keys of every cell within 2.25 m of the soup's bounds (the cells whose trees can hold data
-// points), in z, y, x order.
+// The keys of every cell within 2.25 m of a triangle (the cells whose trees can hold refined
+// data points), in z, y, x order.
 std::vector<ivec3> SceneCells(const std::vector<vec3>& soup);
 
 class EmbreeScene;

@@ -330,6 +330,8 @@ TEST(Cli, BakeInfoAndRenderGi) {
            {"bake room --out " + cells + " --directions 4", "--directions"},
            {"bake room --out " + cells + " --cells 1,2", "--cells"},
            {"bake room --out " + cells + " --sun-keyframes '6:0,1,0;2:1,1,0'", "--sun-keyframes"},
+           {"bake room --out " + cells + " --sun-keyframes '0:0,1,0;1e39:1,1,0'", "--sun-keyframes"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-radius 20000", "--gi-radius"},
            {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-time nan", "--gi-time"},
            {"info " + (dir / "missing.gloamgi").string(), "missing.gloamgi"},
            {"render room --size 16x16 --quiet --no-output --gi " + (dir / "nowhere").string(), "nowhere"},

@@ -90,11 +90,30 @@ TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
   const EmbreeScene es2(lamp);
   const CellBuffer b = BakeCell(es2, SceneTriangleSoup(lamp), LightSetup::FromScene(lamp), ivec3(0), settings, &st);
   EXPECT_EQ(st.components, uint32_t(kGiLocalIrr));
+  EXPECT_EQ(st.clamped, 0u);
   // Light bounced off the floor reaches a point above it: its L00 is positive.
   const CellView v(b);
   const int32_t i = v.Find(2, ivec3(2, 0, 2));
   ASSERT_GE(i, 0);
   EXPECT_GT(HalfToFloat(v.ShPlane(0, 0)[i]), 0.01f);
+}
+
+// A lamp in physical units (radiance 1e7) drives the SH past binary16's 65504: the values are
+// clamped and counted, and the file stays valid (it failed the reader's validator before).
+TEST(GiBake, ValuesBeyondHalfRangeAreClampedAndTheFileStaysValid) {
+  Scene lamp = Floor(4.0f, 0.8f);
+  Material glow = lamp.materials[0];
+  glow.emissive = vec3(1e7f);
+  lamp.materials.push_back(glow);
+  lamp.meshes.push_back(MakeBoxMesh(vec3(0.5f), 1));
+  lamp.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0.5, 1.5, 0.5)), "lamp"});
+  const EmbreeScene es(lamp);
+  BakeSettings settings;
+  settings.directions = 32;
+  BakeCellStats st;
+  const CellBuffer b = BakeCell(es, SceneTriangleSoup(lamp), LightSetup::FromScene(lamp), ivec3(0), settings, &st);
+  EXPECT_GT(st.clamped, 0u);
+  EXPECT_EQ(ValidateCell(b.data(), b.size()), "");
 }
 
 // A solid block on the floor holds leaf centres inside it; each moves to a free point or is

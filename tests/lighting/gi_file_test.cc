@@ -2,11 +2,14 @@
 // files with a message naming the file and the problem.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <functional>
 
 #include "core/error.h"
+#include "lighting/gi_atlas.h"
+#include "lighting/gi_irradiance.h"
 #include "lighting/gi_lookup.h"
 #include "tests/lighting/gi_test_util.h"
 
@@ -224,6 +227,38 @@ TEST(GiFile, ValidatorSurvivesEditsWithMatchingChecksums) {
       const vec3 p(float(test::Hash32(j) % 128), float(test::Hash32(j + 99) % 128), float(test::Hash32(j + 7) % 128));
       Lookup(v, p);
       Sample(r, p, nullptr);
+    }
+    // The code that indexes most: the atlas's rebuild (bricks, fills), relighting and the SIMD
+    // sampler, at fractional points inside and around the cell; it must agree with the scalar
+    // sampler and stay finite.
+    if (accepted % 4 == 0) {
+      GiAtlas atlas;
+      CellBuffer copy(b.size());
+      std::memcpy(copy.data(), b.data(), b.size());
+      atlas.AddCell(std::move(copy));
+      GiLighting l;
+      l.sunIlluminance = vec3(1.0f, 2.0f, 3.0f);
+      for (int q = 0; q < 12; ++q) l.skySh[q] = 0.1f * float(q + 1);
+      atlas.Relight(l);
+      constexpr size_t kN = 48;
+      float px[kN], py[kN], pz[kN], nx[kN], ny[kN], nz[kN], out[3][kN];
+      for (size_t j = 0; j < kN; ++j) {
+        const uint32_t h = test::Hash32(uint32_t(k * 977 + j));
+        px[j] = -4.0f + 136.0f * float(h & 0xFFFF) / 65536.0f;
+        py[j] = -4.0f + 136.0f * float(test::Hash32(h) & 0xFFFF) / 65536.0f;
+        pz[j] = -4.0f + 136.0f * float(test::Hash32(h + 1) & 0xFFFF) / 65536.0f;
+        const vec3 n = glm::normalize(vec3(float(int(h % 7) - 3), 1.0f, float(int(h % 5) - 2)));
+        nx[j] = n.x, ny[j] = n.y, nz[j] = n.z;
+      }
+      SampleIrradianceBatch(atlas.flat(), kN, px, py, pz, nx, ny, nz, out[0], out[1], out[2]);
+      for (size_t j = 0; j < kN; ++j) {
+        const vec3 n(nx[j], ny[j], nz[j]);
+        const GiIrradiance e = SampleIrradiance(atlas, atlas, vec3(px[j], py[j], pz[j]), &n);
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_TRUE(std::isfinite(out[c][j])) << "edit " << k;
+          ASSERT_EQ(out[c][j], e.rgb[c]) << "edit " << k << ", point " << j;
+        }
+      }
     }
   }
   std::printf("[ edits ] %d rejected, %d accepted\n", rejected, accepted);
