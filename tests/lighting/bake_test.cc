@@ -32,6 +32,15 @@ Scene Floor(float half, float albedo) {
   return s;
 }
 
+// An emissive box (radiance `emission`, half-size `half`) at `at`, of the floor's material.
+void AddLamp(Scene* s, float emission, float half, dvec3 at) {
+  Material glow = s->materials[0];
+  glow.emissive = vec3(emission);
+  s->materials.push_back(glow);
+  s->meshes.push_back(MakeBoxMesh(vec3(half), uint32_t(s->materials.size() - 1)));
+  s->instances.push_back(Instance{uint32_t(s->meshes.size() - 1), glm::translate(dmat4(1.0), at), "lamp"});
+}
+
 float SkyT(const CellView& v, int32_t i, int row, int col, int channel) {
   return HalfToFloat(v.ShPlane(2, 3 * (4 * row + col) + channel)[i]);
 }
@@ -82,11 +91,7 @@ TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
   EXPECT_EQ(st.components, uint32_t(kGiSunTransport));
 
   Scene lamp = Floor(4.0f, 0.5f);
-  Material glow = lamp.materials[0];
-  glow.emissive = vec3(5.0f);
-  lamp.materials.push_back(glow);
-  lamp.meshes.push_back(MakeBoxMesh(vec3(0.2f), 1));
-  lamp.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0.5, 1.0, 0.5)), "lamp"});
+  AddLamp(&lamp, 5.0f, 0.2f, dvec3(0.5, 1.0, 0.5));
   const EmbreeScene es2(lamp);
   const CellBuffer b = BakeCell(es2, SceneTriangleSoup(lamp), LightSetup::FromScene(lamp), ivec3(0), settings, &st);
   EXPECT_EQ(st.components, uint32_t(kGiLocalIrr));
@@ -102,11 +107,7 @@ TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
 // clamped and counted, and the file stays valid (it failed the reader's validator before).
 TEST(GiBake, ValuesBeyondHalfRangeAreClampedAndTheFileStaysValid) {
   Scene lamp = Floor(4.0f, 0.8f);
-  Material glow = lamp.materials[0];
-  glow.emissive = vec3(1e7f);
-  lamp.materials.push_back(glow);
-  lamp.meshes.push_back(MakeBoxMesh(vec3(0.5f), 1));
-  lamp.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0.5, 1.5, 0.5)), "lamp"});
+  AddLamp(&lamp, 1e7f, 0.5f, dvec3(0.5, 1.5, 0.5));
   const EmbreeScene es(lamp);
   BakeSettings settings;
   settings.directions = 32;
