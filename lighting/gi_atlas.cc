@@ -71,8 +71,13 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
       if (GiCellFileName(key) == name) present.push_back(key);
     }
     std::sort(present.begin(), present.end(), KeyLess);
+    // The kept cells' keys (the slot table still describes the cells before the drop, so CellAt
+    // must not be asked until Rebuild).
+    std::vector<ivec3> kept;
+    for (const auto& c : cells_) kept.push_back(c->key);
+    std::sort(kept.begin(), kept.end(), KeyLess);
     for (const ivec3& key : present) {
-      if (CellDistance(camera, key) > double(radius) || CellAt(key)) continue;
+      if (CellDistance(camera, key) > double(radius) || std::binary_search(kept.begin(), kept.end(), key, KeyLess)) continue;
       const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
       if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
       auto res = std::make_unique<Resident>();
