@@ -4,13 +4,15 @@
 //
 // What a data point stores, from `directions` path samples over the sphere around its centre
 // (a spherical Fibonacci set, stratified in y, turned by a hash of the point's world lattice
-// coordinates: a cell bakes the same
-// values alone or with its neighbours, on any number of threads):
+// coordinates: a cell bakes the same values alone or with its neighbours, on any number of
+// threads):
 // - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
-//   emission after >= 1 bounce (no bake-only reflector lights exist in our scenes); SunTransport
-//   = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun keyframe
-//   (BakeSettings::sunKeyframes; by default one, time 0, the scene's sun direction); SkyTransport = the 4x4 matrix per channel from the sky's
-//   SH coefficients (column) to the point's incident radiance SH (row), direct and bounced.
+//   emission after >= 1 bounce (no bake-only reflector lights exist in our scenes);
+//   SunTransport = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun
+//   keyframe (BakeSettings::sunKeyframes; by default one, time 0, the scene's sun direction);
+//   SkyTransport = the 4x4 matrix per channel from the sky's SH coefficients (column) to the
+//   point's incident radiance SH (row), direct and bounced.
+// - Values beyond binary16's range (65504) are clamped and counted (BakeCellStats::clamped).
 // - Only what the scene has: no emissive surfaces, no LocalIrr; no sun, no SunTransport; no sky,
 //   no SkyTransport.
 // - Inside geometry: a point whose first hits along `insideRays` directions are back faces more
