@@ -2,6 +2,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -187,6 +188,25 @@ int RunBake(const std::vector<std::string>& args) {
                    "%.1f s, %.2f Mrays/s, %.2f MB -> %s\n",
                    key.x, key.y, key.z, st.nodes, st.leaves, st.moved, st.filled, st.treeMs, st.traceMs * 1e-3,
                    st.traceMs > 0 ? double(st.rays) / (st.traceMs * 1e3) : 0.0, double(st.bytes) / 1e6, path.c_str());
+  }
+  // Cells of an earlier bake stay in the folder and the atlas would load them with these: say so
+  // (a whole-scene bake only; --cells bakes part of a volume on purpose).
+  if (cellsText.empty()) {
+    std::vector<std::string> written;
+    for (const ivec3& key : cells) written.push_back(GiCellFileName(key));
+    std::sort(written.begin(), written.end());
+    size_t stale = 0;
+    std::string example;
+    for (const auto& entry : std::filesystem::directory_iterator(outDir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("cell_", 0) != 0 || entry.path().extension() != ".gloamgi") continue;
+      if (std::binary_search(written.begin(), written.end(), name)) continue;
+      if (!stale++) example = name;
+    }
+    if (stale)
+      std::fprintf(stderr, "note: %s also holds %zu cell file(s) this bake did not write (e.g. %s), from an earlier "
+                           "bake; 'gloam render --gi' would load them too: remove them or bake into an empty folder\n",
+                   outDir.c_str(), stale, example.c_str());
   }
   if (!quiet)
     std::fprintf(stderr, "baked %zu cell(s), %llu data points, %.1f s, %.2f Mrays/s, %.2f MB\n", cells.size(),

@@ -261,6 +261,13 @@ TEST(Cli, BakeInfoAndRenderGi) {
   ASSERT_EQ(b.status, 0) << b.output;
   const std::string cell = (dir / "cells" / "cell_0_0_0.gloamgi").string();
   ASSERT_TRUE(fs::exists(cell));
+  // A cell of an earlier bake left in the folder is reported (the atlas would load it).
+  fs::copy_file(cell, dir / "cells" / "cell_7_0_0.gloamgi");
+  const CliRun again = Gloam("bake room --out " + cells + " --directions 16 --max-bounces 2");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("1 cell file(s) this bake did not write (e.g. cell_7_0_0.gloamgi)"), std::string::npos)
+      << again.output;
+  fs::remove(dir / "cells" / "cell_7_0_0.gloamgi");
   const CliRun info = Gloam("info " + cell);
   ASSERT_EQ(info.status, 0) << info.output;
   EXPECT_NE(info.output.find("valid GI cell"), std::string::npos) << info.output;
