@@ -4,7 +4,6 @@
 #include <cmath>
 #include <climits>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <tuple>
 #include <unordered_map>
@@ -156,28 +155,25 @@ void GiAtlas::Rebuild() {
   topDimsY_.assign(slots, 0);
   relitBase_.assign(slots, 0);
   planeStride_.assign(slots, 0);
-  nodeWords_.clear();
+  size_t nodeCount = 0;
   size_t relitFloats = 0;
   for (size_t i = 0; i < n; ++i) {
     const CellView& v = cells_[i]->view;
     const ivec3 r = v.key() - lo;
     slotOfKey_[size_t(r.x) + size_t(dims.x) * (size_t(r.y) + size_t(dims.y) * size_t(r.z))] = int32_t(i);
-    nodeBase_[i] = int32_t(nodeWords_.size() / 3);
+    nodeBase_[i] = int32_t(nodeCount);
     topLayer0_[i] = v.topLayer0();
     topDimsY_[i] = v.topDims().y;
     relitBase_[i] = int32_t(relitFloats);
     planeStride_[i] = int32_t(v.planeStride());
-    const size_t w0 = nodeWords_.size();
-    nodeWords_.resize(w0 + size_t(v.numNodes()) * 3);
-    std::memcpy(nodeWords_.data() + w0, v.nodes(), size_t(v.numNodes()) * sizeof(VoxelNode));
+    nodeCount += v.numNodes();
     relitFloats += size_t(12) * v.planeStride();
   }
-  if (nodeWords_.empty()) nodeWords_.assign(3, 0);
   // Bricks: the L0 brick of each cell, then L1 bricks of its top nodes with children and L2
   // bricks of its L1 nodes with leaves, in node order.
   bricks_.clear();
   cellEntry_.assign(slots * kGiCellEntryWords, 0);
-  nodeQuads_.assign(std::max<size_t>(4, nodeWords_.size() / 3 * 4), 0);
+  nodeQuads_.assign(std::max<size_t>(4, nodeCount * 4), 0);
   int32_t points = 0;
   for (size_t i = 0; i < n; ++i) {
     const CellView& v = cells_[i]->view;
@@ -215,7 +211,6 @@ void GiAtlas::Rebuild() {
   flat_.keyLo = lo;
   flat_.keyDims = dims;
   flat_.slotOfKey = slotOfKey_.data();
-  flat_.nodeWords = nodeWords_.data();
   flat_.nodeBase = nodeBase_.data();
   flat_.topLayer0 = topLayer0_.data();
   flat_.topDimsY = topDimsY_.data();
@@ -360,7 +355,7 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 }
 
 size_t GiAtlas::bytes() const {
-  size_t b = relitBuffer_.size() + nodeWords_.size() * 4 + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
+  size_t b = relitBuffer_.size() + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
              nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
              brickIds_.size() * 4 + fillWeights_.size() * 4 + fillSrc_.size() * 4 + dataBase_.size() * 4;
   for (const auto& c : cells_) b += c->buffer.size();

@@ -97,7 +97,7 @@ class GiAtlas final : public CellResolver, public RelitResolver {
   std::string directory_;
   std::vector<std::unique_ptr<Resident>> cells_;  // sorted by key
   std::vector<int32_t> slotOfKey_, nodeBase_, topLayer0_, topDimsY_, relitBase_, planeStride_;
-  std::vector<uint32_t> nodeWords_, nodeQuads_;
+  std::vector<uint32_t> nodeQuads_;
   std::vector<int32_t> cellEntry_;
   struct Brick {
     int32_t slot, level, first;

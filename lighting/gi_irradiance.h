@@ -62,10 +62,9 @@ GiIrradiance SampleIrradiance(const CellResolver& resolver, const RelitResolver&
 struct GiFlatWorld {
   ivec3 keyLo{0}, keyDims{0};        // dense key table over keys [keyLo, keyLo + keyDims)
   const int32_t* slotOfKey = nullptr;  // (k - keyLo).x + keyDims.x ((k - keyLo).y + keyDims.y (k - keyLo).z): slot or -1
-  const uint32_t* nodeWords = nullptr; // every resident cell's nodes, 3 words each: mask bits 0..31, 32..63, offsetTerminal
                                        // (the brick sampler reads nodeQuads below instead)
   // Per slot:
-  const int32_t* nodeBase = nullptr;    // first node of the cell in nodeWords (node units)
+  const int32_t* nodeBase = nullptr;    // first node of the cell in nodeQuads (node units)
   const int32_t* topLayer0 = nullptr;   // the cell's first 8 m layer
   const int32_t* topDimsY = nullptr;    // Gy (Gx = Gz = 16, as the validator requires)
   const int32_t* relitBase = nullptr;   // the cell's relit plane 0 in `relit` (floats)
