@@ -139,18 +139,29 @@ TEST(GiBake, PointsInsideGeometryAreMovedOutOrFilled) {
   EXPECT_EQ(low, 0) << "of " << v.numData() << " data points (" << st.moved << " moved, " << st.filled << " filled)";
 }
 
+// The built-in room's cell (0,0,0), baked with given lights and settings.
+struct RoomCell {
+  Scene scene = MakeBuiltinRoom();
+  EmbreeScene embree{scene};
+  std::vector<vec3> soup = SceneTriangleSoup(scene);
+  CellBuffer Bake(const LightSetup& lights, const BakeSettings& settings) const {
+    BakeCellStats st;
+    return BakeCell(embree, soup, lights, ivec3(0, 0, 0), settings, &st);
+  }
+  std::vector<uint8_t> Bytes(const LightSetup& lights, const BakeSettings& settings) const {
+    const CellBuffer b = Bake(lights, settings);
+    return std::vector<uint8_t>(b.data(), b.data() + b.size());
+  }
+};
+
 // The same cell from 1 and 2 threads: the same bytes.
 TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
-  Scene s = MakeBuiltinRoom();
-  const EmbreeScene es(s);
+  const RoomCell room;
   BakeSettings settings;
   settings.directions = 32;
-  const std::vector<vec3> soup = SceneTriangleSoup(s);
   auto bake = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-    BakeCellStats st;
-    CellBuffer b = BakeCell(es, soup, LightSetup::FromScene(s), ivec3(0, 0, 0), settings, &st);
-    return std::vector<uint8_t>(b.data(), b.data() + b.size());
+    return room.Bytes(LightSetup::FromScene(room.scene), settings);
   };
   const std::vector<uint8_t> one = bake(1), two = bake(2);
   EXPECT_EQ(one.size(), two.size());
@@ -161,17 +172,13 @@ TEST(GiBake, FilesAreIdenticalForAnyThreadCount) {
 // direction, bit for bit (same random numbers), so moving the sun along the path needs no
 // re-bake at the keyframes; the renderer interpolates between them.
 TEST(GiBake, SunKeyframesEqualOneKeyframeBakesInTheirDirections) {
-  Scene s = MakeBuiltinRoom();
+  const RoomCell room;
+  const Scene& s = room.scene;
   ASSERT_TRUE(s.sun);
   const vec3 a = s.sun->directionToSun, b = glm::normalize(vec3(-0.4f, 0.8f, 0.3f));
-  const EmbreeScene es(s);
-  const std::vector<vec3> soup = SceneTriangleSoup(s);
   BakeSettings settings;
   settings.directions = 16;
-  auto bake = [&](const LightSetup& lights, const BakeSettings& st) {
-    BakeCellStats stats;
-    return BakeCell(es, soup, lights, ivec3(0, 0, 0), st, &stats);
-  };
+  auto bake = [&](const LightSetup& lights, const BakeSettings& st) { return room.Bake(lights, st); };
   BakeSettings two = settings;
   two.sunKeyframes = {{6.0f, a}, {18.0f, b}};
   const CellBuffer both = bake(LightSetup::FromScene(s), two);
@@ -198,17 +205,11 @@ TEST(GiBake, SunKeyframesEqualOneKeyframeBakesInTheirDirections) {
 // per sky basis function, so another sky or sun colour bakes the same bytes, and the renderer's
 // relight of those bytes is all a re-bake could give.
 TEST(GiBake, AnotherSkyOrSunColourBakesTheSameBytes) {
-  Scene s = MakeBuiltinRoom();
-  const EmbreeScene es(s);
+  const RoomCell room;
   BakeSettings settings;
   settings.directions = 32;
-  const std::vector<vec3> soup = SceneTriangleSoup(s);
-  auto bake = [&](const LightSetup& lights) {
-    BakeCellStats st;
-    CellBuffer b = BakeCell(es, soup, lights, ivec3(0, 0, 0), settings, &st);
-    return std::vector<uint8_t>(b.data(), b.data() + b.size());
-  };
-  LightSetup a = LightSetup::FromScene(s), b = a;
+  auto bake = [&](const LightSetup& lights) { return room.Bytes(lights, settings); };
+  LightSetup a = LightSetup::FromScene(room.scene), b = a;
   ASSERT_TRUE(b.sun && b.sky);
   b.sun->radiance = vec3(1000.0f, 500.0f, 200.0f);
   b.sky = Sky{vec3(0.1f, 0.2f, 0.9f), vec3(0.3f), vec3(0.05f)};
