@@ -40,6 +40,8 @@ const char* kBakeUsage =
     "                      at increasing times T; 'gloam render --gi-time T' interpolates them\n"
     "                      (default: one keyframe, time 0, the scene's sun direction)\n"
     "  --max-bounces N     surface vertices a path may meet, 0..1000 (default 16)\n"
+    "  --no-clearance      store no Clearance (the leak test along the axes): the lookup then\n"
+    "                      uses Quantum Break's geometry weights alone\n"
     "  --threads N         worker threads (default: all cores)\n"
     "  lights (default: the scene's sun, sky and emissive surfaces)\n"
     "%s"
@@ -110,6 +112,7 @@ int RunBake(const std::vector<std::string>& args) {
     else if (a == "--sun-keyframes") settings.sunKeyframes = ParseSunKeyframes(a, cursor.Value());
     else if (a == "--directions") settings.directions = ParseIntIn(a, cursor.Value(), 16, 65536);
     else if (a == "--max-bounces") settings.path.maxBounces = ParseIntIn(a, cursor.Value(), 0, 1000);
+    else if (a == "--no-clearance") settings.clearance = false;
     else if (a == "--threads") threads = ParseThreads(a, cursor.Value());
     else if (a == "--quiet") quiet = true;
     else if (lightOptions.Parse(cursor)) continue;
@@ -241,7 +244,7 @@ int RunInfo(const std::vector<std::string>& args) {
   // Bytes per data point of the payload: every present component's planes.
   size_t payloadPerPoint = 0;
   std::string comps;
-  const char* kNames[kGiComponentCount] = {"LocalIrr", "SunTransport", "SkyTransport", "ProbeVis"};
+  const char* kNames[kGiComponentCount] = {"LocalIrr", "SunTransport", "SkyTransport", "ProbeVis", "Clearance"};
   for (int c = 0; c < kGiComponentCount; ++c)
     if (h.componentMask & (1u << c)) {
       payloadPerPoint += size_t(GiComponentPlanes(c, int(h.sunKeyframes))) * size_t(GiComponentElementBytes(c));

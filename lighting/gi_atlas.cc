@@ -5,6 +5,7 @@
 #include <climits>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <tuple>
 #include <unordered_map>
 
@@ -296,6 +297,22 @@ void GiAtlas::Rebuild() {
   brickValues_ = CellBuffer((size_t(numData) + numFills_ + 2) * 12 * sizeof(float));
   flat_.brickIds = brickIds_.data();
   flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
+  // Clearances of the ids (they do not change with the lighting): data points' from their
+  // cells, +inf for the fills and for cells without Clearance.
+  clearance_.clear();
+  flat_.brickClearance = nullptr;
+  bool anyClearance = false;
+  for (size_t i = 0; i < n; ++i) anyClearance |= (cells_[i]->view.components() & kGiClearance) != 0;
+  if (anyClearance) {
+    clearance_.assign((size_t(numData) + numFills_ + 1) * 6, std::numeric_limits<float>::infinity());
+    for (size_t i = 0; i < n; ++i) {
+      const CellView& v = cells_[i]->view;
+      if (!(v.components() & kGiClearance)) continue;
+      for (uint32_t j = 0; j < v.numData(); ++j)
+        PointClearance(GiPointRef{&v, int32_t(j)}, &clearance_[(size_t(dataBase_[i]) + j) * 6]);
+    }
+    flat_.brickClearance = clearance_.data();
+  }
   relit_ = false;
   if (haveLighting_) Relight(lighting_, relitReference_);
 }
@@ -357,7 +374,8 @@ const CellView* GiAtlas::CellAt(ivec3 key) const {
 size_t GiAtlas::bytes() const {
   size_t b = relitBuffer_.size() + slotOfKey_.size() * 4 + 5 * nodeBase_.size() * 4 +
              nodeQuads_.size() * 4 + cellEntry_.size() * 4 + brickValues_.size() + bricks_.size() * sizeof(Brick) +
-             brickIds_.size() * 4 + fillWeights_.size() * 4 + fillSrc_.size() * 4 + dataBase_.size() * 4;
+             brickIds_.size() * 4 + fillWeights_.size() * 4 + fillSrc_.size() * 4 + dataBase_.size() * 4 +
+             clearance_.size() * 4;
   for (const auto& c : cells_) b += c->buffer.size();
   return b;
 }
@@ -365,7 +383,7 @@ size_t GiAtlas::bytes() const {
 GiAtlas::BrickStats GiAtlas::brickStats() const {
   return {bricks_.size(), brickIds_.size(), numFills_,
           brickIds_.size() * 4 + brickValues_.size() + fillWeights_.size() * 4 + fillSrc_.size() * 4 +
-              nodeQuads_.size() * 4 + bricks_.size() * sizeof(Brick)};
+              nodeQuads_.size() * 4 + bricks_.size() * sizeof(Brick) + clearance_.size() * 4};
 }
 
 const CellView* GiAtlas::Home(vec3 p) const { return CellAt(CellKeyOf(p)); }

@@ -35,7 +35,8 @@
 //   child level (or L0 anywhere in the cell). The 4th word of a node in nodeQuads is the first
 //   point of its brick (0 when it has none). Bricks, ids and fills (each fill's 8 source ids)
 //   are laid out at Rebuild (resident set changes: the only allocation); Relight computes the
-//   values: the relit points, then the L1 fills, then the L2 fills.
+//   values: the relit points, then the L1 fills, then the L2 fills. Rebuild also gathers each
+//   id's clearance (gi_lookup.h "Clearance"; +inf for fills) when a resident cell has them.
 // - Cells may differ in components and K_tod for SampleIrradiance (relighting reads each cell's
 //   own); Sample's payload interpolation needs them to agree (gi_lookup.h).
 // Thread safety: Update, AddCell, RemoveCell and Relight are not thread-safe; everything else is
@@ -112,6 +113,7 @@ class GiAtlas final : public CellResolver, public RelitResolver {
   size_t numFills_ = 0, numL1Fills_ = 0;
   int32_t numData_ = 0;
   CellBuffer brickValues_;
+  std::vector<float> clearance_;  // GiFlatWorld::brickClearance
   CellBuffer relitBuffer_;
   GiFlatWorld flat_;
   GiLighting lighting_;

@@ -20,7 +20,7 @@ namespace {
 
 constexpr uint64_t kP1 = 0x9E3779B97F4A7C15ull, kP2 = 0xC2B2AE3D27D4EB4Full, kS0 = 0x243F6A8885A308D3ull;
 constexpr const char* kComponentNames[kGiComponentCount] = {"LocalIrr", "SunTransport", "SkyTransport",
-                                                             "ProbeVis"};
+                                                             "ProbeVis", "Clearance"};
 
 uint64_t Align64(uint64_t x) { return (x + 63) & ~uint64_t(63); }
 
@@ -93,11 +93,13 @@ void CellPayload::Allocate(uint32_t numData, uint32_t comps, int keyframes) {
   for (int c = 0; c < 3; ++c)
     sh[c].assign((comps >> c & 1) ? size_t(GiComponentPlanes(c, sunKeyframes)) * numData : 0, 0);
   probeVis.assign((comps & kGiProbeVis) ? size_t(8) * numData : 0, 0);
+  clearance.assign((comps & kGiClearance) ? size_t(6) * numData : 0, 0);
 }
 
 void CellPayload::Set(int c, int p, uint32_t i, float value) {
-  const size_t numData = sh[c].size() / size_t(GiComponentPlanes(c, sunKeyframes));
-  sh[c][size_t(p) * numData + i] = FloatToHalf(value);
+  std::vector<uint16_t>& planes = c == kGiClearanceBit ? clearance : sh[c];
+  const size_t numData = planes.size() / size_t(GiComponentPlanes(c, sunKeyframes));
+  planes[size_t(p) * numData + i] = FloatToHalf(value);
 }
 
 CellBuffer LinearizeCell(const CellTree& tree, const CellPayload& payload) {
@@ -107,9 +109,14 @@ CellBuffer LinearizeCell(const CellTree& tree, const CellPayload& payload) {
   const bool sun = comps & kGiSunTransport;
   if (sun ? (payload.sunKeyframes < 1 || payload.sunKeyframes > kGiMaxSunKeyframes) : payload.sunKeyframes != 0)
     throw std::invalid_argument("LinearizeCell: K_tod must be 1..8 with SunTransport, 0 without");
-  for (int c = 0; c < 4; ++c) {
+  auto bytesOf = [&payload](int c) -> const uint8_t* {
+    return c < 3 ? reinterpret_cast<const uint8_t*>(payload.sh[c].data())
+           : c == 3 ? payload.probeVis.data()
+                    : reinterpret_cast<const uint8_t*>(payload.clearance.data());
+  };
+  for (int c = 0; c < kGiComponentCount; ++c) {
     const size_t want = (comps >> c & 1) ? size_t(GiComponentPlanes(c, payload.sunKeyframes)) * numData : 0;
-    const size_t have = c < 3 ? payload.sh[c].size() : payload.probeVis.size();
+    const size_t have = c < 3 ? payload.sh[c].size() : c == 3 ? payload.probeVis.size() : payload.clearance.size();
     if (have != want)
       throw std::invalid_argument(std::string("LinearizeCell: ") + kComponentNames[c] + " holds " + Num(have) +
                                   " values, the tree needs " + Num(want));
@@ -151,7 +158,7 @@ CellBuffer LinearizeCell(const CellTree& tree, const CellPayload& payload) {
   for (int c = 0; c < kGiComponentCount; ++c) {
     if (!(comps >> c & 1)) continue;
     const int planes = GiComponentPlanes(c, payload.sunKeyframes), bytes = GiComponentElementBytes(c);
-    const uint8_t* src = c < 3 ? reinterpret_cast<const uint8_t*>(payload.sh[c].data()) : payload.probeVis.data();
+    const uint8_t* src = bytesOf(c);
     for (int p = 0; p < planes; ++p)
       std::memcpy(out + l.component[c] + size_t(p) * h.planeStride * bytes, src + size_t(p) * numData * bytes,
                   size_t(numData) * bytes);
@@ -261,9 +268,9 @@ std::string ValidateCell(const uint8_t* data, size_t size) {
   if (std::string e = checkBlocks(0, top, top, numNodes, false, "top-grid"); !e.empty()) return e;
   if (std::string e = checkBlocks(top, numNodes, numNodes, numData, true, "L1"); !e.empty()) return e;
 
-  // Payload values: finite.
-  for (int c = 0; c < 3; ++c) {
-    if (!(comps >> c & 1)) continue;
+  // Payload values: finite (clearances also >= 0).
+  for (int c = 0; c < kGiComponentCount; ++c) {
+    if (!(comps >> c & 1) || c == 3) continue;
     const int planes = GiComponentPlanes(c, int(h.sunKeyframes));
     for (int p = 0; p < planes; ++p) {
       const uint8_t* plane = data + h.componentOffset[c] + uint64_t(p) * h.planeStride * 2;
@@ -273,6 +280,9 @@ std::string ValidateCell(const uint8_t* data, size_t size) {
         if ((v & 0x7C00u) == 0x7C00u)
           return std::string(kComponentNames[c]) + " plane " + Num(uint64_t(p)) + " data index " + Num(i) +
                  " is not finite";
+        if (c == kGiClearanceBit && (v & 0x8000u) && v != 0x8000u)
+          return std::string(kComponentNames[c]) + " plane " + Num(uint64_t(p)) + " data index " + Num(i) +
+                 " is negative";
       }
     }
   }
@@ -324,6 +334,13 @@ const uint8_t* CellView::ProbePlane(int p) const {
   if (!(header_->componentMask & kGiProbeVis)) return nullptr;
   const uint8_t* base = reinterpret_cast<const uint8_t*>(header_);
   return base + header_->componentOffset[3] + size_t(p) * header_->planeStride;
+}
+
+const uint16_t* CellView::ClearancePlane(int p) const {
+  if (!(header_->componentMask & kGiClearance)) return nullptr;
+  const uint8_t* base = reinterpret_cast<const uint8_t*>(header_);
+  return reinterpret_cast<const uint16_t*>(base + header_->componentOffset[kGiClearanceBit] +
+                                           size_t(p) * header_->planeStride * 2);
 }
 
 int32_t CellView::Find(int level, ivec3 v) const {

@@ -11,7 +11,8 @@
 //   A    LocalIrr     12 planes         binary16  | each present component: its planes back to
 //   B    SunTransport 12 K_tod planes   binary16  | back, plane p at offset + p * planeStride * bytes;
 //   C    SkyTransport 48 planes         binary16  | an absent component has offset 0 and no bytes
-//   D    ProbeVis     8 planes          uint8     | (A <= B <= C <= D, each 64-byte aligned)
+//   D    ProbeVis     8 planes          uint8     | (A <= B <= C <= D <= E, each 64-byte aligned)
+//   E    Clearance    6 planes          binary16  |
 //   totalBytes
 //
 //   Each plane holds one value for every data index [0, numData) (numData = numNodes +
@@ -21,7 +22,11 @@
 //     SunTransport p = 12 keyframe + 3 coef + channel      (keyframe 0..K_tod-1)
 //     SkyTransport p = 3 (4 row + col) + channel            (4x4 matrix from sky SH col to local SH row)
 //     ProbeVis     p = k (probe index k = 0..3), 4 + k (its weight)
+//     Clearance    p = 2 axis + side (axis x, y, z; side 0 towards -axis, 1 towards +axis)
 //   SH values are IEEE binary16 (half.h), round to nearest even.
+//   Clearance (gi_lookup.h "Clearance"): per data point and axis direction, the distance in metres
+//   from the lattice centre to the first surface along that direction, capped at the level's
+//   voxel size; binary16, finite and >= 0.
 //
 // Checksum: GloamHash64 (below) of bytes [32, totalBytes): everything after the checksum field.
 // Validation (ValidateCell) checks everything a reader relies on: magic, version, header size,
@@ -49,16 +54,19 @@ enum GiComponent : uint32_t {
   kGiSunTransport = 1u << 1,  // K_tod keyframes x 12 values
   kGiSkyTransport = 1u << 2,  // 4x4 x RGB, 48 values
   kGiProbeVis = 1u << 3,      // reserved: 4 x (uint8 probe index, uint8 weight)
+  kGiClearance = 1u << 4,     // 6 distances to the first surface along +-x, +-y, +-z (leak test)
 };
-constexpr uint32_t kGiAllComponents = 0xFu;
-constexpr int kGiComponentCount = 4;
+constexpr uint32_t kGiAllComponents = 0x1Fu;
+constexpr int kGiComponentCount = 5;
+constexpr int kGiClearanceBit = 4;
 constexpr int kGiMaxSunKeyframes = 8;
-constexpr uint32_t kGiFormatVersion = 1;
+// Version 2 added Clearance (and a fifth componentOffset in the header's reserved bytes).
+constexpr uint32_t kGiFormatVersion = 2;
 constexpr char kGiMagic[8] = {'G', 'L', 'O', 'A', 'M', 'G', 'I', '\0'};
 
-// Planes of component bit index c (0..3) for K_tod sun keyframes.
+// Planes of component bit index c (0..4) for K_tod sun keyframes.
 constexpr int GiComponentPlanes(int c, int sunKeyframes) {
-  return c == 0 ? 12 : c == 1 ? 12 * sunKeyframes : c == 2 ? 48 : 8;
+  return c == 0 ? 12 : c == 1 ? 12 * sunKeyframes : c == 2 ? 48 : c == 3 ? 8 : 6;
 }
 constexpr int GiComponentElementBytes(int c) { return c == 3 ? 1 : 2; }
 constexpr uint32_t GiPlaneStride(uint32_t numData) { return (numData + 63u) & ~63u; }
@@ -88,7 +96,7 @@ struct GiCellHeader {
   float sunTimes[kGiMaxSunKeyframes];  // 136  keyframe times (increasing; unused entries 0)
   uint64_t nodesOffset;          // 168  256
   uint64_t componentOffset[kGiComponentCount];  // 176  by component bit index, 0 when absent
-  uint8_t reserved[48];          // 208  zero
+  uint8_t reserved[40];          // 216  zero
 };
 static_assert(sizeof(GiCellHeader) == 256);
 static_assert(offsetof(GiCellHeader, checksum) == 24);
@@ -97,7 +105,7 @@ static_assert(offsetof(GiCellHeader, topDims) == 84);
 static_assert(offsetof(GiCellHeader, sunTimes) == 136);
 static_assert(offsetof(GiCellHeader, nodesOffset) == 168);
 static_assert(offsetof(GiCellHeader, componentOffset) == 176);
-static_assert(offsetof(GiCellHeader, reserved) == 208);
+static_assert(offsetof(GiCellHeader, reserved) == 216);
 constexpr uint32_t kGiFlagCoarsened = 1u << 0;      // the budget removed refinements
 constexpr uint32_t kGiFlagOverBudget = 1u << 1;     // still over budget after coarsening
 constexpr size_t kGiChecksumStart = 32;
@@ -139,10 +147,12 @@ struct CellPayload {
   float sunTimes[kGiMaxSunKeyframes] = {};
   std::vector<uint16_t> sh[3];  // binary16 planes of LocalIrr, SunTransport, SkyTransport
   std::vector<uint8_t> probeVis;
+  std::vector<uint16_t> clearance;  // binary16 planes of Clearance
 
   // Sizes every present component for numData points (values 0).
   void Allocate(uint32_t numData, uint32_t components, int sunKeyframes);
-  // Sets plane p of SH component c (bit index 0..2) at data index i (rounded to binary16).
+  // Sets plane p of binary16 component c (bit index 0..2 or 4) at data index i (rounded to
+  // binary16).
   void Set(int c, int p, uint32_t i, float value);
 };
 
@@ -184,6 +194,8 @@ class CellView {
   const uint16_t* ShPlane(int c, int p) const;
   // Plane p (0..7) of ProbeVis, or nullptr.
   const uint8_t* ProbePlane(int p) const;
+  // Plane p (0..5, gi_file.h's order) of Clearance, or nullptr.
+  const uint16_t* ClearancePlane(int p) const;
 
   // Data index of the lattice point with cell-local coordinates v at `level`, or -1 when it has
   // none (outside the top grid, or a slot not present). L0 is every top-grid point.

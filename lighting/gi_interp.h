@@ -21,17 +21,22 @@ struct Interpolator {
   GiPointRef Resolve(int level, ivec3 v) const { return resolver.Find(level, v + home.key() * kGiCellVoxels[level]); }
 
   // Value of home-local lattice point v of `level` with home-local centre x; `inFill` when it is
-  // a point of a fill.
-  void PointValue(int level, ivec3 v, vec3 x, bool inFill, float* out) const {
-    const GiPointRef ref = Resolve(level, v);
-    if (ref.index >= 0) return fetch(ref, out);
-    if (level == 0) {
+  // a point of a fill. `clear` (or null): the clearance of the data point the value comes from;
+  // returns whether there is one (gi_lookup.h "Clearance").
+  bool PointValue(int level, ivec3 v, vec3 x, bool inFill, float* out, float* clear = nullptr) const {
+    GiPointRef ref = Resolve(level, v);
+    if (ref.index < 0 && level == 0) {
       const ivec3 lo(0, home.topLayer0(), 0), hi = lo + home.topDims() - 1;
       if (debug) ++debug->clamps;
-      return fetch(GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))}, out);
+      ref = GiPointRef{&home, home.Find(0, glm::clamp(v, lo, hi))};
+    }
+    if (ref.index >= 0) {
+      fetch(ref, out);
+      return clear && PointClearance(ref, clear);
     }
     if (debug) ++(inFill ? debug->deepFills : debug->fills);
     FillPlain(level - 1, x, out);
+    return false;
   }
 
   // Plain trilinear interpolation of `level` at home-local position x.
@@ -70,6 +75,7 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
   const vec3 f = u - fl;
   float corner[8][N];
   float t[8], w[8];
+  bool visible[8];
   for (int c = 0; c < 8; ++c) {
     const ivec3 b(c & 1, (c >> 1) & 1, c >> 2);
     const ivec3 v = i0 + b;
@@ -82,23 +88,31 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
       const float len = std::sqrt((d.x * d.x + d.y * d.y) + d.z * d.z);
       if (len >= 1e-4f) g = std::max(0.0f, ((normal->x * d.x + normal->y * d.y) + normal->z * d.z) / len);
     }
-    w[c] = t[c] * g;
     if (debug) {
       debug->corner[c] = home.origin() + xc;
       debug->trilinear[c] = t[c];
       debug->present[c] = in.Resolve(level, v).index >= 0;
     }
-    in.PointValue(level, v, xc, false, corner[c]);
+    float clear[6];
+    visible[c] = true;
+    if (in.PointValue(level, v, xc, false, corner[c], clear))
+      for (int a = 0; a < 3; ++a) {
+        const float e = local[a] - xc[a];
+        const float lim = (e >= 0.0f ? clear[2 * a + 1] : clear[2 * a]) + kGiClearanceTolerance[level];
+        if (std::abs(e) > lim) visible[c] = false;
+      }
+    w[c] = visible[c] ? t[c] * g : 0.0f;
+    if (debug) debug->hidden[c] = !visible[c];
   }
   float sum = 0;
   for (int c = 0; c < 8; ++c) sum += w[c];
-  if (sum < 1e-4f) {
+  for (int pass = 1; pass <= 2 && sum < 1e-4f; ++pass) {
     sum = 0;
     for (int c = 0; c < 8; ++c) {
-      w[c] = t[c];
+      w[c] = pass == 2 || visible[c] ? t[c] : 0.0f;
       sum += w[c];
     }
-    if (debug) debug->fallback = true;
+    if (debug) debug->fallback = pass;
   }
   for (int c = 0; c < 8; ++c) w[c] = w[c] / sum;
   if (debug)

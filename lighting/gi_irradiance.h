@@ -18,8 +18,9 @@
 //   descent to it runs once in scalar code), the lattice and weights, then the 8 corner values
 //   from the level's stencil brick (gi_atlas.h "Bricks": every value a corner can take,
 //   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
-//   at a constant offset from corner 0. Lanes that share corner 0 read their corners with
-//   broadcast loads, one group after the other. No fill, no recursion, no allocation per query.
+//   at a constant offset from corner 0. Lanes that share corner 0 read their corners (and, with
+//   Clearance, the corners' clearances, which decide the weights) with broadcast loads, one group
+//   after the other. No fill, no recursion, no allocation per query.
 // Thread safety: read-only; call from any number of threads.
 #pragma once
 #include <cstddef>
@@ -75,6 +76,9 @@ struct GiFlatWorld {
   const int32_t* cellEntry = nullptr;   // per slot, kGiCellEntryWords words: layer0, Gy, nodeBase, L0 brick
   const int32_t* brickIds = nullptr;    // per brick point: its value id
   const float* brickValues = nullptr;   // 12 floats (relit plane order) per value id
+  // 6 floats per value id: its point's clearances (gi_file.h order), +inf for fills and points of
+  // cells without Clearance; null when no resident cell has Clearance (no test, no cost).
+  const float* brickClearance = nullptr;
 };
 constexpr int kGiCellEntryWords = 4;
 // Brick shapes: an L1 or L2 brick is 6 x 6 x 6 points, the L0 brick of a cell 18 x 18 x 18; point

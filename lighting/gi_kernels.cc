@@ -354,6 +354,52 @@ HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt,
   }
 }
 
+// Interpolate's final weights from t_c, g_c and (when given) visible_c: w_c = visible ? t g : 0,
+// the two fallbacks, then w_c / W.
+HWY_INLINE void FinalWeights(const VF* t, const VF* g, const MF* visible, VF* wgt) {
+  const DF d;
+  const VF tiny = hn::Set(d, 1e-4f);
+  VF sum = hn::Zero(d);
+  for (int k = 0; k < 8; ++k) {
+    const VF tg = hn::Mul(t[k], g[k]);
+    wgt[k] = visible ? hn::IfThenElseZero(visible[k], tg) : tg;
+    sum = hn::Add(sum, wgt[k]);
+  }
+  for (int pass = 1; pass <= (visible ? 2 : 1); ++pass) {
+    const MF fallback = hn::Lt(sum, tiny);
+    if (hn::AllFalse(d, fallback)) break;
+    VF tsum = hn::Zero(d);
+    for (int k = 0; k < 8; ++k) {
+      const VF fw = pass == 1 && visible ? hn::IfThenElseZero(visible[k], t[k]) : t[k];
+      wgt[k] = hn::IfThenElse(fallback, fw, wgt[k]);
+      tsum = hn::Add(tsum, fw);
+    }
+    sum = hn::IfThenElse(fallback, tsum, sum);
+  }
+  for (int k = 0; k < 8; ++k) wgt[k] = hn::Div(wgt[k], sum);
+}
+
+// visible_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for
+// lanes whose corner c lies at (dx, dy, dz)[c] = x_c - local (gi_lookup.h "Clearance": with
+// e = local - x_c = -d exactly, e >= 0 is d <= 0 and |e| = |d|).
+template <int Dim>
+HWY_INLINE void Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz, VF tol,
+                           MF* visible) {
+  const DF d;
+  const VF zero = hn::Zero(d);
+#pragma GCC unroll 8
+  for (int c = 0; c < 8; ++c) {
+    const float* cl = clearance + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
+    const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
+    MF hidden = hn::FirstN(d, 0);
+    for (int a = 0; a < 3; ++a) {
+      const VF lim = hn::Add(hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a])), tol);
+      hidden = hn::Or(hidden, hn::Gt(hn::Abs(*axis[a]), lim));
+    }
+    visible[c] = hn::Not(hidden);
+  }
+}
+
 // One vector of query points: the interpolated 12 values (twin of gi_detail::Interpolate).
 // `normal` false: no geometry weights. Lanes without a home cell give 0.
 HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool normal, VF nx, VF ny, VF nz, Vals<12>& acc,
@@ -363,53 +409,55 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   const Stencil st = Locate(w, px, py, pz);
   *homeOk = st.ok;
   const MF okF = ToF(st.ok);
+  const bool clear = w.brickClearance != nullptr;
   const VF s = PerLevel(st.level, kGiLevelSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
-  VF t[8], wgt[8];
+  VF t[8], g[8], wgt[8], dx[8], dy[8], dz[8];
 #pragma GCC unroll 8
   for (int k = 0; k < 8; ++k) {
     const int bx = k & 1, by = (k >> 1) & 1, bz = k >> 2;
     const VF tx = bx ? st.fx : hn::Sub(one, st.fx), ty = by ? st.fy : hn::Sub(one, st.fy),
              tz = bz ? st.fz : hn::Sub(one, st.fz);
     t[k] = hn::Mul(hn::Mul(tx, ty), tz);
-    VF g = one;
+    g[k] = one;
+    dx[k] = dy[k] = dz[k] = hn::Zero(d);  // read only when computed
+    if (normal || clear) {
+      dx[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.ix, hn::Set(di, bx))), half), s), st.lx);
+      dy[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iy, hn::Set(di, by))), half), s), st.ly);
+      dz[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iz, hn::Set(di, bz))), half), s), st.lz);
+    }
     if (normal) {
-      const VF dx = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.ix, hn::Set(di, bx))), half), s), st.lx);
-      const VF dy = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iy, hn::Set(di, by))), half), s), st.ly);
-      const VF dz = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iz, hn::Set(di, bz))), half), s), st.lz);
-      const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy)), hn::Mul(dz, dz)));
+      const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(dx[k], dx[k]), hn::Mul(dy[k], dy[k])), hn::Mul(dz[k], dz[k])));
       const MF far = hn::Ge(len, hn::Set(d, 1e-4f));
-      const VF dot = hn::Add(hn::Add(hn::Mul(nx, dx), hn::Mul(ny, dy)), hn::Mul(nz, dz));
-      g = hn::IfThenElse(far, PosOrZero(hn::Div(dot, hn::IfThenElse(far, len, one))), one);
+      const VF dot = hn::Add(hn::Add(hn::Mul(nx, dx[k]), hn::Mul(ny, dy[k])), hn::Mul(nz, dz[k]));
+      g[k] = hn::IfThenElse(far, PosOrZero(hn::Div(dot, hn::IfThenElse(far, len, one))), one);
     }
-    wgt[k] = hn::Mul(t[k], g);
   }
-  VF sum = hn::Zero(d);
-  for (int k = 0; k < 8; ++k) sum = hn::Add(sum, wgt[k]);
-  const MF fallback = hn::Lt(sum, hn::Set(d, 1e-4f));
-  if (!hn::AllFalse(d, fallback)) {
-    VF tsum = hn::Zero(d);
-    for (int k = 0; k < 8; ++k) {
-      wgt[k] = hn::IfThenElse(fallback, t[k], wgt[k]);
-      tsum = hn::Add(tsum, t[k]);
-    }
-    sum = hn::IfThenElse(fallback, tsum, sum);
-  }
-  for (int k = 0; k < 8; ++k) wgt[k] = hn::Div(wgt[k], sum);
+  if (!clear) FinalWeights(t, g, nullptr, wgt);
+  const VF tol = clear ? PerLevel(st.level, kGiClearanceTolerance) : one;
   for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
   const float* values = w.brickValues;
   // Groups of lanes sharing corner 0: key = 2 corner0 + big.
   const VI key = hn::Add(hn::Add(st.corner0, st.corner0), st.big);
   MI remaining = st.ok;
-  for (int g = 0; !hn::AllFalse(di, remaining); ++g) {
+  for (int grp = 0; !hn::AllFalse(di, remaining); ++grp) {
     const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
     const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
     const int32_t* ids = w.brickIds + (lead >> 1);
+    if (clear) {
+      // The weights depend on the corners' clearances, which the group's ids give.
+      MF visible[8];
+      if (lead & 1)
+        Visibility<kGiL0BrickDim>(ids, w.brickClearance, dx, dy, dz, tol, visible);
+      else
+        Visibility<kGiBrickDim>(ids, w.brickClearance, dx, dy, dz, tol, visible);
+      FinalWeights(t, g, visible, wgt);
+    }
     VF a[12];
     if (lead & 1)
       GroupSum<kGiL0BrickDim>(ids, values, wgt, a);
     else
       GroupSum<kGiBrickDim>(ids, values, wgt, a);
-    if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && g == 0) {
+    if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && grp == 0) {
       for (int k = 0; k < 12; ++k) acc.v[k] = a[k];
     } else {
       const MF mf = ToF(m);

@@ -27,6 +27,13 @@ void Fetch(const GiPointRef& ref, float* out) {
 
 }  // namespace
 
+bool PointClearance(const GiPointRef& ref, float out[6]) {
+  const uint16_t* plane0 = ref.cell->ClearancePlane(0);
+  if (!plane0) return false;
+  for (int k = 0; k < 6; ++k) out[k] = HalfToFloat(plane0[size_t(k) * ref.cell->planeStride() + uint32_t(ref.index)]);
+  return true;
+}
+
 ivec3 CellKeyOf(vec3 p) { return ivec3(glm::floor(p * (1.0f / kGiCellSize))); }
 
 ivec3 CellKeyOfLattice(int level, ivec3 w) {

@@ -1,6 +1,8 @@
 // Incident radiance for the GI bake (transport.h), on the references' path tracer (tracer.h).
 #include "reference/transport.h"
 
+#include <algorithm>
+
 #include "reference/tracer.h"
 
 namespace gloam {
@@ -53,6 +55,11 @@ int IncidentTracer::FirstHitSide(vec3 x, vec3 w) const {
   const EmbreeScene::Hit h = scene_.Intersect(x, w, 0.0f, std::numeric_limits<float>::infinity());
   if (!h.hit) return 0;
   return h.backFace ? 2 : 1;
+}
+
+float IncidentTracer::FirstHitDistance(vec3 x, vec3 w, float tMax) const {
+  const EmbreeScene::Hit h = scene_.Intersect(x, w, 0.0f, tMax);
+  return h.hit ? std::min(h.t, tMax) : tMax;
 }
 
 }  // namespace gloam

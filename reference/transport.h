@@ -47,6 +47,8 @@ class IncidentTracer {
   // The first surface along w from x: 0 none, 1 its front, 2 its back (the inside-geometry
   // test: a point inside a closed object sees back faces).
   int FirstHitSide(vec3 x, vec3 w) const;
+  // The distance to the first surface along unit w from x, or tMax when there is none before it.
+  float FirstHitDistance(vec3 x, vec3 w, float tMax) const;
 
  private:
   const EmbreeScene& scene_;

@@ -130,6 +130,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   if (hasLocal) components |= kGiLocalIrr;
   if (hasSun) components |= kGiSunTransport;
   if (hasSky) components |= kGiSkyTransport;
+  if (settings.clearance) components |= kGiClearance;
   st.components = components;
 
   // A lookup view of the topology (zero payload), for the fill's neighbour search.
@@ -142,6 +143,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   std::vector<PointValues> values(n);
   std::vector<float> sunKeys(size_t(n) * size_t(std::max(0, keyCount - 1)) * 12, 0.0f);  // keyframes 1..
   std::vector<uint8_t> inside(n, 0);
+  std::vector<float> clearance(settings.clearance ? n * 6 : 0, 0.0f);
   const std::vector<ivec3> offsets = NeighbourOffsets();
   std::atomic<uint64_t> rays{0};
   std::atomic<size_t> done{0};
@@ -169,6 +171,16 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
       const ivec3 world = dp.v + key * kGiCellVoxels[dp.level];
       const uint64_t pointKey = PointKey(dp.level, world);
       vec3 x = DataPointCentre(key, dp);
+      if (settings.clearance) {
+        // From the lattice centre (where the lookup measures from), even when the point moves.
+        const float cap = kGiLevelSize[dp.level];
+        for (int k = 0; k < 6; ++k) {
+          vec3 dir(0.0f);
+          dir[k / 2] = k % 2 ? 1.0f : -1.0f;
+          clearance[i * 6 + size_t(k)] = tracer.FirstHitDistance(x, dir, cap);
+        }
+        localRays += 6;
+      }
       if (isInside(x, pointKey, &localRays)) {
         bool moved = false;
         for (float frac : {0.25f, 0.5f}) {
@@ -276,6 +288,8 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
       for (int p = 0; p < 12; ++p) set(1, 12 * k + p, di, sunKeys[i * perPoint + size_t(k - 1) * 12 + size_t(p)]);
     if (hasSky)
       for (int p = 0; p < 48; ++p) set(2, p, di, values[i].sky[p]);
+    if (settings.clearance)
+      for (int p = 0; p < 6; ++p) payload.Set(kGiClearanceBit, p, di, clearance[i * 6 + size_t(p)]);
   }
   CellBuffer buffer = LinearizeCell(tree, payload);
   st.rays = rays.load();

@@ -15,6 +15,8 @@
 // - Values beyond binary16's range (65504) are clamped and counted (BakeCellStats::clamped).
 // - Only what the scene has: no emissive surfaces, no LocalIrr; no sun, no SunTransport; no sky,
 //   no SkyTransport.
+// - Clearance: the distance from the point's lattice centre to the first surface along each of
+//   +-x, +-y, +-z, capped at its voxel size (the lookup's leak test, gi_lookup.h).
 // - Inside geometry: a point whose first hits along `insideRays` directions are back faces more
 //   than `insideFraction` of the time lies inside an object. It moves to the first free point
 //   among its 26 neighbour directions at s/4, then s/2 (s its voxel size), in a fixed order; if
@@ -37,6 +39,9 @@ namespace gloam {
 struct BakeSettings {
   int directions = 256;  // path samples per data point
   int insideRays = 64;
+  // Clearance (gi_lookup.h): 6 rays per data point along the axes from its lattice centre,
+  // capped at its voxel size. Off: the lookup uses QB's geometry weights alone.
+  bool clearance = true;
   float insideFraction = 0.3f;
   PathDefinition path;   // bounce cap and roulette of the references
   TreeBuildSettings tree;

@@ -61,7 +61,7 @@ TEST(GiBake, OpenPointAboveABlackFloorSeesTheUpperHemisphere) {
   const std::vector<vec3> soup = SceneTriangleSoup(s);
   const CellBuffer buffer = BakeCell(es, soup, lights, ivec3(0, 0, 0), settings, &st);
   ASSERT_EQ(ValidateCell(buffer.data(), buffer.size()), "");
-  EXPECT_EQ(st.components, uint32_t(kGiSkyTransport));  // only the sky: no sun, no emitters
+  EXPECT_EQ(st.components, uint32_t(kGiSkyTransport | kGiClearance));  // only the sky: no sun, no emitters
   const CellView v(buffer);
   const float kY0yHalf = float(std::sqrt(3.0) / 4.0);
   const float expected[4][4] = {{0.5f, kY0yHalf, 0, 0}, {kY0yHalf, 0.5f, 0, 0}, {0, 0, 0.5f, 0}, {0, 0, 0, 0.5f}};
@@ -73,6 +73,9 @@ TEST(GiBake, OpenPointAboveABlackFloorSeesTheUpperHemisphere) {
       for (int row = 0; row < 4; ++row)
         for (int col = 0; col < 4; ++col)
           for (int c = 0; c < 3; ++c) EXPECT_NEAR(SkyT(v, i, row, col, c), expected[row][col], 0.02f) << row << "," << col;
+      // Clearance: the floor 0.25 m below, nothing within the 0.5 m cap elsewhere.
+      for (int p = 0; p < 6; ++p)
+        EXPECT_EQ(HalfToFloat(v.ClearancePlane(p)[i]), p == 2 ? 0.25f : 0.5f) << p;
       ++checked;
     }
   EXPECT_EQ(checked, 16);
@@ -88,13 +91,17 @@ TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
   settings.directions = 32;
   BakeCellStats st;
   BakeCell(es1, SceneTriangleSoup(sunny), LightSetup::FromScene(sunny), ivec3(0), settings, &st);
+  EXPECT_EQ(st.components, uint32_t(kGiSunTransport | kGiClearance));
+  BakeSettings noClearance = settings;
+  noClearance.clearance = false;
+  BakeCell(es1, SceneTriangleSoup(sunny), LightSetup::FromScene(sunny), ivec3(0), noClearance, &st);
   EXPECT_EQ(st.components, uint32_t(kGiSunTransport));
 
   Scene lamp = Floor(4.0f, 0.5f);
   AddLamp(&lamp, 5.0f, 0.2f, dvec3(0.5, 1.0, 0.5));
   const EmbreeScene es2(lamp);
   const CellBuffer b = BakeCell(es2, SceneTriangleSoup(lamp), LightSetup::FromScene(lamp), ivec3(0), settings, &st);
-  EXPECT_EQ(st.components, uint32_t(kGiLocalIrr));
+  EXPECT_EQ(st.components, uint32_t(kGiLocalIrr | kGiClearance));
   EXPECT_EQ(st.clamped, 0u);
   // Light bounced off the floor reaches a point above it: its L00 is positive.
   const CellView v(b);

@@ -42,7 +42,7 @@ TEST(GiFile, HeaderFieldOffsets) {
   EXPECT_EQ(offsetof(GiCellHeader, sunTimes), 136u);
   EXPECT_EQ(offsetof(GiCellHeader, nodesOffset), 168u);
   EXPECT_EQ(offsetof(GiCellHeader, componentOffset), 176u);
-  EXPECT_EQ(offsetof(GiCellHeader, reserved), 208u);
+  EXPECT_EQ(offsetof(GiCellHeader, reserved), 216u);
 }
 
 TEST(GiFile, HashDetectsEverySingleBitFlipAndIsPinned) {
@@ -158,7 +158,7 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
   ExpectRejected(g, [](auto& b) { b[b.size() / 2] ^= 0x10; }, false, "checksum mismatch", "flipped_byte");
   ExpectRejected(g, [](auto& b) { b[40] ^= 1; }, false, "checksum mismatch", "flipped_header_byte");
   ExpectRejected(g, [](auto& b) { b[1] = 'X'; }, false, "bad magic", "magic");
-  ExpectRejected(g, [](auto& b) { Poke<uint32_t>(b, 8, 2); }, false, "format version 2, this reader reads version 1",
+  ExpectRejected(g, [](auto& b) { Poke<uint32_t>(b, 8, 1); }, false, "format version 1, this reader reads version 2",
                  "version");
   ExpectRejected(g, [&](auto& b) { Poke<uint64_t>(b, 176, h.totalBytes + 64); }, true,
                  "component LocalIrr offset", "offset_out_of_range");
@@ -205,6 +205,29 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
 // Byte edits all over the header and the nodes, with the checksum made to match: the validator
 // rejects them or, when it accepts one (a field nothing relies on, or an edit that happens to
 // stay canonical), lookups on it stay in bounds.
+// Clearance: the last component, 6 binary16 planes; negative or non-finite values are rejected.
+TEST(GiFile, ClearanceIsTheLastComponentAndMustBeFiniteAndNonNegative) {
+  const test::TestCell c = test::MakeCell(test::FloorScene(), ivec3(0), test::HashValue, TreeBuildSettings{},
+                                          test::kTestComponents | kGiClearance);
+  const GiCellHeader& h = c.view.header();
+  const uint64_t stride = h.planeStride;
+  EXPECT_EQ(h.componentOffset[kGiClearanceBit], h.componentOffset[3] + 8 * stride);
+  EXPECT_EQ(h.totalBytes, h.componentOffset[kGiClearanceBit] + 6 * stride * 2);
+  for (int p = 0; p < 6; ++p) EXPECT_EQ(reinterpret_cast<uintptr_t>(c.view.ClearancePlane(p)) % 64, 0u);
+  EXPECT_EQ(ValidateCell(c.buffer.data(), c.buffer.size()), "");
+  const std::vector<DataPoint> pts = ListDataPoints(c.tree);
+  for (uint32_t i = 0; i < c.tree.numData(); i += 101) {
+    const float u = std::min(std::max((test::HashValue(1003, pts[i].level, pts[i].v) + 10.0f) / 20.0f, 0.0f), 1.0f);
+    EXPECT_EQ(c.view.ClearancePlane(3)[i], FloatToHalf(1.25f * u * kGiLevelSize[pts[i].level]));
+  }
+  EXPECT_EQ(FloorCell().view.ClearancePlane(0), nullptr);
+  const uint64_t at = h.componentOffset[kGiClearanceBit] + 2 * (stride * 4 + 9);
+  ExpectRejected(c.buffer, [&](auto& b) { Poke<uint16_t>(b, at, 0xBC00); }, true,
+                 "Clearance plane 4 data index 9 is negative", "clearance_negative");
+  ExpectRejected(c.buffer, [&](auto& b) { Poke<uint16_t>(b, at, 0x7C00); }, true,
+                 "Clearance plane 4 data index 9 is not finite", "clearance_inf");
+}
+
 TEST(GiFile, ValidatorSurvivesEditsWithMatchingChecksums) {
   const test::TestCell c = FloorCell();
   const size_t nodesEnd = 256 + 12 * size_t(c.view.numNodes());

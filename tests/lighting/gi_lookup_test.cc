@@ -262,7 +262,7 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
       sum += d.weight[c];
     }
     EXPECT_NEAR(sum, 1.0f, 1e-6f);
-    EXPECT_FALSE(d.fallback);
+    EXPECT_EQ(d.fallback, 0);
     EXPECT_NEAR(s.localIrr[0], 1.0f, 1e-5f);
     EXPECT_NEAR(s.skyTransport[47], 1.0f, 1e-5f);
     // Without the normal the points behind leak in.
@@ -272,8 +272,66 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
   // returns the plain trilinear weights.
   GiSampleDebug d;
   Sample(r, vec3(40.25f, 9.1f, 40.2f), &n, &d);
-  EXPECT_TRUE(d.fallback);
+  EXPECT_EQ(d.fallback, 1);
   for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c]);
+}
+
+// A floor meets a wall thinner than a voxel. Points on the floor (normal up) beside the wall
+// see, by geometry weights alone, the data points behind the wall above the floor: the leak.
+// With Clearance those corners (their distance to the wall along +x is 5 cm) are hidden, and
+// exactly those.
+TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
+  std::vector<vec3> soup;
+  test::AddQuad(soup, {40.3f, 2, 30}, {40.3f, 18, 30}, {40.3f, 18, 50}, {40.3f, 2, 50});
+  test::AddQuad(soup, {30, 10, 30}, {30, 10, 50}, {50, 10, 50}, {50, 10, 30});
+  auto field = [](int, int level, ivec3 v) {
+    return level == 2 && (float(v.x) + 0.5f) * 0.5f < 40.3f ? 1000.0f : 1.0f;
+  };
+  const CellTree tree = BuildCellTree(soup, ivec3(0), TreeBuildSettings{});
+  CellPayload pay = test::MakePayload(tree, test::kTestComponents | kGiClearance, test::kTestKtod, field);
+  const std::vector<DataPoint> pts = ListDataPoints(tree);
+  for (uint32_t i = 0; i < tree.numData(); ++i) {  // the analytic distances to the two planes
+    const vec3 x = DataPointCentre(ivec3(0), pts[i]);
+    const float s = kGiLevelSize[pts[i].level];
+    float c[6] = {s, s, s, s, s, s};
+    if (x.x > 40.3f) c[0] = std::min(s, x.x - 40.3f);
+    if (x.x < 40.3f) c[1] = std::min(s, 40.3f - x.x);
+    if (x.y > 10.0f) c[2] = std::min(s, x.y - 10.0f);
+    if (x.y < 10.0f) c[3] = std::min(s, 10.0f - x.y);
+    for (int p = 0; p < 6; ++p) pay.Set(kGiClearanceBit, p, i, c[p]);
+  }
+  const CellBuffer clear = LinearizeCell(tree, pay);
+  const CellView clearView(clear);
+  const test::TestCell plain = test::MakeCell(soup, ivec3(0), field);
+  const SingleCellResolver withClearance(clearView), without(plain.view);
+  const vec3 up(0, 1, 0);
+  for (uint32_t k = 0; k < 2000; ++k) {
+    const vec3 p = RandomPoint(k, vec3(40.34f, 10.0f, 35), vec3(40.49f, 10.0f, 45));
+    GiSampleDebug d;
+    const GiSample s = Sample(withClearance, p, &up, &d);
+    ASSERT_EQ(s.level, 2);
+    for (int c = 0; c < 8; ++c) {
+      EXPECT_EQ(d.hidden[c], d.corner[c].x < 40.3f) << c;
+      if (d.hidden[c]) EXPECT_EQ(d.weight[c], 0.0f);
+    }
+    EXPECT_EQ(d.fallback, 0);
+    EXPECT_NEAR(s.localIrr[0], 1.0f, 1e-5f);
+    EXPECT_GT(Sample(without, p, &up).localIrr[0], 50.0f);  // QB's weights alone leak
+  }
+  // Every corner hidden (a point in the air between two clearance boxes): the fallbacks keep
+  // the plain trilinear weights, never black.
+  CellPayload tight = pay;
+  for (uint32_t i = 0; i < tree.numData(); ++i)
+    for (int p = 0; p < 6; ++p) tight.Set(kGiClearanceBit, p, i, 0.0f);
+  const CellBuffer tb = LinearizeCell(tree, tight);
+  const CellView tv(tb);
+  GiSampleDebug d;
+  const GiSample s = Sample(SingleCellResolver(tv), vec3(40.6f, 10.1f, 40.1f), &up, &d);
+  EXPECT_EQ(d.fallback, 2);
+  float tsum = 0;
+  for (int c = 0; c < 8; ++c) tsum += d.trilinear[c];
+  for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c] / tsum);
+  EXPECT_GT(s.localIrr[0], 0.0f);
 }
 
 TEST(GiLookup, OutsideTheCellAndTheTopGrid) {

@@ -243,40 +243,51 @@ void ExpectSimdEqualsScalar(const GiAtlas& atlas, const std::vector<vec3>& point
   std::printf("[ %s ] %zu points: none %d, L0 %d, L1 %d, L2 %d\n", name, n, levels[0], levels[1], levels[2], levels[3]);
 }
 
+// Every SIMD-against-scalar test runs without and with Clearance (hash clearances hide about a
+// third of the corners, so the visible and plain fallbacks run too).
+constexpr uint32_t kWithClearance = test::kTestComponents | kGiClearance;
+std::string Tag(uint32_t components) { return components & kGiClearance ? ", clearance" : ""; }
+
 TEST(GiIrradiance, SimdEqualsScalarBitForBitOnEveryTarget) {
+  for (uint32_t comps : {test::kTestComponents, kWithClearance}) {
   const GiLighting l = TestLighting();
+  const std::string tag = Tag(comps);
+  auto cell = [comps](const std::vector<vec3>& soup, ivec3 key) {
+    return test::MakeCell(soup, key, test::HashValue, TreeBuildSettings{}, comps);
+  };
   {
     World w;
-    w.cells.push_back(test::MakeCell(test::FloorScene(), ivec3(0), test::HashValue));
+    w.cells.push_back(cell(test::FloorScene(), ivec3(0)));
     Fill(w, l);
     std::vector<vec3> pts;
     for (uint32_t k = 0; k < 3001; ++k) pts.push_back(RandomPoint(k, vec3(15, 5, 15), vec3(50, 16, 50)));
     for (uint32_t k = 0; k < 200; ++k) pts.push_back(RandomPoint(k + 9000, vec3(-20, -30, -20), vec3(150, 140, 150)));
-    ExpectSimdEqualsScalar(w.atlas, pts, "floor");
+    ExpectSimdEqualsScalar(w.atlas, pts, (std::string("floor") + tag).c_str());
   }
   {
     World w;
-    w.cells.push_back(test::MakeCell(test::TiltedWallScene(), ivec3(0), test::HashValue));
+    w.cells.push_back(cell(test::TiltedWallScene(), ivec3(0)));
     Fill(w, l);
     std::vector<vec3> pts;
     for (uint32_t k = 0; k < 3000; ++k) pts.push_back(RandomPoint(k, vec3(57, 9, 37), vec3(70, 25, 59)));
-    ExpectSimdEqualsScalar(w.atlas, pts, "tilted wall");
+    ExpectSimdEqualsScalar(w.atlas, pts, (std::string("tilted wall") + tag).c_str());
   }
   std::vector<vec3> border;
   for (uint32_t k = 0; k < 3000; ++k) border.push_back(RandomPoint(k, vec3(123, 10, 57), vec3(133, 17, 64)));
   {
     World w;  // both cells: fills cross the border
-    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue));
-    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(1, 0, 0), test::HashValue));
+    w.cells.push_back(cell(test::BorderBoxScene(), ivec3(0)));
+    w.cells.push_back(cell(test::BorderBoxScene(), ivec3(1, 0, 0)));
     Fill(w, l);
-    ExpectSimdEqualsScalar(w.atlas, border, "border box, 2 cells");
+    ExpectSimdEqualsScalar(w.atlas, border, (std::string("border box, 2 cells") + tag).c_str());
   }
   {
     World w;  // one cell: deep fills and clamps at the missing neighbour
-    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue));
+    w.cells.push_back(cell(test::BorderBoxScene(), ivec3(0)));
     Fill(w, l);
-    ExpectSimdEqualsScalar(w.atlas, border, "border box, 1 cell");
+    ExpectSimdEqualsScalar(w.atlas, border, (std::string("border box, 1 cell") + tag).c_str());
   }
+}
 }
 
 // A floor on the cell border y = 0: points a hair below it (p.y = -1e-6 lies in cell y = -1,
@@ -315,12 +326,14 @@ TEST(GiIrradiance, SimdEqualsScalarOnDenseGridsAndAfterRelighting) {
     p = glm::clamp(p + 0.04f * RandomNormal(k + 31337u), vec3(123.5f, 10.5f, 57.5f), vec3(132.5f, 16.5f, 63.5f));
     walk.push_back(p);
   }
+  for (uint32_t comps : {test::kTestComponents, kWithClearance})
   for (int cells : {1, 2}) {
     World w;
-    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue));
-    if (cells == 2) w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(1, 0, 0), test::HashValue));
+    w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(0), test::HashValue, TreeBuildSettings{}, comps));
+    if (cells == 2)
+      w.cells.push_back(test::MakeCell(test::BorderBoxScene(), ivec3(1, 0, 0), test::HashValue, TreeBuildSettings{}, comps));
     Fill(w, TestLighting());
-    const std::string name = "border box, " + std::to_string(cells) + " cell(s)";
+    const std::string name = "border box, " + std::to_string(cells) + " cell(s)" + Tag(comps);
     ExpectSimdEqualsScalar(w.atlas, grid, (name + ", grid").c_str());
     ExpectSimdEqualsScalar(w.atlas, walk, (name + ", walk").c_str());
     GiLighting other = TestLighting(11.0f);
@@ -337,7 +350,7 @@ TEST(GiIrradiance, SimdEqualsScalarOnSanMiguel) {
   Bounds3 bounds;
   const std::vector<vec3> soup = test::SceneSoup(LoadScene(path), &bounds);
   GiAtlas atlas;
-  for (CellBuffer& b : test::BuildWorldCells(soup, bounds, test::kTestComponents, test::kTestKtod,
+  for (CellBuffer& b : test::BuildWorldCells(soup, bounds, kWithClearance, test::kTestKtod,
                                              [](int plane, vec3 c) { return test::HashValue(plane, 0, ivec3(c * 2.0f)); }))
     atlas.AddCell(std::move(b));
   atlas.Relight(TestLighting());
@@ -347,7 +360,7 @@ TEST(GiIrradiance, SimdEqualsScalarOnSanMiguel) {
     const size_t t = test::Hash32(k + 123456u) % (soup.size() / 3);
     pts.push_back(soup[3 * t] + RandomPoint(k, vec3(-0.3f), vec3(0.3f)));
   }
-  ExpectSimdEqualsScalar(atlas, pts, "San Miguel");
+  ExpectSimdEqualsScalar(atlas, pts, "San Miguel, clearance");
 }
 
 // ------------------------------------------------------------------------------------------ atlas

@@ -131,10 +131,10 @@ struct TestCell {
   CellView view;
 };
 inline TestCell MakeCell(const std::vector<vec3>& soup, ivec3 key, const PayloadFn& fn,
-                         const TreeBuildSettings& settings = {}) {
+                         const TreeBuildSettings& settings = {}, uint32_t components = kTestComponents) {
   TestCell c;
   c.tree = BuildCellTree(soup, key, settings, &c.stats);
-  c.buffer = LinearizeCell(c.tree, MakePayload(c.tree, kTestComponents, kTestKtod, fn));
+  c.buffer = LinearizeCell(c.tree, MakePayload(c.tree, components, kTestKtod, fn));
   c.view = CellView(c.buffer);
   return c;
 }

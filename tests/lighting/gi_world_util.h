@@ -1,6 +1,7 @@
 // Shared by the GI tests and perf/gi_bench.cc (no GoogleTest here): synthetic payloads and the
 // cells of a whole triangle soup.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -29,6 +30,14 @@ inline CellPayload MakePayload(const CellTree& tree, uint32_t components, int su
     base += planes;
   }
   for (size_t i = 0; i < pay.probeVis.size(); ++i) pay.probeVis[i] = uint8_t(i * 7);
+  // Clearances in [0, 1.25 s_L] from the payload function's planes 1000..1005 (so roughly a
+  // third of the corners are hidden from a random point in their lattice cell).
+  if (components & kGiClearance)
+    for (int p = 0; p < 6; ++p)
+      for (uint32_t i = 0; i < tree.numData(); ++i) {
+        const float u = std::min(std::max((fn(1000 + p, points[i].level, points[i].v) + 10.0f) / 20.0f, 0.0f), 1.0f);
+        pay.Set(kGiClearanceBit, p, i, 1.25f * u * kGiLevelSize[points[i].level]);
+      }
   return pay;
 }
 
