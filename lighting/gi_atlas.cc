@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "lighting/gi_interp.h"
 #include "lighting/gi_pass_kernels.h"
 
 namespace gloam {
@@ -237,6 +238,12 @@ void GiAtlas::Rebuild() {
   };
   std::vector<Fill> fills;
   std::unordered_map<uint64_t, int32_t> fillOf;
+  // The clearances of a data point's id (false for a fill, or a cell without Clearance).
+  auto clearanceOf = [&](int32_t id, float out[6]) {
+    if (id >= numData) return false;
+    const size_t slot = size_t(std::upper_bound(dataBase_.begin(), dataBase_.begin() + ptrdiff_t(n), id) - dataBase_.begin()) - 1;
+    return PointClearance(GiPointRef{&cells_[slot]->view, id - dataBase_[slot]}, out);
+  };
   auto pointId = [&](auto& self, int32_t slot, int level, ivec3 v) -> int32_t {
     const CellView& home = cells_[size_t(slot)]->view;
     GiPointRef ref = Find(level, v + home.key() * kGiCellVoxels[level]);
@@ -255,12 +262,18 @@ void GiAtlas::Rebuild() {
     const vec3 fl = glm::floor(u);
     const ivec3 i0(fl);
     const vec3 fr = u - fl;
+    float visibility[8];
     for (int j = 0; j < 8; ++j) {
       const ivec3 b(j & 1, (j >> 1) & 1, j >> 2);
       const float tx = b.x ? fr.x : 1.0f - fr.x, ty = b.y ? fr.y : 1.0f - fr.y, tz = b.z ? fr.z : 1.0f - fr.z;
       f.t[j] = (tx * ty) * tz;
       f.src[j] = self(self, slot, level - 1, i0 + b);
+      float clear[6];
+      visibility[j] = clearanceOf(f.src[j], clear) ? gi_detail::ClearanceVisibility(
+                                                         x, (vec3(i0 + b) + 0.5f) * kGiLevelSize[level - 1], clear, level - 1)
+                                                   : 1.0f;
     }
+    gi_detail::FillWeights(f.t, visibility);
     const int32_t id = int32_t(fills.size());
     fills.push_back(f);
     fillOf.emplace(key, id);

@@ -10,6 +10,37 @@
 
 namespace gloam::gi_detail {
 
+// gi_lookup.h "Clearance": how much the corner with centre xc and clearances `clear` sees x,
+// in [0, 1].
+inline float ClearanceVisibility(vec3 x, vec3 xc, const float clear[6], int level) {
+  float v = 1.0f;
+  for (int a = 0; a < 3; ++a) {
+    const float e = x[a] - xc[a];
+    float va = ((e >= 0.0f ? clear[2 * a + 1] : clear[2 * a]) + kGiClearanceRamp[level] - std::abs(e)) *
+               kGiClearanceInvRamp[level];
+    va = va < 0.0f ? 0.0f : va;
+    va = va > 1.0f ? 1.0f : va;
+    v = va < v ? va : v;
+  }
+  return v;
+}
+
+// A fill's weights (gi_lookup.h): t_j as they are when every corner is fully visible; else
+// w_j / W with w_j = t_j v_j and W their sum from 0 in order (the plain t_j when W < 1e-4).
+// GiAtlas computes its fills' weights with this function.
+inline void FillWeights(float t[8], const float visibility[8]) {
+  bool all = true;
+  for (int j = 0; j < 8; ++j) all = all && visibility[j] == 1.0f;
+  if (all) return;
+  float w[8], sum = 0;
+  for (int j = 0; j < 8; ++j) {
+    w[j] = t[j] * visibility[j];
+    sum += w[j];
+  }
+  if (sum < 1e-4f) return;
+  for (int j = 0; j < 8; ++j) t[j] = w[j] / sum;
+}
+
 // Fetch(const GiPointRef& ref, float* out) writes the N values of an existing point.
 template <int N, class Fetch>
 struct Interpolator {
@@ -46,16 +77,21 @@ struct Interpolator {
     const vec3 fl = glm::floor(u);
     const ivec3 i0(fl);
     const vec3 f = u - fl;
-    for (int k = 0; k < N; ++k) out[k] = 0;
-    float val[N];
+    float val[8][N], t[8];
+    float visibility[8];
     for (int j = 0; j < 8; ++j) {
       const ivec3 b(j & 1, (j >> 1) & 1, j >> 2);
       const float tx = b.x ? f.x : 1.0f - f.x, ty = b.y ? f.y : 1.0f - f.y, tz = b.z ? f.z : 1.0f - f.z;
-      const float t = (tx * ty) * tz;
+      t[j] = (tx * ty) * tz;
       const ivec3 v = i0 + b;
-      PointValue(level, v, (vec3(v) + 0.5f) * s, true, val);
-      for (int k = 0; k < N; ++k) out[k] += t * val[k];
+      const vec3 xc = (vec3(v) + 0.5f) * s;
+      float clear[6];
+      visibility[j] = PointValue(level, v, xc, true, val[j], clear) ? ClearanceVisibility(x, xc, clear, level) : 1.0f;
     }
+    FillWeights(t, visibility);
+    for (int k = 0; k < N; ++k) out[k] = 0;
+    for (int j = 0; j < 8; ++j)
+      for (int k = 0; k < N; ++k) out[k] += t[j] * val[j][k];
   }
 };
 
@@ -75,7 +111,7 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
   const vec3 f = u - fl;
   float corner[8][N];
   float t[8], w[8];
-  bool visible[8];
+  float visibility[8];
   for (int c = 0; c < 8; ++c) {
     const ivec3 b(c & 1, (c >> 1) & 1, c >> 2);
     const ivec3 v = i0 + b;
@@ -94,27 +130,22 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
       debug->present[c] = in.Resolve(level, v).index >= 0;
     }
     float clear[6];
-    visible[c] = true;
-    if (in.PointValue(level, v, xc, false, corner[c], clear))
-      for (int a = 0; a < 3; ++a) {
-        const float e = local[a] - xc[a];
-        const float lim = (e >= 0.0f ? clear[2 * a + 1] : clear[2 * a]) + kGiClearanceTolerance[level];
-        if (std::abs(e) > lim) visible[c] = false;
-      }
-    w[c] = visible[c] ? t[c] * g : 0.0f;
-    if (debug) debug->hidden[c] = !visible[c];
+    visibility[c] = in.PointValue(level, v, xc, false, corner[c], clear) ? ClearanceVisibility(local, xc, clear, level) : 1.0f;
+    w[c] = (t[c] * g) * visibility[c];
+    if (debug) debug->visibility[c] = visibility[c];
   }
   float sum = 0;
   for (int c = 0; c < 8; ++c) sum += w[c];
   for (int pass = 1; pass <= 2 && sum < 1e-4f; ++pass) {
     sum = 0;
     for (int c = 0; c < 8; ++c) {
-      w[c] = pass == 2 || visible[c] ? t[c] : 0.0f;
+      w[c] = pass == 2 ? t[c] : t[c] * visibility[c];
       sum += w[c];
     }
     if (debug) debug->fallback = pass;
   }
-  for (int c = 0; c < 8; ++c) w[c] = w[c] / sum;
+  const float inv = 1.0f / sum;  // one division, then products
+  for (int c = 0; c < 8; ++c) w[c] = w[c] * inv;
   if (debug)
     for (int c = 0; c < 8; ++c) debug->weight[c] = w[c];
   for (int k = 0; k < N; ++k) {

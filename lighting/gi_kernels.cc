@@ -354,49 +354,95 @@ HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt,
   }
 }
 
-// Interpolate's final weights from t_c, g_c and (when given) visible_c: w_c = visible ? t g : 0,
-// the two fallbacks, then w_c / W.
-HWY_INLINE void FinalWeights(const VF* t, const VF* g, const MF* visible, VF* wgt) {
+// Interpolate's final weights from t_c, g_c and (when given) v_c: w_c = (t g) v, the two
+// fallbacks, then w_c / W. Without v it is the same as v = 1 (x * 1 = x exactly).
+HWY_INLINE void FinalWeights(const VF* t, const VF* g, const VF* v, VF* wgt) {
   const DF d;
   const VF tiny = hn::Set(d, 1e-4f);
   VF sum = hn::Zero(d);
   for (int k = 0; k < 8; ++k) {
     const VF tg = hn::Mul(t[k], g[k]);
-    wgt[k] = visible ? hn::IfThenElseZero(visible[k], tg) : tg;
+    wgt[k] = v ? hn::Mul(tg, v[k]) : tg;
     sum = hn::Add(sum, wgt[k]);
   }
-  for (int pass = 1; pass <= (visible ? 2 : 1); ++pass) {
+  for (int pass = 1; pass <= (v ? 2 : 1); ++pass) {
     const MF fallback = hn::Lt(sum, tiny);
     if (hn::AllFalse(d, fallback)) break;
     VF tsum = hn::Zero(d);
     for (int k = 0; k < 8; ++k) {
-      const VF fw = pass == 1 && visible ? hn::IfThenElseZero(visible[k], t[k]) : t[k];
+      const VF fw = pass == 1 && v ? hn::Mul(t[k], v[k]) : t[k];
       wgt[k] = hn::IfThenElse(fallback, fw, wgt[k]);
       tsum = hn::Add(tsum, fw);
     }
     sum = hn::IfThenElse(fallback, tsum, sum);
   }
-  for (int k = 0; k < 8; ++k) wgt[k] = hn::Div(wgt[k], sum);
+  const VF inv = hn::Div(hn::Set(d, 1.0f), sum);
+  for (int k = 0; k < 8; ++k) wgt[k] = hn::Mul(wgt[k], inv);
 }
 
-// visible_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for
-// lanes whose corner c lies at (dx, dy, dz)[c] = x_c - local (gi_lookup.h "Clearance": with
-// e = local - x_c = -d exactly, e >= 0 is d <= 0 and |e| = |d|).
+// v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
+// whose corner c lies at (dx, dy, dz)[c] = x_c - local (twin of ClearanceVisibility: with
+// e = local - x_c = -d exactly, e >= 0 is d <= 0 and |e| = |d|). An axis whose clearances are
+// both at the cap s_L (nothing within a voxel) gives v_a = 1 for every lane, since |e| <= s_L:
+// (c + r) - |e| >= r, and the clamp makes it 1, so it is skipped. Returns false when every
+// corner is fully visible (then v is not written: the weights are those without Clearance).
 template <int Dim>
-HWY_INLINE void Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz, VF tol,
-                           MF* visible) {
+HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz,
+                           float cap, VF ramp, VF invRamp, VF* v) {
   const DF d;
-  const VF zero = hn::Zero(d);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  bool any = false;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
     const float* cl = clearance + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
     const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
-    MF hidden = hn::FirstN(d, 0);
+    VF vc = one;
     for (int a = 0; a < 3; ++a) {
-      const VF lim = hn::Add(hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a])), tol);
-      hidden = hn::Or(hidden, hn::Gt(hn::Abs(*axis[a]), lim));
+      if (cl[2 * a] >= cap && cl[2 * a + 1] >= cap) continue;
+      if (!any) {
+        for (int k = 0; k < c; ++k) v[k] = one;
+        any = true;
+      }
+      const VF side = hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a]));
+      VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
+      va = hn::IfThenElse(hn::Lt(va, zero), zero, va);
+      va = hn::IfThenElse(hn::Gt(va, one), one, va);
+      vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
     }
-    visible[c] = hn::Not(hidden);
+    if (any) v[c] = vc;
+  }
+  return any;
+}
+
+// Visibility for lanes of different stencils: every lane's 8 corner ids and the clearance on
+// its side of each axis by gathers (the same values and operations as Visibility, which also
+// gives exactly 1 on the axes it skips).
+HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const VF* dx, const VF* dy, const VF* dz,
+                                 VF ramp, VF invRamp, VF* v) {
+  const DF d;
+  const DI di;
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const MI big = hn::Eq(st.big, hn::Set(di, 1));
+  const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
+  const VI dim2 = hn::Mul(dim, dim);
+  for (int c = 0; c < 8; ++c) {
+    VI off = hn::Set(di, c & 1);
+    if ((c >> 1) & 1) off = hn::Add(off, dim);
+    if (c >> 2) off = hn::Add(off, dim2);
+    const VI id = hn::GatherIndex(di, w.brickIds, hn::Add(st.corner0, off));
+    const VI base = hn::Mul(id, hn::Set(di, 6));
+    const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
+    VF vc = one;
+    for (int a = 0; a < 3; ++a) {
+      const MF up = hn::Le(*axis[a], zero);
+      const VI at = hn::Add(base, hn::IfThenElse(ToI(up), hn::Set(di, 2 * a + 1), hn::Set(di, 2 * a)));
+      const VF side = hn::GatherIndex(d, w.brickClearance, at);
+      VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
+      va = hn::IfThenElse(hn::Lt(va, zero), zero, va);
+      va = hn::IfThenElse(hn::Gt(va, one), one, va);
+      vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
+    }
+    v[c] = vc;
   }
 }
 
@@ -433,24 +479,43 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     }
   }
   if (!clear) FinalWeights(t, g, nullptr, wgt);
-  const VF tol = clear ? PerLevel(st.level, kGiClearanceTolerance) : one;
+  const VF ramp = clear ? PerLevel(st.level, kGiClearanceRamp) : one;
+  const VF invRamp = clear ? PerLevel(st.level, kGiClearanceInvRamp) : one;
   for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
   const float* values = w.brickValues;
   // Groups of lanes sharing corner 0: key = 2 corner0 + big.
   const VI key = hn::Add(hn::Add(st.corner0, st.corner0), st.big);
   MI remaining = st.ok;
+  bool perGroup = clear;
+  if (clear && !hn::AllFalse(di, remaining)) {
+    // Count the groups, up to kGatherFrom.
+    constexpr int kGatherFrom = 9;
+    int groups = 0;
+    for (MI left = remaining; groups < kGatherFrom && !hn::AllFalse(di, left); ++groups) {
+      const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(left, key, hn::Set(di, INT32_MAX))));
+      left = hn::AndNot(hn::Eq(key, hn::Set(di, lead)), left);
+    }
+    if (groups >= kGatherFrom) {
+      // Many groups: each lane's clearances by gathers, once, instead of per group (fewer
+      // groups read them faster by broadcasts).
+      VF v[8];
+      GatherVisibility(w, st, dx, dy, dz, ramp, invRamp, v);
+      FinalWeights(t, g, v, wgt);
+      perGroup = false;
+    }
+  }
   for (int grp = 0; !hn::AllFalse(di, remaining); ++grp) {
     const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
     const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
     const int32_t* ids = w.brickIds + (lead >> 1);
-    if (clear) {
+    if (perGroup) {
       // The weights depend on the corners' clearances, which the group's ids give.
-      MF visible[8];
-      if (lead & 1)
-        Visibility<kGiL0BrickDim>(ids, w.brickClearance, dx, dy, dz, tol, visible);
-      else
-        Visibility<kGiBrickDim>(ids, w.brickClearance, dx, dy, dz, tol, visible);
-      FinalWeights(t, g, visible, wgt);
+      // The group's level is the lane's (one brick, one level): its cap s_L.
+      const float cap = kGiLevelSize[hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElseZero(m, st.level)))];
+      VF v[8];
+      const bool some = lead & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, dx, dy, dz, cap, ramp, invRamp, v)
+                                 : Visibility<kGiBrickDim>(ids, w.brickClearance, dx, dy, dz, cap, ramp, invRamp, v);
+      FinalWeights(t, g, some ? v : nullptr, wgt);
     }
     VF a[12];
     if (lead & 1)

@@ -15,19 +15,25 @@
 //   trilinear weight t_c = (tx * ty) * tz, t_axis = bit ? f : 1 - f.
 //   Geometry weight, when a normal is given: d = x_c - local, len = sqrt((dx dx + dy dy) + dz dz),
 //   g_c = len < 1e-4 ? 1 : max(0, ((nx dx + ny dy) + nz dz) / len)  (QB's max(0, cos theta)); without
-//   a normal (volumetrics, particles), g_c = 1. Clearance (below) gives visible_c. w_c =
-//   visible_c ? t_c g_c : 0, W = sum over c in order; when W < 1e-4 the weights fall back to
-//   w_c = visible_c ? t_c : 0, and when that W < 1e-4 too, to w_c = t_c. Normalised weights
-//   w_c / W multiply the corner values, summed over c in order 0..7 starting from 0.
+//   a normal (volumetrics, particles), g_c = 1. Clearance (below) gives v_c in [0, 1].
+//   w_c = (t_c g_c) v_c, W = sum over c in order; when W < 1e-4 the weights fall back to
+//   w_c = t_c v_c, and when that W < 1e-4 too, to w_c = t_c. Normalised weights w_c (1 / W)
+//   multiply the corner values, summed over c in order 0..7 starting from 0.
 // - Clearance (our addition to QB's geometry weights, against leaking through walls thinner than
 //   a voxel): a corner whose value comes from a data point of a cell with the Clearance component
 //   (the point itself, or the point an L0 clamp takes) has its 6 distances to the first surface
-//   along the axes (gi_file.h). Per axis a, e = local_a - x_c,a and lim = (e >= 0 ? clearance
-//   towards +a : towards -a) + kGiClearanceTolerance[L]; the corner is hidden when |e| > lim on
-//   any axis: a surface lies between the data point and p's projection on that axis. Filled
-//   corners and cells without Clearance are always visible. The test is exact for walls at right
-//   angles to an axis and conservative for others (it can hide a corner an object beside the
-//   axis does not hide; the fallbacks keep such points lit).
+//   along the axes (gi_file.h). Per axis a, e = local_a - x_c,a, c = the clearance towards +a
+//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, 0, 1) with the ramp
+//   r_L = kGiClearanceRamp[L] (1/16 of a voxel; the division is a multiply by its power-of-two
+//   inverse); v_c = the smallest v_a (clamps and minimum as `x < 0 ? 0 : x`, `x > 1 ? 1 : x`,
+//   `b < a ? b : a`). A corner is fully visible up to its first surface and fades out within
+//   r_L beyond it, so a surface between the data point and p's projection on an axis hides it,
+//   and weights stay continuous where an oblique surface crosses that distance. Filled corners
+//   and cells without Clearance have v_c = 1. A fill applies the same test to its own corners
+//   from its lattice point x_c (gi_detail::FillWeights): when some have v_j < 1 and the t_j v_j
+//   sum to W >= 1e-4, its weights are t_j v_j / W (else the plain t_j). The test is exact for
+//   walls at right angles to an axis and conservative for others (it can hide a corner an
+//   object beside the axis does not hide; the fallbacks keep such points lit).
 // - A corner's value: its payload when the lattice point exists; else, at L >= 1, the plain
 //   trilinear interpolation (same u, f, t formulas, sum over j in order) of level L - 1 at x_c;
 //   at L0 (or inside an L0 fill), a missing point is clamped to the nearest point of the home
@@ -68,9 +74,9 @@ struct GiPointRef {
   int32_t index = -1;  // -1: missing (no such point, or its cell is not resident)
 };
 
-// Clearance slack per level: 1/64 of the voxel size (a power of two: exact), so a surface point
-// at the measured distance (binary16-rounded, G-buffer reconstructed) stays visible.
-constexpr float kGiClearanceTolerance[3] = {0.125f, 0.03125f, 0.0078125f};
+// Clearance ramp per level: 1/16 of the voxel size, and its inverse (powers of two: exact).
+constexpr float kGiClearanceRamp[3] = {0.5f, 0.125f, 0.03125f};
+constexpr float kGiClearanceInvRamp[3] = {2.0f, 8.0f, 32.0f};
 // The 6 clearances of an existing point (gi_file.h's order), false when its cell has none.
 bool PointClearance(const GiPointRef& ref, float out[6]);
 
@@ -139,8 +145,8 @@ struct GiSampleDebug {
   int fills = 0;           // corners filled from level L - 1
   int deepFills = 0;       // L1 points of a fill that were missing themselves (0 when resident)
   int clamps = 0;          // L0 points clamped to the home top grid
-  bool hidden[8] = {};     // the corner's clearance hides it
-  int fallback = 0;        // 1: W < 1e-4, weights t_c of the visible corners; 2: then plain t_c
+  float visibility[8] = {};  // v_c (1 without Clearance)
+  int fallback = 0;        // 1: W < 1e-4, weights t_c v_c; 2: then plain t_c
 };
 
 // `normal` (unit length) or nullptr for points in the air.

@@ -195,6 +195,10 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
           if (moved) break;
         }
         inside[i] = moved ? 1 : 2;
+        // Its value stands for a point beside the solid (or is filled): a lookup must not reach
+        // it from across the solid, so it is hidden from every direction (clearance 0).
+        if (settings.clearance)
+          for (int k = 0; k < 6; ++k) clearance[i * 6 + size_t(k)] = 0.0f;
         if (!moved) continue;
       }
       double local[12] = {}, sun[12] = {}, sky[48] = {};

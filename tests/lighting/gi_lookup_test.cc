@@ -59,7 +59,7 @@ struct DenseReference {
     if (normalise) {
       float sum = 0, tsum = 0;
       for (int c = 0; c < 8; ++c) sum += w[c], tsum += t[c];
-      for (int c = 0; c < 8; ++c) w[c] = sum < 1e-4f ? t[c] / tsum : w[c] / sum;
+      for (int c = 0; c < 8; ++c) w[c] = sum < 1e-4f ? t[c] * (1.0f / tsum) : w[c] * (1.0f / sum);
     }
     for (int p = 0; p < kTestShPlanes; ++p) {
       float a = 0;
@@ -279,7 +279,8 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
 // A floor meets a wall thinner than a voxel. Points on the floor (normal up) beside the wall
 // see, by geometry weights alone, the data points behind the wall above the floor: the leak.
 // With Clearance those corners (their distance to the wall along +x is 5 cm) are hidden, and
-// exactly those.
+// exactly those; between, a corner fades out linearly over the ramp (checked against a
+// hand-computed value).
 TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
   std::vector<vec3> soup;
   test::AddQuad(soup, {40.3f, 2, 30}, {40.3f, 18, 30}, {40.3f, 18, 50}, {40.3f, 2, 50});
@@ -306,17 +307,27 @@ TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
   const SingleCellResolver withClearance(clearView), without(plain.view);
   const vec3 up(0, 1, 0);
   for (uint32_t k = 0; k < 2000; ++k) {
-    const vec3 p = RandomPoint(k, vec3(40.34f, 10.0f, 35), vec3(40.49f, 10.0f, 45));
+    const vec3 p = RandomPoint(k, vec3(40.37f, 10.0f, 35), vec3(40.49f, 10.0f, 45));
     GiSampleDebug d;
     const GiSample s = Sample(withClearance, p, &up, &d);
     ASSERT_EQ(s.level, 2);
     for (int c = 0; c < 8; ++c) {
-      EXPECT_EQ(d.hidden[c], d.corner[c].x < 40.3f) << c;
-      if (d.hidden[c]) EXPECT_EQ(d.weight[c], 0.0f);
+      // Behind the wall: 5 cm to it, p at least 12 cm away (beyond the 3.125 cm ramp): hidden.
+      // In front: the wall lies beyond p, the floor at p's height: fully visible.
+      EXPECT_EQ(d.visibility[c], d.corner[c].x < 40.3f ? 0.0f : 1.0f) << c;
+      if (d.corner[c].x < 40.3f) EXPECT_EQ(d.weight[c], 0.0f);
     }
     EXPECT_EQ(d.fallback, 0);
     EXPECT_NEAR(s.localIrr[0], 1.0f, 1e-5f);
     EXPECT_GT(Sample(without, p, &up).localIrr[0], 50.0f);  // QB's weights alone leak
+  }
+  {
+    // p.x = 40.32: 7 cm from the corners at x = 40.25, whose clearance is 5 cm: v = (0.05 +
+    // 0.03125 - 0.07) / 0.03125 = 0.36 (binary16 stores 0.0499878: within 1e-3).
+    GiSampleDebug d;
+    Sample(withClearance, vec3(40.32f, 10.0f, 40.1f), &up, &d);
+    for (int c = 0; c < 8; ++c)
+      if (d.corner[c].x < 40.3f) EXPECT_NEAR(d.visibility[c], 0.36f, 1e-3f) << c;
   }
   // Every corner hidden (a point in the air between two clearance boxes): the fallbacks keep
   // the plain trilinear weights, never black.
@@ -330,7 +341,7 @@ TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
   EXPECT_EQ(d.fallback, 2);
   float tsum = 0;
   for (int c = 0; c < 8; ++c) tsum += d.trilinear[c];
-  for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c] / tsum);
+  for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c] * (1.0f / tsum));
   EXPECT_GT(s.localIrr[0], 0.0f);
 }
 
