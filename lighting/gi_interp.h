@@ -18,7 +18,7 @@ inline float ClearanceVisibility(vec3 x, vec3 xc, const float clear[6], int leve
     const float e = x[a] - xc[a];
     float va = ((e >= 0.0f ? clear[2 * a + 1] : clear[2 * a]) + kGiClearanceRamp[level] - std::abs(e)) *
                kGiClearanceInvRamp[level];
-    va = va < 0.0f ? 0.0f : va;
+    va = va < kGiClearanceFloor ? kGiClearanceFloor : va;
     va = va > 1.0f ? 1.0f : va;
     v = va < v ? va : v;
   }
@@ -110,7 +110,7 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
   const ivec3 i0(fl);
   const vec3 f = u - fl;
   float corner[8][N];
-  float t[8], w[8];
+  float t[8], tg[8], w[8];
   float visibility[8];
   for (int c = 0; c < 8; ++c) {
     const ivec3 b(c & 1, (c >> 1) & 1, c >> 2);
@@ -131,18 +131,22 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
     }
     float clear[6];
     visibility[c] = in.PointValue(level, v, xc, false, corner[c], clear) ? ClearanceVisibility(local, xc, clear, level) : 1.0f;
-    w[c] = (t[c] * g) * visibility[c];
+    tg[c] = t[c] * g;
+    w[c] = tg[c] * visibility[c];
     if (debug) debug->visibility[c] = visibility[c];
   }
-  float sum = 0;
-  for (int c = 0; c < 8; ++c) sum += w[c];
-  for (int pass = 1; pass <= 2 && sum < 1e-4f; ++pass) {
+  float sumG = 0, sum = 0;
+  for (int c = 0; c < 8; ++c) {
+    sumG += tg[c];
+    sum += w[c];
+  }
+  if (sumG < 1e-4f) {  // QB's fallback, decided by the geometry weights alone
     sum = 0;
     for (int c = 0; c < 8; ++c) {
-      w[c] = pass == 2 ? t[c] : t[c] * visibility[c];
+      w[c] = t[c] * visibility[c];
       sum += w[c];
     }
-    if (debug) debug->fallback = pass;
+    if (debug) debug->fallback = true;
   }
   const float inv = 1.0f / sum;  // one division, then products
   for (int c = 0; c < 8; ++c) w[c] = w[c] * inv;

@@ -354,23 +354,24 @@ HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt,
   }
 }
 
-// Interpolate's final weights from t_c, g_c and (when given) v_c: w_c = (t g) v, the two
-// fallbacks, then w_c / W. Without v it is the same as v = 1 (x * 1 = x exactly).
+// Interpolate's final weights from t_c, g_c and (when given) v_c: w_c = (t g) v, QB's
+// fallback (decided by the t g sum alone) to t v, then w_c (1 / W). Without v it is the same as
+// v = 1 (x * 1 = x exactly).
 HWY_INLINE void FinalWeights(const VF* t, const VF* g, const VF* v, VF* wgt) {
   const DF d;
-  const VF tiny = hn::Set(d, 1e-4f);
-  VF sum = hn::Zero(d);
+  VF sumG = hn::Zero(d), sum = hn::Zero(d);
   for (int k = 0; k < 8; ++k) {
     const VF tg = hn::Mul(t[k], g[k]);
     wgt[k] = v ? hn::Mul(tg, v[k]) : tg;
+    if (v) sumG = hn::Add(sumG, tg);
     sum = hn::Add(sum, wgt[k]);
   }
-  for (int pass = 1; pass <= (v ? 2 : 1); ++pass) {
-    const MF fallback = hn::Lt(sum, tiny);
-    if (hn::AllFalse(d, fallback)) break;
+  if (!v) sumG = sum;
+  const MF fallback = hn::Lt(sumG, hn::Set(d, 1e-4f));
+  if (!hn::AllFalse(d, fallback)) {
     VF tsum = hn::Zero(d);
     for (int k = 0; k < 8; ++k) {
-      const VF fw = pass == 1 && v ? hn::Mul(t[k], v[k]) : t[k];
+      const VF fw = v ? hn::Mul(t[k], v[k]) : t[k];
       wgt[k] = hn::IfThenElse(fallback, fw, wgt[k]);
       tsum = hn::Add(tsum, fw);
     }
@@ -390,7 +391,7 @@ template <int Dim>
 HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz,
                            float cap, VF ramp, VF invRamp, VF* v) {
   const DF d;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
   bool any = false;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
@@ -405,7 +406,7 @@ HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF*
       }
       const VF side = hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a]));
       VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
-      va = hn::IfThenElse(hn::Lt(va, zero), zero, va);
+      va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
       va = hn::IfThenElse(hn::Gt(va, one), one, va);
       vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
     }
@@ -421,7 +422,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
                                  VF ramp, VF invRamp, VF* v) {
   const DF d;
   const DI di;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
   const MI big = hn::Eq(st.big, hn::Set(di, 1));
   const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
   const VI dim2 = hn::Mul(dim, dim);
@@ -438,7 +439,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
       const VI at = hn::Add(base, hn::IfThenElse(ToI(up), hn::Set(di, 2 * a + 1), hn::Set(di, 2 * a)));
       const VF side = hn::GatherIndex(d, w.brickClearance, at);
       VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
-      va = hn::IfThenElse(hn::Lt(va, zero), zero, va);
+      va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
       va = hn::IfThenElse(hn::Gt(va, one), one, va);
       vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
     }

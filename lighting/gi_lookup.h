@@ -15,20 +15,22 @@
 //   trilinear weight t_c = (tx * ty) * tz, t_axis = bit ? f : 1 - f.
 //   Geometry weight, when a normal is given: d = x_c - local, len = sqrt((dx dx + dy dy) + dz dz),
 //   g_c = len < 1e-4 ? 1 : max(0, ((nx dx + ny dy) + nz dz) / len)  (QB's max(0, cos theta)); without
-//   a normal (volumetrics, particles), g_c = 1. Clearance (below) gives v_c in [0, 1].
-//   w_c = (t_c g_c) v_c, W = sum over c in order; when W < 1e-4 the weights fall back to
-//   w_c = t_c v_c, and when that W < 1e-4 too, to w_c = t_c. Normalised weights w_c (1 / W)
-//   multiply the corner values, summed over c in order 0..7 starting from 0.
+//   a normal (volumetrics, particles), g_c = 1. Clearance (below) gives v_c in [1/4096, 1] (1
+//   without it). w_c = (t_c g_c) v_c, W = their sum over c in order; when the sum of the t_c g_c
+//   (in the same loop) is below 1e-4, QB's fallback: w_c = t_c v_c and W their sum. Normalised
+//   weights w_c (1 / W) multiply the corner values, summed over c in order 0..7 from 0.
 // - Clearance (our addition to QB's geometry weights, against leaking through walls thinner than
 //   a voxel): a corner whose value comes from a data point of a cell with the Clearance component
 //   (the point itself, or the point an L0 clamp takes) has its 6 distances to the first surface
 //   along the axes (gi_file.h). Per axis a, e = local_a - x_c,a, c = the clearance towards +a
-//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, 0, 1) with the ramp
+//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, f, 1) with the ramp
 //   r_L = kGiClearanceRamp[L] (1/16 of a voxel; the division is a multiply by its power-of-two
-//   inverse); v_c = the smallest v_a (clamps and minimum as `x < 0 ? 0 : x`, `x > 1 ? 1 : x`,
-//   `b < a ? b : a`). A corner is fully visible up to its first surface and fades out within
-//   r_L beyond it, so a surface between the data point and p's projection on an axis hides it,
-//   and weights stay continuous where an oblique surface crosses that distance. Filled corners
+//   inverse) and the floor f = kGiClearanceFloor (1/4096); v_c = the smallest v_a (clamps and
+//   minimum as `x < f ? f : x`, `x > 1 ? 1 : x`, `b < a ? b : a`). A corner is fully visible up
+//   to its first surface and fades out within r_L beyond it, so a surface between the data
+//   point and p's projection on an axis hides it, and weights stay continuous where an oblique
+//   surface crosses that distance. A hidden corner keeps 1/4096 of its weight, so where every
+//   corner is hidden the weights are QB's, and Clearance adds no fallback of its own. Filled corners
 //   and cells without Clearance have v_c = 1. A fill applies the same test to its own corners
 //   from its lattice point x_c (gi_detail::FillWeights): when some have v_j < 1 and the t_j v_j
 //   sum to W >= 1e-4, its weights are t_j v_j / W (else the plain t_j). The test is exact for
@@ -77,6 +79,7 @@ struct GiPointRef {
 // Clearance ramp per level: 1/16 of the voxel size, and its inverse (powers of two: exact).
 constexpr float kGiClearanceRamp[3] = {0.5f, 0.125f, 0.03125f};
 constexpr float kGiClearanceInvRamp[3] = {2.0f, 8.0f, 32.0f};
+constexpr float kGiClearanceFloor = 0.000244140625f;  // 1/4096
 // The 6 clearances of an existing point (gi_file.h's order), false when its cell has none.
 bool PointClearance(const GiPointRef& ref, float out[6]);
 
@@ -146,7 +149,7 @@ struct GiSampleDebug {
   int deepFills = 0;       // L1 points of a fill that were missing themselves (0 when resident)
   int clamps = 0;          // L0 points clamped to the home top grid
   float visibility[8] = {};  // v_c (1 without Clearance)
-  int fallback = 0;        // 1: W < 1e-4, weights t_c v_c; 2: then plain t_c
+  bool fallback = false;   // the t_c g_c sum < 1e-4: weights t_c v_c
 };
 
 // `normal` (unit length) or nullptr for points in the air.

@@ -271,7 +271,9 @@ TEST(Cli, BakeInfoAndRenderGi) {
   const CliRun info = Gloam("info " + cell);
   ASSERT_EQ(info.status, 0) << info.output;
   EXPECT_NE(info.output.find("valid GI cell"), std::string::npos) << info.output;
-  EXPECT_NE(info.output.find("SunTransport (1 keyframe(s)), SkyTransport"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("SunTransport (1 keyframe(s)), SkyTransport, Clearance; 132 bytes per data point"),
+            std::string::npos)
+      << info.output;
   EXPECT_NE(info.output.find("L2  0.5 m"), std::string::npos) << info.output;
 
   const std::string exr = (dir / "gi.exr").string(), png = (dir / "gi.png").string();
@@ -312,6 +314,13 @@ TEST(Cli, BakeInfoAndRenderGi) {
   ASSERT_EQ(bp.status, 0) << bp.output;
   const CliRun ip = Gloam("info " + (dir / "path" / "cell_0_0_0.gloamgi").string());
   EXPECT_NE(ip.output.find("SunTransport (2 keyframe(s))"), std::string::npos) << ip.output;
+  // --no-clearance: QB's geometry weights alone, 12 bytes a point less.
+  const CliRun bn = Gloam("bake room --out " + (dir / "plain").string() + " --directions 16 --max-bounces 2 --quiet " +
+                          "--cells 0,0,0 --no-clearance");
+  ASSERT_EQ(bn.status, 0) << bn.output;
+  const CliRun in = Gloam("info " + (dir / "plain" / "cell_0_0_0.gloamgi").string());
+  EXPECT_NE(in.output.find("SunTransport (1 keyframe(s)), SkyTransport; 120 bytes per data point"), std::string::npos)
+      << in.output;
   const CliRun one = Gloam("bake room --out " + (dir / "one").string() + " --directions 16 --max-bounces 2 --quiet " +
                            "--sun-direction 0.3,0.8,0.4");
   ASSERT_EQ(one.status, 0) << one.output;

@@ -234,12 +234,12 @@ namespace {
 // the room in front of a receiver's normal (max(0, cos) > 0) leak the sky in, so do data points
 // inside the wall (moved to the first free point, which may lie outside) and fills from the
 // 2 m level, whose cells span the wall. Receivers on the floor inside at 5 cm .. 2 m from a wall
-// (normal +y) against the same points mirrored outside. Measured E_in / E_out: 0.88 at 5 cm,
-// 0.51 at 25 cm, 0.11 at 1 m, 0.10 at 2 m (the room's middle: fills of the empty 0.5 m points
-// above the floor come from the 2 m level, plain trilinear, whose points below the ground took
-// sky-lit values when the bake filled them); bounds a little above. The leak is the method's
-// (QB's geometry weights alone); lowering it needs per-point validity weights in the lookup and
-// fills that do not cross solids, which this version does not have.
+// (normal +y) against the same points mirrored outside. With QB's geometry weights alone
+// (a bake without Clearance) E_in / E_out = 0.88 at 5 cm, 0.51 at 25 cm, 0.11 at 1 m, 0.10 at
+// 2 m (the room's middle: fills of the empty 0.5 m points above the floor come from the 2 m
+// level, plain trilinear, whose points below the ground took sky-lit values when the bake filled
+// them). Clearance hides the corners across a wall, the points inside it, and the fills' corners
+// across it (gi_lookup.h): 0.020, 0.020, 0.000, 0.000.
 TEST(GiBake, ThinWallLeakIsBounded) {
   Scene s;
   Material m;
@@ -263,34 +263,42 @@ TEST(GiBake, ThinWallLeakIsBounded) {
   slab({-8.0f, lo.y - t - 0.1f, -8.0f}, {12.0f, lo.y - t, 12.0f});   // the ground outside
   s.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
   const EmbreeScene es(s);
-  BakeSettings settings;
-  settings.directions = 128;
-  settings.path.maxBounces = 3;
   const std::vector<vec3> soup = SceneTriangleSoup(s);
-  GiAtlas atlas;
-  for (const ivec3& key : SceneCells(soup)) {
-    BakeCellStats st;
-    atlas.AddCell(BakeCell(es, soup, LightSetup::FromScene(s), key, settings, &st));
-  }
-  GiLighting lighting;
-  ProjectSkyToSh(vec3(1.0f), vec3(1.0f), vec3(1.0f), lighting.skySh);
-  atlas.Relight(lighting);
-  const vec3 up(0, 1, 0);
-  auto irradiance = [&](vec3 p) { return SampleIrradiance(atlas, atlas, p, &up).rgb[1]; };
+  // Bounds about twice the measured ratios, with Clearance and without it (QB's geometry weights
+  // alone, the leak the comment above explains).
   struct Case {
     float distance, bound;
   };
-  for (const Case c : {Case{0.05f, 0.95f}, Case{0.25f, 0.6f}, Case{1.0f, 0.15f}, Case{2.0f, 0.13f}}) {
-    double in = 0, out = 0;
-    for (int k = 0; k < 16; ++k) {
-      const float z = 0.8f + 0.2f * float(k);
-      in += irradiance(vec3(lo.x + c.distance, lo.y + 0.01f, z));            // inside, near wall x = lo
-      out += irradiance(vec3(lo.x - t - c.distance, lo.y - t + 0.01f, z));  // outside, on the ground
+  const Case withClearance[4] = {{0.05f, 0.04f}, {0.25f, 0.04f}, {1.0f, 0.01f}, {2.0f, 0.01f}};
+  const Case geometryWeightsOnly[4] = {{0.05f, 0.95f}, {0.25f, 0.6f}, {1.0f, 0.15f}, {2.0f, 0.13f}};
+  for (bool clearance : {true, false}) {
+    BakeSettings settings;
+    settings.directions = 128;
+    settings.path.maxBounces = 3;
+    settings.clearance = clearance;
+    GiAtlas atlas;
+    for (const ivec3& key : SceneCells(soup)) {
+      BakeCellStats st;
+      atlas.AddCell(BakeCell(es, soup, LightSetup::FromScene(s), key, settings, &st));
     }
-    ASSERT_GT(out, 16 * 1.0) << "the open ground sees the sky";
-    const double ratio = in / out;
-    std::printf("[ thin wall ] %.2f m from the wall: E_in / E_out = %.3f\n", c.distance, ratio);
-    EXPECT_LE(ratio, c.bound + 1e-6) << c.distance << " m from the wall";
+    GiLighting lighting;
+    ProjectSkyToSh(vec3(1.0f), vec3(1.0f), vec3(1.0f), lighting.skySh);
+    atlas.Relight(lighting);
+    const vec3 up(0, 1, 0);
+    auto irradiance = [&](vec3 p) { return SampleIrradiance(atlas, atlas, p, &up).rgb[1]; };
+    for (const Case c : clearance ? withClearance : geometryWeightsOnly) {
+      double in = 0, out = 0;
+      for (int k = 0; k < 16; ++k) {
+        const float z = 0.8f + 0.2f * float(k);
+        in += irradiance(vec3(lo.x + c.distance, lo.y + 0.01f, z));            // inside, near wall x = lo
+        out += irradiance(vec3(lo.x - t - c.distance, lo.y - t + 0.01f, z));  // outside, on the ground
+      }
+      ASSERT_GT(out, 16 * 1.0) << "the open ground sees the sky";
+      const double ratio = in / out;
+      std::printf("[ thin wall%s ] %.2f m from the wall: E_in / E_out = %.3f\n", clearance ? "" : ", no clearance",
+                  c.distance, ratio);
+      EXPECT_LE(ratio, c.bound + 1e-6) << c.distance << " m from the wall" << (clearance ? "" : ", no clearance");
+    }
   }
 }
 

@@ -262,7 +262,7 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
       sum += d.weight[c];
     }
     EXPECT_NEAR(sum, 1.0f, 1e-6f);
-    EXPECT_EQ(d.fallback, 0);
+    EXPECT_FALSE(d.fallback);
     EXPECT_NEAR(s.localIrr[0], 1.0f, 1e-5f);
     EXPECT_NEAR(s.skyTransport[47], 1.0f, 1e-5f);
     // Without the normal the points behind leak in.
@@ -272,7 +272,7 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
   // returns the plain trilinear weights.
   GiSampleDebug d;
   Sample(r, vec3(40.25f, 9.1f, 40.2f), &n, &d);
-  EXPECT_EQ(d.fallback, 1);
+  EXPECT_TRUE(d.fallback);
   for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c]);
 }
 
@@ -314,11 +314,14 @@ TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
     for (int c = 0; c < 8; ++c) {
       // Behind the wall: 5 cm to it, p at least 12 cm away (beyond the 3.125 cm ramp): hidden.
       // In front: the wall lies beyond p, the floor at p's height: fully visible.
-      EXPECT_EQ(d.visibility[c], d.corner[c].x < 40.3f ? 0.0f : 1.0f) << c;
-      if (d.corner[c].x < 40.3f) EXPECT_EQ(d.weight[c], 0.0f);
+      EXPECT_EQ(d.visibility[c], d.corner[c].x < 40.3f ? kGiClearanceFloor : 1.0f) << c;
     }
-    EXPECT_EQ(d.fallback, 0);
-    EXPECT_NEAR(s.localIrr[0], 1.0f, 1e-5f);
+    EXPECT_FALSE(d.fallback);
+    // The hidden corners keep 1/4096 of their weight: under 0.2 % of the sum here.
+    float hiddenShare = 0;
+    for (int c = 0; c < 8; ++c) hiddenShare += d.corner[c].x < 40.3f ? d.weight[c] : 0.0f;
+    EXPECT_LT(hiddenShare, 0.002f);
+    EXPECT_NEAR(s.localIrr[0], 1.0f + 999.0f * hiddenShare, 1e-3f) << p.x;
     EXPECT_GT(Sample(without, p, &up).localIrr[0], 50.0f);  // QB's weights alone leak
   }
   {
@@ -327,22 +330,29 @@ TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
     GiSampleDebug d;
     Sample(withClearance, vec3(40.32f, 10.0f, 40.1f), &up, &d);
     for (int c = 0; c < 8; ++c)
-      if (d.corner[c].x < 40.3f) EXPECT_NEAR(d.visibility[c], 0.36f, 1e-3f) << c;
+      if (d.corner[c].x < 40.3f) {
+        EXPECT_NEAR(d.visibility[c], 0.36f, 1e-3f) << c;
+      }
   }
-  // Every corner hidden (a point in the air between two clearance boxes): the fallbacks keep
-  // the plain trilinear weights, never black.
+  // Every corner hidden (clearance 0 everywhere): each keeps 1/4096 of its weight, so the
+  // normalised weights are QB's (the same point without Clearance) within rounding, never black.
   CellPayload tight = pay;
   for (uint32_t i = 0; i < tree.numData(); ++i)
     for (int p = 0; p < 6; ++p) tight.Set(kGiClearanceBit, p, i, 0.0f);
   const CellBuffer tb = LinearizeCell(tree, tight);
   const CellView tv(tb);
-  GiSampleDebug d;
-  const GiSample s = Sample(SingleCellResolver(tv), vec3(40.6f, 10.1f, 40.1f), &up, &d);
-  EXPECT_EQ(d.fallback, 2);
-  float tsum = 0;
-  for (int c = 0; c < 8; ++c) tsum += d.trilinear[c];
-  for (int c = 0; c < 8; ++c) EXPECT_EQ(d.weight[c], d.trilinear[c] * (1.0f / tsum));
-  EXPECT_GT(s.localIrr[0], 0.0f);
+  for (const vec3* n : {&up, static_cast<const vec3*>(nullptr)}) {
+    GiSampleDebug d, plainD;
+    const vec3 p(40.6f, 10.1f, 40.1f);
+    const GiSample s = Sample(SingleCellResolver(tv), p, n, &d);
+    Sample(without, p, n, &plainD);
+    EXPECT_FALSE(d.fallback);
+    for (int c = 0; c < 8; ++c) {
+      EXPECT_EQ(d.visibility[c], kGiClearanceFloor);
+      EXPECT_NEAR(d.weight[c], plainD.weight[c], 1e-6f) << c;
+    }
+    EXPECT_GT(s.localIrr[0], 0.0f);
+  }
 }
 
 TEST(GiLookup, OutsideTheCellAndTheTopGrid) {
