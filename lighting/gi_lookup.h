@@ -30,14 +30,15 @@
 //   to its first surface and fades out within r_L beyond it, so a surface between the data
 //   point and p's projection on an axis hides it, and weights stay continuous where an oblique
 //   surface crosses that distance. A hidden corner keeps 1/4096 of its weight, so where every
-//   corner is hidden the weights are QB's, and Clearance adds no fallback of its own. Filled corners
-//   and cells without Clearance have v_c = 1. A fill applies the same test to its own corners
-//   from its lattice point x_c (gi_detail::FillWeights): when some have v_j < 1 and the t_j v_j
-//   sum to W >= 1e-4, its weights are t_j v_j / W (else the plain t_j). The test is exact for
-//   walls at right angles to an axis and conservative for others (it can hide a corner an
-//   object beside the axis does not hide; the fallbacks keep such points lit).
-// - A corner's value: its payload when the lattice point exists; else, at L >= 1, the plain
-//   trilinear interpolation (same u, f, t formulas, sum over j in order) of level L - 1 at x_c;
+//   corner is hidden the weights are QB's, and Clearance adds no fallback of its own. Filled
+//   corners and cells without Clearance have v_c = 1. A fill applies the same test to its own
+//   corners from its lattice point x_c (gi_detail::FillWeights): when some have v_j < 1 and the
+//   t_j v_j sum to W >= 1e-4, its weights are t_j v_j / W (else the plain t_j). The test is
+//   exact for walls at right angles to an axis and conservative for others (it can hide a
+//   corner that an object beside the axis does not hide).
+// - A corner's value: its payload when the lattice point exists; else, at L >= 1, the
+//   trilinear interpolation (same u, f, t formulas, the fill weights above, sum over j in
+//   order) of level L - 1 at x_c;
 //   at L0 (or inside an L0 fill), a missing point is clamped to the nearest point of the home
 //   cell's top grid. Partial dilation guarantees that the L - 1 points of a fill exist whenever
 //   every cell involved is resident, so the fill never recurses; only across a non-resident
