@@ -36,7 +36,8 @@
 // previous one ended, so indices only grow, no block overlaps another and there is no cycle),
 // L1 nodes terminal with their leaves in [numNodes, numNodes + numLeaves), popcount totals equal
 // to numNodes - G and numLeaves, offsets aligned, in range and in canonical order, reserved bytes
-// zero, K_tod and the keyframe times, and finite SH values. After it passes, no lookup can read
+// zero, K_tod and the keyframe times, finite SH values and finite clearances >= 0 (-0 allowed;
+// values above the cap are accepted: the lookup treats them as the cap). After it passes, no lookup can read
 // out of bounds.
 // Thread safety: buffers and views are read-only after construction; share them freely.
 #pragma once

@@ -11,7 +11,7 @@
 namespace gloam::gi_detail {
 
 // gi_lookup.h "Clearance": how much the corner with centre xc and clearances `clear` sees x,
-// in [0, 1].
+// in [kGiClearanceFloor, 1].
 inline float ClearanceVisibility(vec3 x, vec3 xc, const float clear[6], int level) {
   float v = 1.0f;
   for (int a = 0; a < 3; ++a) {
@@ -26,7 +26,8 @@ inline float ClearanceVisibility(vec3 x, vec3 xc, const float clear[6], int leve
 }
 
 // A fill's weights (gi_lookup.h): t_j as they are when every corner is fully visible; else
-// w_j / W with w_j = t_j v_j and W their sum from 0 in order (the plain t_j when W < 1e-4).
+// w_j / W with w_j = t_j v_j and W their sum from 0 in order (the plain t_j when W < 1e-4,
+// which v_j >= 1/4096 keeps from happening: kept as a guard).
 // GiAtlas computes its fills' weights with this function.
 inline void FillWeights(float t[8], const float visibility[8]) {
   bool all = true;

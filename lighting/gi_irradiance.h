@@ -20,7 +20,7 @@
 //   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
 //   at a constant offset from corner 0. Lanes that share corner 0 read their corners (and, with
 //   Clearance, the corners' clearances, which decide the weights) with broadcast loads, one group
-//   after the other. No fill, no recursion, no allocation per query.
+//   after the other; a vector of 9 groups or more gathers the clearances once instead. No fill, no recursion, no allocation per query.
 // Thread safety: read-only; call from any number of threads.
 #pragma once
 #include <cstddef>

@@ -23,10 +23,10 @@
 //   a voxel): a corner whose value comes from a data point of a cell with the Clearance component
 //   (the point itself, or the point an L0 clamp takes) has its 6 distances to the first surface
 //   along the axes (gi_file.h). Per axis a, e = local_a - x_c,a, c = the clearance towards +a
-//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, f, 1) with the ramp
-//   r_L = kGiClearanceRamp[L] (1/16 of a voxel; the division is a multiply by its power-of-two
-//   inverse) and the floor f = kGiClearanceFloor (1/4096); v_c = the smallest v_a (clamps and
-//   minimum as `x < f ? f : x`, `x > 1 ? 1 : x`, `b < a ? b : a`). A corner is fully visible up
+//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, v_min, 1) with the
+//   ramp r_L = kGiClearanceRamp[L] (1/16 of a voxel; the division is a multiply by its
+//   power-of-two inverse) and the floor v_min = kGiClearanceFloor (1/4096); v_c = the smallest
+//   v_a (clamps and minimum as `x < v_min ? v_min : x`, `x > 1 ? 1 : x`, `b < a ? b : a`). A corner is fully visible up
 //   to its first surface and fades out within r_L beyond it, so a surface between the data
 //   point and p's projection on an axis hides it, and weights stay continuous where an oblique
 //   surface crosses that distance. A hidden corner keeps 1/4096 of its weight, so where every

@@ -196,7 +196,8 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         }
         inside[i] = moved ? 1 : 2;
         // Its value stands for a point beside the solid (or is filled): a lookup must not reach
-        // it from across the solid, so it is hidden from every direction (clearance 0).
+        // it from across the solid, so its clearance is 0 on every axis (seen only within the
+        // fade distance of its centre).
         if (settings.clearance)
           for (int k = 0; k < 6; ++k) clearance[i * 6 + size_t(k)] = 0.0f;
         if (!moved) continue;

@@ -17,7 +17,8 @@
 //   no SkyTransport.
 // - Clearance: the distance from the point's lattice centre to the first surface along each of
 //   +-x, +-y, +-z, capped at its voxel size (the lookup's leak test, gi_lookup.h); 0 for a
-//   point inside geometry (moved or filled: its value stands for a place beside the solid).
+//   point inside geometry (moved or filled: its value stands for a place beside the solid), so
+//   the lookup sees it only within the fade distance of its centre.
 // - Inside geometry: a point whose first hits along `insideRays` directions are back faces more
 //   than `insideFraction` of the time lies inside an object. It moves to the first free point
 //   among its 26 neighbour directions at s/4, then s/2 (s its voxel size), in a fixed order; if

@@ -144,6 +144,29 @@ TEST(GiBake, PointsInsideGeometryAreMovedOutOrFilled) {
   for (uint32_t i = 0; i < v.numData(); ++i)
     if (!(HalfToFloat(v.ShPlane(2, 0)[i]) > 0.05f)) ++low;
   EXPECT_EQ(low, 0) << "of " << v.numData() << " data points (" << st.moved << " moved, " << st.filled << " filled)";
+  // Their clearance is 0 on every axis (their values stand for places beside the block); the
+  // leaves beside it keep theirs (the floor 0.25 m below them).
+  const std::vector<DataPoint> pts = ListDataPoints(BuildCellTree(SceneTriangleSoup(s), ivec3(0)));
+  ASSERT_EQ(pts.size(), size_t(v.numData()));
+  int inside = 0, zero = 0, beside = 0;
+  for (uint32_t i = 0; i < v.numData(); ++i) {
+    const vec3 x = DataPointCentre(ivec3(0), pts[i]);
+    const bool in = std::abs(x.x - 2.0f) < 1.1f && std::abs(x.z - 2.0f) < 1.1f && x.y > 0.0f && x.y < 2.2f;
+    float most = 0;
+    for (int p = 0; p < 6; ++p) most = std::max(most, HalfToFloat(v.ClearancePlane(p)[i]));
+    if (in && pts[i].level == 2) {
+      ++inside;
+      zero += most == 0.0f;
+    }
+    const bool overFloor = x.x < 5.5f && x.z < 5.5f;  // the floor spans [-6, 6]^2
+    if (!in && pts[i].level == 2 && overFloor && x.y < 0.5f && (std::abs(x.x - 2.0f) > 1.6f || std::abs(x.z - 2.0f) > 1.6f)) {
+      EXPECT_EQ(HalfToFloat(v.ClearancePlane(2)[i]), x.y) << i;
+      ++beside;
+    }
+  }
+  EXPECT_GT(inside, 8);
+  EXPECT_GT(beside, 8);
+  EXPECT_EQ(zero, inside) << "leaves inside the block with a clearance above 0";
 }
 
 // The built-in room's cell (0,0,0), baked with given lights and settings.
@@ -239,7 +262,7 @@ namespace {
 // 2 m (the room's middle: fills of the empty 0.5 m points above the floor come from the 2 m
 // level, plain trilinear, whose points below the ground took sky-lit values when the bake filled
 // them). Clearance hides the corners across a wall, the points inside it, and the fills' corners
-// across it (gi_lookup.h): 0.020, 0.020, 0.000, 0.000.
+// across it (gi_lookup.h): 0.021, 0.020, 0.000, 0.000.
 TEST(GiBake, ThinWallLeakIsBounded) {
   Scene s;
   Material m;

@@ -202,9 +202,6 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
   }
 }
 
-// Byte edits all over the header and the nodes, with the checksum made to match: the validator
-// rejects them or, when it accepts one (a field nothing relies on, or an edit that happens to
-// stay canonical), lookups on it stay in bounds.
 // Clearance: the last component, 6 binary16 planes; negative or non-finite values are rejected.
 TEST(GiFile, ClearanceIsTheLastComponentAndMustBeFiniteAndNonNegative) {
   const test::TestCell c = test::MakeCell(test::FloorScene(), ivec3(0), test::HashValue, TreeBuildSettings{},
@@ -226,8 +223,17 @@ TEST(GiFile, ClearanceIsTheLastComponentAndMustBeFiniteAndNonNegative) {
                  "Clearance plane 4 data index 9 is negative", "clearance_negative");
   ExpectRejected(c.buffer, [&](auto& b) { Poke<uint16_t>(b, at, 0x7C00); }, true,
                  "Clearance plane 4 data index 9 is not finite", "clearance_inf");
+  // -0 is a clearance of 0: accepted.
+  std::vector<uint8_t> minusZero(c.buffer.data(), c.buffer.data() + c.buffer.size());
+  Poke<uint16_t>(minusZero, at, 0x8000);
+  const uint64_t sum = GloamHash64(minusZero.data() + 32, minusZero.size() - 32);
+  std::memcpy(minusZero.data() + 24, &sum, 8);
+  EXPECT_EQ(ValidateCell(minusZero.data(), minusZero.size()), "");
 }
 
+// Byte edits all over the header and the nodes, with the checksum made to match: the validator
+// rejects them or, when it accepts one (a field nothing relies on, or an edit that happens to
+// stay canonical), lookups on it stay in bounds.
 TEST(GiFile, ValidatorSurvivesEditsWithMatchingChecksums) {
   const test::TestCell c = FloorCell();
   const size_t nodesEnd = 256 + 12 * size_t(c.view.numNodes());

@@ -192,9 +192,11 @@ TEST(GiIrradiance, EqualsTheRelitPayloadOfSampleWithinFloatRounding) {
 struct Queries {
   size_t n = 0;
   std::vector<float> px, py, pz, nx, ny, nz;
-  explicit Queries(const std::vector<vec3>& points) : n(points.size()), px(n), py(n), pz(n), nx(n), ny(n), nz(n) {
+  // Random unit normals, or `normals` when given (one per point).
+  explicit Queries(const std::vector<vec3>& points, const std::vector<vec3>& normals = {})
+      : n(points.size()), px(n), py(n), pz(n), nx(n), ny(n), nz(n) {
     for (size_t i = 0; i < n; ++i) {
-      const vec3 nn = RandomNormal(uint32_t(i));
+      const vec3 nn = normals.empty() ? RandomNormal(uint32_t(i)) : normals[i];
       px[i] = points[i].x, py[i] = points[i].y, pz[i] = points[i].z, nx[i] = nn.x, ny[i] = nn.y, nz[i] = nn.z;
     }
   }
@@ -221,14 +223,18 @@ struct Queries {
 };
 
 // The SIMD sampler against the scalar one on `points`, with and without normals, every target.
-void ExpectSimdEqualsScalar(const GiAtlas& atlas, const std::vector<vec3>& points, const char* name) {
-  const Queries q(points);
+// Returns how many points took QB's fallback (with their normal).
+int ExpectSimdEqualsScalar(const GiAtlas& atlas, const std::vector<vec3>& points, const char* name,
+                           const std::vector<vec3>& normals = {}) {
+  const Queries q(points, normals);
   const size_t n = q.n;
   std::vector<float> want(n * 3), wantSh(n * 12);
-  int levels[4] = {};
+  int levels[4] = {}, fallbacks = 0;
   for (size_t i = 0; i < n; ++i) {
     const vec3 nn = q.N(i);
-    const GiIrradiance e = SampleIrradiance(atlas, atlas, q.P(i), &nn);
+    GiSampleDebug debug;
+    const GiIrradiance e = SampleIrradiance(atlas, atlas, q.P(i), &nn, &debug);
+    fallbacks += debug.fallback;
     for (int c = 0; c < 3; ++c) want[c * n + i] = e.rgb[c];
     const GiIrradiance a = SampleIrradiance(atlas, atlas, q.P(i), nullptr);
     for (int c = 0; c < 12; ++c) wantSh[c * n + i] = a.sh[c];
@@ -240,11 +246,13 @@ void ExpectSimdEqualsScalar(const GiAtlas& atlas, const std::vector<vec3>& point
     EXPECT_EQ(std::memcmp(gotSh.data(), wantSh.data(), wantSh.size() * 4), 0)
         << name << " " << target << " (without normals)";
   });
-  std::printf("[ %s ] %zu points: none %d, L0 %d, L1 %d, L2 %d\n", name, n, levels[0], levels[1], levels[2], levels[3]);
+  std::printf("[ %s ] %zu points: none %d, L0 %d, L1 %d, L2 %d; %d fallbacks\n", name, n, levels[0], levels[1],
+              levels[2], levels[3], fallbacks);
+  return fallbacks;
 }
 
 // Every SIMD-against-scalar test runs without and with Clearance (hash clearances hide about a
-// third of the corners, so the visible and plain fallbacks run too).
+// third of the corners); points on lattice planes with axis normals make QB's fallback run.
 constexpr uint32_t kWithClearance = test::kTestComponents | kGiClearance;
 std::string Tag(uint32_t components) { return components & kGiClearance ? ", clearance" : ""; }
 
@@ -263,6 +271,21 @@ TEST(GiIrradiance, SimdEqualsScalarBitForBitOnEveryTarget) {
     for (uint32_t k = 0; k < 3001; ++k) pts.push_back(RandomPoint(k, vec3(15, 5, 15), vec3(50, 16, 50)));
     for (uint32_t k = 0; k < 200; ++k) pts.push_back(RandomPoint(k + 9000, vec3(-20, -30, -20), vec3(150, 140, 150)));
     ExpectSimdEqualsScalar(w.atlas, pts, (std::string("floor") + tag).c_str());
+    // QB's fallback: one coordinate on a 0.5 m lattice plane and the normal along that axis, so
+    // the corners in the plane have g = 0 and the others t = 0.
+    std::vector<vec3> onPlanes, axisNormals;
+    for (uint32_t k = 0; k < 4000; ++k) {
+      vec3 q = RandomPoint(k + 777u, vec3(21, 9.6f, 21), vec3(43, 11.0f, 43));
+      const int a = int(test::Hash32(k) % 3u);
+      q[a] = std::floor(q[a] * 2.0f) * 0.5f + 0.25f;
+      vec3 nrm(0.0f);
+      nrm[a] = test::Hash32(k + 99u) % 2u ? 1.0f : -1.0f;
+      onPlanes.push_back(q);
+      axisNormals.push_back(nrm);
+    }
+    EXPECT_GT(ExpectSimdEqualsScalar(w.atlas, onPlanes, (std::string("floor, lattice planes") + tag).c_str(),
+                                     axisNormals),
+              400);
   }
   {
     World w;
@@ -489,11 +512,12 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
   const Scene room = MakeBuiltinRoom();
   Bounds3 bounds;
   const std::vector<vec3> soup = test::SceneSoup(room, &bounds);
-  GiAtlas atlas;
   auto smooth = [](int plane, vec3 c) {
     return 0.5f + 0.3f * std::sin(0.7f * c.x + 0.3f * float(plane)) * std::cos(0.5f * c.z) + 0.05f * c.y;
   };
-  for (CellBuffer& b : test::BuildWorldCells(soup, bounds, test::kTestComponents, test::kTestKtod, smooth))
+  for (uint32_t comps : {test::kTestComponents, kWithClearance}) {
+  GiAtlas atlas;
+  for (CellBuffer& b : test::BuildWorldCells(soup, bounds, comps, test::kTestKtod, smooth))
     atlas.AddCell(std::move(b));
   atlas.Relight(TestLighting());
   EXPECT_EQ(atlas.residentCount(), 8u);
@@ -530,13 +554,14 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
         ForEachTarget([&](const char* target) {
           Plane<float> out[3];
           RenderGi(atlas, gb, frame, out);
-          same(out, std::string(target) + ", " + std::to_string(threads) + " threads");
+          same(out, std::string(target) + ", " + std::to_string(threads) + " threads" + Tag(comps));
         });
         Plane<float> out[3];
         RenderGi(atlas, gb, frame, out, nullptr, true);
-        same(out, "reference, " + std::to_string(threads) + " threads");
+        same(out, "reference, " + std::to_string(threads) + " threads" + Tag(comps));
       });
     }
+  }
   }
 }
 
