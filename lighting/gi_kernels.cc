@@ -381,6 +381,16 @@ HWY_INLINE void FinalWeights(const VF* t, const VF* g, const VF* v, VF* wgt) {
   for (int k = 0; k < 8; ++k) wgt[k] = hn::Mul(wgt[k], inv);
 }
 
+// ClearanceVisibility's step for one axis: the smaller of vc and clamp(((side + r) - |d|) / r).
+HWY_INLINE VF MinAxisVisibility(VF vc, VF side, VF axisD, VF ramp, VF invRamp) {
+  const DF d;
+  const VF one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
+  VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(axisD)), invRamp);
+  va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
+  va = hn::IfThenElse(hn::Gt(va, one), one, va);
+  return hn::IfThenElse(hn::Lt(va, vc), va, vc);
+}
+
 // v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
 // whose corner c lies at (dx, dy, dz)[c] = x_c - local (twin of ClearanceVisibility: with
 // e = local - x_c = -d exactly, e >= 0 is d <= 0 and |e| = |d|). An axis whose clearances are
@@ -391,7 +401,7 @@ template <int Dim>
 HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz,
                            float cap, VF ramp, VF invRamp, VF* v) {
   const DF d;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   bool any = false;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
@@ -405,10 +415,7 @@ HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF*
         any = true;
       }
       const VF side = hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a]));
-      VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
-      va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
-      va = hn::IfThenElse(hn::Gt(va, one), one, va);
-      vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
+      vc = MinAxisVisibility(vc, side, *axis[a], ramp, invRamp);
     }
     if (any) v[c] = vc;
   }
@@ -422,7 +429,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
                                  VF ramp, VF invRamp, VF* v) {
   const DF d;
   const DI di;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   const MI big = hn::Eq(st.big, hn::Set(di, 1));
   const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
   const VI dim2 = hn::Mul(dim, dim);
@@ -437,11 +444,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
     for (int a = 0; a < 3; ++a) {
       const MF up = hn::Le(*axis[a], zero);
       const VI at = hn::Add(base, hn::IfThenElse(ToI(up), hn::Set(di, 2 * a + 1), hn::Set(di, 2 * a)));
-      const VF side = hn::GatherIndex(d, w.brickClearance, at);
-      VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(*axis[a])), invRamp);
-      va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
-      va = hn::IfThenElse(hn::Gt(va, one), one, va);
-      vc = hn::IfThenElse(hn::Lt(va, vc), va, vc);
+      vc = MinAxisVisibility(vc, hn::GatherIndex(d, w.brickClearance, at), *axis[a], ramp, invRamp);
     }
     v[c] = vc;
   }

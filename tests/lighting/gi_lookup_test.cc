@@ -240,13 +240,16 @@ TEST(GiLookup, ContinuousWithinALevel) {
 
 // A wall at x = 40.3 (normal +x): its leaves' data points sit at x = 40.25, behind the wall for
 // points in front. L2 values behind are 1000, every other value 1.
-TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
+// A wall at x = 40.3 facing +x, and a field of 1000 at the 0.5 m points behind it, 1 elsewhere.
+std::vector<vec3> WallSoup() {
   std::vector<vec3> soup;
   test::AddQuad(soup, {40.3f, 2, 30}, {40.3f, 18, 30}, {40.3f, 18, 50}, {40.3f, 2, 50});
-  auto field = [](int, int level, ivec3 v) {
-    return level == 2 && (float(v.x) + 0.5f) * 0.5f < 40.3f ? 1000.0f : 1.0f;
-  };
-  const test::TestCell cell = test::MakeCell(soup, ivec3(0), field);
+  return soup;
+}
+float BehindTheWall(int, int level, ivec3 v) { return level == 2 && (float(v.x) + 0.5f) * 0.5f < 40.3f ? 1000.0f : 1.0f; }
+
+TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
+  const test::TestCell cell = test::MakeCell(WallSoup(), ivec3(0), BehindTheWall);
   const SingleCellResolver r(cell.view);
   const vec3 n(1, 0, 0);
   for (uint32_t k = 0; k < 2000; ++k) {
@@ -282,12 +285,9 @@ TEST(GiLookup, GeometryWeightsIgnorePointsBehindTheWall) {
 // exactly those; between, a corner fades out linearly over the ramp (checked against a
 // hand-computed value).
 TEST(GiLookup, ClearanceHidesTheCornersBehindAThinWall) {
-  std::vector<vec3> soup;
-  test::AddQuad(soup, {40.3f, 2, 30}, {40.3f, 18, 30}, {40.3f, 18, 50}, {40.3f, 2, 50});
+  std::vector<vec3> soup = WallSoup();
   test::AddQuad(soup, {30, 10, 30}, {30, 10, 50}, {50, 10, 50}, {50, 10, 30});
-  auto field = [](int, int level, ivec3 v) {
-    return level == 2 && (float(v.x) + 0.5f) * 0.5f < 40.3f ? 1000.0f : 1.0f;
-  };
+  const test::PayloadFn field = BehindTheWall;
   const CellTree tree = BuildCellTree(soup, ivec3(0), TreeBuildSettings{});
   CellPayload pay = test::MakePayload(tree, test::kTestComponents | kGiClearance, test::kTestKtod, field);
   const std::vector<DataPoint> pts = ListDataPoints(tree);
