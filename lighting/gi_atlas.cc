@@ -309,6 +309,7 @@ void GiAtlas::Rebuild() {
   // One value of slack: the fill kernel loads whole vectors from the last value.
   brickValues_ = CellBuffer((size_t(numData) + numFills_ + 2) * 12 * sizeof(float));
   flat_.brickIds = brickIds_.data();
+  flat_.numDataIds = numData;
   flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   // Clearances of the ids (they do not change with the lighting): data points' from their
   // cells, +inf for the fills and for cells without Clearance.

@@ -103,9 +103,21 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
                 float* out, GiSampleDebug* debug) {
   if (debug) *debug = GiSampleDebug{};
   const Interpolator<N, Fetch> in{resolver, home, fetch, debug};
-  const int level = std::max(Lookup(home, p).level, 0);
-  const float s = kGiLevelSize[level];
   const vec3 local = CellLocal(home, p);
+  const GiLookup lk = Lookup(home, p);
+  int level = std::max(lk.level, 0);
+  // gi_lookup.h "Level": one finer where p's voxel has children and one of the finer level's
+  // 8 lattice points around p exists.
+  if (lk.level == 0 || lk.level == 1) {
+    if (home.nodes()[lk.index].childMask != 0) {
+      const int finer = lk.level + 1;
+      const ivec3 j0(glm::floor(local * kGiLevelInvSize[finer] - 0.5f));
+      bool any = false;
+      for (int c = 0; c < 8; ++c) any = any || in.Resolve(finer, j0 + ivec3(c & 1, (c >> 1) & 1, c >> 2)).index >= 0;
+      if (any) level = finer;
+    }
+  }
+  const float s = kGiLevelSize[level];
   const vec3 u = local * kGiLevelInvSize[level] - 0.5f;
   const vec3 fl = glm::floor(u);
   const ivec3 i0(fl);

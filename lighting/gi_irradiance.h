@@ -15,7 +15,8 @@
 //   are query points, reading a GiFlatWorld (the atlas's flat tables). Per vector: the home cell
 //   from a dense key table and Lookup's descent (child bit and popcount rank on the two 32-bit
 //   halves of the child mask; when every lane is in the same L1 voxel of the same cell, the
-//   descent to it runs once in scalar code), the lattice and weights, then the 8 corner values
+//   descent to it runs once in scalar code), gi_lookup.h's "Level" rule (the finer level's 8
+//   brick points checked for a data point), the lattice and weights, then the 8 corner values
 //   from the level's stencil brick (gi_atlas.h "Bricks": every value a corner can take,
 //   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
 //   at a constant offset from corner 0. Lanes that share corner 0 read their corners (and, with
@@ -79,6 +80,7 @@ struct GiFlatWorld {
   // 6 floats per value id: its point's clearances (gi_file.h order), +inf for fills and points of
   // cells without Clearance; null when no resident cell has Clearance (no test, no cost).
   const float* brickClearance = nullptr;
+  int32_t numDataIds = 0;  // ids below it are data points, the rest fills
 };
 constexpr int kGiCellEntryWords = 4;
 // Brick shapes: an L1 or L2 brick is 6 x 6 x 6 points, the L0 brick of a cell 18 x 18 x 18; point

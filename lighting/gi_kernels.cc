@@ -226,9 +226,26 @@ HWY_INLINE Stencil Lattice(Stencil st, VI level, VI brick, VI vx, VI vy, VI vz) 
   return st;
 }
 
-// Twin of Lookup(home, p) then max(level, 0), plus the brick. When every lane is in the same L1
-// voxel of the same cell (the usual case for coherent points), the descent down to that voxel
-// runs once in scalar code; only the L2 slot differs per lane.
+// gi_lookup.h "Level": the lanes of `cand` one of whose 8 lattice points of level `finer` (its
+// voxel coordinates v, its brick) exists: a brick point's id below numDataIds is a data point
+// (fills come after; L1 and L2 points are never clamps).
+HWY_INLINE MI FinerHasPoint(const GiFlatWorld& w, Stencil st, MI cand, VI finer, VI brick, VI vx, VI vy, VI vz) {
+  const DI di;
+  st.ok = cand;
+  const Stencil f = Lattice(st, finer, brick, vx, vy, vz);  // corner0 = 0 (a safe point) off cand
+  MI any = hn::MaskFromVec(hn::Zero(di));
+  for (int c = 0; c < 8; ++c) {
+    const int off = (c & 1) + kGiBrickDim * (((c >> 1) & 1) + kGiBrickDim * (c >> 2));
+    VI id;
+    LoadRow<1>(w.brickIds, hn::Add(f.corner0, hn::Set(di, off)), cand, &id);
+    any = hn::Or(any, hn::Lt(id, hn::Set(di, w.numDataIds)));
+  }
+  return hn::And(cand, any);
+}
+
+// Twin of Lookup(home, p) then max(level, 0) made finer by gi_lookup.h "Level", plus the brick.
+// When every lane is in the same L1 voxel of the same cell (the usual case for coherent points),
+// the descent down to that voxel runs once in scalar code; only the L2 slot differs per lane.
 HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
   const DF d;
   const DI di;
@@ -287,6 +304,22 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
           vx = hn::IfThenElse(present2, v2x, ux);
           vy = hn::IfThenElse(present2, v2y, uy);
           vz = hn::IfThenElse(present2, v2z, uz);
+          if ((q1[0] | q1[1]) != 0 && !hn::AllTrue(di, present2)) {  // an L1 node with leaves
+            const MI up = FinerHasPoint(w, st, hn::Not(present2), hn::Set(di, 2), qv.brick, v2x, v2y, v2z);
+            level = hn::IfThenElse(up, hn::Set(di, 2), level);
+            brick = hn::IfThenElse(up, qv.brick, brick);
+            vx = hn::IfThenElse(up, v2x, vx);
+            vy = hn::IfThenElse(up, v2y, vy);
+            vz = hn::IfThenElse(up, v2z, vz);
+          }
+        } else if (n0.childMask != 0) {  // an empty L1 slot of a top node with children
+          const VI b1 = hn::Set(di, int32_t(q0[3]));
+          const MI up = FinerHasPoint(w, st, st.ok, hn::Set(di, 1), b1, ux, uy, uz);
+          level = hn::IfThenElseZero(up, hn::Set(di, 1));
+          brick = hn::IfThenElse(up, b1, brick);
+          vx = hn::IfThenElse(up, ux, vx);
+          vy = hn::IfThenElse(up, uy, vy);
+          vz = hn::IfThenElse(up, uz, vz);
         }
       }
       return Lattice(st, level, brick, vx, vy, vz);
@@ -325,6 +358,12 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
   level = hn::IfThenElse(going1, hn::Set(di, 1), hn::Zero(di));
   brick = hn::IfThenElse(going1, q0.brick, e[3]);
   vx = v1x, vy = v1y, vz = v1z;
+  // Lanes that may go one level finer (gi_lookup.h "Level"): stopped at a top node with
+  // children, or at an L1 node with leaves.
+  const VI zeroI = hn::Zero(di);
+  const MI cand0 = hn::And(hn::AndNot(present1, going0), hn::Not(hn::Eq(q0.brick, zeroI)));
+  MI cand1 = hn::MaskFromVec(zeroI);
+  VI brick2 = zeroI;
   if (!hn::AllFalse(di, going1)) {
     const Quad q1 = NodeQuad(w, hn::Add(e[2], n1), going1);
     MI present2;
@@ -336,6 +375,20 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
     vx = hn::IfThenElse(going2, v2x, vx);
     vy = hn::IfThenElse(going2, v2y, vy);
     vz = hn::IfThenElse(going2, v2z, vz);
+    cand1 = hn::And(hn::AndNot(present2, going1), hn::Not(hn::Eq(q1.brick, zeroI)));
+    brick2 = q1.brick;
+  }
+  const MI cand = hn::Or(cand0, cand1);
+  if (!hn::AllFalse(di, cand)) {
+    const VI finer = hn::IfThenElse(cand1, hn::Set(di, 2), hn::Set(di, 1));
+    const VI fb = hn::IfThenElse(cand1, brick2, q0.brick);
+    const VI fx = hn::IfThenElse(cand1, v2x, v1x), fy = hn::IfThenElse(cand1, v2y, v1y), fz = hn::IfThenElse(cand1, v2z, v1z);
+    const MI up = FinerHasPoint(w, st, cand, finer, fb, fx, fy, fz);
+    level = hn::IfThenElse(up, finer, level);
+    brick = hn::IfThenElse(up, fb, brick);
+    vx = hn::IfThenElse(up, fx, vx);
+    vy = hn::IfThenElse(up, fy, vy);
+    vz = hn::IfThenElse(up, fz, vz);
   }
   return Lattice(st, level, brick, vx, vy, vz);
 }

@@ -9,8 +9,14 @@
 //   math then multiplies by 1 / s_L, a power of two, so it is exact.
 // - Lookup: the deepest voxel containing p that has a data point: the top-grid voxel (L0), its
 //   L1 child when present, that child's L2 leaf when present ("empty leaf: stop at the parent").
-// - Sample(p, n): level L = Lookup's level (L0 when p is in the home cell but outside its top
-//   grid's layers). u = local / s_L - 0.5, i0 = floor(u), f = u - i0. Corner c (bit 0: x, bit 1:
+// - Level (the smoother variant of technique.md §2.2): L = Lookup's level (L0 when p is in the
+//   home cell but outside its top grid's layers), made one finer when Lookup stopped at an L0 or
+//   L1 voxel that has children and one of the 8 lattice points of level L + 1 around p
+//   (floor(local / s_{L+1} - 0.5) + bits) exists. So the level switches where a lattice cell of
+//   the finer level has no point left, not at the face of a present voxel, and the finer cell's
+//   missing corners are filled from level L (below): the switch moves from a voxel face, where
+//   half of the finer values are present, to where none is.
+// - Sample(p, n): at level L, u = local / s_L - 0.5, i0 = floor(u), f = u - i0. Corner c (bit 0: x, bit 1:
 //   y, bit 2: z) is lattice point i0 + bits(c) with data point x_c = (i0 + bits + 0.5) s_L and
 //   trilinear weight t_c = (tx * ty) * tz, t_axis = bit ? f : 1 - f.
 //   Geometry weight, when a normal is given: d = x_c - local, len = sqrt((dx dx + dy dy) + dz dz),

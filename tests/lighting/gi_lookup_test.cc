@@ -36,6 +36,20 @@ struct DenseReference {
       if (occ.Has(level, ivec3(glm::floor(local * kGiLevelInvSize[level])))) return level;
     return -1;
   }
+  // gi_lookup.h "Level": one finer than Deepest where that voxel has children and a lattice
+  // point of the finer level around the point exists.
+  int QueryLevel(vec3 local) const {
+    const int d = Deepest(local);
+    if (d < 0 || d == 2) return std::max(d, 0);
+    const ivec3 v(glm::floor(local * kGiLevelInvSize[d]));
+    bool children = false;
+    for (int c = 0; c < 64; ++c) children = children || occ.Has(d + 1, 4 * v + ivec3(c & 3, (c >> 2) & 3, c >> 4));
+    if (!children) return d;
+    const ivec3 j0(glm::floor(local * kGiLevelInvSize[d + 1] - 0.5f));
+    for (int c = 0; c < 8; ++c)
+      if (occ.Has(d + 1, j0 + ivec3(c & 1, (c >> 1) & 1, c >> 2))) return d + 1;
+    return d;
+  }
   // Lattice point value: payload, clamp at L0, else plain trilinear of the parent level.
   void Point(int level, ivec3 v, float* out) const {
     if (occ.Has(level, v)) return Payload(level, v, out);
@@ -81,7 +95,7 @@ void CompareWithDense(const std::vector<vec3>& soup, ivec3 key, vec3 lo, vec3 hi
   const test::PayloadFn fn = test::HashValue;
   const DenseReference ref{occ, fn};
   const SingleCellResolver r(cell.view);
-  int levels[3] = {0, 0, 0}, mismatches = 0;
+  int levels[3] = {0, 0, 0}, mismatches = 0, promoted = 0;
   const int n = 4000;
   for (int k = 0; k < n; ++k) {
     const vec3 p = RandomPoint(uint32_t(k) + 77u * uint32_t(key.x), lo, hi);
@@ -104,16 +118,20 @@ void CompareWithDense(const std::vector<vec3>& soup, ivec3 key, vec3 lo, vec3 hi
     for (const vec3* np : {static_cast<const vec3*>(nullptr), &nrm}) {
       float got[kTestShPlanes], want[kTestShPlanes];
       const GiSample s = Sample(r, p, np);
-      ASSERT_EQ(s.level, lk.level);
+      const int level = ref.QueryLevel(local);
+      ASSERT_EQ(s.level, level);
+      promoted += np == nullptr && level > lk.level;
       SampleValues(s, got);
-      ref.Interpolate(lk.level, local, np, true, want);
+      ref.Interpolate(level, local, np, true, want);
       for (int pl = 0; pl < kTestShPlanes; ++pl) mismatches += std::memcmp(&got[pl], &want[pl], 4) != 0;
     }
   }
   EXPECT_EQ(mismatches, 0) << name;
   EXPECT_GT(levels[2], n / 100) << name;
   EXPECT_GT(levels[1], n / 20) << name;
-  std::printf("[ %s ] %d points: %d at L0, %d at L1, %d at L2\n", name, n, levels[0], levels[1], levels[2]);
+  EXPECT_GT(promoted, n / 100) << name;
+  std::printf("[ %s ] %d points: %d at L0, %d at L1, %d at L2 (Lookup); %d sampled one level finer\n", name, n,
+              levels[0], levels[1], levels[2], promoted);
 }
 
 TEST(GiLookup, EqualsDenseGridReferenceBitForBit) {
