@@ -15,6 +15,9 @@
 //     exactly the values the grid holds, so the three means must agree (to 1e-4; checked, the
 //     benchmark fails otherwise). Bytes per data point for each structure are counters.
 // (c) RenderGi at 1280x720 on the room's overview camera, 2 threads.
+// (d) With GLOAM_GI_DIR: streaming in the resident set from scratch, 2 threads: a new GiAtlas
+//     on the directory, Update (list, read and validate every file within 1 km, lay out the
+//     tables, bricks and fills) and the first Relight.
 // Another scene: GLOAM_GI_SCENE (a scene spec for MakeOrLoadScene, e.g. the San Miguel .glb)
 // replaces the room for the point sets' bounds, the cells' centre and the G-buffer, seen from
 // the camera named GLOAM_GI_CAMERA (default: its first). Bake that scene's cells first
@@ -303,6 +306,23 @@ void BM_RenderGi(benchmark::State& state) {
   state.counters["ms"] = benchmark::Counter(1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
+// A new atlas on GLOAM_GI_DIR: Update then the first Relight (2 threads).
+void BM_GiAtlasLoad(benchmark::State& state) {
+  const Data& d = Get();
+  const char* dir = std::getenv("GLOAM_GI_DIR");
+  if (!dir) return state.SkipWithError("needs GLOAM_GI_DIR (baked cells)");
+  const vec3 camera = vec3(d.frame.camera.worldFromView[3]);
+  tbb::task_arena arena(2);
+  size_t cells = 0;
+  for (auto _ : state)
+    arena.execute([&] {
+      GiAtlas atlas(dir);
+      cells = atlas.Update(camera, 1000.0f).loaded.size();
+      atlas.Relight(d.lighting);
+    });
+  state.counters["cells"] = double(cells);
+}
+
 // Relighting every resident cell, bricks included (2 threads).
 void BM_GiRelight(benchmark::State& state) {
   const Data& d = Get();
@@ -333,6 +353,7 @@ void LookupArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_GiSimd)->Apply(LookupArgs);
 BENCHMARK(BM_GiScalar)->Apply(LookupArgs);
+BENCHMARK(BM_GiAtlasLoad)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GiRelight)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GiRelightPlanesOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderGi)->ArgNames({"threads"})->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
