@@ -5,6 +5,10 @@
 //   segments, shadow rays) in its tracing time, the tree build's time, and the cell's time.
 // - EmbreeRawBakeRays: rtcIntersect1 alone over rays from the same cell's data points in
 //   uniformly distributed directions (closest hit), Mrays/s.
+// - EmbreeReplayBakeRays: the very rays the cell's bake traces (logged once on one thread by
+//   EmbreeScene::LogRaysOnThisThread: inside tests, path segments from surfaces, shadow rays),
+//   replayed with rtcIntersect1 / rtcOccluded1 alone, Mrays/s: Embree's raw rate on the bake's
+//   own ray mix, the fair denominator for BakeCell's rate.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
@@ -86,27 +90,71 @@ void BakeOneCell(benchmark::State& state, const std::string& which) {
   state.counters["points"] = double(st.nodes + st.leaves);
 }
 
-void EmbreeRawBakeRays(benchmark::State& state, const std::string& which) {
-  Workload* w = Get(which);
-  if (!w) return state.SkipWithError("scene not found (../shared absent)");
-  RTCScene scene = static_cast<RTCScene>(w->embree->NativeScene());
+// Runs trace(ctx, i) for i in [0, n) on 2 threads with Embree's float modes, once per iteration.
+template <class Trace>
+void TraceOnTwoThreads(benchmark::State& state, size_t n, const Trace& trace) {
   tbb::task_arena arena(2);
-  std::vector<unsigned> hits(w->rays.size());
   for (auto _ : state)
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, w->rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
         _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
         _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-          RTCRayHit rh = w->rays[i];
-          rtcIntersect1(scene, &ctx, &rh);
-          hits[i] = rh.hit.geomID;
-        }
+        for (size_t i = r.begin(); i < r.end(); ++i) trace(&ctx, i);
       });
     });
-  state.counters["Mrays/s"] = benchmark::Counter(double(w->rays.size()) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mrays/s"] = benchmark::Counter(double(n) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void EmbreeRawBakeRays(benchmark::State& state, const std::string& which) {
+  Workload* w = Get(which);
+  if (!w) return state.SkipWithError("scene not found (../shared absent)");
+  RTCScene scene = static_cast<RTCScene>(w->embree->NativeScene());
+  std::vector<unsigned> hits(w->rays.size());
+  TraceOnTwoThreads(state, w->rays.size(), [&](RTCIntersectContext* ctx, size_t i) {
+    RTCRayHit rh = w->rays[i];
+    rtcIntersect1(scene, ctx, &rh);
+    hits[i] = rh.hit.geomID;
+  });
+}
+
+void EmbreeReplayBakeRays(benchmark::State& state, const std::string& which) {
+  Workload* w = Get(which);
+  if (!w) return state.SkipWithError("scene not found (../shared absent)");
+  static std::map<std::string, std::vector<EmbreeScene::LoggedRay>> logs;
+  std::vector<EmbreeScene::LoggedRay>& log = logs[which];
+  if (log.empty()) {
+    BakeSettings settings;
+    settings.directions = 32;
+    LightSetup lights = LightSetup::FromScene(w->scene);
+    if (which == "san-miguel") lights.emission = false, lights.sky = Sky{vec3(1.0f), vec3(1.0f), vec3(1.0f)};
+    tbb::task_arena one(1);  // the bake's work then runs on this thread, whose rays are logged
+    one.execute([&] {
+      EmbreeScene::LogRaysOnThisThread(&log);
+      BakeCellStats st;
+      BakeCell(*w->embree, w->soup, lights, w->key, settings, &st);
+      EmbreeScene::LogRaysOnThisThread(nullptr);
+    });
+  }
+  RTCScene scene = static_cast<RTCScene>(w->embree->NativeScene());
+  std::vector<unsigned> hits(log.size());
+  TraceOnTwoThreads(state, log.size(), [&](RTCIntersectContext* ctx, size_t i) {
+    const EmbreeScene::LoggedRay& l = log[i];
+    RTCRayHit rh{};
+    rh.ray.org_x = l.origin.x, rh.ray.org_y = l.origin.y, rh.ray.org_z = l.origin.z;
+    rh.ray.dir_x = l.dir.x, rh.ray.dir_y = l.dir.y, rh.ray.dir_z = l.dir.z;
+    rh.ray.tnear = l.tnear, rh.ray.tfar = l.tfar, rh.ray.mask = ~0u;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    if (l.anyHit) {
+      rtcOccluded1(scene, ctx, &rh.ray);
+      hits[i] = rh.ray.tfar < 0 ? 1u : 0u;
+    } else {
+      rtcIntersect1(scene, ctx, &rh);
+      hits[i] = rh.hit.geomID;
+    }
+  });
+  state.counters["rays"] = double(log.size());
 }
 
 const bool kRegistered = [] {
@@ -115,6 +163,9 @@ const bool kRegistered = [] {
         ->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark(("EmbreeRawBakeRays/" + s + "/threads:2").c_str(),
                                  [s](benchmark::State& st) { EmbreeRawBakeRays(st, s); })
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("EmbreeReplayBakeRays/" + s + "/threads:2").c_str(),
+                                 [s](benchmark::State& st) { EmbreeReplayBakeRays(st, s); })
         ->Unit(benchmark::kMillisecond)->UseRealTime();
   }
   return true;

@@ -171,7 +171,14 @@ RTCRayHit MakeRay(vec3 o, vec3 d, float tnear, float tfar) {
 }
 }  // namespace
 
+namespace {
+thread_local std::vector<EmbreeScene::LoggedRay>* tRayLog = nullptr;
+}  // namespace
+
+void EmbreeScene::LogRaysOnThisThread(std::vector<LoggedRay>* log) { tRayLog = log; }
+
 EmbreeScene::Hit EmbreeScene::Intersect(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  if (tRayLog) tRayLog->push_back({origin, dir, tnear, tfar, false});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh = MakeRay(origin, dir, tnear, tfar);
@@ -228,6 +235,7 @@ EmbreeScene::Hit EmbreeScene::IntersectPrimary(vec3 origin, vec3 dir) const {
 }
 
 bool EmbreeScene::Unoccluded(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  if (tRayLog) tRayLog->push_back({origin, dir, tnear, tfar, true});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay ray = MakeRay(origin, dir, tnear, tfar).ray;
@@ -247,6 +255,7 @@ EmbreeScene::Surface EmbreeScene::Shade(const Hit& hit) const {
 }
 
 float EmbreeScene::OcclusionDistance(vec3 origin, vec3 dir, float tnear, float tfar) const {
+  if (tRayLog) tRayLog->push_back({origin, dir, tnear, tfar, false});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh = MakeRay(origin, dir, tnear, tfar);

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/gbuffer.h"
@@ -70,6 +71,15 @@ class EmbreeScene {
   // The Embree RTCScene (as void*, so this header needs no Embree): for benchmarks that trace
   // raw rays beside the reference's own.
   void* NativeScene() const;
+  // Benchmarks: while a log is installed on the calling thread (null removes it), Intersect,
+  // OcclusionDistance and Unoccluded append their rays to it, so raw Embree can replay the very
+  // rays a workload traced (perf/bake_bench.cc). It allocates: not for rendering.
+  struct LoggedRay {
+    vec3 origin, dir;
+    float tnear, tfar;
+    bool anyHit;  // Unoccluded's (rtcOccluded1), else closest hit (rtcIntersect1)
+  };
+  static void LogRaysOnThisThread(std::vector<LoggedRay>* log);
 
  private:
   struct Impl;
