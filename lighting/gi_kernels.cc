@@ -446,7 +446,9 @@ HWY_INLINE VF MinAxisVisibility(VF vc, VF side, VF axisD, VF ramp, VF invRamp) {
 
 // v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
 // whose corner c lies at (dx, dy, dz)[c] = x_c - local (twin of ClearanceVisibility: with
-// e = local - x_c = -d exactly, e >= 0 is d <= 0 and |e| = |d|). An axis whose clearances are
+// e = local - x_c = -d exactly, |e| = |d|, and the side e >= 0 is the corner's bit being 0:
+// corner i0 + b holds x_c <= local for b = 0 and x_c > local for b = 1, exactly, since u, i0
+// and x_c are exact at every level). An axis whose clearances are
 // both at the cap s_L (nothing within a voxel) gives v_a = 1 for every lane, since |e| <= s_L:
 // (c + r) - |e| >= r, and the clamp makes it 1, so it is skipped. Returns false when every
 // corner is fully visible (then v is not written: the weights are those without Clearance).
@@ -454,7 +456,7 @@ template <int Dim>
 HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz,
                            float cap, VF ramp, VF invRamp, VF* v) {
   const DF d;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF one = hn::Set(d, 1.0f);
   bool any = false;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
@@ -467,8 +469,7 @@ HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF*
         for (int k = 0; k < c; ++k) v[k] = one;
         any = true;
       }
-      const VF side = hn::IfThenElse(hn::Le(*axis[a], zero), hn::Set(d, cl[2 * a + 1]), hn::Set(d, cl[2 * a]));
-      vc = MinAxisVisibility(vc, side, *axis[a], ramp, invRamp);
+      vc = MinAxisVisibility(vc, hn::Set(d, cl[2 * a + 1 - ((c >> a) & 1)]), *axis[a], ramp, invRamp);
     }
     if (any) v[c] = vc;
   }
@@ -482,7 +483,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
                                  VF ramp, VF invRamp, VF* v) {
   const DF d;
   const DI di;
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const VF one = hn::Set(d, 1.0f);
   const MI big = hn::Eq(st.big, hn::Set(di, 1));
   const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
   const VI dim2 = hn::Mul(dim, dim);
@@ -495,8 +496,7 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
     const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
     VF vc = one;
     for (int a = 0; a < 3; ++a) {
-      const MF up = hn::Le(*axis[a], zero);
-      const VI at = hn::Add(base, hn::IfThenElse(ToI(up), hn::Set(di, 2 * a + 1), hn::Set(di, 2 * a)));
+      const VI at = hn::Add(base, hn::Set(di, 2 * a + 1 - ((c >> a) & 1)));
       vc = MinAxisVisibility(vc, hn::GatherIndex(d, w.brickClearance, at), *axis[a], ramp, invRamp);
     }
     v[c] = vc;
