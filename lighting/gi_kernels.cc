@@ -234,10 +234,11 @@ HWY_INLINE MI FinerHasPoint(const GiFlatWorld& w, Stencil st, MI cand, VI finer,
   st.ok = cand;
   const Stencil f = Lattice(st, finer, brick, vx, vy, vz);  // corner0 = 0 (a safe point) off cand
   MI any = hn::MaskFromVec(hn::Zero(di));
+  int32_t c0;
+  const bool uniform = Uniform(f.corner0, cand, &c0);  // then broadcasts, else gathers
   for (int c = 0; c < 8; ++c) {
     const int off = (c & 1) + kGiBrickDim * (((c >> 1) & 1) + kGiBrickDim * (c >> 2));
-    VI id;
-    LoadRow<1>(w.brickIds, hn::Add(f.corner0, hn::Set(di, off)), cand, &id);
+    const VI id = uniform ? hn::Set(di, w.brickIds[c0 + off]) : hn::GatherIndex(di, w.brickIds, hn::Add(f.corner0, hn::Set(di, off)));
     any = hn::Or(any, hn::Lt(id, hn::Set(di, w.numDataIds)));
   }
   return hn::And(cand, any);

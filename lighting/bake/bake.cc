@@ -171,8 +171,10 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
       const ivec3 world = dp.v + key * kGiCellVoxels[dp.level];
       const uint64_t pointKey = PointKey(dp.level, world);
       vec3 x = DataPointCentre(key, dp);
-      if (settings.clearance) {
-        // From the lattice centre (where the lookup measures from), even when the point moves.
+      const bool insideGeometry = isInside(x, pointKey, &localRays);
+      if (settings.clearance && !insideGeometry) {
+        // From the lattice centre (where the lookup measures from). A point inside geometry
+        // keeps 0 on every axis (below).
         const float cap = kGiLevelSize[dp.level];
         for (int k = 0; k < 6; ++k) {
           vec3 dir(0.0f);
@@ -181,7 +183,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         }
         localRays += 6;
       }
-      if (isInside(x, pointKey, &localRays)) {
+      if (insideGeometry) {
         bool moved = false;
         for (float frac : {0.25f, 0.5f}) {
           for (const ivec3& o : offsets) {
@@ -196,10 +198,8 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         }
         inside[i] = moved ? 1 : 2;
         // Its value stands for a point beside the solid (or is filled): a lookup must not reach
-        // it from across the solid, so its clearance is 0 on every axis (seen only within the
+        // it from across the solid, so its clearance stays 0 on every axis (seen only within the
         // fade distance of its centre).
-        if (settings.clearance)
-          for (int k = 0; k < 6; ++k) clearance[i * 6 + size_t(k)] = 0.0f;
         if (!moved) continue;
       }
       double local[12] = {}, sun[12] = {}, sky[48] = {};
