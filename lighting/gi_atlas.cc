@@ -269,9 +269,7 @@ void GiAtlas::Rebuild() {
       f.t[j] = (tx * ty) * tz;
       f.src[j] = self(self, slot, level - 1, i0 + b);
       float clear[6];
-      visibility[j] = clearanceOf(f.src[j], clear) ? gi_detail::ClearanceVisibility(
-                                                         x, (vec3(i0 + b) + 0.5f) * kGiLevelSize[level - 1], clear, level - 1)
-                                                   : 1.0f;
+      visibility[j] = clearanceOf(f.src[j], clear) ? gi_detail::ClearanceVisibility(fr, j, clear, level - 1) : 1.0f;
     }
     gi_detail::FillWeights(f.t, visibility);
     const int32_t id = int32_t(fills.size());

@@ -10,14 +10,14 @@
 
 namespace gloam::gi_detail {
 
-// gi_lookup.h "Clearance": how much the corner with centre xc and clearances `clear` sees x,
-// in [kGiClearanceFloor, 1].
-inline float ClearanceVisibility(vec3 x, vec3 xc, const float clear[6], int level) {
+// gi_lookup.h "Clearance": how much corner c (bits: x, y, z) of a lattice cell of `level` with
+// clearances `clear` sees the point at fraction f of the cell, in [kGiClearanceFloor, 1].
+inline float ClearanceVisibility(vec3 f, int c, const float clear[6], int level) {
   float v = 1.0f;
   for (int a = 0; a < 3; ++a) {
-    const float e = x[a] - xc[a];
-    float va = ((e >= 0.0f ? clear[2 * a + 1] : clear[2 * a]) + kGiClearanceRamp[level] - std::abs(e)) *
-               kGiClearanceInvRamp[level];
+    const int b = (c >> a) & 1;
+    const float dist = b ? 1.0f - f[a] : f[a];
+    float va = ((clear[2 * a + 1 - b] * kGiLevelInvSize[level] + kGiClearanceRamp) - dist) * kGiClearanceInvRamp;
     va = va < kGiClearanceFloor ? kGiClearanceFloor : va;
     va = va > 1.0f ? 1.0f : va;
     v = va < v ? va : v;
@@ -87,7 +87,7 @@ struct Interpolator {
       const ivec3 v = i0 + b;
       const vec3 xc = (vec3(v) + 0.5f) * s;
       float clear[6];
-      visibility[j] = PointValue(level, v, xc, true, val[j], clear) ? ClearanceVisibility(x, xc, clear, level) : 1.0f;
+      visibility[j] = PointValue(level, v, xc, true, val[j], clear) ? ClearanceVisibility(f, j, clear, level) : 1.0f;
     }
     FillWeights(t, visibility);
     for (int k = 0; k < N; ++k) out[k] = 0;
@@ -133,9 +133,9 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
     t[c] = (tx * ty) * tz;
     float g = 1.0f;
     if (normal) {
-      const vec3 d = xc - local;
+      const vec3 d(b.x ? 1.0f - f.x : -f.x, b.y ? 1.0f - f.y : -f.y, b.z ? 1.0f - f.z : -f.z);  // x_c - local, in voxels
       const float len = std::sqrt((d.x * d.x + d.y * d.y) + d.z * d.z);
-      if (len >= 1e-4f) g = std::max(0.0f, ((normal->x * d.x + normal->y * d.y) + normal->z * d.z) / len);
+      if (len >= kGiGeometryNear) g = std::max(0.0f, ((normal->x * d.x + normal->y * d.y) + normal->z * d.z) / len);
     }
     if (debug) {
       debug->corner[c] = home.origin() + xc;
@@ -143,7 +143,7 @@ int Interpolate(const CellResolver& resolver, const CellView& home, vec3 p, cons
       debug->present[c] = in.Resolve(level, v).index >= 0;
     }
     float clear[6];
-    visibility[c] = in.PointValue(level, v, xc, false, corner[c], clear) ? ClearanceVisibility(local, xc, clear, level) : 1.0f;
+    visibility[c] = in.PointValue(level, v, xc, false, corner[c], clear) ? ClearanceVisibility(f, c, clear, level) : 1.0f;
     tg[c] = t[c] * g;
     w[c] = tg[c] * visibility[c];
     if (debug) debug->visibility[c] = visibility[c];

@@ -435,56 +435,63 @@ HWY_INLINE void FinalWeights(const VF* t, const VF* g, const VF* v, VF* wgt) {
   for (int k = 0; k < 8; ++k) wgt[k] = hn::Mul(wgt[k], inv);
 }
 
-// ClearanceVisibility's step for one axis: the smaller of vc and clamp(((side + r) - |d|) / r).
-HWY_INLINE VF MinAxisVisibility(VF vc, VF side, VF axisD, VF ramp, VF invRamp) {
+// The per-axis numbers of a vector's lattice cell, in voxels of its level (gi_lookup.h):
+// q[a][bit] = the trilinear factor (bit ? f : 1 - f). The point lies q[a][1 - bit] from the
+// corner with that bit, on the corner's + side for bit 0 and its - side for bit 1.
+struct CellAxes {
+  VF q[3][2];
+};
+
+// ClearanceVisibility's step for one axis: the smaller of vc and clamp((side - dist) * (1 / r)),
+// side = the clearance in voxels plus the ramp r.
+HWY_INLINE VF MinAxisVisibility(VF vc, VF side, VF dist) {
   const DF d;
   const VF one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
-  VF va = hn::Mul(hn::Sub(hn::Add(side, ramp), hn::Abs(axisD)), invRamp);
+  VF va = hn::Mul(hn::Sub(side, dist), hn::Set(d, kGiClearanceInvRamp));
   va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
   va = hn::IfThenElse(hn::Gt(va, one), one, va);
   return hn::IfThenElse(hn::Lt(va, vc), va, vc);
 }
 
-// v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
-// whose corner c lies at (dx, dy, dz)[c] = x_c - local (twin of ClearanceVisibility: with
-// e = local - x_c = -d exactly, |e| = |d|, and the side e >= 0 is the corner's bit being 0:
-// corner i0 + b holds x_c <= local for b = 0 and x_c > local for b = 1, exactly, since u, i0
-// and x_c are exact at every level). An axis whose clearances are
-// both at the cap s_L (nothing within a voxel) gives v_a = 1 for every lane, since |e| <= s_L:
-// (c + r) - |e| >= r, and the clamp makes it 1, so it is skipped. Returns false when every
-// corner is fully visible (then v is not written: the weights are those without Clearance).
+// A side (clearance in voxels plus the ramp) at or above this gives v_a = 1 for every point of
+// the lattice cell: dist <= 1, so (side - dist) >= r exactly and the clamp makes it 1. Such an
+// axis (nothing within a voxel on that side) is skipped.
+constexpr float kGiOpenSide = 1.0f + kGiClearanceRamp;
+
+// v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes of
+// one level (1 / s_L = inv) (twin of ClearanceVisibility). Returns false when every corner is
+// fully visible (then v is not written: the weights are those without Clearance).
 template <int Dim>
-HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const VF* dx, const VF* dy, const VF* dz,
-                           float cap, VF ramp, VF invRamp, VF* v) {
+HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const CellAxes& ax, float inv, VF* v) {
   const DF d;
   const VF one = hn::Set(d, 1.0f);
   bool any = false;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
     const float* cl = clearance + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
-    const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
     VF vc = one;
     for (int a = 0; a < 3; ++a) {
-      if (cl[2 * a] >= cap && cl[2 * a + 1] >= cap) continue;
+      const int bit = (c >> a) & 1;
+      const float side = cl[2 * a + 1 - bit] * inv + kGiClearanceRamp;
+      if (side >= kGiOpenSide) continue;
       if (!any) {
         for (int k = 0; k < c; ++k) v[k] = one;
         any = true;
       }
-      vc = MinAxisVisibility(vc, hn::Set(d, cl[2 * a + 1 - ((c >> a) & 1)]), *axis[a], ramp, invRamp);
+      vc = MinAxisVisibility(vc, hn::Set(d, side), ax.q[a][1 - bit]);
     }
     if (any) v[c] = vc;
   }
   return any;
 }
 
-// Visibility for lanes of different stencils: every lane's 8 corner ids and the clearance on
-// its side of each axis by gathers (the same values and operations as Visibility, which also
-// gives exactly 1 on the axes it skips).
-HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const VF* dx, const VF* dy, const VF* dz,
-                                 VF ramp, VF invRamp, VF* v) {
+// Visibility for lanes of different stencils and levels: every lane's 8 corner ids and the
+// clearance on its side of each axis by gathers (the same values and operations as Visibility,
+// which also gives exactly 1 on the axes it skips).
+HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const CellAxes& ax, VF* v) {
   const DF d;
   const DI di;
-  const VF one = hn::Set(d, 1.0f);
+  const VF one = hn::Set(d, 1.0f), inv = PerLevel(st.level, kGiLevelInvSize), ramp = hn::Set(d, kGiClearanceRamp);
   const MI big = hn::Eq(st.big, hn::Set(di, 1));
   const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
   const VI dim2 = hn::Mul(dim, dim);
@@ -494,11 +501,12 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
     if (c >> 2) off = hn::Add(off, dim2);
     const VI id = hn::GatherIndex(di, w.brickIds, hn::Add(st.corner0, off));
     const VI base = hn::Mul(id, hn::Set(di, 6));
-    const VF* axis[3] = {&dx[c], &dy[c], &dz[c]};
     VF vc = one;
     for (int a = 0; a < 3; ++a) {
-      const VI at = hn::Add(base, hn::Set(di, 2 * a + 1 - ((c >> a) & 1)));
-      vc = MinAxisVisibility(vc, hn::GatherIndex(d, w.brickClearance, at), *axis[a], ramp, invRamp);
+      const int bit = (c >> a) & 1;
+      const VI at = hn::Add(base, hn::Set(di, 2 * a + 1 - bit));
+      const VF side = hn::Add(hn::Mul(hn::GatherIndex(d, w.brickClearance, at), inv), ramp);
+      vc = MinAxisVisibility(vc, side, ax.q[a][1 - bit]);
     }
     v[c] = vc;
   }
@@ -514,35 +522,65 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   *homeOk = st.ok;
   const MF okF = ToF(st.ok);
   const bool clear = w.brickClearance != nullptr;
-  const VF s = PerLevel(st.level, kGiLevelSize), half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
-  VF t[8], g[8], wgt[8], dx[8], dy[8], dz[8];
-#pragma GCC unroll 8
-  for (int k = 0; k < 8; ++k) {
-    const int bx = k & 1, by = (k >> 1) & 1, bz = k >> 2;
-    const VF tx = bx ? st.fx : hn::Sub(one, st.fx), ty = by ? st.fy : hn::Sub(one, st.fy),
-             tz = bz ? st.fz : hn::Sub(one, st.fz);
-    t[k] = hn::Mul(hn::Mul(tx, ty), tz);
-    g[k] = one;
-    dx[k] = dy[k] = dz[k] = hn::Zero(d);  // read only when computed
-    if (normal || clear) {
-      dx[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.ix, hn::Set(di, bx))), half), s), st.lx);
-      dy[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iy, hn::Set(di, by))), half), s), st.ly);
-      dz[k] = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, hn::Add(st.iz, hn::Set(di, bz))), half), s), st.lz);
-    }
-    if (normal) {
-      const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(dx[k], dx[k]), hn::Mul(dy[k], dy[k])), hn::Mul(dz[k], dz[k])));
-      const MF far = hn::Ge(len, hn::Set(d, 1e-4f));
-      const VF dot = hn::Add(hn::Add(hn::Mul(nx, dx[k]), hn::Mul(ny, dy[k])), hn::Mul(nz, dz[k]));
-      g[k] = hn::IfThenElse(far, PosOrZero(hn::Div(dot, hn::IfThenElse(far, len, one))), one);
-    }
+  const VF one = hn::Set(d, 1.0f);
+  CellAxes ax;
+  const VF f[3] = {st.fx, st.fy, st.fz};
+  for (int a = 0; a < 3; ++a) ax.q[a][0] = hn::Sub(one, f[a]), ax.q[a][1] = f[a];
+  VF t[8], g[8], wgt[8];
+  {
+    VF txy[4];
+    for (int k = 0; k < 4; ++k) txy[k] = hn::Mul(ax.q[0][k & 1], ax.q[1][k >> 1]);
+    for (int k = 0; k < 8; ++k) t[k] = hn::Mul(txy[k & 3], ax.q[2][k >> 2]);
   }
-  if (!clear) FinalWeights(t, g, nullptr, wgt);
-  const VF ramp = clear ? PerLevel(st.level, kGiClearanceRamp) : one;
-  const VF invRamp = clear ? PerLevel(st.level, kGiClearanceInvRamp) : one;
-  for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
+  if (normal) {
+    // d = (x_c - local) / s_L per axis: -f for bit 0, 1 - f for bit 1; its square and its
+    // product with the normal are shared by the corners with that bit.
+    const VF n[3] = {nx, ny, nz};
+    VF sq[3][2], nd[3][2];
+    for (int a = 0; a < 3; ++a) {
+      const VF dd[2] = {hn::Neg(f[a]), ax.q[a][0]};
+      for (int bit = 0; bit < 2; ++bit) sq[a][bit] = hn::Mul(dd[bit], dd[bit]), nd[a][bit] = hn::Mul(n[a], dd[bit]);
+    }
+    const VF nearLen = hn::Set(d, kGiGeometryNear);
+#pragma GCC unroll 4
+    for (int k = 0; k < 4; ++k) {
+      const int bx = k & 1, by = k >> 1;
+      const VF sxy = hn::Add(sq[0][bx], sq[1][by]), dxy = hn::Add(nd[0][bx], nd[1][by]);
+      for (int bz = 0; bz < 2; ++bz) {
+        const VF len = hn::Sqrt(hn::Add(sxy, sq[2][bz]));
+        const MF far = hn::Ge(len, nearLen);
+        const VF dot = hn::Add(dxy, nd[2][bz]);
+        g[k + 4 * bz] = hn::IfThenElse(far, PosOrZero(hn::Div(dot, hn::IfThenElse(far, len, one))), one);
+      }
+    }
+  } else {
+    for (int k = 0; k < 8; ++k) g[k] = one;
+  }
   const float* values = w.brickValues;
   // Groups of lanes sharing corner 0: key = 2 corner0 + big.
   const VI key = hn::Add(hn::Add(st.corner0, st.corner0), st.big);
+  const int32_t key0 = hn::GetLane(key);
+  if (hn::AllTrue(di, hn::And(st.ok, hn::Eq(key, hn::Set(di, key0))))) {
+    // The usual case: every lane in one group (one brick, so one level).
+    const int32_t* ids = w.brickIds + (key0 >> 1);
+    bool some = false;
+    VF v[8];
+    if (clear) {
+      const float inv = kGiLevelInvSize[hn::GetLane(st.level)];
+      some = key0 & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, ax, inv, v)
+                      : Visibility<kGiBrickDim>(ids, w.brickClearance, ax, inv, v);
+    }
+    FinalWeights(t, g, some ? v : nullptr, wgt);
+    if (key0 & 1)
+      GroupSum<kGiL0BrickDim>(ids, values, wgt, acc.v);
+    else
+      GroupSum<kGiBrickDim>(ids, values, wgt, acc.v);
+    // See the end of the general case.
+    for (int k = 0; k < 12; ++k) acc.v[k] = hn::Add(acc.v[k], hn::Zero(d));
+    return;
+  }
+  if (!clear) FinalWeights(t, g, nullptr, wgt);
+  for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
   MI remaining = st.ok;
   bool perGroup = clear;
   if (clear && !hn::AllFalse(di, remaining)) {
@@ -557,7 +595,7 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
       // Many groups: each lane's clearances by gathers, once, instead of per group (fewer
       // groups read them faster by broadcasts).
       VF v[8];
-      GatherVisibility(w, st, dx, dy, dz, ramp, invRamp, v);
+      GatherVisibility(w, st, ax, v);
       FinalWeights(t, g, v, wgt);
       perGroup = false;
     }
@@ -568,11 +606,11 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     const int32_t* ids = w.brickIds + (lead >> 1);
     if (perGroup) {
       // The weights depend on the corners' clearances, which the group's ids give.
-      // The group's level is the lane's (one brick, one level): its cap s_L.
-      const float cap = kGiLevelSize[hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElseZero(m, st.level)))];
+      // The group's level is the lane's (one brick, one level).
+      const float inv = kGiLevelInvSize[hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElseZero(m, st.level)))];
       VF v[8];
-      const bool some = lead & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, dx, dy, dz, cap, ramp, invRamp, v)
-                                 : Visibility<kGiBrickDim>(ids, w.brickClearance, dx, dy, dz, cap, ramp, invRamp, v);
+      const bool some = lead & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, ax, inv, v)
+                                 : Visibility<kGiBrickDim>(ids, w.brickClearance, ax, inv, v);
       FinalWeights(t, g, some ? v : nullptr, wgt);
     }
     VF a[12];
@@ -691,17 +729,19 @@ HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF 
   for (int ch = 0; ch < 3; ++ch) out[ch] = hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5]));
 }
 
-void GiRowRun(const GiRowContext& c, int y) {
+long GiRowRun(const GiRowContext& c, int y) {
   const DF d;
   const DI di;
   const size_t N = hn::Lanes(d);
   const hn::Rebind<uint8_t, DI> d8;
   const size_t row = size_t(y) * size_t(c.strideF);
   const uint8_t* cov = c.coverage + size_t(y) * size_t(c.strideB);
+  long count = 0;
   for (int x = 0; x < c.width; x += int(N)) {  // the rows are padded to whole vectors
     const VI xi = hn::Add(hn::Set(di, x), hn::Iota(di, 0));
     const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)),
                                hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di))));
+    count += long(hn::CountTrue(di, covered));
     VF nrm[3] = {hn::LoadU(d, c.normalX + row + x), hn::LoadU(d, c.normalY + row + x), hn::LoadU(d, c.normalZ + row + x)};
     VF e[3];
     ShadePixels(c, xi, hn::Set(di, y), covered, hn::LoadU(d, c.depth + row + x), nrm, e);
@@ -709,6 +749,7 @@ void GiRowRun(const GiRowContext& c, int y) {
     hn::StoreU(e[1], d, c.outG + row + x);
     hn::StoreU(e[2], d, c.outB + row + x);
   }
+  return count;
 }
 
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
@@ -725,13 +766,31 @@ HWY_INLINE VF LoadTile(const float* p, size_t stride) {
 #endif
 }
 HWY_INLINE void StoreTile(VF v, float* p, size_t stride) {
-  HWY_ALIGN float buf[16];
-  hn::Store(v, DF(), buf);
-  for (int r = 0; r < kTileRows; ++r) std::memcpy(p + size_t(r) * stride, buf + 4 * r, 16);
+  const hn::Full128<float> d4;
+#if HWY_TARGET == HWY_AVX2
+  hn::StoreU(hn::LowerHalf(d4, v), d4, p);
+  hn::StoreU(hn::UpperHalf(d4, v), d4, p + stride);
+#else
+  const hn::Full256<float> d8;
+  const auto lo = hn::LowerHalf(d8, v), hi = hn::UpperHalf(d8, v);
+  hn::StoreU(hn::LowerHalf(d4, lo), d4, p);
+  hn::StoreU(hn::UpperHalf(d4, lo), d4, p + stride);
+  hn::StoreU(hn::LowerHalf(d4, hi), d4, p + 2 * stride);
+  hn::StoreU(hn::UpperHalf(d4, hi), d4, p + 3 * stride);
+#endif
+}
+// Bit j of the result: byte j of the 4 at p is not 0 (the high bit of each nonzero byte, then
+// the 4 high bits moved to bits 28..31 by one product whose other terms stay below bit 28).
+HWY_INLINE uint32_t NonZeroBytes4(const uint8_t* p) {
+  uint32_t w;
+  std::memcpy(&w, p, 4);
+  const uint32_t high = (((w & 0x7F7F7F7Fu) + 0x7F7F7F7Fu) | w) & 0x80808080u;
+  return ((high >> 7) * 0x10204080u) >> 28;
 }
 #endif
 
-void GiBandImpl(const GiRowContext& c, int y0, int y1) {
+long GiBandImpl(const GiRowContext& c, int y0, int y1) {
+  long count = 0;
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
   const DF d;
   const DI di;
@@ -742,13 +801,12 @@ void GiBandImpl(const GiRowContext& c, int y0, int y1) {
     for (int x = 0; x < c.width; x += 4) {  // rows are padded to whole vectors (of >= 4 floats)
       const VI xi = hn::Add(hn::Set(di, x), col);
       uint64_t bits = 0;
-      for (int r = 0; r < kTileRows; ++r) {
-        const uint8_t* cv = c.coverage + size_t(y0 + r) * size_t(c.strideB) + x;
-        for (int j = 0; j < 4 && x + j < c.width; ++j) bits |= uint64_t(cv[j] != 0) << (4 * r + j);
-      }
+      for (int r = 0; r < kTileRows; ++r)
+        bits |= uint64_t(NonZeroBytes4(c.coverage + size_t(y0 + r) * size_t(c.strideB) + x)) << (4 * r);
       uint8_t maskBytes[8];
       std::memcpy(maskBytes, &bits, 8);
       const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)), hn::LoadMaskBits(di, maskBytes));
+      count += long(hn::CountTrue(di, covered));
       const size_t at = row + size_t(x);
       VF nrm[3] = {LoadTile(c.normalX + at, sf), LoadTile(c.normalY + at, sf), LoadTile(c.normalZ + at, sf)};
       VF e[3];
@@ -759,7 +817,8 @@ void GiBandImpl(const GiRowContext& c, int y0, int y1) {
     }
   }
 #endif
-  for (int y = y0; y < y1; ++y) GiRowRun(c, y);
+  for (int y = y0; y < y1; ++y) count += GiRowRun(c, y);
+  return count;
 }
 
 // The fills of GiAtlas (EvalFills): the 12 values of a fill in one or more vectors (lanes = k).
@@ -794,7 +853,7 @@ HWY_EXPORT(EvalFillsImpl);
 void EvalFills(const float* t, const int32_t* src, size_t count, const float* values, float* out) {
   HWY_DYNAMIC_DISPATCH(EvalFillsImpl)(t, src, count, values, out);
 }
-void GiBand(const GiRowContext& c, int y0, int y1) { HWY_DYNAMIC_DISPATCH(GiBandImpl)(c, y0, y1); }
+long GiBand(const GiRowContext& c, int y0, int y1) { return HWY_DYNAMIC_DISPATCH(GiBandImpl)(c, y0, y1); }
 }  // namespace gi_detail
 
 void RelightCell(const CellView& cell, const GiLighting& lighting, float* out) {

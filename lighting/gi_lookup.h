@@ -19,29 +19,32 @@
 // - Sample(p, n): at level L, u = local / s_L - 0.5, i0 = floor(u), f = u - i0. Corner c (bit 0: x, bit 1:
 //   y, bit 2: z) is lattice point i0 + bits(c) with data point x_c = (i0 + bits + 0.5) s_L and
 //   trilinear weight t_c = (tx * ty) * tz, t_axis = bit ? f : 1 - f.
-//   Geometry weight, when a normal is given: d = x_c - local, len = sqrt((dx dx + dy dy) + dz dz),
-//   g_c = len < 1e-4 ? 1 : max(0, ((nx dx + ny dy) + nz dz) / len)  (QB's max(0, cos theta)); without
-//   a normal (volumetrics, particles), g_c = 1. Clearance (below) gives v_c in [1/4096, 1] (1
-//   without it). w_c = (t_c g_c) v_c, W = their sum over c in order; when the sum of the t_c g_c
-//   (in the same loop) is below 1e-4, QB's fallback: w_c = t_c v_c and W their sum. Normalised
-//   weights w_c (1 / W) multiply the corner values, summed over c in order 0..7 from 0.
+//   Geometry weight, when a normal is given, in voxels of level L (g is the cosine, so the scale
+//   drops out; voxel units share f with the trilinear weights): d = (x_c - local) / s_L per axis
+//   taken as bit ? 1 - f : -f, len = sqrt((dx dx + dy dy) + dz dz), g_c = len < kGiGeometryNear ?
+//   1 : max(0, ((nx dx + ny dy) + nz dz) / len)  (QB's max(0, cos theta)); without a normal
+//   (volumetrics, particles), g_c = 1. Clearance (below) gives v_c in [1/4096, 1] (1 without
+//   it). w_c = (t_c g_c) v_c, W = their sum over c in order; when the sum of the t_c g_c (in the
+//   same loop) is below 1e-4, QB's fallback: w_c = t_c v_c and W their sum. Normalised weights
+//   w_c (1 / W) multiply the corner values, summed over c in order 0..7 from 0.
 // - Clearance (our addition to QB's geometry weights, against leaking through walls thinner than
 //   a voxel): a corner whose value comes from a data point of a cell with the Clearance component
 //   (the point itself, or the point an L0 clamp takes) has its 6 distances to the first surface
-//   along the axes (gi_file.h). Per axis a, e = local_a - x_c,a, c = the clearance towards +a
-//   when e >= 0, else towards -a, and v_a = clamp(((c + r_L) - |e|) / r_L, v_min, 1) with the
-//   ramp r_L = kGiClearanceRamp[L] (1/16 of a voxel; the division is a multiply by its
-//   power-of-two inverse) and the floor v_min = kGiClearanceFloor (1/4096); v_c = the smallest
-//   v_a (clamps and minimum as `x < v_min ? v_min : x`, `x > 1 ? 1 : x`, `b < a ? b : a`). A corner is fully visible up
-//   to its first surface and fades out within r_L beyond it, so a surface between the data
+//   along the axes (gi_file.h). Per axis a, in voxels of L: the point lies at dist = bit ? 1 - f
+//   : f from the corner, on its + side for bit 0 and its - side for bit 1; c = the clearance
+//   towards that side times 1 / s_L, and v_a = clamp(((c + r) - dist) * (1 / r), v_min, 1) with
+//   the ramp r = kGiClearanceRamp (1/16 of a voxel) and the floor v_min = kGiClearanceFloor
+//   (1/4096); v_c = the smallest v_a (clamps and minimum as `x < v_min ? v_min : x`, `x > 1 ?
+//   1 : x`, `b < a ? b : a`). A corner is fully visible up
+//   to its first surface and fades out within r beyond it, so a surface between the data
 //   point and p's projection on an axis hides it, and weights stay continuous where an oblique
 //   surface crosses that distance. A hidden corner keeps 1/4096 of its weight, so where every
 //   corner is hidden the weights are QB's, and Clearance adds no fallback of its own. Filled
 //   corners and cells without Clearance have v_c = 1. A fill applies the same test to its own
-//   corners from its lattice point x_c (gi_detail::FillWeights): when some have v_j < 1 and the
-//   t_j v_j sum to W >= 1e-4, its weights are t_j v_j / W (else the plain t_j). The test is
-//   exact for walls at right angles to an axis and conservative for others (it can hide a
-//   corner that an object beside the axis does not hide).
+//   corners from its lattice point x_c (its f in the lattice of L - 1; gi_detail::FillWeights):
+//   when some have v_j < 1 and the t_j v_j sum to W >= 1e-4, its weights are t_j v_j / W (else
+//   the plain t_j). The test is exact for walls at right angles to an axis and conservative for
+//   others (it can hide a corner that an object beside the axis does not hide).
 // - A corner's value: its payload when the lattice point exists; else, at L >= 1, the
 //   trilinear interpolation (same u, f, t formulas, the fill weights above, sum over j in
 //   order) of level L - 1 at x_c;
@@ -83,9 +86,12 @@ struct GiPointRef {
   int32_t index = -1;  // -1: missing (no such point, or its cell is not resident)
 };
 
-// Clearance ramp per level: 1/16 of the voxel size, and its inverse (powers of two: exact).
-constexpr float kGiClearanceRamp[3] = {0.5f, 0.125f, 0.03125f};
-constexpr float kGiClearanceInvRamp[3] = {2.0f, 8.0f, 32.0f};
+// Geometry weights and Clearance work in voxels of the level (lattice units). The clearance
+// ramp: 1/16 of a voxel, and its inverse (powers of two: exact).
+constexpr float kGiClearanceRamp = 0.0625f;
+constexpr float kGiClearanceInvRamp = 16.0f;
+// A corner closer than this (in voxels) to the point has geometry weight 1.
+constexpr float kGiGeometryNear = 1e-4f;
 constexpr float kGiClearanceFloor = 0.000244140625f;  // 1/4096
 // The 6 clearances of an existing point (gi_file.h's order), false when its cell has none.
 bool PointClearance(const GiPointRef& ref, float out[6]);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -12,14 +13,17 @@
 namespace gloam {
 namespace gi_detail {
 
-// Twin of GiRow, one pixel at a time through the scalar sampler.
-void GiRowScalar(const GiAtlas& atlas, const GiRowContext& c, int y) {
+// Twin of GiBand's rows, one pixel at a time through the scalar sampler; returns the covered
+// pixels.
+long GiRowScalar(const GiAtlas& atlas, const GiRowContext& c, int y) {
+  long covered = 0;
   const size_t row = size_t(y) * size_t(c.strideF);
   const float ndcY = PixelNdcY(y, c.height);
   for (int x = 0; x < c.width; ++x) {
     const size_t i = row + size_t(x);
     float rgb[3] = {0, 0, 0};
     if (c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
+      ++covered;
       const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
       const vec3 n(c.normalX[i], c.normalY[i], c.normalZ[i]);
       const GiIrradiance e = SampleIrradiance(atlas, atlas, p, &n);
@@ -29,6 +33,7 @@ void GiRowScalar(const GiAtlas& atlas, const GiRowContext& c, int y) {
     c.outG[i] = rgb[1];
     c.outB[i] = rgb[2];
   }
+  return covered;
 }
 
 }  // namespace gi_detail
@@ -58,23 +63,22 @@ void RenderGi(const GiAtlas& atlas, const GBuffer& gb, const FrameContext& frame
   c.outG = out[1].data();
   c.outB = out[2].data();
   const int bands = (gb.height + gi_detail::kGiBandRows - 1) / gi_detail::kGiBandRows;
+  std::vector<long> coveredOfBand(size_t(bands), 0);  // integers: any summing order gives the same
   tbb::parallel_for(tbb::blocked_range<int>(0, bands), [&](const tbb::blocked_range<int>& range) {
     for (int b = range.begin(); b < range.end(); ++b) {
       const int y0 = b * gi_detail::kGiBandRows, y1 = std::min(gb.height, y0 + gi_detail::kGiBandRows);
+      long covered = 0;
       if (reference)
-        for (int y = y0; y < y1; ++y) gi_detail::GiRowScalar(atlas, c, y);
+        for (int y = y0; y < y1; ++y) covered += gi_detail::GiRowScalar(atlas, c, y);
       else
-        gi_detail::GiBand(c, y0, y1);
+        covered = gi_detail::GiBand(c, y0, y1);
+      coveredOfBand[size_t(b)] = covered;
     }
   });
   if (stats) {
     stats->milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    long covered = 0;
-    for (int y = 0; y < gb.height; ++y) {
-      const uint8_t* row = gb.coverage.row(y);
-      for (int x = 0; x < gb.width; ++x) covered += row[x] != 0;
-    }
-    stats->covered = covered;
+    stats->covered = 0;
+    for (const long n : coveredOfBand) stats->covered += n;
   }
 }
 

@@ -30,7 +30,7 @@ inline vec3 PixelWorld(const float* m, float ndcX, float ndcY, float depth) {
 }
 
 constexpr int kGiBandRows = 4;
-void GiBand(const GiRowContext& c, int y0, int y1);  // Highway
+long GiBand(const GiRowContext& c, int y0, int y1);  // Highway; returns the covered pixels
 
 // GiAtlas's fills (Highway): for f < count, out[12 f + k] = ((0 + t[8 f] v0[k]) + t[8 f + 1] v1[k])
 // + ..., v_j = values + 12 src[8 f + j]; the sum of Interpolator::FillPlain, per value k.

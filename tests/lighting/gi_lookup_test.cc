@@ -65,9 +65,9 @@ struct DenseReference {
       const ivec3 b(c & 1, (c >> 1) & 1, c >> 2), v = ivec3(fl) + b;
       const vec3 tw = glm::mix(vec3(1.0f) - f, f, vec3(b));
       t[c] = (tw.x * tw.y) * tw.z;
-      const vec3 d = (vec3(v) + 0.5f) * kGiLevelSize[level] - x;
+      const vec3 d(b.x ? 1.0f - f.x : -f.x, b.y ? 1.0f - f.y : -f.y, b.z ? 1.0f - f.z : -f.z);  // (x_c - x) / s_L
       const float len = std::sqrt((d.x * d.x + d.y * d.y) + d.z * d.z);
-      w[c] = (n && len >= 1e-4f) ? t[c] * std::max(0.0f, ((n->x * d.x + n->y * d.y) + n->z * d.z) / len) : t[c];
+      w[c] = (n && len >= kGiGeometryNear) ? t[c] * std::max(0.0f, ((n->x * d.x + n->y * d.y) + n->z * d.z) / len) : t[c];
       Point(level, v, val[c]);
     }
     if (normalise) {

@@ -528,7 +528,11 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
     Plane<float> ref[3];
     GiPassStats st;
     RenderGi(atlas, gb, frame, ref, &st, true);
-    EXPECT_GT(st.covered, size.x * size.y / 2);
+    long coveredPixels = 0;
+    for (int y = 0; y < gb.height; ++y)
+      for (int x = 0; x < gb.width; ++x) coveredPixels += gb.coverage.at(x, y) != 0;
+    EXPECT_GT(coveredPixels, size.x * size.y / 2);
+    EXPECT_EQ(st.covered, coveredPixels);
     double sum = 0;
     for (int y = 0; y < gb.height; ++y)
       for (int x = 0; x < gb.width; ++x) {
@@ -553,8 +557,10 @@ TEST(GiPass, RenderGiIsDeterministicAcrossThreadsAndTargetsAndEqualsTheReference
       arena.execute([&] {
         ForEachTarget([&](const char* target) {
           Plane<float> out[3];
-          RenderGi(atlas, gb, frame, out);
+          GiPassStats targetStats;
+          RenderGi(atlas, gb, frame, out, &targetStats);
           same(out, std::string(target) + ", " + std::to_string(threads) + " threads" + Tag(comps));
+          EXPECT_EQ(targetStats.covered, coveredPixels) << target;
         });
         Plane<float> out[3];
         RenderGi(atlas, gb, frame, out, nullptr, true);
