@@ -310,7 +310,8 @@ void GiAtlas::Rebuild() {
   flat_.numDataIds = numData;
   flat_.brickValues = reinterpret_cast<const float*>(brickValues_.data());
   // Clearances of the ids (they do not change with the lighting): data points' from their
-  // cells, +inf for the fills and for cells without Clearance.
+  // cells as GiFlatWorld::brickClearance's sides, +inf for the fills and for cells without
+  // Clearance.
   clearance_.clear();
   flat_.brickClearance = nullptr;
   bool anyClearance = false;
@@ -320,8 +321,14 @@ void GiAtlas::Rebuild() {
     for (size_t i = 0; i < n; ++i) {
       const CellView& v = cells_[i]->view;
       if (!(v.components() & kGiClearance)) continue;
-      for (uint32_t j = 0; j < v.numData(); ++j)
-        PointClearance(GiPointRef{&v, int32_t(j)}, &clearance_[(size_t(dataBase_[i]) + j) * 6]);
+      const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
+      for (uint32_t j = 0; j < v.numData(); ++j) {
+        float* out = &clearance_[(size_t(dataBase_[i]) + j) * 6];
+        PointClearance(GiPointRef{&v, int32_t(j)}, out);
+        // Data index order (gi_file.h): the top grid's L0 nodes, the L1 nodes, the L2 leaves.
+        const int level = j < top ? 0 : j < v.numNodes() ? 1 : 2;
+        for (int k = 0; k < 6; ++k) out[k] = (out[k] * kGiLevelInvSize[level] + kGiClearanceRamp) * kGiClearanceInvRamp;
+      }
     }
     flat_.brickClearance = clearance_.data();
   }

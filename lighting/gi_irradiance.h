@@ -21,7 +21,11 @@
 //   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
 //   at a constant offset from corner 0. Lanes that share corner 0 read their corners (and, with
 //   Clearance, the corners' clearances, which decide the weights) with broadcast loads, one group
-//   after the other; a vector of 9 groups or more gathers the clearances once instead. No fill, no recursion, no allocation per query.
+//   after the other; a vector of 9 groups or more gathers the clearances once instead. With
+//   Clearance, a corner's v_c is clamp(min over a of (side_a - dist_a / ramp)): the clamp is
+//   monotonic, so clamping once after the minimum gives the bits of clamping each axis (and the
+//   scalar's ((c / s + ramp) - dist) / ramp, since products by powers of two are exact).
+//   No fill, no recursion, no allocation per query.
 // Thread safety: read-only; call from any number of threads.
 #pragma once
 #include <cstddef>
@@ -77,8 +81,11 @@ struct GiFlatWorld {
   const int32_t* cellEntry = nullptr;   // per slot, kGiCellEntryWords words: layer0, Gy, nodeBase, L0 brick
   const int32_t* brickIds = nullptr;    // per brick point: its value id
   const float* brickValues = nullptr;   // 12 floats (relit plane order) per value id
-  // 6 floats per value id: its point's clearances (gi_file.h order), +inf for fills and points of
-  // cells without Clearance; null when no resident cell has Clearance (no test, no cost).
+  // 6 floats per value id, its point's sides: the clearance c (gi_file.h order) of the point's
+  // level L as (c (1 / s_L) + kGiClearanceRamp) kGiClearanceInvRamp, so that gi_lookup.h's fade
+  // of an axis is side - dist / ramp (both products by powers of two, exact); +inf for fills and
+  // points of cells without Clearance; null when no resident cell has Clearance (no test, no
+  // cost).
   const float* brickClearance = nullptr;
   int32_t numDataIds = 0;  // ids below it are data points, the rest fills
 };

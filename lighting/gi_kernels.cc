@@ -442,56 +442,52 @@ struct CellAxes {
   VF q[3][2];
 };
 
-// ClearanceVisibility's step for one axis: the smaller of vc and clamp((side - dist) * (1 / r)),
-// side = the clearance in voxels plus the ramp r.
-HWY_INLINE VF MinAxisVisibility(VF vc, VF side, VF dist) {
+// ClearanceVisibility of one corner from its three sides (GiFlatWorld::brickClearance) and the
+// point's distances on those axes in ramps (dist16 = dist / ramp): clamp(min over a of (side_a -
+// dist16_a)) (gi_irradiance.h: the same bits as the scalar's clamp per axis). The minimum is
+// written as -max(dist16 - side) so that the sides can be broadcast operands.
+HWY_INLINE VF CornerVisibility(VF sx, VF sy, VF sz, VF dx16, VF dy16, VF dz16) {
   const DF d;
+  const VF m = hn::Max(hn::Max(hn::Sub(dx16, sx), hn::Sub(dy16, sy)), hn::Sub(dz16, sz));
+  VF v = hn::Neg(m);
   const VF one = hn::Set(d, 1.0f), floor = hn::Set(d, kGiClearanceFloor);
-  VF va = hn::Mul(hn::Sub(side, dist), hn::Set(d, kGiClearanceInvRamp));
-  va = hn::IfThenElse(hn::Lt(va, floor), floor, va);
-  va = hn::IfThenElse(hn::Gt(va, one), one, va);
-  return hn::IfThenElse(hn::Lt(va, vc), va, vc);
+  v = hn::IfThenElse(hn::Lt(v, floor), floor, v);
+  return hn::IfThenElse(hn::Gt(v, one), one, v);
 }
 
-// A side (clearance in voxels plus the ramp) at or above this gives v_a = 1 for every point of
-// the lattice cell: dist <= 1, so (side - dist) >= r exactly and the clamp makes it 1. Such an
-// axis (nothing within a voxel on that side) is skipped.
-constexpr float kGiOpenSide = 1.0f + kGiClearanceRamp;
-
-// v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes of
-// one level (1 / s_L = inv) (twin of ClearanceVisibility). Returns false when every corner is
-// fully visible (then v is not written: the weights are those without Clearance).
-template <int Dim>
-HWY_INLINE bool Visibility(const int32_t* ids, const float* clearance, const CellAxes& ax, float inv, VF* v) {
+// dist16[a][bit]: the point's distance from the corners with that bit on axis a, in ramps
+// (q[a][1 - bit] / ramp: exact).
+struct CornerDists {
+  VF dist16[3][2];
+};
+HWY_INLINE CornerDists Dists(const CellAxes& ax) {
   const DF d;
-  const VF one = hn::Set(d, 1.0f);
-  bool any = false;
+  CornerDists r;
+  const VF scale = hn::Set(d, kGiClearanceInvRamp);
+  for (int a = 0; a < 3; ++a)
+    for (int bit = 0; bit < 2; ++bit) r.dist16[a][bit] = hn::Mul(ax.q[a][1 - bit], scale);
+  return r;
+}
+
+// v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
+// that share them. Corner c sees the point on its + side along axis a when its bit a is 0.
+template <int Dim>
+HWY_INLINE void Visibility(const int32_t* ids, const float* sides, const CornerDists& cd, VF* v) {
+  const DF d;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
-    const float* cl = clearance + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
-    VF vc = one;
-    for (int a = 0; a < 3; ++a) {
-      const int bit = (c >> a) & 1;
-      const float side = cl[2 * a + 1 - bit] * inv + kGiClearanceRamp;
-      if (side >= kGiOpenSide) continue;
-      if (!any) {
-        for (int k = 0; k < c; ++k) v[k] = one;
-        any = true;
-      }
-      vc = MinAxisVisibility(vc, hn::Set(d, side), ax.q[a][1 - bit]);
-    }
-    if (any) v[c] = vc;
+    const float* s = sides + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
+    const int bx = c & 1, by = (c >> 1) & 1, bz = c >> 2;
+    v[c] = CornerVisibility(hn::Set(d, s[1 - bx]), hn::Set(d, s[3 - by]), hn::Set(d, s[5 - bz]), cd.dist16[0][bx],
+                            cd.dist16[1][by], cd.dist16[2][bz]);
   }
-  return any;
 }
 
-// Visibility for lanes of different stencils and levels: every lane's 8 corner ids and the
-// clearance on its side of each axis by gathers (the same values and operations as Visibility,
-// which also gives exactly 1 on the axes it skips).
-HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const CellAxes& ax, VF* v) {
+// Visibility for lanes of different stencils: every lane's 8 corner ids and its sides by
+// gathers (the same values and operations as Visibility).
+HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const CornerDists& cd, VF* v) {
   const DF d;
   const DI di;
-  const VF one = hn::Set(d, 1.0f), inv = PerLevel(st.level, kGiLevelInvSize), ramp = hn::Set(d, kGiClearanceRamp);
   const MI big = hn::Eq(st.big, hn::Set(di, 1));
   const VI dim = hn::IfThenElse(big, hn::Set(di, kGiL0BrickDim), hn::Set(di, kGiBrickDim));
   const VI dim2 = hn::Mul(dim, dim);
@@ -501,14 +497,9 @@ HWY_INLINE void GatherVisibility(const GiFlatWorld& w, const Stencil& st, const 
     if (c >> 2) off = hn::Add(off, dim2);
     const VI id = hn::GatherIndex(di, w.brickIds, hn::Add(st.corner0, off));
     const VI base = hn::Mul(id, hn::Set(di, 6));
-    VF vc = one;
-    for (int a = 0; a < 3; ++a) {
-      const int bit = (c >> a) & 1;
-      const VI at = hn::Add(base, hn::Set(di, 2 * a + 1 - bit));
-      const VF side = hn::Add(hn::Mul(hn::GatherIndex(d, w.brickClearance, at), inv), ramp);
-      vc = MinAxisVisibility(vc, side, ax.q[a][1 - bit]);
-    }
-    v[c] = vc;
+    const int bx = c & 1, by = (c >> 1) & 1, bz = c >> 2;
+    auto side = [&](int k) { return hn::GatherIndex(d, w.brickClearance, hn::Add(base, hn::Set(di, k))); };
+    v[c] = CornerVisibility(side(1 - bx), side(3 - by), side(5 - bz), cd.dist16[0][bx], cd.dist16[1][by], cd.dist16[2][bz]);
   }
 }
 
@@ -563,14 +554,14 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   if (hn::AllTrue(di, hn::And(st.ok, hn::Eq(key, hn::Set(di, key0))))) {
     // The usual case: every lane in one group (one brick, so one level).
     const int32_t* ids = w.brickIds + (key0 >> 1);
-    bool some = false;
     VF v[8];
     if (clear) {
-      const float inv = kGiLevelInvSize[hn::GetLane(st.level)];
-      some = key0 & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, ax, inv, v)
-                      : Visibility<kGiBrickDim>(ids, w.brickClearance, ax, inv, v);
+      if (key0 & 1)
+        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), v);
+      else
+        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), v);
     }
-    FinalWeights(t, g, some ? v : nullptr, wgt);
+    FinalWeights(t, g, clear ? v : nullptr, wgt);
     if (key0 & 1)
       GroupSum<kGiL0BrickDim>(ids, values, wgt, acc.v);
     else
@@ -595,7 +586,7 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
       // Many groups: each lane's clearances by gathers, once, instead of per group (fewer
       // groups read them faster by broadcasts).
       VF v[8];
-      GatherVisibility(w, st, ax, v);
+      GatherVisibility(w, st, Dists(ax), v);
       FinalWeights(t, g, v, wgt);
       perGroup = false;
     }
@@ -606,12 +597,12 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     const int32_t* ids = w.brickIds + (lead >> 1);
     if (perGroup) {
       // The weights depend on the corners' clearances, which the group's ids give.
-      // The group's level is the lane's (one brick, one level).
-      const float inv = kGiLevelInvSize[hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElseZero(m, st.level)))];
       VF v[8];
-      const bool some = lead & 1 ? Visibility<kGiL0BrickDim>(ids, w.brickClearance, ax, inv, v)
-                                 : Visibility<kGiBrickDim>(ids, w.brickClearance, ax, inv, v);
-      FinalWeights(t, g, some ? v : nullptr, wgt);
+      if (lead & 1)
+        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), v);
+      else
+        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), v);
+      FinalWeights(t, g, v, wgt);
     }
     VF a[12];
     if (lead & 1)
