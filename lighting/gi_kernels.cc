@@ -195,23 +195,27 @@ struct Stencil {
   VI big;         // 1: an L0 brick (d = 18), 0: d = 6
 };
 
+// u = local (1 / s_L) - 0.5 per axis: i0 = floor(u) and f = u - i0 into st.
+HWY_INLINE void LatticeCell(Stencil& st, VF inv) {
+  const DF d;
+  const DI di;
+  const VF half = hn::Set(d, 0.5f);
+  const VF u[3] = {hn::Sub(hn::Mul(st.lx, inv), half), hn::Sub(hn::Mul(st.ly, inv), half), hn::Sub(hn::Mul(st.lz, inv), half)};
+  VI* i0[3] = {&st.ix, &st.iy, &st.iz};
+  VF* f[3] = {&st.fx, &st.fy, &st.fz};
+  for (int a = 0; a < 3; ++a) {
+    const VF fl = hn::Floor(u[a]);
+    *i0[a] = hn::ConvertTo(di, fl);
+    *f[a] = hn::Sub(u[a], fl);
+  }
+}
+
 // The lattice of level L at the home-local point (st.lx, ly, lz) and corner 0's brick point, for
 // the voxel v of level L containing the point (any v at L0).
 HWY_INLINE Stencil Lattice(Stencil st, VI level, VI brick, VI vx, VI vy, VI vz) {
-  const DF d;
   const DI di;
-  const VF lx = st.lx, ly = st.ly, lz = st.lz;
   st.level = level;
-  // Lattice.
-  const VF inv = PerLevel(level, kGiLevelInvSize), half = hn::Set(d, 0.5f);
-  const VF ux = hn::Sub(hn::Mul(lx, inv), half), uy = hn::Sub(hn::Mul(ly, inv), half), uz = hn::Sub(hn::Mul(lz, inv), half);
-  const VF flx = hn::Floor(ux), fly = hn::Floor(uy), flz = hn::Floor(uz);
-  st.ix = hn::ConvertTo(di, flx);
-  st.iy = hn::ConvertTo(di, fly);
-  st.iz = hn::ConvertTo(di, flz);
-  st.fx = hn::Sub(ux, flx);
-  st.fy = hn::Sub(uy, fly);
-  st.fz = hn::Sub(uz, flz);
+  LatticeCell(st, PerLevel(level, kGiLevelInvSize));
   // Brick origin: 4 (v >> 2) - 1 at L1 and L2, -1 at L0.
   const MI l0 = hn::Eq(level, hn::Zero(di));
   const VI notThree = hn::Set(di, ~3), minusOne = hn::Set(di, -1);
@@ -223,6 +227,22 @@ HWY_INLINE Stencil Lattice(Stencil st, VI level, VI brick, VI vx, VI vy, VI vz) 
   const VI rel = hn::Add(hn::Sub(st.ix, ox),
                          hn::Mul(dim, hn::Add(hn::Sub(st.iy, oy), hn::Mul(dim, hn::Sub(st.iz, oz)))));
   st.corner0 = hn::IfThenElseZero(st.ok, hn::Add(brick, rel));
+  return st;
+}
+
+// Lattice for lanes that all have a home cell and share the level, its brick and the brick's
+// origin o (lattice points of the level): Lattice's values with scalar level constants (the
+// integer sum regrouped: exact).
+HWY_INLINE Stencil LatticeAt(Stencil st, int level, int32_t brick, ivec3 o) {
+  const DF d;
+  const DI di;
+  st.level = hn::Set(di, level);
+  LatticeCell(st, hn::Set(d, kGiLevelInvSize[level]));
+  const int dim = level == 0 ? kGiL0BrickDim : kGiBrickDim;
+  st.big = hn::Set(di, level == 0 ? 1 : 0);
+  const VI vdim = hn::Set(di, dim);
+  const VI rel = hn::Add(st.ix, hn::Mul(vdim, hn::Add(st.iy, hn::Mul(vdim, st.iz))));
+  st.corner0 = hn::Add(rel, hn::Set(di, brick - (o.x + dim * (o.y + dim * o.z))));
   return st;
 }
 
@@ -305,7 +325,9 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
           vx = hn::IfThenElse(present2, v2x, ux);
           vy = hn::IfThenElse(present2, v2y, uy);
           vz = hn::IfThenElse(present2, v2z, uz);
-          if ((q1[0] | q1[1]) != 0 && !hn::AllTrue(di, present2)) {  // an L1 node with leaves
+          // Usual: every lane in a leaf (brick origin 4 (v2 >> 2) - 1 = 4 u0 - 1).
+          if (hn::AllTrue(di, present2)) return LatticeAt(st, 2, int32_t(q1[3]), 4 * ivec3(u0x, u0y, u0z) - 1);
+          if ((q1[0] | q1[1]) != 0) {  // an L1 node with leaves
             const MI up = FinerHasPoint(w, st, hn::Not(present2), hn::Set(di, 2), qv.brick, v2x, v2y, v2z);
             level = hn::IfThenElse(up, hn::Set(di, 2), level);
             brick = hn::IfThenElse(up, qv.brick, brick);
@@ -316,12 +338,17 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
         } else if (n0.childMask != 0) {  // an empty L1 slot of a top node with children
           const VI b1 = hn::Set(di, int32_t(q0[3]));
           const MI up = FinerHasPoint(w, st, st.ok, hn::Set(di, 1), b1, ux, uy, uz);
+          if (hn::AllFalse(di, up)) return LatticeAt(st, 0, e[3], ivec3(-1));
           level = hn::IfThenElseZero(up, hn::Set(di, 1));
           brick = hn::IfThenElse(up, b1, brick);
           vx = hn::IfThenElse(up, ux, vx);
           vy = hn::IfThenElse(up, uy, vy);
           vz = hn::IfThenElse(up, uz, vz);
+        } else {
+          return LatticeAt(st, 0, e[3], ivec3(-1));
         }
+      } else if (ok) {
+        return LatticeAt(st, 0, e[3], ivec3(-1));
       }
       return Lattice(st, level, brick, vx, vy, vz);
     }
