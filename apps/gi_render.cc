@@ -39,10 +39,10 @@ bool GiRenderOptions::Parse(ArgCursor& cursor) {
     const double t = ParseNumbers(a, cursor.Value(), {1})[0];
     if (!std::isfinite(t)) throw InputError(a, "expected a finite time");
     time = float(t);
-  } else if (a == "--sun-direction" || a == "--no-emission") {
-    throw InputError(a, a == "--sun-direction"
-                            ? "the GI volume holds the sun's transport for the baked direction; re-bake for another"
-                            : "local light is baked into the GI volume; re-bake with --no-emission");
+  } else if (a == "--sun-direction" || a == "--no-emission" || a == "--reflector") {
+    throw InputError(a, a == "--sun-direction"   ? "the GI volume holds the sun's transport for the baked direction; re-bake for another"
+                        : a == "--no-emission" ? "local light is baked into the GI volume; re-bake with --no-emission"
+                                               : "reflector lights are baked into the GI volume; give them to 'gloam bake'");
   } else {
     return lights.Parse(cursor);
   }

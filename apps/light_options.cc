@@ -11,6 +11,9 @@ const char* kLightOptionsHelp =
     "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
     "  --sun-diameter DEG       its angular diameter (default: the scene sun's, else 0.533)\n"
     "  --no-sun, --no-sky, --no-emission   leave that light out\n"
+    "  --reflector X,Y,Z,R,G,B  a bake-only point light at (X, Y, Z) m of intensity R,G,B (a surface\n"
+    "                    facing it at r metres receives intensity / r^2); it lights the GI volume's\n"
+    "                    local light in full, direct and bounced (technique.md 2.3). Repeatable\n"
     "  --sky R,G,B | ZR,ZG,ZB,HR,HG,HB,GR,GG,GB   a uniform sky, or zenith, horizon and ground\n"
     "                    radiance of a gradient sky (linear in the direction's height)\n";
 
@@ -45,6 +48,15 @@ bool LightOptions::Parse(ArgCursor& cursor) {
     noSky = true;
   } else if (a == "--no-emission") {
     noEmission = true;
+  } else if (a == "--reflector") {
+    const std::vector<double> v = ParseNumbers(a, cursor.Value(), {6});
+    for (int i = 0; i < 3; ++i)
+      if (!(std::abs(v[size_t(i)]) <= 1e7)) throw InputError(a, "the position must be finite and within 1e7 m of the origin");
+    for (int i = 3; i < 6; ++i)
+      if (!(v[size_t(i)] >= 0 && v[size_t(i)] < 1e30)) throw InputError(a, "intensity must be >= 0 and finite");
+    if (reflectors.size() >= kMaxReflectors)
+      throw InputError(a, "at most " + std::to_string(kMaxReflectors) + " reflector lights (each costs a shadow ray per vertex)");
+    reflectors.push_back(ReflectorLight{vec(v, 0), vec(v, 3)});
   } else {
     return false;
   }
@@ -66,6 +78,7 @@ LightSetup LightOptions::Resolve(const Scene& scene) const {
   if (noSun) lights.sun.reset();
   if (noSky) lights.sky.reset();
   if (noEmission) lights.emission = false;
+  lights.reflectors.insert(lights.reflectors.end(), reflectors.begin(), reflectors.end());
   return lights;
 }
 

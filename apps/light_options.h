@@ -3,6 +3,7 @@
 #pragma once
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "apps/args.h"
 #include "reference/pathtrace.h"
@@ -11,10 +12,12 @@
 namespace gloam::cli {
 
 struct LightOptions {
+  static constexpr size_t kMaxReflectors = 64;
   std::optional<vec3> sunDirection, sunRadiance;
   std::optional<double> sunDiameterDeg;
   std::optional<Sky> sky;
   bool noSun = false, noSky = false, noEmission = false;
+  std::vector<ReflectorLight> reflectors;  // --reflector, in the order given
 
   // Consumes the current option of `cursor` when it is a light option; false otherwise.
   bool Parse(ArgCursor& cursor);

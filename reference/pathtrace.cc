@@ -88,7 +88,7 @@ IrradianceComponents EstimateIrradiance(const EmbreeScene& scene, const LightSet
   c.sunIndirect = indirect.sun * inv;
   c.sky = (direct.sky + indirect.sky) * inv;
   c.localDirect = direct.local * inv;
-  c.localIndirect = indirect.local * inv;
+  c.localIndirect = (indirect.local + direct.reflector + indirect.reflector) * inv;
   return c;
 }
 
@@ -153,7 +153,7 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
           Rng rng(key, uint32_t(s), kPassIrradiance);
           Split d, i;
           IrradianceSample(tr, hit.position, ng, n, rng, &d, &i, &rays);
-          const vec3 comp[kCount] = {d.sun, i.sun, d.sky + i.sky, d.local, i.local, d.Sum() + i.Sum()};
+          const vec3 comp[kCount] = {d.sun, i.sun, d.sky + i.sky, d.local, i.local + d.reflector + i.reflector, d.Sum() + i.Sum()};
           for (int k = 0; k < kCount; ++k)
             if (slotLayer[k] >= 0) m.Add(slotLayer[k], comp[k]);
         }

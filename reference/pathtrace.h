@@ -9,6 +9,10 @@
 //   and emissive surfaces ("local lights": Material::emissive, from the front side, from both sides
 //   when double-sided). Emissive materials whose constant alpha is cut out do not exist, as in
 //   the rasterizer; emissive cut-out textures are found by hits only (not light-sampled).
+// - Reflector lights (technique.md §2.3): bake-only point lights (LightSetup::reflectors) that
+//   stand in for bounce and fill light. They light the GI bake's LocalIrr in full (direct and
+//   bounced) and nothing at run time, so the references count them in full in local_indirect,
+//   the layer LocalIrr is compared with. Delta lights: light-sampled at every vertex, never hit.
 // - Estimator: at every vertex, next-event estimation of the sun and of the emissive triangles
 //   (chosen by power, uniform on the triangle) and one BSDF sample, combined with the power
 //   heuristic; the sky is met by BSDF samples only. Russian roulette after
@@ -20,8 +24,9 @@
 // p its point, n its shading normal turned to the camera, v the direction to the camera):
 // - Irradiance E(p, n) = Integral over the hemisphere of n of L_in(w) (n . w) dw, split by path
 //   ownership as technique.md section 2.3 assigns it: sun_direct (the sun seen from p), sun_indirect
-//   (sun light after >= 1 bounce), sky (direct and bounced), local_direct, local_indirect. Only the
-//   components of lights the setup has are written; "irradiance" is their sum.
+//   (sun light after >= 1 bounce), sky (direct and bounced), local_direct, local_indirect (with
+//   the reflector lights' direct and bounced light). Only the components of lights the setup
+//   has are written; "irradiance" is their sum.
 // - Reflection: R(p, v) = Integral L_in(w) f1(v, w) (n . w) dw / Integral f1(v, w) (n . w) dw with
 //   f1 the GGX specular BRDF with F = 1 at the pixel's roughness: the lobe-weighted mean of the
 //   incident radiance, which the composite multiplies by the split-sum DFG term (technique.md 1.3).
@@ -42,10 +47,19 @@
 
 namespace gloam {
 
+// A bake-only point light: `intensity` is its radiant intensity, linear RGB in the radiance
+// units of the scene's lights times m^2 (a surface facing it at distance r receives intensity /
+// r^2). The same in every direction.
+struct ReflectorLight {
+  vec3 position{0.0f};  // world space, m
+  vec3 intensity{0.0f};
+};
+
 struct LightSetup {
   std::optional<Sun> sun;
   std::optional<Sky> sky;
   bool emission = true;  // emissive surfaces light the scene
+  std::vector<ReflectorLight> reflectors;  // bake-only lights (above); none in a scene file
   // The scene's own sun, sky and emission.
   static LightSetup FromScene(const Scene& scene);
 };
@@ -80,7 +94,8 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
 // and on the same side), from `spp` samples hashed from (pointKey, sample): for tests, and for
 // the GI bake's receivers.
 struct IrradianceComponents {
-  vec3 sunDirect{0.0f}, sunIndirect{0.0f}, sky{0.0f}, localDirect{0.0f}, localIndirect{0.0f};
+  vec3 sunDirect{0.0f}, sunIndirect{0.0f}, sky{0.0f}, localDirect{0.0f};
+  vec3 localIndirect{0.0f};  // with the reflector lights in full
   vec3 Total() const { return sunDirect + sunIndirect + sky + localDirect + localIndirect; }
 };
 IrradianceComponents EstimateIrradiance(const EmbreeScene& scene, const LightSetup& lights, const PathDefinition& def,

@@ -50,20 +50,21 @@ inline float ShBasis(int k, vec3 w) {
 
 struct Split {
   vec3 sun{0.0f}, sky{0.0f}, local{0.0f};
+  vec3 reflector{0.0f};  // the bake-only reflector lights (LightSetup::reflectors)
   // With sky transport (Tracer's skyBasis): the radiance each unit sky basis function ShBasis(k)
   // brings, instead of `sky`.
   vec3 skyBasis[4] = {vec3(0.0f), vec3(0.0f), vec3(0.0f), vec3(0.0f)};
   Split& operator+=(const Split& o) {
-    sun += o.sun, sky += o.sky, local += o.local;
+    sun += o.sun, sky += o.sky, local += o.local, reflector += o.reflector;
     for (int k = 0; k < 4; ++k) skyBasis[k] += o.skyBasis[k];
     return *this;
   }
   Split Scaled(vec3 w) const {
-    Split r{sun * w, sky * w, local * w};
+    Split r{sun * w, sky * w, local * w, reflector * w};
     for (int k = 0; k < 4; ++k) r.skyBasis[k] = skyBasis[k] * w;
     return r;
   }
-  vec3 Sum() const { return sun + sky + local; }
+  vec3 Sum() const { return sun + sky + local + reflector; }
 };
 
 // Vertex evaluators are callables vec3(vec3 wiWorld, float* pdf): f cos and the BSDF's pdf (solid
@@ -133,7 +134,9 @@ class Tracer {
 
   bool HasSun() const { return lights_.sun.has_value(); }
   bool HasSky() const { return lights_.sky.has_value() || skyBasis_; }
-  bool HasLocal() const { return !emitters_.empty() || std::count(hitOnly_.begin(), hitOnly_.end(), 1) > 0; }
+  bool HasLocal() const {
+    return !emitters_.empty() || std::count(hitOnly_.begin(), hitOnly_.end(), 1) > 0 || !lights_.reflectors.empty();
+  }
 
   // Radiance escaping to the sky and the sun along dir, the sun MIS-weighted against its own
   // sampling (pdfPrev: the density the direction was drawn with; 0: no light sampling competed).
@@ -188,6 +191,21 @@ class Tracer {
       }
     } else {
       rng.Next(), rng.Next();  // keep the dimensions of the other draws where they are
+    }
+    // Every reflector light, with a shadow ray each (delta lights: no MIS, no random numbers).
+    for (const ReflectorLight& r : lights_.reflectors) {
+      const dvec3 d = dvec3(r.position) - dvec3(origin);
+      const double dist2 = glm::dot(d, d), dist = std::sqrt(dist2);
+      if (!(dist > 0)) continue;
+      const vec3 w = vec3(d / dist);
+      float pdf;
+      const vec3 fcos = eval(w, &pdf);
+      if (!(fcos.x > 0 || fcos.y > 0 || fcos.z > 0)) continue;
+      ++*rays;
+      if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
+      const float inv = float(1.0 / dist2);
+      out->reflector += r.intensity * fcos * inv;
+      if (tinted) tinted->reflector += r.intensity * (fcos * tint(w)) * inv;
     }
     if (emitters_.empty()) return;
     const float u = rng.Next(), u1 = rng.Next(), u2 = rng.Next();

@@ -28,6 +28,7 @@ float GiShBasis(int k, vec3 w) { return ShBasis(k, w); }
 IncidentTracer::IncidentTracer(const EmbreeScene& scene, const LightSetup& lights, const PathDefinition& def)
     : scene_(scene),
       tracer_(std::make_unique<Tracer>(scene, UnitLights(lights), def, lights.sky.has_value())),
+      reflectors_(lights.reflectors),
       hasSun_(lights.sun.has_value()),
       hasSky_(lights.sky.has_value()) {}
 
@@ -47,6 +48,7 @@ IncidentSample IncidentTracer::Trace(vec3 x, vec3 w, uint64_t key, uint32_t samp
   s.sunIndirect = indirect.sun;
   s.localDirect = direct.local;
   s.localIndirect = indirect.local;
+  s.reflectorIndirect = indirect.reflector;
   for (int k = 0; k < 4; ++k) s.skyBasis[k] = direct.skyBasis[k] + indirect.skyBasis[k];
   return s;
 }
@@ -55,6 +57,20 @@ int IncidentTracer::FirstHitSide(vec3 x, vec3 w) const {
   const EmbreeScene::Hit h = scene_.Intersect(x, w, 0.0f, std::numeric_limits<float>::infinity());
   if (!h.hit) return 0;
   return h.backFace ? 2 : 1;
+}
+
+void IncidentTracer::ReflectorDirectSh(vec3 x, float sh[12], uint64_t* rays) const {
+  for (const ReflectorLight& r : reflectors_) {
+    const dvec3 d = dvec3(r.position) - dvec3(x);
+    const double dist2 = glm::dot(d, d), dist = std::sqrt(dist2);
+    if (!(dist > 0)) continue;
+    const vec3 w = vec3(d / dist);
+    ++*rays;
+    if (!scene_.Unoccluded(x, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
+    const vec3 e = r.intensity * float(1.0 / dist2);
+    for (int j = 0; j < 4; ++j)
+      for (int c = 0; c < 3; ++c) sh[3 * j + c] += e[c] * ShBasis(j, w);
+  }
 }
 
 float IncidentTracer::FirstHitDistance(vec3 x, vec3 w, float tMax) const {

@@ -6,6 +6,8 @@
 //   solid angle = 1. The runtime multiplies by the sun's illuminance, RGB.
 // - localDirect / localIndirect: emission of the scene's emissive surfaces ("local lights") seen
 //   directly from x / after >= 1 bounce.
+// - reflectorIndirect: the reflector lights' light after >= 1 bounce (their direct light at x is
+//   a delta per light, which direction sampling cannot find: ReflectorDirectSh adds it).
 // - skyBasis[k]: the radiance the sky brings, directly and bounced, when the sky's radiance is
 //   the real SH basis function Y_k (k: Y00, Y1-1 (y), Y10 (z), Y11 (x)); by linearity a sky with
 //   SH coefficients s_k brings sum_k s_k skyBasis[k].
@@ -26,7 +28,7 @@ class Tracer;
 }
 
 struct IncidentSample {
-  vec3 sunIndirect{0.0f}, localDirect{0.0f}, localIndirect{0.0f};
+  vec3 sunIndirect{0.0f}, localDirect{0.0f}, localIndirect{0.0f}, reflectorIndirect{0.0f};
   vec3 skyBasis[4] = {vec3(0.0f), vec3(0.0f), vec3(0.0f), vec3(0.0f)};
 };
 
@@ -49,10 +51,15 @@ class IncidentTracer {
   int FirstHitSide(vec3 x, vec3 w) const;
   // The distance to the first surface along unit w from x, or tMax when there is none before it.
   float FirstHitDistance(vec3 x, vec3 w, float tMax) const;
+  // The L1 SH projection of the reflector lights' direct radiance at x (sh[3 j + channel], j in
+  // GiShBasis's order): each light x can see adds intensity / r^2 Y_j(w) (the projection of a
+  // delta from direction w), exactly; one shadow ray a light.
+  void ReflectorDirectSh(vec3 x, float sh[12], uint64_t* rays) const;
 
  private:
   const EmbreeScene& scene_;
   std::unique_ptr<refdetail::Tracer> tracer_;
+  std::vector<ReflectorLight> reflectors_;
   bool hasSun_ = false, hasSky_ = false;
 };
 

@@ -103,7 +103,8 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   st.leaves = tree.numLeaves;
 
   const IncidentTracer tracer(scene, lights, settings.path);
-  const bool hasLocal = lights.emission && tracer.HasLocal(), hasSun = tracer.HasSun(), hasSky = tracer.HasSky();
+  // Local light: emissive surfaces (with lights.emission) and reflector lights.
+  const bool hasLocal = tracer.HasLocal(), hasSun = tracer.HasSun(), hasSky = tracer.HasSky();
   // One tracer per sun keyframe whose direction is not the scene's (that one is `tracer`).
   std::vector<std::pair<float, vec3>> keys = settings.sunKeyframes;
   if (hasSun && keys.empty()) keys.push_back({0.0f, lights.sun->directionToSun});
@@ -212,7 +213,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         for (int j = 0; j < 4; ++j) y[j] = GiShBasis(j, w);
         for (int j = 0; j < 4; ++j)
           for (int c = 0; c < 3; ++c) {
-            local[3 * j + c] += double(s.localIndirect[c] * y[j]);
+            local[3 * j + c] += double((s.localIndirect[c] + s.reflectorIndirect[c]) * y[j]);
             sun[3 * j + c] += double(s.sunIndirect[c] * y[j]);
             for (int k = 0; k < 4; ++k) sky[3 * (4 * j + k) + c] += double(s.skyBasis[k][c] * y[j]);
           }
@@ -224,6 +225,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
       }
       PointValues& v = values[i];
       for (int p = 0; p < 12; ++p) v.local[p] = float(local[p]) * weight, v.sun[p] = float(sun[p]) * weight;
+      if (hasLocal) tracer.ReflectorDirectSh(x, v.local, &localRays);  // exact, not sampled
       for (int p = 0; p < 48; ++p) v.sky[p] = float(sky[p]) * weight;
       for (size_t q = 0; q < keySun.size(); ++q) sunKeys[i * keySun.size() + q] = float(keySun[q]) * weight;
     }

@@ -7,13 +7,16 @@
 // coordinates: a cell bakes the same values alone or with its neighbours, on any number of
 // threads):
 // - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
-//   emission after >= 1 bounce (no bake-only reflector lights exist in our scenes);
+//   emission after >= 1 bounce plus the bake-only reflector lights (LightSetup::reflectors) in
+//   full: their bounced light sampled with the rest, their direct light at the point added
+//   exactly (intensity / r^2 times the SH basis in the light's direction, when the point sees
+//   the light);
 //   SunTransport = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun
 //   keyframe (BakeSettings::sunKeyframes; by default one, time 0, the scene's sun direction);
 //   SkyTransport = the 4x4 matrix per channel from the sky's SH coefficients (column) to the
 //   point's incident radiance SH (row), direct and bounced.
 // - Values beyond binary16's range (65504) are clamped and counted (BakeCellStats::clamped).
-// - Only what the scene has: no emissive surfaces, no LocalIrr; no sun, no SunTransport; no sky,
+// - Only what the scene has: no emissive surfaces and no reflector lights, no LocalIrr; no sun, no SunTransport; no sky,
 //   no SkyTransport.
 // - Clearance: the distance from the point's lattice centre to the first surface along each of
 //   +-x, +-y, +-z, capped at its voxel size (the lookup's leak test, gi_lookup.h); 0 for a

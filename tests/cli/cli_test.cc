@@ -321,6 +321,12 @@ TEST(Cli, BakeInfoAndRenderGi) {
   const CliRun in = Gloam("info " + (dir / "plain" / "cell_0_0_0.gloamgi").string());
   EXPECT_NE(in.output.find("SunTransport (1 keyframe(s)), SkyTransport; 120 bytes per data point"), std::string::npos)
       << in.output;
+  // A reflector light (bake-only) adds the LocalIrr component to a scene without emitters.
+  const CliRun br = Gloam("bake room --out " + (dir / "reflector").string() + " --directions 16 --max-bounces 2 --quiet " +
+                          "--cells 0,0,0 --reflector 2,1.5,2,20,20,20");
+  ASSERT_EQ(br.status, 0) << br.output;
+  const CliRun ir = Gloam("info " + (dir / "reflector" / "cell_0_0_0.gloamgi").string());
+  EXPECT_NE(ir.output.find("LocalIrr, SunTransport (1 keyframe(s)), SkyTransport"), std::string::npos) << ir.output;
   const CliRun one = Gloam("bake room --out " + (dir / "one").string() + " --directions 16 --max-bounces 2 --quiet " +
                            "--sun-direction 0.3,0.8,0.4");
   ASSERT_EQ(one.status, 0) << one.output;
@@ -353,7 +359,11 @@ TEST(Cli, BakeInfoAndRenderGi) {
            {"render room --size 16x16 --quiet --no-output --gi " + (dir / "nowhere").string(), "nowhere"},
            {"render room --size 16x16 --quiet --no-output --sky 1,1,1", "--gi"},
            {"render room --size 16x16 --quiet --no-output --gi " + cells + " --sun-direction 0,1,0", "--sun-direction"},
-           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-radius 0", "--gi-radius"}}) {
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-radius 0", "--gi-radius"},
+           {"bake room --out " + cells + " --reflector 1,2,3", "--reflector"},
+           {"bake room --out " + cells + " --reflector 0,1,0,-1,1,1", "--reflector"},
+           {"bake room --out " + cells + " --reflector 1e9,1,0,1,1,1", "--reflector"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --reflector 0,1,0,1,1,1", "--reflector"}}) {
     const CliRun bad = Gloam(c.first);
     EXPECT_EQ(bad.status, 2) << c.first << "\n" << bad.output;
     EXPECT_NE(bad.output.find(c.second), std::string::npos) << c.first << "\n" << bad.output;

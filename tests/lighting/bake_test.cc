@@ -110,6 +110,68 @@ TEST(GiBake, StoresOnlyTheComponentsOfTheScenesLights) {
   EXPECT_GT(HalfToFloat(v.ShPlane(0, 0)[i]), 0.01f);
 }
 
+// Reflector lights (technique.md §2.3): a bake-only point light above a black floor. An open data
+// point at distance r holds exactly the projection of a delta, LocalIrr_j = I / r^2 Y_j(w), w
+// towards the light (binary16 rounding: 2^-11 relative); a point the box hides holds 0; over a
+// white floor the light also arrives bounced (a larger L00 under the light than the direct part).
+TEST(GiBake, ReflectorLightsAreBakedInFull) {
+  Scene s = Floor(8.0f, 0.0f);
+  s.materials.push_back(s.materials[0]);
+  s.meshes.push_back(MakeBoxMesh(vec3(0.3f), 0));
+  s.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(4.0, 1.5, 4.0)), "blocker"});
+  const ReflectorLight light{vec3(2.1f, 3.0f, 2.2f), vec3(4.0f, 8.0f, 12.0f)};
+  LightSetup lights;
+  lights.reflectors.push_back(light);
+  BakeSettings settings;
+  settings.directions = 16;
+  settings.path.lambert = true;
+  BakeCellStats st;
+  const EmbreeScene es(s);
+  const CellBuffer b = BakeCell(es, SceneTriangleSoup(s), lights, ivec3(0), settings, &st);
+  ASSERT_EQ(ValidateCell(b.data(), b.size()), "");
+  EXPECT_EQ(st.components, uint32_t(kGiLocalIrr | kGiClearance));  // a reflector light alone: LocalIrr
+  const CellView v(b);
+  int open = 0, shadowed = 0;
+  for (int z = 0; z < 16; ++z)
+    for (int x = 0; x < 16; ++x) {
+      const int32_t i = v.Find(2, ivec3(x, 0, z));
+      if (i < 0) continue;
+      const vec3 c(0.25f + 0.5f * float(x), 0.25f, 0.25f + 0.5f * float(z));
+      const vec3 d = light.position - c;
+      const float r2 = glm::dot(d, d);
+      const vec3 w = d / std::sqrt(r2);
+      // How deep the segment to the light passes inside the box (3.7..4.3, 1.2..1.8, 3.7..4.3):
+      // the largest min(0.3 - |q.x - 4|, 0.3 - |q.z - 4|) over its part at y in [1.2, 1.8].
+      const float t0 = (1.2f - c.y) / d.y, t1 = (1.8f - c.y) / d.y;
+      float depth = -1e9f;
+      for (int k = 0; k <= 256; ++k) {
+        const vec3 q = c + d * (t0 + (t1 - t0) * float(k) / 256.0f);
+        depth = std::max(depth, std::min(0.3f - std::abs(q.x - 4.0f), 0.3f - std::abs(q.z - 4.0f)));
+      }
+      if (std::abs(depth) < 0.02f) continue;  // near the shadow's edge: not asserted either way
+      const bool hidden = depth > 0;
+      const float y[4] = {0.282095f, 0.488603f * w.y, 0.488603f * w.z, 0.488603f * w.x};
+      for (int j = 0; j < 4; ++j)
+        for (int ch = 0; ch < 3; ++ch) {
+          const float want = hidden ? 0.0f : light.intensity[ch] / r2 * y[j];
+          EXPECT_NEAR(HalfToFloat(v.ShPlane(0, 3 * j + ch)[i]), want, 1e-3f * std::abs(want) + 1e-6f) << x << "," << z;
+        }
+      ++(hidden ? shadowed : open);
+    }
+  EXPECT_GT(open, 100);
+  EXPECT_GT(shadowed, 0);
+  // A white floor bounces the light back up: the point under the light gets more than its direct L00.
+  s.materials[0].baseColorFactor = vec4(0.8f, 0.8f, 0.8f, 1.0f);
+  const EmbreeScene white(s);
+  const CellBuffer wb = BakeCell(white, SceneTriangleSoup(s), lights, ivec3(0), settings, &st);
+  const CellView wv(wb);
+  const int32_t under = wv.Find(2, ivec3(4, 0, 4));
+  ASSERT_GE(under, 0);
+  const vec3 d = light.position - vec3(2.25f, 0.25f, 2.25f);
+  const float direct = light.intensity.x / glm::dot(d, d) * 0.282095f;
+  EXPECT_GT(HalfToFloat(wv.ShPlane(0, 0)[under]), 1.05f * direct);
+}
+
 // A lamp in physical units (radiance 1e7) drives the SH past binary16's 65504: the values are
 // clamped and counted, and the file stays valid (it failed the reader's validator before).
 TEST(GiBake, ValuesBeyondHalfRangeAreClampedAndTheFileStaysValid) {

@@ -139,6 +139,39 @@ TEST(PathReference, OpenPlaneUnderTheSunMatchesTheDiscFormula) {
   }
 }
 
+// A reflector light (bake-only point light) over an open plane: E = I cos(theta) / r^2 with no
+// noise (a delta light, one shadow ray a sample), counted in local_indirect (what the GI bake's
+// LocalIrr holds), never in local_direct; a box between hides it.
+TEST(PathReference, ReflectorLightCountsInFullInLocalIndirect) {
+  Scene s = OpenPlane();
+  const EmbreeScene open(s);
+  LightSetup lights;
+  lights.reflectors.push_back(ReflectorLight{vec3(0.5f, 2.0f, 0.0f), vec3(4.0f, 8.0f, 12.0f)});
+  for (const vec3 p : {vec3(0.0f), vec3(1.5f, 0.0f, -0.5f), vec3(-3.0f, 0.0f, 2.0f)}) {
+    const IrradianceComponents c = EstimateIrradiance(open, lights, PathDefinition{}, p, vec3(0, 1, 0), vec3(0, 1, 0), 4, 7);
+    const vec3 d = lights.reflectors[0].position - p;
+    const float r2 = glm::dot(d, d), cosT = d.y / std::sqrt(r2);
+    for (int ch = 0; ch < 3; ++ch) {
+      const float want = lights.reflectors[0].intensity[ch] * cosT / r2;
+      EXPECT_NEAR(c.localIndirect[ch], want, 1e-3f * want) << p.x;
+      EXPECT_EQ(c.localDirect[ch], 0.0f);
+    }
+  }
+  s.meshes.push_back(MakeBoxMesh(vec3(0.2f), 0));
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1), glm::translate(dmat4(1.0), dvec3(0.25, 1.0, 0.0)), "blocker"});
+  const EmbreeScene blocked(s);
+  EXPECT_EQ(EstimateIrradiance(blocked, lights, PathDefinition{}, vec3(0.0f), vec3(0, 1, 0), vec3(0, 1, 0), 4, 7).localIndirect,
+            vec3(0.0f));
+  // The image layers: local_direct and local_indirect exist (a local light), local_direct is 0.
+  PathReference ref;
+  RenderPathReference(open, FrameContext::Make(s.cameras[0], 8, 8), lights, PathDefinition{}, PathPass::Irradiance, 2, &ref);
+  for (int ch = 0; ch < 3; ++ch) {
+    EXPECT_EQ(MeanOf(ref, "local_direct", ch).mean, 0.0);
+    EXPECT_GT(MeanOf(ref, "local_indirect", ch).mean, 0.0);
+    EXPECT_NEAR(MeanOf(ref, "irradiance", ch).mean, MeanOf(ref, "local_indirect", ch).mean, 1e-6);
+  }
+}
+
 // The gradient sky over an open plane: E = pi horizon + (2 pi / 3) (zenith - horizon); the ground
 // colour lies below the horizon and never counts.
 TEST(PathReference, OpenPlaneUnderTheGradientSky) {
