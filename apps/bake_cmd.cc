@@ -128,8 +128,8 @@ int RunBake(const std::vector<std::string>& args) {
   const LightSetup lights = lightOptions.Resolve(scene);
   std::string firstEmissive;
   const size_t emissive = LightOptions::CountEmissive(scene, &firstEmissive);
-  if (!lights.sun && !lights.sky && !(lights.emission && emissive))
-    throw InputError(scene.name, "has no light to bake: give --sun-direction and --sun-radiance or --sky");
+  if (!lights.sun && !lights.sky && !(lights.emission && emissive) && lights.reflectors.empty())
+    throw InputError(scene.name, "has no light to bake: give --sun-direction and --sun-radiance, --sky or --reflector");
   if (!quiet && lights.sun && lights.emission && emissive)
     std::fprintf(stderr,
                  "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "

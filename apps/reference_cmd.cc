@@ -154,8 +154,8 @@ int RunReference(const std::vector<std::string>& args) {
                    "note: the scene has a sun and %zu emissive instance(s) (e.g. material '%s'); if one stands for the "
                    "sun, leave it out with --no-emission or the sun with --no-sun, or its light counts twice\n",
                    emissive, firstEmissive.c_str());
-    if (!lights.sun && !lights.sky && !(lights.emission && emissive))
-      throw InputError(scene.name, "has no light for the '" + pass + "' pass: give --sun-direction and --sun-radiance or --sky");
+    if (!lights.sun && !lights.sky && !(lights.emission && emissive) && lights.reflectors.empty())
+      throw InputError(scene.name, "has no light for the '" + pass + "' pass: give --sun-direction and --sun-radiance, --sky or --reflector");
     const PathPass pp = pass == "irradiance" ? PathPass::Irradiance : pass == "reflection" ? PathPass::Reflection : PathPass::Full;
     t0 = std::chrono::steady_clock::now();
     const EmbreeScene embree(scene);

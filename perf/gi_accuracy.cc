@@ -5,7 +5,8 @@
 // - SH truncation: at N data points of the resident cells (every k-th valid one, deterministic)
 //   and the 6 axis normals, the L1 irradiance E_SH(n) of the point's own relit payload against
 //   the path-traced irradiance there (reference/pathtrace.h EstimateIrradiance, --spp samples),
-//   per component (sun after >= 1 bounce, sky, local after >= 1 bounce): relMSE =
+//   per component (sun after >= 1 bounce, sky, local after >= 1 bounce with the reflector
+//   lights in full): relMSE =
 //   mean((t - r)^2 / (r^2 + 0.01)) over points, normals and channels (gloam compare's), and the
 //   reference's own noise floor (its mean squared standard error over the same 0.01-regularised
 //   denominator), so the truncation is the difference. Points whose centre lies inside
@@ -115,7 +116,7 @@ int Main(const std::vector<std::string>& args) {
              hasLocal = (components & kGiLocalIrr) && lights.emission;
 
   // --- SH truncation at data points.
-  const char* kNames[3] = {"sun (>= 1 bounce)", "sky", "local (>= 1 bounce)"};
+  const char* kNames[3] = {"sun (>= 1 bounce)", "sky", "local (>= 1 b., reflectors all)"};
   const bool present[3] = {hasSun, hasSky, hasLocal};
   Accum acc[3];
   const size_t stride = std::max<size_t>(1, total / size_t(points));
