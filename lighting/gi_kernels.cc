@@ -421,16 +421,35 @@ HWY_INLINE Stencil Locate(const GiFlatWorld& w, VF px, VF py, VF pz) {
   return Lattice(st, level, brick, vx, vy, vz);
 }
 
-// a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
-// points per axis, corner 0's id at ids[0]; summed from corner 0's product (see SampleVector's end).
-template <int Dim>
-HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt, VF* a) {
+// Bit c set: some lane's weight of corner c is not 0.
+HWY_INLINE uint32_t LiveCorners(const VF* wgt) {
   const DF d;
-  const float* v0 = values + size_t(ids[0]) * 12;
-  for (int k = 0; k < 12; ++k) a[k] = hn::Mul(wgt[0], hn::Set(d, v0[k]));
+  uint32_t live = 0;
+  for (int c = 0; c < 8; ++c) live |= hn::AllTrue(d, hn::Eq(wgt[c], hn::Zero(d))) ? 0u : 1u << c;
+  return live;
+}
+
+// a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
+// points per axis, corner 0's id at ids[0]; summed from the first live corner's product (see
+// SampleStencil's end), over the corners of `live` only. A corner whose weight is 0 in every
+// lane (on a flat surface, the 4 behind its plane) adds only zeros in the scalar reference (the
+// values are finite): adding a zero leaves a sum that is not 0 as it is and changes at most the
+// sign of a zero sum, which the + 0 at the end makes +0, as the reference's sum from +0 is.
+template <int Dim>
+HWY_INLINE void GroupSum(const int32_t* ids, const float* values, const VF* wgt, uint32_t live, VF* a) {
+  const DF d;
+  if (live == 0) {
+    for (int k = 0; k < 12; ++k) a[k] = hn::Zero(d);
+    return;
+  }
+  const int first = __builtin_ctz(live);
+  auto valuesOf = [&](int c) { return values + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 12; };
+  const float* v0 = valuesOf(first);
+  for (int k = 0; k < 12; ++k) a[k] = hn::Mul(wgt[first], hn::Set(d, v0[k]));
 #pragma GCC unroll 8
   for (int c = 1; c < 8; ++c) {
-    const float* v = values + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 12;
+    if (c <= first || !((live >> c) & 1)) continue;
+    const float* v = valuesOf(c);
     for (int k = 0; k < 12; ++k) a[k] = hn::Add(a[k], hn::Mul(wgt[c], hn::Set(d, v[k])));
   }
 }
@@ -469,6 +488,21 @@ struct CellAxes {
   VF q[3][2];
 };
 
+// The corners whose v_c can change FinalWeights' result: every corner when some lane falls back
+// (w = t v); else those whose t g is not 0 in some lane (w = (t g) v = 0 for any v > 0). The t g
+// and their sum as FinalWeights computes them.
+HWY_INLINE uint32_t VisibilityNeeded(const VF* t, const VF* g) {
+  const DF d;
+  VF sumG = hn::Zero(d);
+  uint32_t needed = 0;
+  for (int k = 0; k < 8; ++k) {
+    const VF tg = hn::Mul(t[k], g[k]);
+    sumG = hn::Add(sumG, tg);
+    needed |= hn::AllTrue(d, hn::Eq(tg, hn::Zero(d))) ? 0u : 1u << k;
+  }
+  return hn::AllFalse(d, hn::Lt(sumG, hn::Set(d, 1e-4f))) ? needed : 0xFFu;
+}
+
 // ClearanceVisibility of one corner from its three sides (GiFlatWorld::brickClearance) and the
 // point's distances on those axes in ramps (dist16 = dist / ramp): clamp(min over a of (side_a -
 // dist16_a)) (gi_irradiance.h: the same bits as the scalar's clamp per axis). The minimum is
@@ -498,11 +532,17 @@ HWY_INLINE CornerDists Dists(const CellAxes& ax) {
 
 // v_c of the 8 corners of a brick with Dim points per axis, corner 0's id at ids[0], for lanes
 // that share them. Corner c sees the point on its + side along axis a when its bit a is 0.
+// Corners outside `needed` get v = 1 (callers pass the corners whose v can matter: any v > 0
+// gives the same weights to a corner whose t g is 0 in every lane, when no lane falls back).
 template <int Dim>
-HWY_INLINE void Visibility(const int32_t* ids, const float* sides, const CornerDists& cd, VF* v) {
+HWY_INLINE void Visibility(const int32_t* ids, const float* sides, const CornerDists& cd, uint32_t needed, VF* v) {
   const DF d;
 #pragma GCC unroll 8
   for (int c = 0; c < 8; ++c) {
+    if (!((needed >> c) & 1)) {
+      v[c] = hn::Set(d, 1.0f);
+      continue;
+    }
     const float* s = sides + size_t(ids[(c & 1) + Dim * (((c >> 1) & 1) + Dim * (c >> 2))]) * 6;
     const int bx = c & 1, by = (c >> 1) & 1, bz = c >> 2;
     v[c] = CornerVisibility(hn::Set(d, s[1 - bx]), hn::Set(d, s[3 - by]), hn::Set(d, s[5 - bz]), cd.dist16[0][bx],
@@ -583,16 +623,18 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     const int32_t* ids = w.brickIds + (key0 >> 1);
     VF v[8];
     if (clear) {
+      const uint32_t needed = VisibilityNeeded(t, g);
       if (key0 & 1)
-        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), v);
+        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), needed, v);
       else
-        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), v);
+        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), needed, v);
     }
     FinalWeights(t, g, clear ? v : nullptr, wgt);
+    const uint32_t live = LiveCorners(wgt);
     if (key0 & 1)
-      GroupSum<kGiL0BrickDim>(ids, values, wgt, acc.v);
+      GroupSum<kGiL0BrickDim>(ids, values, wgt, live, acc.v);
     else
-      GroupSum<kGiBrickDim>(ids, values, wgt, acc.v);
+      GroupSum<kGiBrickDim>(ids, values, wgt, live, acc.v);
     // See the end of the general case.
     for (int k = 0; k < 12; ++k) acc.v[k] = hn::Add(acc.v[k], hn::Zero(d));
     return;
@@ -625,17 +667,19 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
     if (perGroup) {
       // The weights depend on the corners' clearances, which the group's ids give.
       VF v[8];
+      const uint32_t needed = VisibilityNeeded(t, g);
       if (lead & 1)
-        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), v);
+        Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), needed, v);
       else
-        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), v);
+        Visibility<kGiBrickDim>(ids, w.brickClearance, Dists(ax), needed, v);
       FinalWeights(t, g, v, wgt);
     }
     VF a[12];
+    const uint32_t live = LiveCorners(wgt);  // over every lane: a superset of the group's
     if (lead & 1)
-      GroupSum<kGiL0BrickDim>(ids, values, wgt, a);
+      GroupSum<kGiL0BrickDim>(ids, values, wgt, live, a);
     else
-      GroupSum<kGiBrickDim>(ids, values, wgt, a);
+      GroupSum<kGiBrickDim>(ids, values, wgt, live, a);
     if (hn::AllTrue(di, hn::Or(m, hn::Not(remaining))) && grp == 0) {
       for (int k = 0; k < 12; ++k) acc.v[k] = a[k];
     } else {
