@@ -21,7 +21,7 @@
 //   present, filled, deep-filled or clamped, precomputed at relight by the same rules), corner c
 //   at a constant offset from corner 0. Lanes that share corner 0 read their corners (and, with
 //   Clearance, the corners' clearances, which decide the weights) with broadcast loads, one group
-//   after the other; a vector of 9 groups or more gathers the clearances once instead. With
+//   after the other; from a vector's 9th group on, every lane's clearances are gathered once. With
 //   Clearance, a corner's v_c is clamp(min over a of (side_a - dist_a / ramp)): the clamp is
 //   monotonic, so clamping once after the minimum gives the bits of clamping each axis (and the
 //   scalar's ((c / s + ramp) - dist) / ramp, since products by powers of two are exact).

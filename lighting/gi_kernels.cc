@@ -643,31 +643,23 @@ HWY_INLINE void SampleVector(const GiFlatWorld& w, VF px, VF py, VF pz, bool nor
   for (int k = 0; k < 12; ++k) acc.v[k] = hn::Zero(d);
   MI remaining = st.ok;
   bool perGroup = clear;
-  if (clear && !hn::AllFalse(di, remaining)) {
-    // Count the groups, up to kGatherFrom.
-    constexpr int kGatherFrom = 9;
-    int groups = 0;
-    for (MI left = remaining; groups < kGatherFrom && !hn::AllFalse(di, left); ++groups) {
-      const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(left, key, hn::Set(di, INT32_MAX))));
-      left = hn::AndNot(hn::Eq(key, hn::Set(di, lead)), left);
-    }
-    if (groups >= kGatherFrom) {
-      // Many groups: each lane's clearances by gathers, once, instead of per group (fewer
-      // groups read them faster by broadcasts).
+  const uint32_t needed = clear ? VisibilityNeeded(t, g) : 0u;
+  // With Clearance the weights depend on the corners' clearances, which a group's ids give: the
+  // first kGatherFrom groups read them by broadcasts; from the next one on, every lane's are
+  // gathered once (the same values; the gathers cost about as much as 8 groups' broadcasts).
+  constexpr int kGatherFrom = 8;
+  for (int grp = 0; !hn::AllFalse(di, remaining); ++grp) {
+    const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
+    const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
+    const int32_t* ids = w.brickIds + (lead >> 1);
+    if (perGroup && grp == kGatherFrom) {
       VF v[8];
       GatherVisibility(w, st, Dists(ax), v);
       FinalWeights(t, g, v, wgt);
       perGroup = false;
     }
-  }
-  for (int grp = 0; !hn::AllFalse(di, remaining); ++grp) {
-    const int32_t lead = hn::GetLane(hn::MinOfLanes(di, hn::IfThenElse(remaining, key, hn::Set(di, INT32_MAX))));
-    const MI m = hn::And(remaining, hn::Eq(key, hn::Set(di, lead)));
-    const int32_t* ids = w.brickIds + (lead >> 1);
     if (perGroup) {
-      // The weights depend on the corners' clearances, which the group's ids give.
       VF v[8];
-      const uint32_t needed = VisibilityNeeded(t, g);
       if (lead & 1)
         Visibility<kGiL0BrickDim>(ids, w.brickClearance, Dists(ax), needed, v);
       else
