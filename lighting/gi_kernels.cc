@@ -431,7 +431,7 @@ HWY_INLINE uint32_t LiveCorners(const VF* wgt) {
 
 // a[k] = sum over c of wgt[c] * value k of corner c, lane-uniform corners of a brick with Dim
 // points per axis, corner 0's id at ids[0]; summed from the first live corner's product (see
-// SampleStencil's end), over the corners of `live` only. A corner whose weight is 0 in every
+// SampleVector's end), over the corners of `live` only. A corner whose weight is 0 in every
 // lane (on a flat surface, the 4 behind its plane) adds only zeros in the scalar reference (the
 // values are finite): adding a zero leaves a sum that is not 0 as it is and changes at most the
 // sign of a zero sum, which the + 0 at the end makes +0, as the reference's sum from +0 is.
