@@ -186,7 +186,7 @@ void GiAtlas::Rebuild() {
     e[3] = points;
     bricks_.push_back({int32_t(i), 0, points, ivec3(-1)});
     points += kGiL0BrickPoints;
-    const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
+    const uint32_t top = v.numTop();
     std::vector<ivec3> coord(v.numNodes());  // cell-local lattice coordinates of each node
     for (uint32_t t = 0; t < v.numNodes(); ++t) {
       if (t < top) {
@@ -199,7 +199,7 @@ void GiAtlas::Rebuild() {
       q[1] = uint32_t(nd.childMask >> 32);
       q[2] = nd.offsetTerminal;
       if (nd.childMask == 0) continue;
-      const int level = t < top ? 1 : 2;
+      const int level = v.LevelOf(t) + 1;  // of its children
       if (!IsTerminal(nd))
         for (int s = 0; s < 64; ++s)
           if (HasChild(nd, s)) coord[ChildIndex(nd, s)] = 4 * coord[t] + ivec3(s & 3, (s >> 2) & 3, s >> 4);
@@ -321,12 +321,10 @@ void GiAtlas::Rebuild() {
     for (size_t i = 0; i < n; ++i) {
       const CellView& v = cells_[i]->view;
       if (!(v.components() & kGiClearance)) continue;
-      const uint32_t top = uint32_t(v.topDims().x * v.topDims().y * v.topDims().z);
       for (uint32_t j = 0; j < v.numData(); ++j) {
         float* out = &clearance_[(size_t(dataBase_[i]) + j) * 6];
         PointClearance(GiPointRef{&v, int32_t(j)}, out);
-        // Data index order (gi_file.h): the top grid's L0 nodes, the L1 nodes, the L2 leaves.
-        const int level = j < top ? 0 : j < v.numNodes() ? 1 : 2;
+        const int level = v.LevelOf(j);
         for (int k = 0; k < 6; ++k) out[k] = (out[k] * kGiLevelInvSize[level] + kGiClearanceRamp) * kGiClearanceInvRamp;
       }
     }

@@ -188,6 +188,10 @@ class CellView {
   uint32_t numNodes() const { return header_->numNodes; }
   uint32_t numLeaves() const { return header_->numLeaves; }
   uint32_t numData() const { return header_->numNodes + header_->numLeaves; }
+  // Number of top-grid (L0) nodes; data indices run over them, then the L1 nodes, then the L2
+  // leaves, so LevelOf(i) is i's level.
+  uint32_t numTop() const { return uint32_t(topDims_.x * topDims_.y * topDims_.z); }
+  int LevelOf(uint32_t index) const { return index < numTop() ? 0 : index < numNodes() ? 1 : 2; }
   uint32_t components() const { return header_->componentMask; }
   int sunKeyframes() const { return int(header_->sunKeyframes); }
   uint32_t planeStride() const { return header_->planeStride; }

@@ -169,9 +169,7 @@ RTCRayHit MakeRay(vec3 o, vec3 d, float tnear, float tfar) {
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   return rh;
 }
-}  // namespace
 
-namespace {
 thread_local std::vector<EmbreeScene::LoggedRay>* tRayLog = nullptr;
 }  // namespace
 

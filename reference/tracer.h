@@ -48,6 +48,18 @@ inline float ShBasis(int k, vec3 w) {
   return k == 0 ? 0.282095f : k == 1 ? 0.488603f * w.y : k == 2 ? 0.488603f * w.z : 0.488603f * w.x;
 }
 
+// The unit direction w from `origin` to reflector light r, the distance and 1 / distance^2
+// (in double, rounded once); false when origin is the light's position.
+inline bool ReflectorDirection(vec3 origin, const ReflectorLight& r, vec3* w, double* dist, float* invDist2) {
+  const dvec3 d = dvec3(r.position) - dvec3(origin);
+  const double dist2 = glm::dot(d, d);
+  *dist = std::sqrt(dist2);
+  if (!(*dist > 0)) return false;
+  *w = vec3(d / *dist);
+  *invDist2 = float(1.0 / dist2);
+  return true;
+}
+
 struct Split {
   vec3 sun{0.0f}, sky{0.0f}, local{0.0f};
   vec3 reflector{0.0f};  // the bake-only reflector lights (LightSetup::reflectors)
@@ -194,16 +206,15 @@ class Tracer {
     }
     // Every reflector light, with a shadow ray each (delta lights: no MIS, no random numbers).
     for (const ReflectorLight& r : lights_.reflectors) {
-      const dvec3 d = dvec3(r.position) - dvec3(origin);
-      const double dist2 = glm::dot(d, d), dist = std::sqrt(dist2);
-      if (!(dist > 0)) continue;
-      const vec3 w = vec3(d / dist);
+      vec3 w;
+      double dist;
+      float inv;
+      if (!ReflectorDirection(origin, r, &w, &dist, &inv)) continue;
       float pdf;
       const vec3 fcos = eval(w, &pdf);
       if (!(fcos.x > 0 || fcos.y > 0 || fcos.z > 0)) continue;
       ++*rays;
       if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
-      const float inv = float(1.0 / dist2);
       out->reflector += r.intensity * fcos * inv;
       if (tinted) tinted->reflector += r.intensity * (fcos * tint(w)) * inv;
     }

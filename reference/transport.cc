@@ -61,13 +61,13 @@ int IncidentTracer::FirstHitSide(vec3 x, vec3 w) const {
 
 void IncidentTracer::ReflectorDirectSh(vec3 x, float sh[12], uint64_t* rays) const {
   for (const ReflectorLight& r : reflectors_) {
-    const dvec3 d = dvec3(r.position) - dvec3(x);
-    const double dist2 = glm::dot(d, d), dist = std::sqrt(dist2);
-    if (!(dist > 0)) continue;
-    const vec3 w = vec3(d / dist);
+    vec3 w;
+    double dist;
+    float inv;
+    if (!ReflectorDirection(x, r, &w, &dist, &inv)) continue;
     ++*rays;
     if (!scene_.Unoccluded(x, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
-    const vec3 e = r.intensity * float(1.0 / dist2);
+    const vec3 e = r.intensity * inv;
     for (int j = 0; j < 4; ++j)
       for (int c = 0; c < 3; ++c) sh[3 * j + c] += e[c] * ShBasis(j, w);
   }
