@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "apps/args.h"
-#include "reference/pathtrace.h"
 #include "scene/scene.h"
 
 namespace gloam::cli {

@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace gloam {
+using glm::dmat3;
 using glm::dmat4;
 using glm::dvec3;
 using glm::ivec2;

@@ -573,7 +573,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       const uint32_t local = uint32_t(scratch.tris.size());
       scratch.tris.push_back(&t);
       scratch.shadeReady.push_back(0);
-      const bool alphaTest = !job.depthOnly && (t.flags & kTriAlphaTest);
+      const bool alphaTest = (t.flags & kTriAlphaTest) != 0;
       VI aIota[3];
       for (int i = 0; i < 3; ++i) aIota[i] = hn::Mul(hn::Set(di, t.A[i]), iota);
       const int vx0 = job.x0 + (xs - job.x0) / N * N;  // first vector's x, tile-aligned
@@ -658,7 +658,8 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
       hn::Store(z, df, gb.depth + rowF + px);
       // Coverage: 1 where a triangle won the pixel (depth > 0).
       const VI covered = hn::IfThenElseZero(hn::RebindMask(di, hn::Gt(z, hn::Zero(df))), hn::Set(di, 1));
-      hn::StoreU(hn::DemoteTo(hn::Rebind<uint8_t, DI>(), covered), hn::Rebind<uint8_t, DI>(), gb.coverage + size_t(py) * gb.strideB + px);
+      if (gb.coverage)  // null for a depth target
+        hn::StoreU(hn::DemoteTo(hn::Rebind<uint8_t, DI>(), covered), hn::Rebind<uint8_t, DI>(), gb.coverage + size_t(py) * gb.strideB + px);
       if (job.depthOnly) continue;
       const VU idv = hn::Load(du, scratch.id + ty * kTileSize + tx);
       VF out[8];

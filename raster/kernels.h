@@ -31,9 +31,10 @@ struct ChunkRun {
 struct GBufferView {
   int width = 0, height = 0;
   int strideF = 0, strideU = 0, strideB = 0;  // row strides of float, uint32, uint8 planes, in elements
-  float *depth, *nx, *ny, *nz, *ar, *ag, *ab, *rough, *metal;
-  uint32_t *mat, *inst, *prim;
-  uint8_t* coverage;
+  float *depth = nullptr, *nx = nullptr, *ny = nullptr, *nz = nullptr, *ar = nullptr, *ag = nullptr, *ab = nullptr,
+        *rough = nullptr, *metal = nullptr;
+  uint32_t *mat = nullptr, *inst = nullptr, *prim = nullptr;
+  uint8_t* coverage = nullptr;  // null: a depth target (depth only)
 };
 
 // Per-worker scratch of the tile kernel, reset by every tile: the tile's visibility buffer (depth

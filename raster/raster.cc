@@ -45,21 +45,66 @@ struct Rasterizer::Impl {
 Rasterizer::Rasterizer() : impl_(std::make_unique<Impl>()) {}
 Rasterizer::~Rasterizer() = default;
 
+// Where the tiles write: a G-buffer, or a depth target (gb.depth alone, the rest null).
+struct Rasterizer::Target {
+  GBufferView gb;
+  bool depthOnly = false;
+};
+
 void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
                         GBuffer& gbuffer, RasterStats* statsOut, PassTimes* times) {
   GLOAM_CHECK(frame.width > 0 && frame.height > 0 && frame.width <= kMaxImageSize && frame.height <= kMaxImageSize);
-  Impl& m = *impl_;
-  RasterStats stats;
-  const Viewport vp = Viewport::Make(frame.width, frame.height);
   {
     // No clear pass: every tile writes all of its pixels of every plane.
     ScopedPassTimer timer(times, "raster.allocate");
     if (gbuffer.width != frame.width || gbuffer.height != frame.height) gbuffer.Allocate(frame.width, frame.height);
   }
+  Target t;
+  GBufferView& gv = t.gb;
+  gv.width = gbuffer.width;
+  gv.height = gbuffer.height;
+  gv.strideF = gbuffer.depth.rowStride();
+  gv.strideU = gbuffer.materialId.rowStride();
+  gv.depth = gbuffer.depth.data();
+  gv.nx = gbuffer.normalX.data();
+  gv.ny = gbuffer.normalY.data();
+  gv.nz = gbuffer.normalZ.data();
+  gv.ar = gbuffer.albedoR.data();
+  gv.ag = gbuffer.albedoG.data();
+  gv.ab = gbuffer.albedoB.data();
+  gv.rough = gbuffer.roughness.data();
+  gv.metal = gbuffer.metalness.data();
+  gv.mat = gbuffer.materialId.data();
+  gv.inst = gbuffer.instanceId.data();
+  gv.prim = gbuffer.primitiveId.data();
+  gv.coverage = gbuffer.coverage.data();
+  gv.strideB = gbuffer.coverage.rowStride();
+  t.depthOnly = options.depthOnly;
+  RenderTo(scene, frame, options, t, statsOut, times, "raster");
+}
+
+void Rasterizer::RenderDepth(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                             DepthTarget& target, RasterStats* statsOut, PassTimes* times, const char* timerPrefix) {
+  GLOAM_CHECK(frame.width > 0 && frame.height > 0 && frame.width <= kMaxImageSize && frame.height <= kMaxImageSize);
+  if (target.width != frame.width || target.height != frame.height) target.Allocate(frame.width, frame.height);
+  Target t;
+  t.gb.width = target.width;
+  t.gb.height = target.height;
+  t.gb.strideF = target.depth.rowStride();
+  t.gb.depth = target.depth.data();
+  t.depthOnly = true;
+  RenderTo(scene, frame, options, t, statsOut, times, timerPrefix);
+}
+
+void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                          const Target& target, RasterStats* statsOut, PassTimes* times, const std::string& prefix) {
+  Impl& m = *impl_;
+  RasterStats stats;
+  const Viewport vp = Viewport::Make(frame.width, frame.height);
   {
-    ScopedPassTimer timer(times, "raster.transform");
+    ScopedPassTimer timer(times, prefix + ".transform");
     m.UpdateTextures(scene);
-    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled);
+    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled, options.cullBackFaces);
     stats.instancesDrawn = m.draws.size();
     size_t vertexCount = 0;
     struct Batch {
@@ -83,7 +128,7 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
   const int tilesY = (frame.height + kTileSize - 1) / kTileSize;
   const int tileCount = tilesX * tilesY;
   {
-    ScopedPassTimer timer(times, "raster.setup+bin");
+    ScopedPassTimer timer(times, prefix + ".setup+bin");
     // Chunks: fixed ranges of the global triangle sequence (draw order, then triangle order).
     std::vector<uint64_t> drawFirstTri(m.draws.size() + 1, 0);
     for (size_t d = 0; d < m.draws.size(); ++d)
@@ -154,26 +199,8 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
     m.chunks.resize(chunkCount);
   }
   {
-    ScopedPassTimer timer(times, options.depthOnly ? "raster.tiles(depth)" : "raster.tiles");
-    GBufferView gv;
-    gv.width = gbuffer.width;
-    gv.height = gbuffer.height;
-    gv.strideF = gbuffer.depth.rowStride();
-    gv.strideU = gbuffer.materialId.rowStride();
-    gv.depth = gbuffer.depth.data();
-    gv.nx = gbuffer.normalX.data();
-    gv.ny = gbuffer.normalY.data();
-    gv.nz = gbuffer.normalZ.data();
-    gv.ar = gbuffer.albedoR.data();
-    gv.ag = gbuffer.albedoG.data();
-    gv.ab = gbuffer.albedoB.data();
-    gv.rough = gbuffer.roughness.data();
-    gv.metal = gbuffer.metalness.data();
-    gv.mat = gbuffer.materialId.data();
-    gv.inst = gbuffer.instanceId.data();
-    gv.prim = gbuffer.primitiveId.data();
-    gv.coverage = gbuffer.coverage.data();
-    gv.strideB = gbuffer.coverage.rowStride();
+    ScopedPassTimer timer(times, prefix + (target.depthOnly ? ".tiles(depth)" : ".tiles"));
+    const GBufferView& gv = target.gb;
     m.tileFragments.assign(size_t(tileCount), 0);
     tbb::parallel_for(0, tileCount, [&](int tile) {
       TileJob job;
@@ -198,7 +225,7 @@ void Rasterizer::Render(const Scene& scene, const FrameContext& frame, const Ras
       if (scratch.shade.size() < tileTriangles) scratch.shade.resize(tileTriangles);
       job.scratch = &scratch;
       job.gb = gv;
-      job.depthOnly = options.depthOnly;
+      job.depthOnly = target.depthOnly;
       m.tileFragments[tile] = RasterizeTile(job);
     });
     for (uint64_t f : m.tileFragments) stats.fragmentsPassed += f;

@@ -14,6 +14,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "core/camera.h"
 #include "core/gbuffer.h"
@@ -23,9 +24,24 @@
 namespace gloam {
 
 struct RasterOptions {
-  // Write depth and coverage only (e.g. for shadow maps); the other planes keep what they held.
-  // Alpha cut-outs are not tested in this mode.
+  // Write depth and coverage only; the other planes keep what they held. Alpha cut-outs are
+  // tested as in the full mode (a leaf's shadow has its holes).
   bool depthOnly = false;
+  // false: both sides of every triangle are drawn, whatever the material says (shadow maps: a
+  // shadow ray is stopped by either side, as the ray-traced references' are).
+  bool cullBackFaces = true;
+};
+
+// A depth-only render target (shadow maps, depth pre-passes): one reversed-Z depth plane, 4
+// bytes a pixel, 0 where nothing was drawn (core/gbuffer.h's depth convention).
+struct DepthTarget {
+  int width = 0, height = 0;
+  Plane<float> depth;
+  void Allocate(int w, int h) {
+    width = w;
+    height = h;
+    depth.Allocate(w, h);
+  }
 };
 
 // Counts that prove what work was done; identical for any thread count and target.
@@ -49,10 +65,18 @@ class Rasterizer {
   // `times`, when given, receives the time of each stage. The scene must be valid (ValidateScene).
   void Render(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
               GBuffer& gbuffer, RasterStats* stats = nullptr, PassTimes* times = nullptr);
+  // Depth only into `target` (allocated at frame.width x frame.height if needed): the same depth
+  // bits as Render's depth plane with options.depthOnly. Timer names carry `timerPrefix`
+  // ("shadow.c0" gives "shadow.c0.transform", ...).
+  void RenderDepth(const Scene& scene, const FrameContext& frame, const RasterOptions& options, DepthTarget& target,
+                   RasterStats* stats = nullptr, PassTimes* times = nullptr, const char* timerPrefix = "raster");
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  struct Target;
+  void RenderTo(const Scene& scene, const FrameContext& frame, const RasterOptions& options, const Target& target,
+                RasterStats* stats, PassTimes* times, const std::string& prefix);
 };
 
 // The slow, obviously correct scalar reference: every triangle in order, every pixel of its

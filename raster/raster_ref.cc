@@ -54,7 +54,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
   std::vector<std::vector<uint32_t>> texStorage;
   BuildTexViews(scene, texViews, texStorage);
   std::vector<DrawInfo> draws;
-  BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled);
+  BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled, options.cullBackFaces);
   stats.instancesDrawn = draws.size();
   FrameVertices verts;
   TransformAllVertices(draws, vp, verts);
@@ -75,6 +75,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
         const TriSetup& t = tris[ti];
         ShadeConst sc;
         ComputeShadeConst(t, draw, &sc);
+        const ShadeMaterial& sm0 = *sc.mat;
         for (int py = t.y0; py <= t.y1; ++py) {
           for (int px = t.x0; px <= t.x1; ++px) {
             const bool inside = CoversPixel(snapped[ti], px, py);
@@ -82,7 +83,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
             const float fx = float(px - t.x0), fy = float(py - t.y0);
             const float z = EvalPlane(t.plane[kPlaneDepth], fx, fy);
             if (!(z > gb.depth.at(px, py))) continue;
-            if (options.depthOnly) {
+            if (options.depthOnly && !(sm0.tex && sm0.alphaMask)) {
               gb.depth.at(px, py) = z;
               gb.coverage.at(px, py) = 1;
               ++stats.fragmentsPassed;
@@ -106,6 +107,12 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
               SampleTrilinear(*sm.tex, u, v, dudx, dvdx, dudy, dvdy, rgba);
               for (int k = 0; k < 3; ++k) albedo[k] = albedo[k] * rgba[k];
               if (sm.alphaMask && !(sm.base[3] * rgba[3] >= sm.alphaCutoff)) continue;
+            }
+            if (options.depthOnly) {
+              gb.depth.at(px, py) = z;
+              gb.coverage.at(px, py) = 1;
+              ++stats.fragmentsPassed;
+              continue;
             }
             float n[3];
             for (int k = 0; k < 3; ++k) n[k] = Interp(st.n0[k], st.nd1[k], st.nd2[k], b1, b2);

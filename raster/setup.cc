@@ -401,7 +401,7 @@ void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
 }
 
 void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
-                std::vector<DrawInfo>& draws, uint64_t* culled) {
+                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces) {
   draws.clear();
   uint64_t culledCount = 0;
   uint32_t vertexOffset = 0;
@@ -438,7 +438,7 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
     d.mesh = &mesh;
     d.materialIndex = mesh.material;
     d.material = &scene.materials[mesh.material];
-    d.cullBackFaces = !d.material->doubleSided;
+    d.cullBackFaces = cullBackFaces && !d.material->doubleSided;
     d.baseColor = d.material->baseColorTexture >= 0 && texViews[d.material->baseColorTexture].texels
                       ? &texViews[d.material->baseColorTexture]
                       : nullptr;

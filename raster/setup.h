@@ -194,8 +194,9 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s);
 
 // Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
 // offsets. `texViews` must outlive the draws (one per scene texture).
+// cullBackFaces = false draws both sides of every material.
 void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
-                std::vector<DrawInfo>& draws, uint64_t* culled);
+                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces = true);
 void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
                    std::vector<std::vector<uint32_t>>& storage);
 

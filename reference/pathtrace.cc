@@ -14,13 +14,6 @@
 namespace gloam {
 using namespace refdetail;
 
-LightSetup LightSetup::FromScene(const Scene& scene) {
-  LightSetup l;
-  l.sun = scene.sun;
-  l.sky = scene.sky;
-  return l;
-}
-
 const RgbLayer* PathReference::Find(const std::string& name) const {
   for (const RgbLayer& l : layers)
     if (l.name == name) return &l;

@@ -4,11 +4,14 @@
 // (pixel, sample, pass, dimension), so the output is identical for any thread count.
 //
 // Light transport
-// - Lights: the sun (a disc of Sun::angularDiameterRadians around directionToSun, radiance
-//   Sun::radiance), the sky (Sky::Radiance for every escaping direction, the sun's disc included)
-//   and emissive surfaces ("local lights": Material::emissive, from the front side, from both sides
-//   when double-sided). Emissive materials whose constant alpha is cut out do not exist, as in
-//   the rasterizer; emissive cut-out textures are found by hits only (not light-sampled).
+// - Lights (scene/lights.h, LightSetup): the sun (a disc of Sun::angularDiameterRadians around
+//   directionToSun, radiance Sun::radiance), the sky (Sky::Radiance for every escaping direction,
+//   the sun's disc included), emissive surfaces ("local lights": Material::emissive, from the
+//   front side, from both sides when double-sided) and punctual lights (KHR_lights_punctual point
+//   and spot lights, also local light: local_direct seen from the shading point, local_indirect
+//   after a bounce; delta lights, light-sampled at every vertex with the extension's range and
+//   cone windows). Emissive materials whose constant alpha is cut out do not exist, as in the
+//   rasterizer; emissive cut-out textures are found by hits only (not light-sampled).
 // - Reflector lights (technique.md §2.3): bake-only point lights (LightSetup::reflectors) that
 //   stand in for bounce and fill light. They light the GI bake's LocalIrr in full (direct and
 //   bounced) and nothing at run time, so the references count them in full in local_indirect,
@@ -46,23 +49,6 @@
 #include "reference/reference.h"
 
 namespace gloam {
-
-// A bake-only point light: `intensity` is its radiant intensity, linear RGB in the radiance
-// units of the scene's lights times m^2 (a surface facing it at distance r receives intensity /
-// r^2). The same in every direction.
-struct ReflectorLight {
-  vec3 position{0.0f};  // world space, m
-  vec3 intensity{0.0f};
-};
-
-struct LightSetup {
-  std::optional<Sun> sun;
-  std::optional<Sky> sky;
-  bool emission = true;  // emissive surfaces light the scene
-  std::vector<ReflectorLight> reflectors;  // bake-only lights (above); none in a scene file
-  // The scene's own sun, sky and emission.
-  static LightSetup FromScene(const Scene& scene);
-};
 
 struct PathDefinition {
   int maxBounces = 16;    // surface vertices allowed between the shading point and the light

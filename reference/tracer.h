@@ -60,6 +60,22 @@ inline bool ReflectorDirection(vec3 origin, const ReflectorLight& r, vec3* w, do
   return true;
 }
 
+// The unit direction w from `origin` to punctual light l, and its irradiance factor at origin
+// for a surface facing it: RangeWindow x SpotFalloff / distance^2 (scene/lights.h), the distance
+// in `dist`; false when nothing arrives (outside the range or the cone, or at the light).
+inline bool PunctualDirection(vec3 origin, const PunctualLight& l, const SpotConstants& spot, float invRange2, vec3* w,
+                              double* dist, float* factor) {
+  const dvec3 d = dvec3(l.position) - dvec3(origin);
+  const double dist2 = glm::dot(d, d);
+  *dist = std::sqrt(dist2);
+  if (!(*dist > 0)) return false;
+  *w = vec3(d / *dist);
+  float f = float(1.0 / dist2) * RangeWindow(float(dist2), invRange2);
+  if (l.type == PunctualType::Spot) f *= SpotFalloff(-glm::dot(*w, l.direction), spot);
+  *factor = f;
+  return f > 0;
+}
+
 struct Split {
   vec3 sun{0.0f}, sky{0.0f}, local{0.0f};
   vec3 reflector{0.0f};  // the bake-only reflector lights (LightSetup::reflectors)
@@ -102,6 +118,10 @@ class Tracer {
       cosSunMax_ = std::cos(0.5 * double(lights.sun->angularDiameterRadians));
       sunSolidAngle_ = 2.0 * kPi * (1.0 - cosSunMax_);
       sunFrame_ = Frame(lights.sun->directionToSun);
+    }
+    for (const PunctualLight& l : lights.punctual) {
+      spot_.push_back(MakeSpotConstants(l));
+      invRange2_.push_back(InvRange2(l));
     }
     firstEmitter_.assign(s.instances.size(), -1);
     hitOnly_.assign(s.instances.size(), 0);
@@ -147,7 +167,8 @@ class Tracer {
   bool HasSun() const { return lights_.sun.has_value(); }
   bool HasSky() const { return lights_.sky.has_value() || skyBasis_; }
   bool HasLocal() const {
-    return !emitters_.empty() || std::count(hitOnly_.begin(), hitOnly_.end(), 1) > 0 || !lights_.reflectors.empty();
+    return !emitters_.empty() || std::count(hitOnly_.begin(), hitOnly_.end(), 1) > 0 || !lights_.reflectors.empty() ||
+           !lights_.punctual.empty();
   }
 
   // Radiance escaping to the sky and the sun along dir, the sun MIS-weighted against its own
@@ -217,6 +238,23 @@ class Tracer {
       if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
       out->reflector += r.intensity * fcos * inv;
       if (tinted) tinted->reflector += r.intensity * (fcos * tint(w)) * inv;
+    }
+    // Every punctual light (scene/lights.h), one shadow ray each: delta lights, like the
+    // reflector lights, but local light (their direct light is the frame's, their bounce the
+    // GI volume's LocalIrr).
+    for (size_t i = 0; i < lights_.punctual.size(); ++i) {
+      const PunctualLight& l = lights_.punctual[i];
+      vec3 w;
+      double dist;
+      float factor;
+      if (!PunctualDirection(origin, l, spot_[i], invRange2_[i], &w, &dist, &factor)) continue;
+      float pdf;
+      const vec3 fcos = eval(w, &pdf);
+      if (!(fcos.x > 0 || fcos.y > 0 || fcos.z > 0)) continue;
+      ++*rays;
+      if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
+      out->local += l.intensity * fcos * factor;
+      if (tinted) tinted->local += l.intensity * (fcos * tint(w)) * factor;
     }
     if (emitters_.empty()) return;
     const float u = rng.Next(), u1 = rng.Next(), u2 = rng.Next();
@@ -301,6 +339,8 @@ class Tracer {
   Frame sunFrame_{vec3(0, 1, 0)};
   std::vector<Emitter> emitters_;
   std::vector<double> cdf_, prob_;
+  std::vector<SpotConstants> spot_;  // per punctual light
+  std::vector<float> invRange2_;
   std::vector<int64_t> firstEmitter_;  // per instance: its first triangle in emitters_, or -1
   std::vector<uint8_t> hitOnly_;       // per instance: emissive, found by hits only
 };

@@ -237,7 +237,7 @@ class GltfLoader {
 
   Scene Load() {
     for (const std::string& ext : model_.extensionsRequired)
-      if (ext != "KHR_materials_emissive_strength" && ext != "KHR_mesh_quantization")
+      if (ext != "KHR_materials_emissive_strength" && ext != "KHR_mesh_quantization" && ext != "KHR_lights_punctual")
         Fail("requires extension " + ext + ", which is not supported");
     scene_.name = path_;
     for (size_t i = 0; i < model_.materials.size(); ++i) scene_.materials.push_back(MakeMaterial(i));
@@ -247,6 +247,7 @@ class GltfLoader {
 
  private:
   [[noreturn]] void Fail(const std::string& what) const { throw InputError(path_, what); }
+  bool hasDirectional_ = false;
 
   void WalkNodes() {
     std::vector<int> roots;
@@ -287,6 +288,7 @@ class GltfLoader {
       const dmat4 world = item.parentWorld * LocalFromNode(node, path_, ni);
       if (node.mesh >= 0) AddInstances(node, ni, world);
       if (node.camera >= 0) AddCamera(node, ni, world);
+      if (const auto e = node.extensions.find("KHR_lights_punctual"); e != node.extensions.end()) AddLight(node, ni, world, e->second);
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c)
         stack.push_back({*c, world});
     }
@@ -306,6 +308,72 @@ class GltfLoader {
       inst.name = node.name;
       scene_.instances.push_back(std::move(inst));
     }
+  }
+
+  // KHR_lights_punctual: the node's light at the node's origin, shining along its -Z axis. Point
+  // and spot lights become Scene::lights; a directional light becomes the scene's sun (a disc of
+  // 0.533 degrees whose illuminance is the light's intensity in lux, colour included), unless a
+  // cameras.json gives one.
+  void AddLight(const tinygltf::Node& node, size_t ni, const dmat4& world, const tinygltf::Value& ext) {
+    const std::string nodeLabel = "node " + std::to_string(ni) + " (\"" + node.name + "\")";
+    if (!ext.IsObject() || !ext.Has("light") || !ext.Get("light").IsInt())
+      Fail(nodeLabel + ": KHR_lights_punctual needs an integer \"light\"");
+    const int li = ext.Get("light").GetNumberAsInt();
+    if (li < 0 || size_t(li) >= model_.lights.size())
+      Fail(nodeLabel + ": light " + std::to_string(li) + " does not exist");
+    const tinygltf::Light& gl = model_.lights[size_t(li)];
+    const std::string label = "light " + std::to_string(li) + " (\"" + gl.name + "\") on " + nodeLabel;
+    vec3 color(1.0f);
+    if (!gl.color.empty()) {
+      if (gl.color.size() != 3) Fail(label + ": color needs 3 numbers");
+      for (int k = 0; k < 3; ++k) {
+        if (!(gl.color[size_t(k)] >= 0.0) || !(gl.color[size_t(k)] <= 1e30)) Fail(label + ": color must be finite and >= 0");
+        color[k] = float(gl.color[size_t(k)]);
+      }
+    }
+    if (!(gl.intensity >= 0.0) || !(gl.intensity < 1e30)) Fail(label + ": intensity must be finite and >= 0");
+    if (!(gl.range >= 0.0) || !(gl.range < 1e30)) Fail(label + ": range must be finite and > 0");
+    // Position and direction from the node's world transform; its axes must not collapse.
+    for (int c = 0; c < 3; ++c) {
+      const double len = glm::length(dvec3(world[c]));
+      if (!(len > 1e-12) || !std::isfinite(len)) Fail(label + ": the node's transform is degenerate");
+    }
+    const dvec3 axisZ = dvec3(world[2]);
+    if (!(std::fabs(glm::determinant(dmat3(world))) > 1e-30)) Fail(label + ": the node's transform is degenerate");
+    const vec3 direction = vec3(-glm::normalize(axisZ));
+    const vec3 rgb = color * float(gl.intensity);
+    if (gl.type == "directional") {
+      if (hasDirectional_) Fail(label + ": only one directional light is supported (it is the scene's sun)");
+      hasDirectional_ = true;
+      Sun sun;
+      sun.directionToSun = -direction;
+      sun.angularDiameterRadians = float(0.533 * 3.14159265358979323846 / 180.0);
+      const double s = std::sin(0.5 * double(sun.angularDiameterRadians));
+      sun.radiance = vec3(dvec3(rgb) / (3.14159265358979323846 * s * s));
+      scene_.sun = sun;
+      return;
+    }
+    PunctualLight l;
+    l.name = !gl.name.empty() ? gl.name : !node.name.empty() ? node.name : "light " + std::to_string(li);
+    l.position = vec3(dvec3(world[3]));
+    l.direction = direction;
+    l.intensity = rgb;
+    l.range = float(gl.range);
+    if (gl.type == "point") {
+      l.type = PunctualType::Point;
+    } else if (gl.type == "spot") {
+      l.type = PunctualType::Spot;
+      const double inner = gl.spot.innerConeAngle, outer = gl.spot.outerConeAngle;
+      if (!(inner >= 0.0)) Fail(label + ": spot.innerConeAngle must be >= 0");
+      if (!(outer > inner)) Fail(label + ": spot.outerConeAngle must be greater than innerConeAngle");
+      if (!(outer <= 1.5707963267948966)) Fail(label + ": spot.outerConeAngle must be at most pi / 2");
+      l.innerConeAngle = float(inner);
+      l.outerConeAngle = float(outer);
+    } else {
+      Fail(label + ": unknown type \"" + gl.type + "\" (point, spot or directional)");
+    }
+    if (const std::string e = ValidatePunctualLight(l); !e.empty()) Fail(label + ": " + e);
+    scene_.lights.push_back(std::move(l));
   }
 
   void AddCamera(const tinygltf::Node& node, size_t ni, const dmat4& world) {

@@ -245,6 +245,33 @@ void ValidateScene(const Scene& scene, const std::string& where) {
       for (int k = 0; k < 3; ++k)
         if (!std::isfinite(c[k]) || !(c[k] >= 0.0f)) throw InputError(where, "sky: radiance must be finite and >= 0");
   }
+  for (size_t i = 0; i < scene.lights.size(); ++i)
+    if (const std::string e = ValidatePunctualLight(scene.lights[i]); !e.empty())
+      throw InputError(where, "light " + std::to_string(i) + " (\"" + scene.lights[i].name + "\"): " + e);
+}
+
+LightSetup LightSetup::FromScene(const Scene& scene) {
+  LightSetup l;
+  l.sun = scene.sun;
+  l.sky = scene.sky;
+  l.punctual = scene.lights;
+  return l;
+}
+
+std::string ValidatePunctualLight(const PunctualLight& l) {
+  for (int k = 0; k < 3; ++k)
+    if (!(std::fabs(double(l.position[k])) <= kMaxWorldDistance)) return "position must be finite and within 1e7 m";
+  for (int k = 0; k < 3; ++k)
+    if (!(l.intensity[k] >= 0.0f) || !std::isfinite(l.intensity[k])) return "intensity must be finite and >= 0";
+  if (!(l.range >= 0.0f) || !std::isfinite(l.range)) return "range must be finite and >= 0 (0: infinite)";
+  if (l.type == PunctualType::Spot) {
+    const float len = glm::length(l.direction);
+    if (!(std::fabs(len - 1.0f) <= kUnitNormalTolerance)) return "direction is not a unit vector";
+    if (!(l.innerConeAngle >= 0.0f)) return "innerConeAngle must be >= 0";
+    if (!(l.outerConeAngle > l.innerConeAngle)) return "outerConeAngle must be greater than innerConeAngle";
+    if (!(l.outerConeAngle <= 1.5707964f)) return "outerConeAngle must be at most pi / 2";
+  }
+  return "";
 }
 
 bool SamplesBaseColorTexture(const Scene& scene, const Mesh& mesh) {

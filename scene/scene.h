@@ -23,6 +23,7 @@
 
 #include "core/camera.h"
 #include "core/math.h"
+#include "scene/lights.h"
 
 namespace gloam {
 
@@ -74,25 +75,6 @@ struct Instance {
   std::string name;  // the glTF node's name, if any
 };
 
-// Sun and sky as given by a cameras.json (see ../shared/scenes/*/cameras.json); used by the
-// lighting passes of later issues. Absent when the scene has none.
-struct Sun {
-  vec3 directionToSun{0, 1, 0};  // world space, unit
-  vec3 radiance{0.0f};           // linear RGB
-  float angularDiameterRadians = 0.0093f;
-};
-
-// Sky radiance, linear RGB: `zenith` straight up, `horizon` at the horizon, linear in the
-// direction's y (the sine of its elevation) in between, `ground` for every direction below the
-// horizon. Equal colours give a uniform sky. Low order on purpose: an upward-facing open point
-// receives E = pi horizon + (2 pi / 3) (zenith - horizon) + ... exactly, which tests check, and
-// an L1 SH projection of it is nearly exact. (Environment maps, such as San Miguel's
-// cameras.json names, are not supported: such a scene has no sky unless one is given.)
-struct Sky {
-  vec3 zenith{0.0f}, horizon{0.0f}, ground{0.0f};
-  vec3 Radiance(vec3 dirWorld) const { return dirWorld.y >= 0.0f ? horizon + (zenith - horizon) * dirWorld.y : ground; }
-};
-
 // A process-wide counter: every new Scene, and every TexturesChanged(), takes the next value.
 uint64_t NextTextureVersion();
 
@@ -103,8 +85,9 @@ struct Scene {
   std::vector<Texture> textures;
   std::vector<Instance> instances;
   std::vector<Camera> cameras;  // from the file and from cameras.json beside it
-  std::optional<Sun> sun;
+  std::optional<Sun> sun;  // from cameras.json, or the first glTF directional light (lights.h)
   std::optional<Sky> sky;
+  std::vector<PunctualLight> lights;  // glTF KHR_lights_punctual point and spot lights, world space
   // Identifies the texture contents: renderers may keep derived copies of the textures (the
   // rasterizer flattens the mip chains) and rebuild them only when this changes. A copy of a
   // Scene keeps its version (same contents); code that edits textures in place, or adds or

@@ -136,14 +136,44 @@ TEST(Raster, DepthOnlyModeMatchesReferenceAndFullDepth) {
       ASSERT_EQ(a.coverage.at(x, y), b.coverage.at(x, y)) << x << "," << y;
     }
   r.Render(scene, frame, {}, full);
-  // The cut-out's alpha test runs only with attributes, so compare away from it: most depths agree.
-  uint64_t same = 0, total = 0;
+  // Cut-outs are alpha-tested in depth-only mode too, so the depth is the full render's, bit for
+  // bit (a leaf's shadow keeps its holes).
   for (int y = 0; y < 110; ++y)
-    for (int x = 0; x < 190; ++x) {
-      ++total;
-      same += a.depth.at(x, y) == full.depth.at(x, y);
-    }
-  EXPECT_GT(double(same) / double(total), 0.95);
+    for (int x = 0; x < 190; ++x) ASSERT_EQ(a.depth.at(x, y), full.depth.at(x, y)) << x << "," << y;
+  // A depth target (4 bytes a pixel, no G-buffer) gets the same bits on every target.
+  for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    DepthTarget t;
+    Rasterizer fresh;
+    fresh.RenderDepth(scene, frame, {}, t);
+    EXPECT_EQ(t.depth.sizeBytes(), full.depth.sizeBytes());
+    for (int y = 0; y < 110; ++y)
+      for (int x = 0; x < 190; ++x) ASSERT_EQ(t.depth.at(x, y), full.depth.at(x, y)) << hwy::TargetName(target);
+  }
+  hwy::SetSupportedTargetsForTest(0);
+}
+
+// cullBackFaces = false draws the back of a single-sided quad (shadow maps: either side stops light).
+TEST(Raster, BothSidesWhenBackFaceCullingIsOff) {
+  Scene s;
+  s.name = "quad";
+  s.materials.push_back(Material{});  // single-sided
+  s.meshes.push_back(MakeGridMesh(1, 0));  // z = 0, facing +z
+  s.instances.push_back(Instance{0, dmat4(1.0), "quad"});
+  s.cameras.push_back(Camera::LookAt("behind", {0, 0, -3}, {0, 0, 0}, {0, 1, 0}, 60));
+  const FrameContext frame = FrameContext::Make(s.cameras[0], 64, 64);
+  RasterOptions both;
+  both.cullBackFaces = false;
+  DepthTarget culled, drawn;
+  Rasterizer r;
+  r.RenderDepth(s, frame, {}, culled);
+  r.RenderDepth(s, frame, both, drawn);
+  EXPECT_EQ(culled.depth.at(32, 32), 0.0f);
+  EXPECT_GT(drawn.depth.at(32, 32), 0.0f);
+  GBuffer ref;
+  both.depthOnly = true;
+  RasterizeReference(s, frame, both, ref);
+  EXPECT_EQ(ref.depth.at(32, 32), drawn.depth.at(32, 32));
 }
 
 TEST(Raster, SameBitsForAnyThreadCountAndRepeatedRuns) {

@@ -172,6 +172,54 @@ TEST(PathReference, ReflectorLightCountsInFullInLocalIndirect) {
   }
 }
 
+// Punctual lights are local light seen directly (local_direct): on an open plane (nothing to
+// bounce from) E = I cos / r^2 x the range window x the spot's cone falloff, exactly (delta
+// lights: one shadow ray, no noise); a box between light and point stops it.
+TEST(PathReference, PunctualLightsAreLocalDirectLight) {
+  Scene s = OpenPlane();
+  const EmbreeScene open(s);
+  LightSetup lights;
+  PunctualLight point;
+  point.position = vec3(0.5f, 2.0f, 0.0f);
+  point.intensity = vec3(4.0f, 8.0f, 12.0f);
+  point.range = 5.0f;
+  PunctualLight spot;
+  spot.type = PunctualType::Spot;
+  spot.position = vec3(-1.0f, 3.0f, 0.0f);
+  spot.direction = vec3(0, -1, 0);
+  spot.intensity = vec3(30.0f);
+  spot.innerConeAngle = 0.3f;
+  spot.outerConeAngle = 0.7f;
+  lights.punctual = {point, spot};
+  for (const vec3 p : {vec3(0.0f), vec3(1.5f, 0.0f, -0.5f), vec3(-2.0f, 0.0f, 1.0f), vec3(-3.5f, 0.0f, 0.0f)}) {
+    const IrradianceComponents c = EstimateIrradiance(open, lights, PathDefinition{}, p, vec3(0, 1, 0), vec3(0, 1, 0), 4, 7);
+    vec3 want(0.0f);
+    for (const PunctualLight& l : lights.punctual) {
+      const vec3 d = l.position - p;
+      const float r2 = glm::dot(d, d), r = std::sqrt(r2);
+      const float q = r2 / (l.range * l.range);
+      const float window = l.range > 0 ? std::clamp(1.0f - q * q, 0.0f, 1.0f) : 1.0f;
+      float cone = 1.0f;
+      if (l.type == PunctualType::Spot) {
+        const float cd = glm::dot(-d / r, l.direction);
+        const float t = std::clamp((cd - std::cos(0.7f)) / (std::cos(0.3f) - std::cos(0.7f)), 0.0f, 1.0f);
+        cone = t * t;
+      }
+      want += l.intensity * (d.y / r / r2) * window * cone;
+    }
+    for (int ch = 0; ch < 3; ++ch) {
+      EXPECT_NEAR(c.localDirect[ch], want[ch], 1e-3f * want[ch] + 1e-7f) << p.x;  // the origin offset
+      EXPECT_EQ(c.localIndirect[ch], 0.0f);
+    }
+  }
+  s.meshes.push_back(MakeBoxMesh(vec3(0.2f), 0));
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1), glm::translate(dmat4(1.0), dvec3(0.25, 1.0, 0.0)), "blocker"});
+  const EmbreeScene blocked(s);
+  lights.punctual.resize(1);
+  EXPECT_EQ(EstimateIrradiance(blocked, lights, PathDefinition{}, vec3(0.0f), vec3(0, 1, 0), vec3(0, 1, 0), 4, 7).localDirect,
+            vec3(0.0f));
+}
+
 // The gradient sky over an open plane: E = pi horizon + (2 pi / 3) (zenith - horizon); the ground
 // colour lies below the horizon and never counts.
 TEST(PathReference, OpenPlaneUnderTheGradientSky) {

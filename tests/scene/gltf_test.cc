@@ -523,3 +523,122 @@ TEST(GltfLoaderErrors, NodeCycleAndBadReferences) {
 
 }  // namespace
 }  // namespace gloam
+
+namespace gloam {
+namespace {
+
+// A triangle plus the given KHR_lights_punctual lights, each on its own node with `nodes[i]`'s
+// properties (translation, rotation, scale) and "extensions": {"KHR_lights_punctual": {"light": i}}.
+GltfBuilder WithLights(const json& lights, const std::vector<json>& nodes, bool required = false) {
+  GltfBuilder b = Triangle({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2});
+  b.doc["extensions"] = {{"KHR_lights_punctual", {{"lights", lights}}}};
+  b.doc["extensionsUsed"] = {"KHR_lights_punctual"};
+  if (required) b.doc["extensionsRequired"] = {"KHR_lights_punctual"};
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    json n = nodes[i];
+    if (!n.contains("extensions")) n["extensions"] = {{"KHR_lights_punctual", {{"light", i}}}};
+    b.doc["nodes"].push_back(n);
+    b.doc["scenes"][0]["nodes"].push_back(b.doc["nodes"].size() - 1);
+  }
+  return b;
+}
+
+TEST(GltfLights, PointSpotAndDirectional) {
+  const fs::path dir = test::ScratchDir("gltf-lights");
+  const json lights = json::array(
+      {{{"type", "point"}, {"name", "bulb"}, {"color", {1.0, 0.5, 0.25}}, {"intensity", 40.0}, {"range", 12.0}},
+       {{"type", "spot"}, {"intensity", 100.0}, {"spot", {{"innerConeAngle", 0.2}, {"outerConeAngle", 0.6}}}},
+       {{"type", "directional"}, {"intensity", 3.0}}});
+  // The spot is rotated -90 degrees about X: its -Z axis points down (-Y). The directional
+  // light uses the default orientation: it shines along -Z, so the sun lies towards +Z.
+  const double s = std::sqrt(0.5);
+  GltfBuilder b = WithLights(lights, {{{"translation", {1.0, 2.0, 3.0}}},
+                                      {{"translation", {0.0, 4.0, 0.0}}, {"rotation", {-s, 0.0, 0.0, s}}},
+                                      json::object()},
+                             /*required=*/true);
+  test::WriteBytes(dir / "lights.glb", b.Glb());
+  const Scene scene = LoadScene((dir / "lights.glb").string());
+  ASSERT_EQ(scene.lights.size(), 2u);
+  const PunctualLight& p = scene.lights[0];
+  EXPECT_EQ(p.type, PunctualType::Point);
+  EXPECT_EQ(p.name, "bulb");
+  EXPECT_EQ(p.position, vec3(1, 2, 3));
+  EXPECT_EQ(p.intensity, vec3(40, 20, 10));
+  EXPECT_FLOAT_EQ(p.range, 12.0f);
+  const PunctualLight& sp = scene.lights[1];
+  EXPECT_EQ(sp.type, PunctualType::Spot);
+  EXPECT_NEAR(sp.direction.x, 0.0f, 1e-6f);
+  EXPECT_NEAR(sp.direction.y, -1.0f, 1e-6f);
+  EXPECT_NEAR(sp.direction.z, 0.0f, 1e-6f);
+  EXPECT_FLOAT_EQ(sp.innerConeAngle, 0.2f);
+  EXPECT_FLOAT_EQ(sp.outerConeAngle, 0.6f);
+  EXPECT_EQ(sp.range, 0.0f);  // infinite
+  ASSERT_TRUE(scene.sun.has_value());
+  EXPECT_NEAR(scene.sun->directionToSun.z, 1.0f, 1e-6f);
+  // Its illuminance on a surface facing it is the light's intensity in lux.
+  const vec3 e = SunIlluminance(*scene.sun);
+  EXPECT_NEAR(e.x, 3.0f, 3e-6f);
+  // LightSetup reads the same lights.
+  const LightSetup setup = LightSetup::FromScene(scene);
+  EXPECT_EQ(setup.punctual.size(), 2u);
+  EXPECT_TRUE(setup.sun.has_value());
+}
+
+TEST(GltfLights, RecommendedWindows) {
+  PunctualLight spot;
+  spot.type = PunctualType::Spot;
+  spot.innerConeAngle = 0.2f;
+  spot.outerConeAngle = 0.6f;
+  const SpotConstants c = MakeSpotConstants(spot);
+  EXPECT_EQ(SpotFalloff(std::cos(0.1f), c), 1.0f);   // inside the inner cone
+  EXPECT_EQ(SpotFalloff(std::cos(0.7f), c), 0.0f);   // outside the outer cone
+  const float mid = std::cos(0.4f);
+  const float t = (mid - std::cos(0.6f)) / (std::cos(0.2f) - std::cos(0.6f));
+  EXPECT_NEAR(SpotFalloff(mid, c), t * t, 1e-6f);
+  PunctualLight point;
+  point.range = 10.0f;
+  EXPECT_EQ(RangeWindow(0.0f, InvRange2(point)), 1.0f);
+  EXPECT_NEAR(RangeWindow(25.0f, InvRange2(point)), 1.0f - 0.0625f, 1e-6f);  // d = 5: 1 - (5/10)^4
+  EXPECT_EQ(RangeWindow(100.0f, InvRange2(point)), 0.0f);
+  EXPECT_EQ(RangeWindow(1e12f, 0.0f), 1.0f);  // infinite range
+}
+
+TEST(GltfLightsErrors, BadLightsAreNamed) {
+  const fs::path dir = test::ScratchDir("gltf-lights-err");
+  struct Case {
+    const char* file;
+    json light;
+    json node;
+    const char* fragment;
+  } cases[] = {
+      {"negative.glb", {{"type", "point"}, {"intensity", -1.0}}, json::object(), "intensity must be finite and >= 0"},
+      {"color.glb", {{"type", "point"}, {"color", {1.0, -2.0, 0.0}}}, json::object(), "color must be finite and >= 0"},
+      {"order.glb", {{"type", "spot"}, {"spot", {{"innerConeAngle", 0.5}, {"outerConeAngle", 0.4}}}}, json::object(),
+       "outerConeAngle must be greater than innerConeAngle"},
+      {"wide.glb", {{"type", "spot"}, {"spot", {{"outerConeAngle", 2.0}}}}, json::object(), "at most pi / 2"},
+      {"inner.glb", {{"type", "spot"}, {"spot", {{"innerConeAngle", -0.1}, {"outerConeAngle", 0.4}}}}, json::object(),
+       "innerConeAngle must be >= 0"},
+      {"scale.glb", {{"type", "spot"}, {"spot", json::object()}}, {{"scale", {1.0, 1.0, 0.0}}}, "degenerate"},
+      {"type.glb", {{"type", "area"}}, json::object(), "unknown type \"area\""},
+      {"far.glb", {{"type", "point"}}, {{"translation", {1e9, 0.0, 0.0}}}, "within 1e7 m"},
+  };
+  for (const Case& c : cases) {
+    test::WriteBytes(dir / c.file, WithLights(json::array({c.light}), {c.node}).Glb());
+    const std::string what = LoadError(dir / c.file);
+    EXPECT_NE(what.find("light 0"), std::string::npos) << c.file << ": " << what;
+    EXPECT_NE(what.find(c.fragment), std::string::npos) << c.file << ": expected \"" << c.fragment << "\" in: " << what;
+  }
+  // A node naming a light that does not exist, and two directional lights.
+  test::WriteBytes(dir / "missing.glb",
+                   WithLights(json::array({{{"type", "point"}}}),
+                              {{{"extensions", {{"KHR_lights_punctual", {{"light", 3}}}}}}})
+                       .Glb());
+  ExpectLoadError(dir / "missing.glb", "light 3 does not exist");
+  test::WriteBytes(dir / "two-suns.glb", WithLights(json::array({{{"type", "directional"}}, {{"type", "directional"}}}),
+                                                    {json::object(), json::object()})
+                                             .Glb());
+  ExpectLoadError(dir / "two-suns.glb", "only one directional light");
+}
+
+}  // namespace
+}  // namespace gloam
