@@ -19,6 +19,11 @@
 
 namespace gloam::cli {
 
+bool HasBakeableLight(const Scene& scene, const LightSetup& lights) {
+  return lights.sun || lights.sky || (lights.emission && LightOptions::CountEmissive(scene, nullptr)) ||
+         !lights.reflectors.empty() || !lights.punctual.empty();
+}
+
 namespace {
 const char* kBakeUsage =
     "usage: gloam bake [SCENE] --out DIR [options]\n"
@@ -27,8 +32,9 @@ const char* kBakeUsage =
     "its geometry touches, the adaptive voxel tree (8 m / 2 m / 0.5 m, refined near geometry, at\n"
     "most 65,536 data points) and per data point the L1 SH of the incident radiance from the\n"
     "scene's lights, split so that the renderer can change them without a re-bake: emissive\n"
-    "surfaces after >= 1 bounce, the sun after >= 1 bounce per unit illuminance, and the sky's\n"
-    "transport (direct and bounced). Only the components the scene's lights need are stored.\n"
+    "surfaces (direct and bounced) and glTF punctual lights (bounced), the sun after >= 1 bounce\n"
+    "per unit illuminance, and the sky's transport (direct and bounced). Only the components\n"
+    "the scene's lights need are stored.\n"
     "One file per cell, DIR/cell_X_Y_Z.gloamgi, written to a temporary file and renamed, so an\n"
     "interrupted bake leaves no broken file. The files are the same bytes for any --threads.\n"
     "\n"
@@ -42,6 +48,7 @@ const char* kBakeUsage =
     "  --max-bounces N     surface vertices a path may meet, 0..1000 (default 16)\n"
     "  --no-clearance      store no Clearance (the leak test along the axes): the lookup then\n"
     "                      uses Quantum Break's geometry weights alone\n"
+    "  --no-emissive-direct  emissive surfaces' light after >= 1 bounce only (not seen directly)\n"
     "  --threads N         worker threads (default: all cores)\n"
     "  lights (default: the scene's sun, sky and emissive surfaces)\n"
     "%s"
@@ -113,6 +120,7 @@ int RunBake(const std::vector<std::string>& args) {
     else if (a == "--directions") settings.directions = ParseIntIn(a, cursor.Value(), 16, 65536);
     else if (a == "--max-bounces") settings.path.maxBounces = ParseIntIn(a, cursor.Value(), 0, 1000);
     else if (a == "--no-clearance") settings.clearance = false;
+    else if (a == "--no-emissive-direct") settings.emissiveDirect = false;
     else if (a == "--threads") threads = ParseThreads(a, cursor.Value());
     else if (a == "--quiet") quiet = true;
     else if (lightOptions.Parse(cursor)) continue;
@@ -128,7 +136,7 @@ int RunBake(const std::vector<std::string>& args) {
   const LightSetup lights = lightOptions.Resolve(scene);
   std::string firstEmissive;
   const size_t emissive = LightOptions::CountEmissive(scene, &firstEmissive);
-  if (!lights.sun && !lights.sky && !(lights.emission && emissive) && lights.reflectors.empty())
+  if (!HasBakeableLight(scene, lights))
     throw InputError(scene.name, "has no light to bake: give --sun-direction and --sun-radiance, --sky or --reflector");
   if (!quiet && lights.sun && lights.emission && emissive)
     std::fprintf(stderr,
@@ -137,8 +145,16 @@ int RunBake(const std::vector<std::string>& args) {
                  emissive, firstEmissive.c_str());
   if (!settings.sunKeyframes.empty() && !lights.sun)
     throw InputError("--sun-keyframes", "needs a sun: the scene has none (give --sun-direction and --sun-radiance)");
+  const std::vector<ivec3> cells = cellsText.empty() ? std::vector<ivec3>() : ParseCells("--cells", cellsText);
+  BakeScene(scene, lights, settings, cells, outDir, quiet);
+  return 0;
+}
+
+void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings& settings, std::vector<ivec3> cells,
+               const std::string& outDir, bool quiet) {
+  const bool wholeScene = cells.empty();
   const std::vector<vec3> soup = SceneTriangleSoup(scene);
-  const std::vector<ivec3> cells = cellsText.empty() ? SceneCells(soup) : ParseCells("--cells", cellsText);
+  if (wholeScene) cells = SceneCells(soup);
   if (cells.empty()) throw InputError(scene.name, "has no geometry to bake");
   std::error_code ec;
   std::filesystem::create_directories(outDir, ec);
@@ -194,7 +210,7 @@ int RunBake(const std::vector<std::string>& args) {
   }
   // Cells of an earlier bake stay in the folder and the atlas would load them with these: say so
   // (a whole-scene bake only; --cells bakes part of a volume on purpose).
-  if (cellsText.empty()) {
+  if (wholeScene) {
     std::vector<std::string> written;
     for (const ivec3& key : cells) written.push_back(GiCellFileName(key));
     std::sort(written.begin(), written.end());
@@ -215,7 +231,6 @@ int RunBake(const std::vector<std::string>& args) {
     std::fprintf(stderr, "baked %zu cell(s), %llu data points, %.1f s, %.2f Mrays/s, %.2f MB\n", cells.size(),
                  (unsigned long long)totalPoints, std::chrono::duration<double>(Clock::now() - start).count(),
                  totalTraceMs > 0 ? double(totalRays) / (totalTraceMs * 1e3) : 0.0, double(totalBytes) / 1e6);
-  return 0;
 }
 
 int RunInfo(const std::vector<std::string>& args) {

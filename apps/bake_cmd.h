@@ -4,7 +4,17 @@
 #include <string>
 #include <vector>
 
+#include "lighting/bake/bake.h"
+#include "scene/scene.h"
+
 namespace gloam::cli {
+// Bakes `cells` (empty: every cell the scene's geometry touches) into outDir (created), one
+// validated file a cell, with a progress bar on stderr unless quiet. Throws InputError.
+void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings& settings, std::vector<ivec3> cells,
+               const std::string& outDir, bool quiet);
+// Whether the lights give the bake anything to store.
+bool HasBakeableLight(const Scene& scene, const LightSetup& lights);
+
 // Throw InputError for bad options or input; return the exit status otherwise.
 int RunBake(const std::vector<std::string>& args);
 int RunInfo(const std::vector<std::string>& args);

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "core/trace.h"
+
 namespace gloam {
 
 struct PassTime {
@@ -24,11 +26,12 @@ class PassTimes {
   std::vector<PassTime> entries_;
 };
 
-// Adds the time from construction to destruction to `times` under `pass`.
+// Adds the time from construction to destruction to `times` under `pass`, and records a "pass"
+// span of that name on the active trace (core/trace.h), if any.
 class ScopedPassTimer {
  public:
   ScopedPassTimer(PassTimes* times, std::string pass)
-      : times_(times), pass_(std::move(pass)), start_(std::chrono::steady_clock::now()) {}
+      : times_(times), pass_(std::move(pass)), span_("pass", pass_), start_(std::chrono::steady_clock::now()) {}
   ~ScopedPassTimer() {
     if (times_) {
       const auto d = std::chrono::steady_clock::now() - start_;
@@ -39,6 +42,7 @@ class ScopedPassTimer {
  private:
   PassTimes* times_;
   std::string pass_;
+  TraceSpan span_;
   std::chrono::steady_clock::time_point start_;
 };
 

@@ -54,6 +54,17 @@ class RelitResolver {
 // E(n) of 12 SH values, per channel, deringed (above).
 void EvalIrradiance(const float sh[12], vec3 n, float rgb[3]);
 
+// The radiance towards the reflection direction R = 2 (n.v) n - v (unit n towards the viewer v)
+// seen through the GGX lobe of perceptual roughness r, for the compose's indirect specular until
+// probes and SSR take over (shade.h): the L1 radiance SH with band 1 scaled by the lobe's zonal
+// factor g1 = 1 - alpha^2 / 2 (the lobe as its Phong equivalent, exponent s = 2 / alpha^2 - 2,
+// whose band-1 factor is (s + 1) / (s + 2)), alpha = max(clamp(r, 0, 1)^2, 1e-3). Per channel,
+// in this order (float, no FMA), deringed like E:
+//   nv = (n.x v.x + n.y v.y) + n.z v.z, R_k = n_k (2 nv) - v_k,
+//   L = kGiY0 L[ch] + (kGiY1 g1) ((L[3 + ch] R.y + L[6 + ch] R.z) + L[9 + ch] R.x)
+constexpr float kGiY0 = 0.282095f, kGiY1 = 0.488603f;
+void EvalSpecularRadiance(const float sh[12], vec3 n, vec3 v, float roughness, float rgb[3]);
+
 struct GiIrradiance {
   int level = -1;      // lattice level used; -1 when p is in no resident cell (all 0)
   float sh[12] = {};   // interpolated relit SH (with the normal's geometry weights when given)

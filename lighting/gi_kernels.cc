@@ -24,6 +24,7 @@
 #include "lighting/gi_irradiance.h"
 #include "lighting/gi_pass_kernels.h"
 #include "lighting/gi_relight.h"
+#include "simd/pixel-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace gloam::gi_detail::HWY_NAMESPACE {
@@ -752,25 +753,38 @@ void SampleShBatchImpl(const GiFlatWorld& w, size_t n, const float* px, const fl
 // and are written as 0, like wholly uncovered vectors. Each lane's operations are the same in
 // every layout.
 
-// Samples one vector of pixels (x, y per lane) and returns E RGB, 0 where not covered.
-HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF dep, VF* p3, VF out[3]) {
+// Twin of EvalSpecularRadiance for every channel.
+HWY_INLINE void SpecularRadiance(const Vals<12>& sh, const VF* n, const VF* v, VF rough, VF out[3]) {
+  const DF d;
+  const VF nv = hn::Add(hn::Add(hn::Mul(n[0], v[0]), hn::Mul(n[1], v[1])), hn::Mul(n[2], v[2]));
+  const VF two = hn::Mul(hn::Set(d, 2.0f), nv);
+  const VF r[3] = {hn::Sub(hn::Mul(n[0], two), v[0]), hn::Sub(hn::Mul(n[1], two), v[1]), hn::Sub(hn::Mul(n[2], two), v[2])};
+  const VF rc = hn::Min(hn::Max(rough, hn::Zero(d)), hn::Set(d, 1.0f));
+  const VF alpha = hn::Max(hn::Mul(rc, rc), hn::Set(d, 1e-3f));
+  const VF g = hn::Mul(hn::Set(d, kGiY1), hn::Sub(hn::Set(d, 1.0f), hn::Mul(hn::Mul(alpha, alpha), hn::Set(d, 0.5f))));
+  for (int ch = 0; ch < 3; ++ch)
+    out[ch] = PosOrZero(hn::Add(hn::Mul(hn::Set(d, kGiY0), sh.v[ch]),
+                                hn::Mul(g, hn::Add(hn::Add(hn::Mul(sh.v[3 + ch], r[1]), hn::Mul(sh.v[6 + ch], r[2])),
+                                                   hn::Mul(sh.v[9 + ch], r[0])))));
+}
+
+// Samples one vector of pixels (x, y per lane) and returns E RGB, 0 where not covered; with
+// c.specR also the specular radiance into spec (rough: the lanes' roughness).
+HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF dep, VF* p3, VF out[3], VF rough,
+                            VF spec[3]) {
   const DF d;
   const DI di;
   const float* m = c.worldFromClip;
-  const VF half = hn::Set(d, 0.5f), one = hn::Set(d, 1.0f);
+  for (int k = 0; k < 3; ++k) spec[k] = hn::Zero(d);
   if (hn::AllFalse(di, covered)) {
     for (int k = 0; k < 3; ++k) out[k] = hn::Zero(d);
     return;
   }
-  const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(d, xi), half), hn::Set(d, 2.0f / float(c.width))), one);
-  const VF ndcY = hn::Add(hn::Mul(hn::Add(hn::ConvertTo(d, yi), half), hn::Set(d, -2.0f / float(c.height))), one);
-  VF h[4];
-  for (int k = 0; k < 4; ++k)
-    h[k] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[k]), ndcX), hn::Mul(hn::Set(d, m[4 + k]), ndcY)),
-                           hn::Mul(hn::Set(d, m[8 + k]), dep)),
-                   hn::Set(d, m[12 + k]));
-  const VF inv = hn::Div(one, h[3]);
-  VF p[6] = {hn::Mul(h[0], inv), hn::Mul(h[1], inv), hn::Mul(h[2], inv), p3[0], p3[1], p3[2]};
+  const VF ndcX = gloam::HWY_NAMESPACE::PixelNdcXLanes(d, hn::ConvertTo(d, xi), c.width);
+  const VF ndcY = gloam::HWY_NAMESPACE::PixelNdcYLanes(d, hn::ConvertTo(d, yi), c.height);
+  VF world[3];
+  gloam::HWY_NAMESPACE::PixelWorldLanes(d, m, ndcX, ndcY, dep, world);
+  VF p[6] = {world[0], world[1], world[2], p3[0], p3[1], p3[2]};
   const MF cf = ToF(covered);
   if (!hn::AllTrue(di, covered)) {
     const size_t first = size_t(hn::FindFirstTrue(di, covered));
@@ -781,6 +795,17 @@ HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF 
   SampleVector(*c.world, p[0], p[1], p[2], true, p[3], p[4], p[5], sh, &ok);
   const MF keep = hn::And(cf, ToF(ok));
   for (int ch = 0; ch < 3; ++ch) out[ch] = hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5]));
+  if (c.specR) {
+    VF pn[3], s[3], v[3];
+    gloam::HWY_NAMESPACE::PixelWorldLanes(d, m, ndcX, ndcY, hn::Set(d, 1.0f), pn);
+    for (int k = 0; k < 3; ++k) s[k] = hn::Sub(pn[k], world[k]);
+    const VF len2 = hn::Add(hn::Add(hn::Mul(s[0], s[0]), hn::Mul(s[1], s[1])), hn::Mul(s[2], s[2]));
+    const VF inv = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(hn::Max(len2, hn::Set(d, 1e-20f))));
+    for (int k = 0; k < 3; ++k) v[k] = hn::Mul(s[k], inv);
+    const VF nrm[3] = {p[3], p[4], p[5]};
+    SpecularRadiance(sh, nrm, v, rough, spec);
+    for (int k = 0; k < 3; ++k) spec[k] = hn::IfThenElseZero(keep, spec[k]);
+  }
 }
 
 long GiRowRun(const GiRowContext& c, int y) {
@@ -797,11 +822,17 @@ long GiRowRun(const GiRowContext& c, int y) {
                                hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di))));
     count += long(hn::CountTrue(di, covered));
     VF nrm[3] = {hn::LoadU(d, c.normalX + row + x), hn::LoadU(d, c.normalY + row + x), hn::LoadU(d, c.normalZ + row + x)};
-    VF e[3];
-    ShadePixels(c, xi, hn::Set(di, y), covered, hn::LoadU(d, c.depth + row + x), nrm, e);
+    VF e[3], sp[3];
+    const VF rough = c.specR ? hn::LoadU(d, c.roughness + row + x) : hn::Zero(d);
+    ShadePixels(c, xi, hn::Set(di, y), covered, hn::LoadU(d, c.depth + row + x), nrm, e, rough, sp);
     hn::StoreU(e[0], d, c.outR + row + x);
     hn::StoreU(e[1], d, c.outG + row + x);
     hn::StoreU(e[2], d, c.outB + row + x);
+    if (c.specR) {
+      hn::StoreU(sp[0], d, c.specR + row + x);
+      hn::StoreU(sp[1], d, c.specG + row + x);
+      hn::StoreU(sp[2], d, c.specB + row + x);
+    }
   }
   return count;
 }
@@ -863,11 +894,17 @@ long GiBandImpl(const GiRowContext& c, int y0, int y1) {
       count += long(hn::CountTrue(di, covered));
       const size_t at = row + size_t(x);
       VF nrm[3] = {LoadTile(c.normalX + at, sf), LoadTile(c.normalY + at, sf), LoadTile(c.normalZ + at, sf)};
-      VF e[3];
-      ShadePixels(c, xi, hn::Add(hn::Set(di, y0), rowOf), covered, LoadTile(c.depth + at, sf), nrm, e);
+      VF e[3], sp[3];
+      const VF rough = c.specR ? LoadTile(c.roughness + at, sf) : hn::Zero(d);
+      ShadePixels(c, xi, hn::Add(hn::Set(di, y0), rowOf), covered, LoadTile(c.depth + at, sf), nrm, e, rough, sp);
       StoreTile(e[0], c.outR + at, sf);
       StoreTile(e[1], c.outG + at, sf);
       StoreTile(e[2], c.outB + at, sf);
+      if (c.specR) {
+        StoreTile(sp[0], c.specR + at, sf);
+        StoreTile(sp[1], c.specG + at, sf);
+        StoreTile(sp[2], c.specB + at, sf);
+      }
     }
   }
 #endif

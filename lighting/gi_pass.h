@@ -23,7 +23,9 @@ struct GiPassStats {
   double milliseconds = 0;   // wall time of the pass
 };
 
+// `specular` (3 planes, when given) gets EvalSpecularRadiance (gi_irradiance.h) of the same
+// interpolated SH at each covered pixel, towards the camera's reflection direction; 0 elsewhere.
 void RenderGi(const GiAtlas& atlas, const GBuffer& gbuffer, const FrameContext& frame, Plane<float> out[3],
-              GiPassStats* stats = nullptr, bool reference = false);
+              GiPassStats* stats = nullptr, bool reference = false, Plane<float>* specular = nullptr);
 
 }  // namespace gloam

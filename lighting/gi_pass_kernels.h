@@ -1,9 +1,12 @@
 // Internal to lighting/: the per-row work of RenderGi (gi_pass.h). GiRowScalar (gi_pass.cc, one
-// row) and GiBand (gi_kernels.cc, Highway, rows [y0, y1)) give the same bits: world positions come from PixelWorld's
+// row) and GiBand (gi_kernels.cc, Highway, rows [y0, y1)) give the same bits: world positions come from core/pixel.h's PixelWorld's
 // operations in PixelWorld's order on every lane, and the sampler pair of gi_irradiance.h.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
+#include "core/pixel.h"
 #include "lighting/gi_irradiance.h"
 
 namespace gloam::gi_detail {
@@ -16,17 +19,17 @@ struct GiRowContext {
   float worldFromClip[16] = {};  // column-major, inverse(clipFromWorld) rounded once to float
   const GiFlatWorld* world = nullptr;
   float *outR = nullptr, *outG = nullptr, *outB = nullptr;
+  // Optional (all or none): EvalSpecularRadiance at each covered pixel, v towards the pixel's
+  // point on the near plane, normalised as shade.h does (s (1 / sqrt(max(s.s, 1e-20)))).
+  const float* roughness = nullptr;
+  float *specR = nullptr, *specG = nullptr, *specB = nullptr;
 };
-
-inline float PixelNdcX(int x, int width) { return (float(x) + 0.5f) * (2.0f / float(width)) - 1.0f; }
-inline float PixelNdcY(int y, int height) { return (float(y) + 0.5f) * (-2.0f / float(height)) + 1.0f; }
-// World point of NDC (ndcX, ndcY, depth): h = worldFromClip (ndcX, ndcY, depth, 1), summed
-// ((m0 x + m4 y) + m8 d) + m12 per row, then h.xyz * (1 / h.w).
-inline vec3 PixelWorld(const float* m, float ndcX, float ndcY, float depth) {
-  float h[4];
-  for (int r = 0; r < 4; ++r) h[r] = ((m[r] * ndcX + m[4 + r] * ndcY) + m[8 + r] * depth) + m[12 + r];
-  const float inv = 1.0f / h[3];
-  return vec3(h[0] * inv, h[1] * inv, h[2] * inv);
+// The unit direction from p towards the pixel's near-plane point pn (shade.h's v).
+inline vec3 TowardsViewer(vec3 p, vec3 pn) {
+  const vec3 s(pn.x - p.x, pn.y - p.y, pn.z - p.z);
+  const float len2 = (s.x * s.x + s.y * s.y) + s.z * s.z;
+  const float inv = 1.0f / std::sqrt(std::max(len2, 1e-20f));
+  return vec3(s.x * inv, s.y * inv, s.z * inv);
 }
 
 constexpr int kGiBandRows = 4;

@@ -1,5 +1,5 @@
 add_executable(gloam_bench_frame bench_frame.cc)
-target_link_libraries(gloam_bench_frame PRIVATE gloam_cli gloam_raster gloam_scene gloam_simd gloam_warnings
+target_link_libraries(gloam_bench_frame PRIVATE gloam_cli gloam_frame gloam_raster gloam_scene gloam_simd gloam_warnings
                                                 nlohmann_json::nlohmann_json TBB::tbb)
 
 add_executable(gloam_raster_bench raster_bench.cc)
@@ -37,6 +37,15 @@ else()
 endif()
 
 # The GI volume's error split (SH truncation against the path tracer, seams): a tool, not a test.
-add_executable(gloam_gi_accuracy gi_accuracy.cc ${PROJECT_SOURCE_DIR}/apps/light_options.cc)
+add_executable(gloam_gi_accuracy gi_accuracy.cc)
 target_include_directories(gloam_gi_accuracy PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(gloam_gi_accuracy PRIVATE gloam_cli gloam_lighting gloam_reference gloam_scene gloam_warnings TBB::tbb)
+target_link_libraries(gloam_gi_accuracy PRIVATE gloam_cli_bake gloam_cli gloam_lighting gloam_reference gloam_scene gloam_warnings TBB::tbb)
+
+# Prints lighting/dfg_table.inc (the split-sum table of lighting/dfg.h).
+add_executable(gloam_dfg_table dfg_table.cc)
+target_link_libraries(gloam_dfg_table PRIVATE gloam_lighting gloam_warnings)
+
+# The lit frame, pass by pass (FrameRenderer): the built-in room and San Miguel at 1280x720.
+add_executable(gloam_frame_bench frame_bench.cc)
+target_link_libraries(gloam_frame_bench PRIVATE gloam_frame gloam_cli_bake gloam_scene gloam_warnings benchmark::benchmark TBB::tbb)
+target_compile_definitions(gloam_frame_bench PRIVATE GLOAM_SHARED_DEFAULT="${PROJECT_SOURCE_DIR}/../shared")

@@ -85,11 +85,11 @@ def run_family(args, gloam, common, ref_exr, layer, rows):
             stats_json = os.path.join(args.out, "family-%s.stats.json" % name)
             times = []
             for _ in range(args.repeat):
-                run([gloam, "render", "--frames", "2", "--out", exr, "--png", png, "--stats", stats_json]
-                    + render_common + setting)
+                run([gloam, "render", "--frames", "2", "--no-gi", "--no-direct", "--out", exr, "--png", png,
+                     "--stats", stats_json] + render_common + setting)
                 with open(stats_json) as f:
                     st = json.load(f)
-                times.append(sum(v for k, v in st["passes_ms"].items() if k.startswith("lsao") or k == "ao horizon"))
+                times.append(sum(v for k, v in st["passes_ms"].items() if k.startswith("lsao") or k == "ao.horizon"))
             metrics_json = os.path.join(args.out, "family-%s.metrics.json" % name)
             run([gloam, "compare", exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
             with open(metrics_json) as f:

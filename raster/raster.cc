@@ -10,6 +10,7 @@
 
 #include <algorithm>
 
+#include "core/trace.h"
 #include "raster/kernels.h"
 
 namespace gloam {
@@ -87,11 +88,19 @@ void Rasterizer::RenderDepth(const Scene& scene, const FrameContext& frame, cons
                              DepthTarget& target, RasterStats* statsOut, PassTimes* times, const char* timerPrefix) {
   GLOAM_CHECK(frame.width > 0 && frame.height > 0 && frame.width <= kMaxImageSize && frame.height <= kMaxImageSize);
   if (target.width != frame.width || target.height != frame.height) target.Allocate(frame.width, frame.height);
+  RenderDepth(scene, frame, options, target.View(), statsOut, times, timerPrefix);
+}
+
+void Rasterizer::RenderDepth(const Scene& scene, const FrameContext& frame, const RasterOptions& options,
+                             DepthView target, RasterStats* statsOut, PassTimes* times, const char* timerPrefix) {
+  GLOAM_CHECK(frame.width > 0 && frame.height > 0 && frame.width <= kMaxImageSize && frame.height <= kMaxImageSize);
+  GLOAM_CHECK(target.depth && target.width == frame.width && target.height == frame.height);
+  GLOAM_CHECK(target.stride % kPlaneRowPadElements == 0 && target.stride >= (frame.width + 15) / 16 * 16);
   Target t;
   t.gb.width = target.width;
   t.gb.height = target.height;
-  t.gb.strideF = target.depth.rowStride();
-  t.gb.depth = target.depth.data();
+  t.gb.strideF = target.stride;
+  t.gb.depth = target.depth;
   t.depthOnly = true;
   RenderTo(scene, frame, options, t, statsOut, times, timerPrefix);
 }
@@ -119,6 +128,7 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
     }
     m.verts.Resize(vertexCount);
     tbb::parallel_for(size_t(0), batches.size(), [&](size_t i) {
+      TraceTask task("raster.transform");
       const Batch& b = batches[i];
       const DrawInfo& d = m.draws[b.draw];
       TransformVertices(d, b.begin, b.end, vp, m.verts);
@@ -137,6 +147,7 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
     const size_t chunkCount = size_t((totalTris + kChunkTriangles - 1) / kChunkTriangles);
     if (m.chunks.size() < chunkCount) m.chunks.resize(chunkCount);
     tbb::parallel_for(size_t(0), chunkCount, [&](size_t c) {
+      TraceTask task("raster.chunk");
       ChunkBins& bins = m.chunks[c];
       bins.counters = {};
       // Set up into a per-thread array (one chunk, under 1 MB: stays in L2), then copy into the
@@ -203,6 +214,7 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
     const GBufferView& gv = target.gb;
     m.tileFragments.assign(size_t(tileCount), 0);
     tbb::parallel_for(0, tileCount, [&](int tile) {
+      TraceTask task("raster.tile");
       TileJob job;
       job.tileIndex = tile;
       job.x0 = (tile % tilesX) * kTileSize;

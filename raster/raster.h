@@ -32,8 +32,14 @@ struct RasterOptions {
   bool cullBackFaces = true;
 };
 
-// A depth-only render target (shadow maps, depth pre-passes): one reversed-Z depth plane, 4
-// bytes a pixel, 0 where nothing was drawn (core/gbuffer.h's depth convention).
+// Where a depth-only render goes: width x height floats at `depth`, rows `stride` floats apart
+// (a multiple of 16, at least width rounded up to 16: the tiles write whole vectors), e.g. one
+// map of a shadow atlas. Reversed-Z depth, 0 where nothing was drawn (core/gbuffer.h).
+struct DepthView {
+  float* depth = nullptr;
+  int width = 0, height = 0, stride = 0;
+};
+// A depth-only render target of its own (shadow maps, depth pre-passes): 4 bytes a pixel.
 struct DepthTarget {
   int width = 0, height = 0;
   Plane<float> depth;
@@ -42,6 +48,7 @@ struct DepthTarget {
     height = h;
     depth.Allocate(w, h);
   }
+  DepthView View() { return {depth.data(), width, height, depth.rowStride()}; }
 };
 
 // Counts that prove what work was done; identical for any thread count and target.
@@ -69,6 +76,9 @@ class Rasterizer {
   // bits as Render's depth plane with options.depthOnly. Timer names carry `timerPrefix`
   // ("shadow.c0" gives "shadow.c0.transform", ...).
   void RenderDepth(const Scene& scene, const FrameContext& frame, const RasterOptions& options, DepthTarget& target,
+                   RasterStats* stats = nullptr, PassTimes* times = nullptr, const char* timerPrefix = "raster");
+  // The same into a view of frame.width x frame.height floats.
+  void RenderDepth(const Scene& scene, const FrameContext& frame, const RasterOptions& options, DepthView target,
                    RasterStats* stats = nullptr, PassTimes* times = nullptr, const char* timerPrefix = "raster");
 
  private:

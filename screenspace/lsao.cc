@@ -10,6 +10,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/trace.h"
 #include "screenspace/lsao_kernels.h"
 #include "screenspace/lsao_scalar.h"
 
@@ -444,7 +445,10 @@ void Lsao::Setup(const GBuffer& gb, const FrameContext& frame, const LsaoSetting
   sc.posX = posX_.data(), sc.posY = posY_.data(), sc.posZ = posZ_.data();
   sc.nrmX = nrmX_.data(), sc.nrmY = nrmY_.data(), sc.nrmZ = nrmZ_.data();
   sc.validDepth = depth_.data();
-  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::SetupRowScalar(sc, y) : lsao::SetupRow(sc, y); });
+  tbb::parallel_for(0, h, [&](int y) {
+    TraceTask task("lsao.setup");
+    reference ? lsao::SetupRowScalar(sc, y) : lsao::SetupRow(sc, y);
+  });
 }
 
 void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
@@ -575,6 +579,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   for (size_t d = 0; d < directions_.size(); ++d)
     for (int l = 0; l < directions_[d].lines; l += 64) tasks.emplace_back(int(d), l);
   tbb::parallel_for(size_t(0), tasks.size(), [&](size_t t) {
+    TraceTask task("lsao.sweep");
     const int di = tasks[t].first, l0 = tasks[t].second, l1 = std::min(l0 + 64, directions_[size_t(di)].lines);
     reference ? lsao::SweepLinesScalar(gc, di, l0, l1) : lsao::SweepLines(gc, di, l0, l1);
   });
@@ -587,6 +592,7 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   constexpr int kTileW = 96, kTileH = 16;
   const int tilesX = (w + kTileW - 1) / kTileW, tilesY = (h + kTileH - 1) / kTileH;
   tbb::parallel_for(0, tilesX * tilesY, [&](int t) {
+    TraceTask task("lsao.gather");
     const int x0 = (t % tilesX) * kTileW, x1 = std::min(x0 + kTileW, w);
     const int y0 = (t / tilesX) * kTileH, y1 = std::min(y0 + kTileH, h);
     for (int y = y0; y < y1; ++y) reference ? lsao::GatherRowScalar(gc, y, x0, x1) : lsao::GatherRow(gc, y, x0, x1);
@@ -597,7 +603,10 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.filter = s.filter;
   gc.ao = &ao->at(0, 0);
   if (ao->rowStride() != gc.stride) throw std::invalid_argument("LSAO: the output plane's layout differs");
-  tbb::parallel_for(0, h, [&](int y) { reference ? lsao::FilterRowScalar(gc, y) : lsao::FilterRow(gc, y); });
+  tbb::parallel_for(0, h, [&](int y) {
+    TraceTask task("lsao.filter");
+    reference ? lsao::FilterRowScalar(gc, y) : lsao::FilterRow(gc, y);
+  });
   const auto t4 = Clock::now();
   st.setupMs = Ms(t0, t1);
   st.sweepMs = Ms(t1, t2);

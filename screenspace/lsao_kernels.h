@@ -4,6 +4,7 @@
 // order (simd/simd.h's rules), lanes being pixels x = r, r + 3, r + 6, ... of one row, so every
 // lane of a vector gathers the same slices.
 #pragma once
+#include "core/pixel.h"
 #include <cstdint>
 
 #include "screenspace/lsao_scalar.h"
@@ -44,8 +45,8 @@ inline void SamplePixel(const GatherDirection& d, const int32_t* start, int j, i
 inline Vec3f PixelPoint(const float* rx, const float* ry, float ndcX, float ndcY, float z) {
   return {z * (ndcX * rx[0] + rx[1]) + (ndcX * rx[2] + rx[3]), z * (ndcY * ry[0] + ry[1]) + (ndcY * ry[2] + ry[3]), z};
 }
-inline float PixelNdcX(int x, int width) { return (float(x) + 0.5f) * (2.0f / float(width)) - 1.0f; }
-inline float PixelNdcY(int y, int height) { return (float(y) + 0.5f) * (-2.0f / float(height)) + 1.0f; }
+using gloam::PixelNdcX;  // core/pixel.h
+using gloam::PixelNdcY;
 
 // The set-up stage: view-space positions and normals of the G-buffer, and its depth with 0
 // where there is no geometry.

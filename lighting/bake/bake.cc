@@ -204,6 +204,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         if (!moved) continue;
       }
       double local[12] = {}, sun[12] = {}, sky[48] = {};
+      const float emitDirect = settings.emissiveDirect ? 1.0f : 0.0f;
       std::vector<double> keySun(size_t(std::max(0, keyCount - 1)) * 12, 0.0);
       for (int d = 0; d < settings.directions; ++d) {
         const vec3 w = SphereDirection(pointKey, d, settings.directions);
@@ -213,7 +214,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
         for (int j = 0; j < 4; ++j) y[j] = GiShBasis(j, w);
         for (int j = 0; j < 4; ++j)
           for (int c = 0; c < 3; ++c) {
-            local[3 * j + c] += double((s.localIndirect[c] + s.reflectorIndirect[c]) * y[j]);
+            local[3 * j + c] += double((s.localIndirect[c] + s.reflectorIndirect[c] + emitDirect * s.localDirect[c]) * y[j]);
             sun[3 * j + c] += double(s.sunIndirect[c] * y[j]);
             for (int k = 0; k < 4; ++k) sky[3 * (4 * j + k) + c] += double(s.skyBasis[k][c] * y[j]);
           }

@@ -7,10 +7,11 @@
 // coordinates: a cell bakes the same values alone or with its neighbours, on any number of
 // threads):
 // - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
-//   emission after >= 1 bounce plus the bake-only reflector lights (LightSetup::reflectors) in
-//   full: their bounced light sampled with the rest, their direct light at the point added
-//   exactly (intensity / r^2 times the SH basis in the light's direction, when the point sees
-//   the light);
+//   emission (seen directly with BakeSettings::emissiveDirect, and after >= 1 bounce), the
+//   punctual lights after >= 1 bounce (their direct light is the frame's), plus the bake-only
+//   reflector lights (LightSetup::reflectors) in full: their bounced light sampled with the rest,
+//   their direct light at the point added exactly (intensity / r^2 times the SH basis in the
+//   light's direction, when the point sees the light);
 //   SunTransport = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun
 //   keyframe (BakeSettings::sunKeyframes; by default one, time 0, the scene's sun direction);
 //   SkyTransport = the 4x4 matrix per channel from the sky's SH coefficients (column) to the
@@ -48,6 +49,11 @@ struct BakeSettings {
   // capped at its voxel size. Off: the lookup uses QB's geometry weights alone.
   bool clearance = true;
   float insideFraction = 0.3f;
+  // Emissive surfaces ("area lights") seen directly from the point go into LocalIrr too, so the
+  // frame shows their direct light through the volume (static emitters; the frame has no
+  // analytic area lights). Off: LocalIrr holds their light after >= 1 bounce only (the split of
+  // technique.md §2.3, for a renderer that draws them itself).
+  bool emissiveDirect = true;
   PathDefinition path;   // bounce cap and roulette of the references
   TreeBuildSettings tree;
   // Sun keyframes along the scene's sun path (time, direction to the sun), times increasing, at

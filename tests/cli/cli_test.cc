@@ -39,7 +39,11 @@ CliRun Shell(const std::string& commandLine) {
   return r;
 }
 
-CliRun Gloam(const std::string& args) { return Shell(std::string(GLOAM_EXE) + " " + args); }
+// gloam with its GI cache (the volumes `render` bakes for itself) in the build tree, shared by
+// the tests: the first that renders the room bakes it.
+CliRun Gloam(const std::string& args) {
+  return Shell("GLOAM_CACHE=" + (fs::path(GLOAM_BINARY_DIR) / "test-gi-cache").string() + " " + std::string(GLOAM_EXE) + " " + args);
+}
 
 // perf/harness.py with these arguments, its cache and output in `dir`.
 CliRun Harness(const fs::path& dir, const std::string& args) {
@@ -357,8 +361,7 @@ TEST(Cli, BakeInfoAndRenderGi) {
            {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-time nan", "--gi-time"},
            {"info " + (dir / "missing.gloamgi").string(), "missing.gloamgi"},
            {"render room --size 16x16 --quiet --no-output --gi " + (dir / "nowhere").string(), "nowhere"},
-           {"render room --size 16x16 --quiet --no-output --sky 1,1,1", "--gi"},
-           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --sun-direction 0,1,0", "--sun-direction"},
+           {"render room --size 16x16 --quiet --no-output --gi " + cells + " --no-gi", "--gi"},
            {"render room --size 16x16 --quiet --no-output --gi " + cells + " --gi-radius 0", "--gi-radius"},
            {"bake room --out " + cells + " --reflector 1,2,3", "--reflector"},
            {"bake room --out " + cells + " --reflector 0,1,0,-1,1,1", "--reflector"},

@@ -1,0 +1,528 @@
+// The lit frame's orchestration (frame.h).
+#include "frame/frame.h"
+
+#include <tbb/parallel_reduce.h>
+#include <tbb/blocked_range.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/trace.h"
+#include "lighting/gi_atlas.h"
+#include "lighting/gi_pass.h"
+#include "lighting/gi_relight.h"
+#include "lighting/shade.h"
+#include "lighting/tonemap.h"
+#include "raster/fixed_point.h"
+
+namespace gloam {
+
+namespace {
+struct ViewName {
+  FrameView view;
+  const char* name;
+};
+constexpr ViewName kViews[] = {
+    {FrameView::Final, "final"},
+    {FrameView::Direct, "direct"},
+    {FrameView::IndirectDiffuse, "indirect-diffuse"},
+    {FrameView::IndirectSpecular, "indirect-specular"},
+    {FrameView::Emission, "emission"},
+    {FrameView::Gi, "gi"},
+    {FrameView::Ao, "ao"},
+    {FrameView::SunVisibility, "shadow"},
+    {FrameView::Albedo, "albedo"},
+    {FrameView::Normal, "normal"},
+};
+}  // namespace
+
+bool ParseFrameView(const std::string& text, FrameView* view) {
+  for (const ViewName& v : kViews)
+    if (text == v.name) {
+      *view = v.view;
+      return true;
+    }
+  return false;
+}
+
+const char* FrameViewName(FrameView view) {
+  for (const ViewName& v : kViews)
+    if (v.view == view) return v.name;
+  return "?";
+}
+
+FrameSettings FrameSettings::GBufferOnly(const Camera& camera, int width, int height) {
+  FrameSettings s;
+  s.camera = camera;
+  s.width = width;
+  s.height = height;
+  s.ao = s.gi = s.direct = s.shadows = s.emission = s.specular = false;
+  s.lights = LightSetup{};
+  s.lights.emission = false;
+  return s;
+}
+
+std::string FrameSettings::Validate() const {
+  if (width < 1 || height < 1 || width > raster::kMaxImageSize || height > raster::kMaxImageSize)
+    return "the image size must be from 1 to " + std::to_string(raster::kMaxImageSize) + " a side";
+  if (ao) {
+    if (const std::string e = lsao.Validate(); !e.empty()) return "AO: " + e;
+    if (horizonSlices < 0 || horizonSlices > 256 || horizonSteps < 0 || horizonSteps > 1024) return "AO: bad horizon-marching counts";
+  }
+  if (direct && shadows)
+    if (const std::string e = shadow.Validate(); !e.empty()) return "shadows: " + e;
+  if (exposureEv && !(*exposureEv >= kMinExposureEv && *exposureEv <= kMaxExposureEv))
+    return "the exposure must be from -40 to 40 EV";
+  if (gi && !(giRadius > 0 && giRadius <= 16384)) return "the GI radius must be in (0, 16384] m";
+  if (!std::isfinite(giTime)) return "the GI time must be finite";
+  return "";
+}
+
+const Plane<float>* FrameOutputs::Find(const std::string& name) const {
+  for (const FramePlane& p : planes)
+    if (p.name == name) return p.plane;
+  return nullptr;
+}
+
+struct FrameRenderer::Impl {
+  Bounds3 bounds;  // world bounds of the instances (the cascades' extent along the sun)
+  Rasterizer raster;
+  GBuffer gbuffer;
+  // Sun shadows: the cascades drawn this frame, their atlas and the visibility plane.
+  Plane<float> sunAtlas, sunVisibility;
+  SunCascades drawn;
+  // Local lights' maps.
+  Plane<float> localAtlas;
+  std::vector<ShadowMapView> localViews;
+  // AO.
+  Lsao lsao;
+  Plane<float> ao;
+  // GI.
+  std::unique_ptr<GiAtlas> atlas;
+  std::string atlasDirectory;
+  GiLighting litWith;
+  bool atlasRelit = false;
+  uint32_t giComponents = 0;
+  Plane<float> gi[3], giSpecular[3];
+  std::vector<std::pair<std::string, std::unique_ptr<Plane<float>[]>>> giParts;
+  // Shading and display.
+  Plane<float> finalRgb[3];
+  Plane<float> comps[6][3];  // direct, sun_direct, local_direct, indirect_diffuse, indirect_specular, emission
+  Plane<float> viewRgb[3];   // linear views (AO, albedo, normal, shadow)
+  bool allocatedOnce = false;
+  int lastWidth = 0, lastHeight = 0;
+  std::vector<std::string> notesGiven;
+
+  void Note(FrameOutputs* out, const std::string& n) {
+    if (std::find(notesGiven.begin(), notesGiven.end(), n) != notesGiven.end()) return;
+    notesGiven.push_back(n);
+    out->notes.push_back(n);
+  }
+};
+
+FrameRenderer::FrameRenderer(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+  for (const Instance& in : scene.instances) {
+    const Mesh& m = scene.meshes[in.mesh];
+    if (m.bounds.Empty()) continue;
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec4 p = in.worldFromObject * glm::dvec4(c & 1 ? m.bounds.hi.x : m.bounds.lo.x, c & 2 ? m.bounds.hi.y : m.bounds.lo.y,
+                                                          c & 4 ? m.bounds.hi.z : m.bounds.lo.z, 1.0);
+      impl_->bounds.Extend(vec3(p));
+    }
+  }
+}
+
+FrameRenderer::~FrameRenderer() = default;
+
+namespace {
+
+// The range of view distances of the covered pixels (perspective: zNear / depth; other cameras:
+// the whole range), for skipping cascades no pixel needs. min and max are exact in any order.
+void VisibleDepthRange(const GBuffer& gb, const FrameContext& frame, double* nearest, double* farthest) {
+  struct Range {
+    float lo = 2.0f, hi = -1.0f;  // depth: larger is nearer
+  };
+  const Range r = tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, gb.height, 16), Range{},
+      [&](const tbb::blocked_range<int>& rows, Range acc) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+          for (int x = 0; x < gb.width; ++x)
+            if (gb.coverage.at(x, y)) {
+              const float d = gb.depth.at(x, y);
+              acc.lo = std::min(acc.lo, d);
+              acc.hi = std::max(acc.hi, d);
+            }
+        return acc;
+      },
+      [](Range a, Range b) { return Range{std::min(a.lo, b.lo), std::max(a.hi, b.hi)}; });
+  if (r.hi < 0) {
+    *nearest = 1, *farthest = 0;  // nothing covered
+    return;
+  }
+  if (frame.camera.projection != Camera::Projection::Perspective) {
+    *nearest = 0, *farthest = 1e30;
+    return;
+  }
+  *nearest = frame.camera.zNear / double(r.hi);
+  *farthest = r.lo > 0 ? frame.camera.zNear / double(r.lo) : 1e30;
+}
+
+void Resize(Plane<float>* p, int w, int h) {
+  if (p->width() != w || p->height() != h) p->Allocate(w, h);
+}
+
+}  // namespace
+
+void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
+  if (const std::string e = s.Validate(); !e.empty()) throw InputError("frame settings", e);
+  Impl& m = *impl_;
+  out->planes.clear();
+  out->counters.clear();
+  out->notes.clear();
+  out->times = PassTimes();
+  out->firstFrame = !m.allocatedOnce || m.lastWidth != s.width || m.lastHeight != s.height;
+  m.allocatedOnce = true;
+  m.lastWidth = s.width;
+  m.lastHeight = s.height;
+  PassTimes& times = out->times;
+  const int w = s.width, h = s.height;
+  const FrameContext frame = FrameContext::Make(s.camera, w, h, s.frameIndex);
+  auto counter = [&](const std::string& name, double v) { out->counters.emplace_back(name, v); };
+
+  // G-buffer.
+  RasterOptions ropts;
+  ropts.depthOnly = s.depthOnly;
+  m.raster.Render(scene_, frame, ropts, m.gbuffer, &out->raster, &times);
+  out->gbuffer = &m.gbuffer;
+  if (s.depthOnly) {
+    out->display.clear();
+    return;
+  }
+  const GBuffer& gb = m.gbuffer;
+
+  // Sun shadows.
+  const Sun* sun = s.direct && s.lights.sun ? &*s.lights.sun : nullptr;
+  const bool sunShadows = sun && s.shadows;
+  m.drawn = SunCascades{};
+  if (sunShadows) {
+    SunCascades all;
+    double nearest, farthest;
+    {
+      ScopedPassTimer t(&times, "shadow.fit");
+      all = FitSunCascades(frame, m.bounds, sun->directionToSun, s.shadow);
+      VisibleDepthRange(gb, frame, &nearest, &farthest);
+    }
+    int first = all.count, last = -1;
+    for (int k = 0; k < all.count; ++k)
+      if (all.splits[k + 1] >= nearest && all.splits[k] <= farthest) first = std::min(first, k), last = k;
+    m.drawn.resolution = all.resolution;
+    if (last >= first) {
+      m.drawn.count = last - first + 1;
+      for (int k = 0; k <= m.drawn.count; ++k) m.drawn.splits[k] = all.splits[first + k];
+      for (int k = 0; k < m.drawn.count; ++k) m.drawn.views[k] = all.views[first + k], m.drawn.radius[k] = all.radius[first + k];
+      const int res = all.resolution;
+      if (m.sunAtlas.width() != res || m.sunAtlas.height() < res * m.drawn.count) m.sunAtlas.Allocate(res, res * s.shadow.cascades);
+      RasterOptions so;
+      so.depthOnly = true;
+      so.cullBackFaces = false;
+      for (int k = 0; k < m.drawn.count; ++k) {
+        const std::string name = "shadow.cascade" + std::to_string(first + k);
+        ScopedPassTimer t(&times, name);
+        Camera cam;
+        cam.name = name;
+        cam.projection = Camera::Projection::Matrix;
+        cam.clipFromWorldGiven = m.drawn.views[k].clipFromWorldD;
+        const FrameContext cf = FrameContext::Make(cam, res, res);
+        RasterStats st;
+        m.raster.RenderDepth(scene_, cf, so, DepthView{m.sunAtlas.row(k * res), res, res, m.sunAtlas.rowStride()}, &st);
+        counter(name + ".instances", double(st.instancesDrawn));
+        counter(name + ".triangles_in", double(st.trianglesIn));
+        counter(name + ".triangles_set_up", double(st.trianglesSetUp));
+      }
+    }
+    counter("shadow.cascades_drawn", m.drawn.count);
+  }
+  // Local lights: the brightest few get maps.
+  std::vector<ShadeLight> lights;
+  if (s.direct)
+    for (const PunctualLight& l : s.lights.punctual) lights.push_back(MakeShadeLight(l));
+  ShadowAtlasView localAtlasView;
+  if (!lights.empty() && s.shadows && s.shadow.localShadows > 0) {
+    ScopedPassTimer t(&times, "shadow.local");
+    const vec3 eye = vec3(glm::inverse(frame.viewFromWorld)[3]);
+    std::vector<std::pair<double, int>> rank;
+    for (size_t i = 0; i < s.lights.punctual.size(); ++i) {
+      const PunctualLight& l = s.lights.punctual[i];
+      const double d = std::max(1.0, double(glm::length(l.position - eye)));
+      const double lum = 0.2126 * l.intensity.x + 0.7152 * l.intensity.y + 0.0722 * l.intensity.z;
+      rank.emplace_back(-lum / (d * d), int(i));
+    }
+    std::sort(rank.begin(), rank.end());  // brightest first, index order on ties
+    const int res = s.shadow.localResolution;
+    std::vector<int> chosen;
+    int maps = 0;
+    for (size_t r = 0; r < rank.size() && int(r) < s.shadow.localShadows; ++r) {
+      const PunctualLight& l = s.lights.punctual[size_t(rank[r].second)];
+      const int n = l.type == PunctualType::Spot && double(l.outerConeAngle) <= kMaxSingleMapSpotAngle ? 1 : 6;
+      lights[size_t(rank[r].second)].firstMap = maps;
+      lights[size_t(rank[r].second)].maps = n;
+      chosen.push_back(rank[r].second);
+      maps += n;
+    }
+    if (m.localAtlas.width() != res || m.localAtlas.height() < res * maps) m.localAtlas.Allocate(res, res * maps);
+    m.localViews.assign(size_t(maps), ShadowMapView{});
+    RasterOptions so;
+    so.depthOnly = true;
+    so.cullBackFaces = false;
+    uint64_t tris = 0;
+    for (int li : chosen) {
+      const PunctualLight& l = s.lights.punctual[size_t(li)];
+      ShadowMapView views[6];
+      FrameContext frames[6];
+      const double zNear = l.range > 0 ? std::min(0.02, 0.01 * double(l.range)) : 0.02;
+      const int n = LocalShadowViews(l, res, zNear, views, frames);
+      for (int k = 0; k < n; ++k) {
+        const int map = lights[size_t(li)].firstMap + k;
+        m.localViews[size_t(map)] = views[k];
+        RasterStats st;
+        m.raster.RenderDepth(scene_, frames[k], so, DepthView{m.localAtlas.row(map * res), res, res, m.localAtlas.rowStride()}, &st);
+        tris += st.trianglesSetUp;
+      }
+    }
+    localAtlasView = {m.localAtlas.data(), m.localAtlas.rowStride(), res, maps};
+    counter("shadow.local_lights", double(chosen.size()));
+    counter("shadow.local_maps", maps);
+    counter("shadow.local_triangles_set_up", double(tris));
+  }
+  if (sunShadows) {
+    ScopedPassTimer t(&times, "shadow.lookup");
+    ShadowFilter f;
+    f.normalOffset = s.shadow.normalOffset;
+    f.constantBias = s.shadow.constantBias;
+    f.penumbra = s.shadow.penumbra;
+    f.tanDiameter = float(std::tan(double(sun->angularDiameterRadians)));
+    f.maxPenumbraTexels = s.shadow.maxPenumbraTexels;
+    const ShadowAtlasView av{m.sunAtlas.data(), m.sunAtlas.rowStride(), m.drawn.resolution, m.drawn.count};
+    SunShadowPassStats st;
+    RenderSunVisibility(gb, frame, m.drawn, av, f, sun->directionToSun, &m.sunVisibility, &st);
+    counter("shadow.lookups", double(st.lookups));
+    counter("shadow.wide_penumbra", double(st.wide));
+    out->planes.push_back({"sun_visibility", &m.sunVisibility});
+  }
+
+  // AO.
+  if (s.ao) {
+    if (s.horizonSlices > 0) {
+      ScopedPassTimer t(&times, "ao.horizon");
+      RenderHorizonAo(gb, frame, s.lsao, s.horizonSlices, s.horizonSteps, &m.ao);
+    } else {
+      LsaoStats st;
+      {
+        TraceSpan span("pass", "lsao");
+        m.lsao.Run(gb, frame, s.lsao, &m.ao, &st);
+      }
+      times.Add("lsao.setup", st.setupMs);
+      times.Add("lsao.sweep", st.sweepMs);
+      times.Add("lsao.gather", st.gatherMs);
+      times.Add("lsao.filter", st.filterMs);
+      counter("lsao.lines", double(st.lines));
+      counter("lsao.line_samples", double(st.lineSamples));
+    }
+    out->planes.push_back({"ao", &m.ao});
+  }
+
+  // GI.
+  const bool gi = s.gi && !s.giDirectory.empty();
+  if (gi) {
+    if (!m.atlas || m.atlasDirectory != s.giDirectory) {
+      ScopedPassTimer t(&times, "gi.load");
+      if (!std::filesystem::is_directory(s.giDirectory)) throw InputError(s.giDirectory, "is not a folder");
+      m.atlas = std::make_unique<GiAtlas>(s.giDirectory);
+      m.atlasDirectory = s.giDirectory;
+      m.atlasRelit = false;
+    }
+    {
+      ScopedPassTimer t(&times, "gi.stream");
+      m.atlas->Update(CameraPosition(frame), float(s.giRadius));
+    }
+    if (m.atlas->residentCount() == 0)
+      throw InputError(s.giDirectory, "holds no GI cell within " + std::to_string(int(s.giRadius)) +
+                                          " m of the camera (bake the scene with 'gloam bake')");
+    m.giComponents = 0;
+    for (ivec3 key : m.atlas->ResidentKeys()) m.giComponents |= m.atlas->CellAt(key)->components();
+    GiLighting lighting;
+    if (s.lights.sun) {
+      // The bake's unit: sun radiance x the disc's solid angle (lighting/bake/bake.h).
+      const double cosMax = std::cos(0.5 * double(s.lights.sun->angularDiameterRadians));
+      lighting.sunIlluminance = s.lights.sun->radiance * float(2.0 * 3.14159265358979323846 * (1.0 - cosMax));
+    }
+    if (s.lights.sky) ProjectSkyToSh(s.lights.sky->zenith, s.lights.sky->horizon, s.lights.sky->ground, lighting.skySh);
+    lighting.time = s.giTime;
+    if (s.lights.sky && !(m.giComponents & kGiSkyTransport))
+      m.Note(out, "the GI volume has no sky transport (bake with --sky): the sky adds no GI");
+    if (!s.lights.sky && (m.giComponents & kGiSkyTransport))
+      m.Note(out, "the GI volume holds sky transport but the frame has no sky: give --sky, or its GI is dark");
+    if (s.lights.sun && !(m.giComponents & kGiSunTransport))
+      m.Note(out, "the GI volume has no sun transport (bake with a sun): the sun adds no GI");
+    if (!s.lights.sun && (m.giComponents & kGiSunTransport))
+      m.Note(out, "the GI volume holds sun transport but the frame has no sun: its GI is dark");
+    auto relight = [&](const GiLighting& l) {
+      if (!m.atlasRelit || !m.atlas->relit() || std::memcmp(&l, &m.litWith, sizeof l) != 0) {
+        ScopedPassTimer t(&times, "gi.relight");
+        m.atlas->Relight(l);
+        m.litWith = l;
+        m.atlasRelit = true;
+      }
+    };
+    relight(lighting);
+    GiPassStats st;
+    {
+      ScopedPassTimer t(&times, "gi");
+      RenderGi(*m.atlas, gb, frame, m.gi, &st, false, s.specular ? m.giSpecular : nullptr);
+    }
+    counter("gi.resident_cells", double(m.atlas->residentCount()));
+    counter("gi.bytes", double(m.atlas->bytes()));
+    counter("gi.pixels", double(st.covered));
+    for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("gi.") + "RGB"[k], &m.gi[k]});
+    if (s.specular)
+      for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("gi_specular.") + "RGB"[k], &m.giSpecular[k]});
+    m.giParts.clear();
+    if (s.giComponents) {
+      // Each light's part by relighting without the others (exact but for the deringing clamp).
+      ScopedPassTimer t(&times, "gi.components");
+      GiLighting localOnly = lighting, localSun = lighting;
+      localOnly.sunIlluminance = vec3(0.0f);
+      for (float& x : localOnly.skySh) x = 0.0f;
+      for (float& x : localSun.skySh) x = 0.0f;
+      Plane<float> a[3], b[3];
+      relight(localOnly);
+      RenderGi(*m.atlas, gb, frame, a);
+      relight(localSun);
+      RenderGi(*m.atlas, gb, frame, b);
+      relight(lighting);
+      auto add = [&](const char* name, auto value) {
+        std::unique_ptr<Plane<float>[]> p(new Plane<float>[3]);
+        for (int c = 0; c < 3; ++c) {
+          p[c].Allocate(w, h);
+          for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) p[c].at(x, y) = value(c, x, y);
+        }
+        m.giParts.emplace_back(name, std::move(p));
+      };
+      if (m.giComponents & kGiSunTransport) add("sun_indirect", [&](int c, int x, int y) { return b[c].at(x, y) - a[c].at(x, y); });
+      if (m.giComponents & kGiSkyTransport) add("sky", [&](int c, int x, int y) { return m.gi[c].at(x, y) - b[c].at(x, y); });
+      if (m.giComponents & kGiLocalIrr) add("local_indirect", [&](int c, int x, int y) { return a[c].at(x, y); });
+      for (const auto& [name, planes] : m.giParts)
+        for (int c = 0; c < 3; ++c) out->planes.push_back({name + "." + "RGB"[c], &planes[c]});
+    }
+  } else if (s.gi) {
+    m.Note(out, "no GI volume: the frame has no indirect light (give --gi DIR, or let gloam render bake one)");
+  }
+
+  // Shading and compose.
+  const bool components = s.components || (s.view != FrameView::Final && s.view != FrameView::Gi && s.view != FrameView::Ao &&
+                                            s.view != FrameView::SunVisibility && s.view != FrameView::Albedo &&
+                                            s.view != FrameView::Normal);
+  {
+    ScopedPassTimer t(&times, "shade");
+    ShadeInputs in;
+    in.gbuffer = &gb;
+    in.frame = frame;
+    in.sun = sun;
+    in.sunVisibility = sunShadows ? &m.sunVisibility : nullptr;
+    in.sky = s.lights.sky ? &*s.lights.sky : nullptr;
+    in.lights = lights;
+    in.localAtlas = localAtlasView;
+    in.localViews = m.localViews.data();
+    in.localFilter.normalOffset = s.shadow.normalOffset;
+    in.localFilter.constantBias = s.shadow.constantBias;
+    in.ao = s.ao ? &m.ao : nullptr;
+    if (gi)
+      for (int k = 0; k < 3; ++k) {
+        in.gi[k] = &m.gi[k];
+        if (s.specular) in.giSpecular[k] = &m.giSpecular[k];
+      }
+    if (s.emission && s.lights.emission) {
+      in.emission.resize(scene_.materials.size() * 3);
+      for (size_t i = 0; i < scene_.materials.size(); ++i)
+        for (int k = 0; k < 3; ++k) in.emission[3 * i + size_t(k)] = scene_.materials[i].emissive[k];
+    }
+    for (int k = 0; k < 3; ++k) in.out[k] = &m.finalRgb[k];
+    in.components = components;
+    for (int k = 0; k < 3; ++k) {
+      in.direct[k] = &m.comps[0][k];
+      in.sunDirect[k] = &m.comps[1][k];
+      in.localDirect[k] = &m.comps[2][k];
+      in.indirectDiffuse[k] = &m.comps[3][k];
+      in.indirectSpecular[k] = &m.comps[4][k];
+      in.emitted[k] = &m.comps[5][k];
+    }
+    ShadeStats st;
+    RenderShade(in, &st);
+    counter("shade.pixels", double(st.shaded));
+    counter("shade.light_samples", double(st.lightSamples));
+  }
+  for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("final.") + "RGB"[k], &m.finalRgb[k]});
+  if (components) {
+    const char* names[6] = {"direct", "sun_direct", "local_direct", "indirect_diffuse", "indirect_specular", "emission"};
+    for (int c = 0; c < 6; ++c)
+      for (int k = 0; k < 3; ++k) out->planes.push_back({std::string(names[c]) + "." + "RGB"[k], &m.comps[c][k]});
+  }
+
+  // Display.
+  {
+    ScopedPassTimer t(&times, "tonemap");
+    const Plane<float>* shown = m.finalRgb;
+    DisplayMode mode = DisplayMode::ToneMapped;
+    auto linearView = [&](auto value) {
+      for (int k = 0; k < 3; ++k) Resize(&m.viewRgb[k], w, h);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          for (int k = 0; k < 3; ++k) m.viewRgb[k].at(x, y) = value(k, x, y);
+      shown = m.viewRgb;
+      mode = DisplayMode::Linear;
+    };
+    switch (s.view) {
+      case FrameView::Final: break;
+      case FrameView::Direct: shown = m.comps[0]; break;
+      case FrameView::IndirectDiffuse: shown = m.comps[3]; break;
+      case FrameView::IndirectSpecular: shown = m.comps[4]; break;
+      case FrameView::Emission: shown = m.comps[5]; break;
+      case FrameView::Gi:
+        if (gi) shown = m.gi;
+        else linearView([](int, int, int) { return 0.0f; });
+        break;
+      case FrameView::Ao:
+        linearView([&](int, int x, int y) { return s.ao ? m.ao.at(x, y) : 1.0f; });
+        break;
+      case FrameView::SunVisibility:
+        linearView([&](int, int x, int y) { return sunShadows ? m.sunVisibility.at(x, y) : (sun ? 1.0f : 0.0f); });
+        break;
+      case FrameView::Albedo: {
+        const Plane<float>* a[3] = {&gb.albedoR, &gb.albedoG, &gb.albedoB};
+        linearView([&](int k, int x, int y) { return a[k]->at(x, y); });
+        break;
+      }
+      case FrameView::Normal: {
+        const Plane<float>* n[3] = {&gb.normalX, &gb.normalY, &gb.normalZ};
+        linearView([&](int k, int x, int y) { return gb.coverage.at(x, y) ? n[k]->at(x, y) * 0.5f + 0.5f : 0.0f; });
+        break;
+      }
+    }
+    // One exposure for the final image and its terms (so the terms add up on screen); the
+    // volume's irradiance gets its own.
+    float ev = 0;
+    if (s.exposureEv) ev = *s.exposureEv;
+    else if (s.view == FrameView::Gi && gi) ev = AutoExposureEv(m.gi, &gb.coverage);
+    else ev = AutoExposureEv(m.finalRgb, &gb.coverage);
+    out->exposureEv = ev;
+    ToneMapToSrgb(shown, mode == DisplayMode::ToneMapped ? ExposureScale(ev) : 1.0f, mode, &out->display);
+  }
+  if (!sun && s.lights.punctual.empty() && !s.lights.sky && !(s.lights.emission && s.emission))
+    m.Note(out, "the frame has no light: it is black but for what the GI volume holds");
+}
+
+}  // namespace gloam

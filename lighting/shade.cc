@@ -1,0 +1,255 @@
+// The shading pass (shade.h): its scalar twin and its driver.
+#include "lighting/shade.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/bsdf.h"
+#include "core/check.h"
+#include "core/pixel.h"
+#include "core/trace.h"
+#include "lighting/shade_kernels.h"
+
+namespace gloam {
+
+ShadeLight MakeShadeLight(const PunctualLight& l) {
+  ShadeLight s;
+  for (int k = 0; k < 3; ++k) {
+    s.position[k] = l.position[k];
+    s.direction[k] = l.direction[k];
+    s.intensity[k] = l.intensity[k];
+  }
+  s.invRange2 = InvRange2(l);
+  s.spot = MakeSpotConstants(l);
+  s.isSpot = l.type == PunctualType::Spot;
+  return s;
+}
+
+namespace shade_detail {
+namespace {
+
+inline float Dot(const float* a, const float* b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; }
+inline void Normalize(const float* s, float* out) {
+  const float inv = 1.0f / std::sqrt(std::max(Dot(s, s), kMinLen2));
+  for (int k = 0; k < 3; ++k) out[k] = s[k] * inv;
+}
+
+}  // namespace
+
+long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
+  long covered = 0;
+  const float ndcY = PixelNdcY(y, c.height);
+  for (int x = 0; x < c.width; ++x) {
+    const size_t i = size_t(y) * size_t(c.strideF) + size_t(x);
+    const float ndcX = PixelNdcX(x, c.width);
+    float out[3] = {0, 0, 0}, direct[3] = {0, 0, 0}, eSun[3] = {0, 0, 0}, eLoc[3] = {0, 0, 0};
+    float indD[3] = {0, 0, 0}, indS[3] = {0, 0, 0}, em[3] = {0, 0, 0};
+    const vec3 pn = PixelWorld(c.worldFromClip, ndcX, ndcY, 1.0f);
+    if (!c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
+      if (c.sky || c.sun) {
+        const vec3 pf = PixelWorld(c.worldFromClip, ndcX, ndcY, 0.5f);
+        const float s[3] = {pf.x - pn.x, pf.y - pn.y, pf.z - pn.z};
+        float dir[3];
+        Normalize(s, dir);
+        if (c.sky)
+          for (int k = 0; k < 3; ++k) out[k] = dir[1] >= 0.0f ? c.horizon[k] + (c.zenith[k] - c.horizon[k]) * dir[1] : c.ground[k];
+        if (c.sun && Dot(dir, c.toSun) >= c.sunCosMax)
+          for (int k = 0; k < 3; ++k) out[k] = out[k] + c.sunL[k];
+      }
+    } else {
+      ++covered;
+      const vec3 pw = PixelWorld(c.worldFromClip, ndcX, ndcY, c.depth[i]);
+      const float p[3] = {pw.x, pw.y, pw.z};
+      const float n[3] = {c.nx[i], c.ny[i], c.nz[i]};
+      const float s[3] = {pn.x - p[0], pn.y - p[1], pn.z - p[2]};
+      float v[3];
+      Normalize(s, v);
+      const float nv = std::max(Dot(n, v), kMinNv);
+      const float rough = c.rough[i];
+      const bsdf::MetallicRoughness mr = bsdf::MetallicRoughness::Make(vec3(c.ar[i], c.ag[i], c.ab[i]), rough, c.metal[i]);
+      float lSun[3] = {0, 0, 0}, lLoc[3] = {0, 0, 0};
+      if (c.sun) {
+        const float nl = Dot(n, c.toSun);
+        const float vis = c.sunVis ? c.sunVis[i] : 1.0f;
+        if (nl > 0.0f && vis > 0.0f) {
+          const float hs[3] = {v[0] + c.toSun[0], v[1] + c.toSun[1], v[2] + c.toSun[2]};
+          float h[3];
+          Normalize(hs, h);
+          bsdf::MetallicRoughness sunLobe = mr;
+          sunLobe.alpha2 = mr.alpha2 + c.sunAlpha2;
+          const vec3 f = bsdf::EvalCos(sunLobe, nl, nv, Dot(n, h), std::max(0.0f, Dot(v, h)));
+          for (int k = 0; k < 3; ++k) {
+            lSun[k] = (f[k] * c.sunE[k]) * vis;
+            eSun[k] = (c.sunE[k] * nl) * vis;
+          }
+        }
+      }
+      for (int li = 0; li < c.lightCount; ++li) {
+        const ShadeLight& l = c.lights[li];
+        const float d[3] = {l.position[0] - p[0], l.position[1] - p[1], l.position[2] - p[2]};
+        const float dist2 = Dot(d, d);
+        const float safe2 = std::max(dist2, kMinLen2);
+        const float inv = 1.0f / std::sqrt(safe2);
+        const float w[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
+        float factor = (1.0f / safe2) * RangeWindow(dist2, l.invRange2);
+        if (l.isSpot) factor = factor * SpotFalloff(-Dot(w, l.direction), l.spot);
+        const float nl = Dot(n, w);
+        if (!(nl > 0.0f && factor > 0.0f)) continue;
+        ++*samples;
+        float vis = 1.0f;
+        if (l.firstMap >= 0) {
+          const int map = l.firstMap + (l.maps == 6 ? CubeFace(-d[0], -d[1], -d[2]) : 0);
+          vis = ShadowLookupScalar(c.localAtlas, map, c.localViews[map], c.localFilter, pw, vec3(n[0], n[1], n[2]),
+                                   vec3(w[0], w[1], w[2]));
+        }
+        const float hs[3] = {v[0] + w[0], v[1] + w[1], v[2] + w[2]};
+        float h[3];
+        Normalize(hs, h);
+        const vec3 f = bsdf::EvalCos(mr, nl, nv, Dot(n, h), std::max(0.0f, Dot(v, h)));
+        for (int k = 0; k < 3; ++k) {
+          lLoc[k] = lLoc[k] + ((f[k] * l.intensity[k]) * factor) * vis;
+          eLoc[k] = eLoc[k] + ((l.intensity[k] * factor) * nl) * vis;
+        }
+      }
+      const DfgTerms t = LookupDfg(*c.dfg, nv, rough);
+      const float ao = c.ao ? c.ao[i] : 1.0f;
+      const uint32_t mat = c.material[size_t(y) * size_t(c.strideU) + size_t(x)];
+      for (int k = 0; k < 3; ++k) {
+        direct[k] = lSun[k] + lLoc[k];
+        const float kd = mr.diffuse[k] * bsdf::kInvPi;
+        if (c.gi[0]) indD[k] = ((kd * ((1.0f - mr.f0[k]) * t.fd)) * ao) * c.gi[k][i];
+        if (c.giSpec[0]) indS[k] = (((mr.f0[k] * t.a) + t.b) * ao) * c.giSpec[k][i];
+        if (c.emission && mat < c.materials) em[k] = c.emission[3 * size_t(mat) + size_t(k)];
+        out[k] = ((direct[k] + indD[k]) + indS[k]) + em[k];
+      }
+    }
+    for (int k = 0; k < 3; ++k) c.out[k][i] = out[k];
+    if (c.direct[0])
+      for (int k = 0; k < 3; ++k) {
+        c.direct[k][i] = direct[k];
+        c.sunDirect[k][i] = eSun[k];
+        c.localDirect[k][i] = eLoc[k];
+        c.indDiffuse[k][i] = indD[k];
+        c.indSpecular[k][i] = indS[k];
+        c.emitted[k][i] = em[k];
+      }
+  }
+  return covered;
+}
+
+}  // namespace shade_detail
+
+void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
+  const GBuffer& gb = *in.gbuffer;
+  const int w = gb.width, h = gb.height;
+  auto alloc = [&](Plane<float>* const* planes) {
+    for (int k = 0; k < 3; ++k) {
+      GLOAM_CHECK(planes[k]);
+      if (planes[k]->width() != w || planes[k]->height() != h) planes[k]->Allocate(w, h);
+      GLOAM_CHECK(planes[k]->rowStride() == gb.depth.rowStride());
+    }
+  };
+  alloc(in.out);
+  shade_detail::ShadeContext c;
+  c.width = w;
+  c.height = h;
+  c.strideF = gb.depth.rowStride();
+  c.strideU = gb.materialId.rowStride();
+  c.strideB = gb.coverage.rowStride();
+  c.depth = gb.depth.data();
+  c.nx = gb.normalX.data();
+  c.ny = gb.normalY.data();
+  c.nz = gb.normalZ.data();
+  c.ar = gb.albedoR.data();
+  c.ag = gb.albedoG.data();
+  c.ab = gb.albedoB.data();
+  c.rough = gb.roughness.data();
+  c.metal = gb.metalness.data();
+  c.material = gb.materialId.data();
+  c.coverage = gb.coverage.data();
+  WorldFromClipFloat(in.frame, c.worldFromClip);
+  if (in.sun) {
+    c.sun = true;
+    const vec3 e = SunIlluminance(*in.sun);
+    const double radius = 0.5 * double(in.sun->angularDiameterRadians);
+    for (int k = 0; k < 3; ++k) {
+      c.toSun[k] = in.sun->directionToSun[k];
+      c.sunE[k] = e[k];
+      c.sunL[k] = in.sun->radiance[k];
+    }
+    c.sunCosMax = float(std::cos(radius));
+    c.sunAlpha2 = float(std::tan(radius) * std::tan(radius));
+    if (in.sunVisibility) {
+      GLOAM_CHECK(in.sunVisibility->width() == w && in.sunVisibility->rowStride() == c.strideF);
+      c.sunVis = in.sunVisibility->data();
+    }
+  }
+  if (in.sky) {
+    c.sky = true;
+    for (int k = 0; k < 3; ++k) {
+      c.zenith[k] = in.sky->zenith[k];
+      c.horizon[k] = in.sky->horizon[k];
+      c.ground[k] = in.sky->ground[k];
+    }
+  }
+  c.lights = in.lights.data();
+  c.lightCount = int(in.lights.size());
+  c.localAtlas = in.localAtlas;
+  c.localViews = in.localViews;
+  c.localFilter = in.localFilter;
+  if (in.ao) {
+    GLOAM_CHECK(in.ao->rowStride() == c.strideF);
+    c.ao = in.ao->data();
+  }
+  if (in.gi[0])
+    for (int k = 0; k < 3; ++k) {
+      GLOAM_CHECK(in.gi[k]->rowStride() == c.strideF);
+      c.gi[k] = in.gi[k]->data();
+    }
+  if (in.giSpecular[0])
+    for (int k = 0; k < 3; ++k) {
+      GLOAM_CHECK(in.giSpecular[k]->rowStride() == c.strideF);
+      c.giSpec[k] = in.giSpecular[k]->data();
+    }
+  c.dfg = &Dfg();
+  if (!in.emission.empty()) {
+    c.emission = in.emission.data();
+    c.materials = uint32_t(in.emission.size() / 3);
+  }
+  for (int k = 0; k < 3; ++k) c.out[k] = in.out[k]->data();
+  if (in.components) {
+    for (Plane<float>* const* p : {in.direct, in.sunDirect, in.localDirect, in.indirectDiffuse, in.indirectSpecular, in.emitted})
+      alloc(p);
+    for (int k = 0; k < 3; ++k) {
+      c.direct[k] = in.direct[k]->data();
+      c.sunDirect[k] = in.sunDirect[k]->data();
+      c.localDirect[k] = in.localDirect[k]->data();
+      c.indDiffuse[k] = in.indirectDiffuse[k]->data();
+      c.indSpecular[k] = in.indirectSpecular[k]->data();
+      c.emitted[k] = in.emitted[k]->data();
+    }
+  }
+  const int bands = (h + shade_detail::kShadeBandRows - 1) / shade_detail::kShadeBandRows;
+  std::vector<long> covered(size_t(bands), 0);
+  std::vector<uint64_t> samples(size_t(bands), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands), [&](const tbb::blocked_range<int>& range) {
+    TraceTask task("shade.rows");
+    for (int b = range.begin(); b < range.end(); ++b) {
+      const int y0 = b * shade_detail::kShadeBandRows, y1 = std::min(h, y0 + shade_detail::kShadeBandRows);
+      long n = 0;
+      uint64_t s = 0;
+      for (int y = y0; y < y1; ++y) n += reference ? shade_detail::ShadeRowScalar(c, y, &s) : shade_detail::ShadeRow(c, y, &s);
+      covered[size_t(b)] = n;
+      samples[size_t(b)] = s;
+    }
+  });
+  if (stats) {
+    *stats = {};
+    for (int b = 0; b < bands; ++b) stats->shaded += uint64_t(covered[size_t(b)]), stats->lightSamples += samples[size_t(b)];
+  }
+}
+
+}  // namespace gloam

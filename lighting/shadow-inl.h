@@ -1,0 +1,152 @@
+// Highway twins of the shadow lookup of lighting/shadow.h (ShadowLookupScalar and its map
+// coordinates): the same operations in the same order, one lane a receiver, for one map shared
+// by the lanes (callers loop over the maps their lanes need). Used by the sun-visibility pass and
+// the local lights of the shading pass. Include inside HWY_NAMESPACE code after hwy/highway.h;
+// re-included once per target.
+#if defined(GLOAM_LIGHTING_SHADOW_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef GLOAM_LIGHTING_SHADOW_INL_H_
+#undef GLOAM_LIGHTING_SHADOW_INL_H_
+#else
+#define GLOAM_LIGHTING_SHADOW_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include "lighting/shadow.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace gloam::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+namespace shadow_lanes {
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using MF = hn::Mask<DF>;
+
+struct MapCoords {
+  VF fx, fy, depth, w;
+};
+
+// shadow_detail::ToMap.
+HWY_INLINE MapCoords ToMap(const float* m, int res, const VF p[3]) {
+  const DF d;
+  VF h[4];
+  for (int r = 0; r < 4; ++r)
+    h[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), p[0]), hn::Mul(hn::Set(d, m[4 + r]), p[1])),
+                           hn::Mul(hn::Set(d, m[8 + r]), p[2])),
+                   hn::Set(d, m[12 + r]));
+  const VF inv = hn::Div(hn::Set(d, 1.0f), h[3]);
+  const VF half = hn::Set(d, 0.5f * float(res)), centre = hn::Set(d, 0.5f * float(res) - 0.5f);
+  return {hn::Add(hn::Mul(hn::Mul(h[0], inv), half), centre), hn::Add(hn::Mul(hn::Mul(h[1], inv), hn::Neg(half)), centre),
+          hn::Mul(h[2], inv), h[3]};
+}
+HWY_INLINE MF InsideGuard(const MapCoords& c, int res) {
+  const DF d;
+  const VF lo = hn::Set(d, float(kShadowGuard)), hi = hn::Set(d, float(res - 1 - kShadowGuard));
+  return hn::And(hn::And(hn::Ge(c.fx, lo), hn::Le(c.fx, hi)), hn::And(hn::Ge(c.fy, lo), hn::Le(c.fy, hi)));
+}
+
+// Atlas texel (x, y) of map `map` for integer lanes, clamped to the map.
+HWY_INLINE VF Texel(const ShadowAtlasView& a, int map, VI x, VI y) {
+  const DF d;
+  const DI di;
+  const VI zero = hn::Zero(di), top = hn::Set(di, a.res - 1);
+  x = hn::Min(hn::Max(x, zero), top);
+  y = hn::Min(hn::Max(y, zero), top);
+  const VI row = hn::Add(y, hn::Set(di, map * a.res));
+  return hn::GatherIndex(d, a.depth, hn::Add(hn::Mul(row, hn::Set(di, a.stride)), x));
+}
+// 1 where the texel does not occlude (stored <= ref), else 0.
+HWY_INLINE VF Lit(VF stored, VF ref) {
+  const DF d;
+  return hn::IfThenZeroElse(hn::Gt(stored, ref), hn::Set(d, 1.0f));
+}
+// A coordinate clamped to [-2, res + 1]; NaN (lanes the caller discards) becomes 0 first.
+HWY_INLINE VF ClampCoord(VF x, int res) {
+  const DF d;
+  x = hn::IfThenElseZero(hn::Eq(x, x), x);
+  return hn::Min(hn::Max(x, hn::Set(d, -2.0f)), hn::Set(d, float(res + 1)));
+}
+
+// ShadowLookupScalar for every lane through map `map` (view `v`), given the lanes' receiver p,
+// unit normal n and unit light direction l. `wideOut` (when given) gets the lanes whose
+// penumbra filter was widened. Lanes outside `active` compute garbage safely (clamped
+// addresses) and must be discarded by the caller; they never widen the filter.
+HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMapView& v, const ShadowFilter& f,
+                           const VF p[3], const VF n[3], const VF l[3], MF active, MF* wideOut) {
+  const DF d;
+  const DI di;
+  const int res = atlas.res;
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const MapCoords c0 = ToMap(v.clipFromWorld, res, p);
+  const VF nl = hn::Add(hn::Add(hn::Mul(n[0], l[0]), hn::Mul(n[1], l[1])), hn::Mul(n[2], l[2]));
+  const VF sinT = hn::Sqrt(hn::Max(zero, hn::Sub(one, hn::Mul(nl, nl))));
+  const VF t = hn::Mul(hn::Set(d, v.texelScale), c0.w);
+  const VF off = hn::Mul(hn::Mul(hn::Set(d, f.normalOffset), t), sinT);
+  const VF q[3] = {hn::Add(p[0], hn::Mul(n[0], off)), hn::Add(p[1], hn::Mul(n[1], off)), hn::Add(p[2], hn::Mul(n[2], off))};
+  const MapCoords c = ToMap(v.clipFromWorld, res, q);
+  const VF biasD = v.orthographic ? hn::Mul(hn::Mul(hn::Set(d, f.constantBias), t), hn::Set(d, v.depthPerMetre))
+                                  : hn::Mul(c.depth, hn::Set(d, f.constantBias * v.texelScale));
+  const VF ref = hn::Add(c.depth, biasD);
+  const VF fx = ClampCoord(c.fx, res), fy = ClampCoord(c.fy, res);
+  const VF fx0 = hn::Floor(fx), fy0 = hn::Floor(fy);
+  const VF ax = hn::Sub(fx, fx0), ay = hn::Sub(fy, fy0);
+  const VI x0 = hn::ConvertTo(di, fx0), y0 = hn::ConvertTo(di, fy0);
+  const VF wx[4] = {hn::Sub(one, ax), one, one, ax}, wy[4] = {hn::Sub(one, ay), one, one, ay};
+  VF rows = zero, blockSum = zero, blockCount = zero;
+  for (int j = 0; j < 4; ++j) {
+    VF row = zero;
+    const VI y = hn::Add(y0, hn::Set(di, j - 1));
+    for (int k = 0; k < 4; ++k) {
+      const VF s = Texel(atlas, map, hn::Add(x0, hn::Set(di, k - 1)), y);
+      const MF occ = hn::Gt(s, ref);
+      row = hn::Add(row, hn::Mul(wx[k], hn::IfThenZeroElse(occ, one)));
+      blockSum = hn::Add(blockSum, hn::IfThenElseZero(occ, s));
+      blockCount = hn::Add(blockCount, hn::IfThenElseZero(occ, one));
+    }
+    rows = hn::Add(rows, hn::Mul(wy[j], row));
+  }
+  VF vis = hn::Mul(rows, hn::Set(d, 1.0f / 9.0f));
+  MF wide = hn::FirstN(d, 0);
+  if (f.penumbra && v.orthographic) {
+    const MF hasBlocker = hn::And(active, hn::Gt(blockCount, zero));
+    if (!hn::AllFalse(d, hasBlocker)) {
+      const VF blocker = hn::Div(blockSum, hn::IfThenElse(hasBlocker, blockCount, one));
+      const VF width = hn::Div(hn::Mul(hn::Div(hn::Sub(blocker, c.depth), hn::Set(d, v.depthPerMetre)), hn::Set(d, f.tanDiameter)), t);
+      wide = hn::And(hasBlocker, hn::Gt(width, hn::Set(d, kWidePenumbraTexels)));
+      if (!hn::AllFalse(d, wide)) {
+        const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
+        const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
+        const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
+        const VF extra = hn::Max(zero, hn::Sub(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, f.normalOffset)));
+        const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
+        VF sum = zero;
+        for (int j = 0; j < 4; ++j)
+          for (int k = 0; k < 4; ++k) {
+            const VF tx = hn::Add(fx, hn::Mul(hn::Set(d, float(k) - 1.5f), spacing));
+            const VF ty = hn::Add(fy, hn::Mul(hn::Set(d, float(j) - 1.5f), spacing));
+            const VF tx0 = hn::Floor(tx), ty0 = hn::Floor(ty);
+            const VF a = hn::Sub(tx, tx0), b = hn::Sub(ty, ty0);
+            const VI ix = hn::ConvertTo(di, tx0), iy = hn::ConvertTo(di, ty0);
+            const VI ix1 = hn::Add(ix, hn::Set(di, 1)), iy1 = hn::Add(iy, hn::Set(di, 1));
+            const VF l00 = Lit(Texel(atlas, map, ix, iy), ref2), l10 = Lit(Texel(atlas, map, ix1, iy), ref2);
+            const VF l01 = Lit(Texel(atlas, map, ix, iy1), ref2), l11 = Lit(Texel(atlas, map, ix1, iy1), ref2);
+            const VF ia = hn::Sub(one, a), ib = hn::Sub(one, b);
+            sum = hn::Add(sum, hn::Add(hn::Mul(hn::Add(hn::Mul(ia, l00), hn::Mul(a, l10)), ib),
+                                       hn::Mul(hn::Add(hn::Mul(ia, l01), hn::Mul(a, l11)), b)));
+          }
+        vis = hn::IfThenElse(wide, hn::Mul(sum, hn::Set(d, 1.0f / 16.0f)), vis);
+      }
+    }
+  }
+  if (wideOut) *wideOut = wide;
+  return vis;
+}
+
+}  // namespace shadow_lanes
+}  // namespace gloam::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // GLOAM_LIGHTING_SHADOW_INL_H_

@@ -1,0 +1,337 @@
+// Cascade fitting, the scalar shadow lookup and the sun-visibility pass (shadow.h).
+#include "lighting/shadow.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/check.h"
+#include "core/pixel.h"
+#include "core/trace.h"
+#include "lighting/shadow_kernels.h"
+
+namespace gloam {
+
+std::string ShadowSettings::Validate() const {
+  if (cascades < 1 || cascades > kMaxSunCascades) return "cascades must be from 1 to 8";
+  if (resolution < 64 || resolution > 8192 || resolution % 16) return "the cascade resolution must be a multiple of 16 from 64 to 8192";
+  if (!(maxDistance > 0) || !(maxDistance <= 1e6)) return "the shadow distance must be in (0, 1e6] m";
+  if (!(splitLambda >= 0 && splitLambda <= 1)) return "the split lambda must be in [0, 1]";
+  if (!(normalOffset >= 0 && normalOffset <= 16)) return "the normal offset must be in [0, 16] texels";
+  if (!(constantBias >= 0 && constantBias <= 64)) return "the constant bias must be in [0, 64] texels";
+  if (!(maxPenumbraTexels >= kWidePenumbraTexels && maxPenumbraTexels <= 64)) return "the penumbra cap must be in [3, 64] texels";
+  if (localShadows < 0 || localShadows > 16) return "shadowed local lights must be from 0 to 16";
+  if (localResolution < 64 || localResolution > 4096 || localResolution % 16)
+    return "the local shadow resolution must be a multiple of 16 from 64 to 4096";
+  return "";
+}
+
+namespace {
+
+// Orthonormal light frame: columns x, y, z with z = toSun (the ortho camera looks down -z).
+dmat4 LightFromWorld(vec3 toSun) {
+  const dvec3 z = glm::normalize(dvec3(toSun));
+  const dvec3 up = std::abs(z.y) < 0.99 ? dvec3(0, 1, 0) : dvec3(1, 0, 0);
+  const dvec3 x = glm::normalize(glm::cross(up, z));
+  const dvec3 y = glm::cross(z, x);
+  dmat4 m(1.0);
+  for (int c = 0; c < 3; ++c) {
+    m[c][0] = x[c];
+    m[c][1] = y[c];
+    m[c][2] = z[c];
+  }
+  return m;  // rows x, y, z: light coordinates of a world point
+}
+
+void StoreView(const dmat4& clipFromWorld, double texel, double depthPerMetre, ShadowMapView* v) {
+  v->clipFromWorldD = clipFromWorld;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) v->clipFromWorld[4 * c + r] = float(clipFromWorld[c][r]);
+  v->texelScale = float(texel);
+  v->depthPerMetre = float(depthPerMetre);
+  v->orthographic = true;
+}
+
+}  // namespace
+
+SunCascades FitSunCascades(const FrameContext& view, const Bounds3& scene, vec3 toSun, const ShadowSettings& settings) {
+  SunCascades out;
+  if (scene.Empty()) return out;
+  const int n = std::clamp(settings.cascades, 1, kMaxSunCascades);
+  const dmat4 lightFromWorld = LightFromWorld(toSun);
+  // The scene's extent along the sun: the boxes span it, so every caster is inside.
+  double zLo = 1e300, zHi = -1e300;
+  dvec3 cornersW[8];
+  for (int c = 0; c < 8; ++c) {
+    cornersW[c] = dvec3(c & 1 ? scene.hi.x : scene.lo.x, c & 2 ? scene.hi.y : scene.lo.y, c & 4 ? scene.hi.z : scene.lo.z);
+    const double z = (lightFromWorld * glm::dvec4(cornersW[c], 1.0)).z;
+    zLo = std::min(zLo, z);
+    zHi = std::max(zHi, z);
+  }
+  const double margin = 1e-3 * std::max(1.0, zHi - zLo);
+  const double zTop = zHi + margin, depthRange = (zTop - zLo) + margin;
+  const int res = settings.resolution;
+  out.resolution = res;
+
+  // The slices' centres and radii in the light frame (a Matrix camera: one box over the scene).
+  struct Slice {
+    dvec3 centreW;
+    double radius;
+  };
+  std::vector<Slice> slices;
+  const Camera& cam = view.camera;
+  if (cam.projection == Camera::Projection::Matrix) {
+    const dvec3 c = (dvec3(scene.lo) + dvec3(scene.hi)) * 0.5;
+    slices.push_back({c, 0.5 * glm::length(dvec3(scene.hi) - dvec3(scene.lo)) + 1e-6});
+    out.splits[0] = 0;
+    out.splits[1] = 1e30;
+  } else {
+    const dmat4 worldFromView = glm::inverse(view.viewFromWorld);
+    double farthest = 0;
+    for (const dvec3& p : cornersW) farthest = std::max(farthest, -(view.viewFromWorld * glm::dvec4(p, 1.0)).z);
+    const double zn = std::max(cam.zNear, 1e-6);
+    double zf = std::min(settings.maxDistance, farthest);
+    if (cam.projection == Camera::Projection::Orthographic) zf = std::min(zf, cam.zFar);
+    if (!(zf > zn)) return out;
+    const double aspect = double(view.width) / double(view.height);
+    for (int i = 0; i <= n; ++i) {
+      const double f = double(i) / n;
+      out.splits[i] = settings.splitLambda * zn * std::pow(zf / zn, f) + (1 - settings.splitLambda) * (zn + (zf - zn) * f);
+    }
+    out.splits[0] = zn;
+    out.splits[n] = zf;
+    for (int i = 0; i < n; ++i) {
+      const double a = out.splits[i], b = out.splits[i + 1];
+      double zc, r;
+      if (cam.projection == Camera::Projection::Perspective) {
+        // The sphere through the slice's near and far corner rings: centre on the axis at
+        // (a + b)(1 + k^2) / 2 (k^2 the squared slope of a corner), clamped to the far plane.
+        const double ty = std::tan(0.5 * cam.vfovRadians), k2 = ty * ty * (1.0 + aspect * aspect);
+        zc = std::min(b, 0.5 * (a + b) * (1.0 + k2));
+        r = std::sqrt((b - zc) * (b - zc) + b * b * k2);
+      } else {
+        const double hy = cam.ymag, hx = cam.ymag * aspect;
+        zc = 0.5 * (a + b);
+        r = std::sqrt(0.25 * (b - a) * (b - a) + hx * hx + hy * hy);
+      }
+      slices.push_back({dvec3(worldFromView * glm::dvec4(0, 0, -zc, 1.0)), r});
+    }
+  }
+  out.count = int(slices.size());
+  for (int i = 0; i < out.count; ++i) {
+    // Radius rounded up to 1/64 m steps above 1 m (sub-metre radii keep theirs): the same in
+    // every frame, so is the texel.
+    double r = slices[size_t(i)].radius;
+    r = r > 1.0 ? std::ceil(r * 64.0) / 64.0 : r;
+    const double texel = 2.0 * r / res;
+    const dvec3 cl = dvec3(lightFromWorld * glm::dvec4(slices[size_t(i)].centreW, 1.0));
+    const double cx = std::floor(cl.x / texel) * texel, cy = std::floor(cl.y / texel) * texel;
+    // clip x = (lx - cx) / r, y = (ly - cy) / r, z = 1 + (lz - zTop) / depthRange (1 at the top,
+    // towards the sun; 0 at the bottom), w = 1.
+    dmat4 clipFromLight(1.0);
+    clipFromLight[0][0] = 1.0 / r;
+    clipFromLight[1][1] = 1.0 / r;
+    clipFromLight[2][2] = 1.0 / depthRange;
+    clipFromLight[3][0] = -cx / r;
+    clipFromLight[3][1] = -cy / r;
+    clipFromLight[3][2] = 1.0 - zTop / depthRange;
+    StoreView(clipFromLight * lightFromWorld, texel, 1.0 / depthRange, &out.views[i]);
+    out.radius[i] = float(r);
+  }
+  return out;
+}
+
+int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6]) {
+  // The guard band plus the filter's two texels: the cone's edge maps to texel res - 1 - m.
+  const double m = kShadowGuard + 2;
+  const double widen = double(res) / (double(res) - 2.0 * m - 1.0);
+  const dvec3 p(light.position);
+  auto make = [&](int k, dvec3 forward, dvec3 up, double tanHalf) {
+    Camera cam = Camera::LookAt("shadow", p, p + forward, up, 2.0 * std::atan(tanHalf) * 180.0 / 3.14159265358979323846, zNear);
+    frames[k] = FrameContext::Make(cam, res, res);
+    ShadowMapView& v = views[k];
+    v.clipFromWorldD = frames[k].clipFromWorld;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) v.clipFromWorld[4 * c + r] = float(frames[k].clipFromWorld[c][r]);
+    v.texelScale = float(2.0 * tanHalf / res);
+    v.depthPerMetre = 0;
+    v.orthographic = false;
+  };
+  if (light.type == PunctualType::Spot && double(light.outerConeAngle) <= kMaxSingleMapSpotAngle) {
+    const dvec3 f = glm::normalize(dvec3(light.direction));
+    make(0, f, std::abs(f.y) < 0.99 ? dvec3(0, 1, 0) : dvec3(1, 0, 0), std::tan(double(light.outerConeAngle)) * widen);
+    return 1;
+  }
+  const dvec3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int k = 0; k < 6; ++k) make(k, axes[k], k == 2 || k == 3 ? dvec3(0, 0, 1) : dvec3(0, 1, 0), widen);
+  return 6;
+}
+
+namespace shadow_detail {
+
+// Map coordinates of p: texel x, y and depth, and h.w.
+struct MapCoords {
+  float fx, fy, depth, w;
+};
+inline MapCoords ToMap(const float* m, int res, vec3 p) {
+  float h[4];
+  for (int r = 0; r < 4; ++r) h[r] = ((m[r] * p.x + m[4 + r] * p.y) + m[8 + r] * p.z) + m[12 + r];
+  const float inv = 1.0f / h[3];
+  const float half = 0.5f * float(res), centre = 0.5f * float(res) - 0.5f;
+  return {(h[0] * inv) * half + centre, (h[1] * inv) * (-half) + centre, h[2] * inv, h[3]};
+}
+inline bool InsideGuard(const MapCoords& c, int res) {
+  const float lo = float(kShadowGuard), hi = float(res - 1 - kShadowGuard);
+  return c.fx >= lo && c.fx <= hi && c.fy >= lo && c.fy <= hi;
+}
+inline int ClampTexel(int i, int res) { return std::min(std::max(i, 0), res - 1); }
+inline float Texel(const ShadowAtlasView& a, int map, int x, int y) {
+  return a.depth[(size_t(map) * size_t(a.res) + size_t(ClampTexel(y, a.res))) * size_t(a.stride) + size_t(ClampTexel(x, a.res))];
+}
+
+}  // namespace shadow_detail
+
+float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapView& view, const ShadowFilter& filter,
+                         vec3 p, vec3 n, vec3 l, ShadowLookupInfo* info) {
+  using namespace shadow_detail;
+  const int res = atlas.res;
+  const MapCoords c0 = ToMap(view.clipFromWorld, res, p);
+  if (info) *info = {InsideGuard(c0, res), false};
+  const float nl = (n.x * l.x + n.y * l.y) + n.z * l.z;
+  const float sinT = std::sqrt(std::max(0.0f, 1.0f - nl * nl));
+  const float t = view.texelScale * c0.w;
+  const float off = (filter.normalOffset * t) * sinT;
+  const vec3 q(p.x + n.x * off, p.y + n.y * off, p.z + n.z * off);
+  const MapCoords c = ToMap(view.clipFromWorld, res, q);
+  const float biasD = view.orthographic ? (filter.constantBias * t) * view.depthPerMetre
+                                        : c.depth * (filter.constantBias * view.texelScale);
+  const float ref = c.depth + biasD;
+  // Clamped a little beyond the map first (only far-off receivers move; their texels clamp).
+  const float fx = std::min(std::max(c.fx, -2.0f), float(res + 1)), fy = std::min(std::max(c.fy, -2.0f), float(res + 1));
+  const float fx0 = std::floor(fx), fy0 = std::floor(fy);
+  const float ax = fx - fx0, ay = fy - fy0;
+  const int x0 = int(fx0), y0 = int(fy0);
+  const float wx[4] = {1.0f - ax, 1.0f, 1.0f, ax}, wy[4] = {1.0f - ay, 1.0f, 1.0f, ay};
+  float rows = 0, blockSum = 0, blockCount = 0;
+  for (int j = 0; j < 4; ++j) {
+    float row = 0;
+    for (int k = 0; k < 4; ++k) {
+      const float s = Texel(atlas, map, x0 - 1 + k, y0 - 1 + j);
+      const bool occ = s > ref;
+      row = row + wx[k] * (occ ? 0.0f : 1.0f);
+      blockSum = blockSum + (occ ? s : 0.0f);
+      blockCount = blockCount + (occ ? 1.0f : 0.0f);
+    }
+    rows = rows + wy[j] * row;
+  }
+  float vis = rows * (1.0f / 9.0f);
+  if (filter.penumbra && view.orthographic && blockCount > 0.0f) {
+    const float blocker = blockSum / blockCount;
+    const float width = ((blocker - c.depth) / view.depthPerMetre) * filter.tanDiameter / t;
+    if (width > kWidePenumbraTexels) {
+      const float w = std::min(width, filter.maxPenumbraTexels);
+      const float spacing = w * (1.0f / 3.0f);
+      const float tanT = std::min(sinT / std::max(nl, 1e-4f), 4.0f);
+      const float extra = std::max(0.0f, (0.5f * w + 1.0f) - filter.normalOffset);
+      const float ref2 = ref + ((extra * tanT) * t) * view.depthPerMetre;
+      float sum = 0;
+      for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k) {
+          const float tx = fx + (float(k) - 1.5f) * spacing, ty = fy + (float(j) - 1.5f) * spacing;
+          const float tx0 = std::floor(tx), ty0 = std::floor(ty);
+          const float a = tx - tx0, b = ty - ty0;
+          const int ix = int(tx0), iy = int(ty0);
+          const float l00 = Texel(atlas, map, ix, iy) > ref2 ? 0.0f : 1.0f;
+          const float l10 = Texel(atlas, map, ix + 1, iy) > ref2 ? 0.0f : 1.0f;
+          const float l01 = Texel(atlas, map, ix, iy + 1) > ref2 ? 0.0f : 1.0f;
+          const float l11 = Texel(atlas, map, ix + 1, iy + 1) > ref2 ? 0.0f : 1.0f;
+          sum = sum + (((1.0f - a) * l00 + a * l10) * (1.0f - b) + ((1.0f - a) * l01 + a * l11) * b);
+        }
+      vis = sum * (1.0f / 16.0f);
+      if (info) info->wide = true;
+    }
+  }
+  return vis;
+}
+
+namespace shadow_detail {
+
+long SunRowScalar(const SunRowContext& c, int y, long* wide) {
+  // `wide` counts the lookups whose penumbra filter was widened.
+  long lookups = 0;
+  const float ndcY = PixelNdcY(y, c.height);
+  const vec3 l(c.toSun[0], c.toSun[1], c.toSun[2]);
+  for (int x = 0; x < c.width; ++x) {
+    const size_t i = size_t(y) * size_t(c.strideF) + size_t(x);
+    float vis = 0;
+    if (c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
+      const vec3 n(c.normalX[i], c.normalY[i], c.normalZ[i]);
+      const float nl = (n.x * l.x + n.y * l.y) + n.z * l.z;
+      if (nl > 0.0f) {
+        ++lookups;
+        const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
+        vis = 1.0f;
+        for (int k = 0; k < c.cascades; ++k) {
+          const MapCoords mc = ToMap(c.views[k].clipFromWorld, c.atlas.res, p);
+          if (!InsideGuard(mc, c.atlas.res)) continue;
+          ShadowLookupInfo info;
+          vis = ShadowLookupScalar(c.atlas, k, c.views[k], c.filter, p, n, l, &info);
+          *wide += info.wide;
+          break;
+        }
+      }
+    }
+    c.out[i] = vis;
+  }
+  return lookups;
+}
+
+}  // namespace shadow_detail
+
+void RenderSunVisibility(const GBuffer& gb, const FrameContext& frame, const SunCascades& cascades,
+                         const ShadowAtlasView& atlas, const ShadowFilter& filter, vec3 toSun, Plane<float>* out,
+                         SunShadowPassStats* stats, bool reference) {
+  if (out->width() != gb.width || out->height() != gb.height) out->Allocate(gb.width, gb.height);
+  GLOAM_CHECK(out->rowStride() == gb.depth.rowStride());
+  GLOAM_CHECK(cascades.count == 0 || (atlas.res == cascades.resolution && atlas.maps >= cascades.count));
+  shadow_detail::SunRowContext c;
+  c.width = gb.width;
+  c.height = gb.height;
+  c.strideF = gb.depth.rowStride();
+  c.strideB = gb.coverage.rowStride();
+  c.depth = gb.depth.data();
+  c.normalX = gb.normalX.data();
+  c.normalY = gb.normalY.data();
+  c.normalZ = gb.normalZ.data();
+  c.coverage = gb.coverage.data();
+  WorldFromClipFloat(frame, c.worldFromClip);
+  c.toSun[0] = toSun.x;
+  c.toSun[1] = toSun.y;
+  c.toSun[2] = toSun.z;
+  c.cascades = cascades.count;
+  c.views = cascades.views;
+  c.atlas = atlas;
+  c.filter = filter;
+  c.out = out->data();
+  const int bands = (gb.height + shadow_detail::kSunBandRows - 1) / shadow_detail::kSunBandRows;
+  std::vector<long> lookups(size_t(bands), 0), wide(size_t(bands), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands), [&](const tbb::blocked_range<int>& range) {
+    TraceTask task("shadow.lookup.rows");
+    for (int b = range.begin(); b < range.end(); ++b) {
+      const int y0 = b * shadow_detail::kSunBandRows, y1 = std::min(gb.height, y0 + shadow_detail::kSunBandRows);
+      long n = 0, w = 0;
+      for (int y = y0; y < y1; ++y)
+        n += reference ? shadow_detail::SunRowScalar(c, y, &w) : shadow_detail::SunRow(c, y, &w);
+      lookups[size_t(b)] = n;
+      wide[size_t(b)] = w;
+    }
+  });
+  if (stats) {
+    *stats = {};
+    for (int b = 0; b < bands; ++b) stats->lookups += uint64_t(lookups[size_t(b)]), stats->wide += uint64_t(wide[size_t(b)]);
+  }
+}
+
+}  // namespace gloam

@@ -1,0 +1,153 @@
+// Shadow maps: the sun's cascades fitted to the view frustum, the local lights' perspective maps,
+// and the filtered lookups the lighting passes make into them (technique.md §1.2 pass 1, "direct
+// diffuse + specular light (sun shadowed, local lights)").
+//
+// Conventions
+// - A shadow map is a square depth image of Gloam's own rasterizer (raster/raster.h DepthTarget:
+//   reversed Z, larger = nearer the light, 0 = nothing drawn), drawn with both sides of every
+//   triangle (a shadow ray is stopped by either side, as the references' are) and alpha-tested
+//   cut-outs. Maps of one kind live in one atlas plane, `res` texels wide, map m in rows
+//   [m res, (m + 1) res), so a lookup is one gather per texel for any map.
+// - ShadowMapView::clipFromWorld takes a world point to the map's clip space; ndc = h.xyz / h.w
+//   (h.w = 1 for the sun's orthographic cascades), texel coordinates fx = ndcX (res / 2) +
+//   (res / 2 - 0.5), fy = ndcY (-res / 2) + (res / 2 - 0.5) (texel centres at integers, row 0 at
+//   ndc y = +1, as the rasterizer's pixels).
+// - The sun's cascades (FitSunCascades): view depth [zNear, zFar] is split by the practical
+//   scheme (splitLambda x logarithmic + (1 - splitLambda) x uniform); each slice's bounding
+//   sphere sets a square orthographic box of side 2 r (r depends only on the split depths, the
+//   field of view and the aspect, so it is the same in every frame), whose centre is snapped to
+//   the texel grid in the light's frame: a camera that moves or turns moves every texel by whole
+//   texels, so edges do not shimmer. The box spans the scene's bounds along the sun, so every
+//   caster between the sun and a receiver is drawn; instances outside it are culled
+//   (rasterizer), per cascade. zFar = min(maxDistance, the farthest corner of the scene bounds);
+//   beyond it the sun is unshadowed. A cascade whose depth range holds no visible pixel is not
+//   drawn (the lookup never picks it).
+// - Lookup (SunVisibility, ShadowLookupScalar), in the map's texels, for a receiver p with unit
+//   normal n and unit direction to the light l (nl = n.l):
+//     1. Cascade: the first whose texel coordinates of p lie inside [kGuard, res - 1 - kGuard]
+//        (the filter fits); none: visibility 1.
+//     2. Bias policy (t = the texel's world size at p: ShadowMapView::texelScale x h.w):
+//        normal offset: p' = p + n (normalOffset t sqrt(1 - nl^2)). Moving p' off the surface
+//        by that much clears the plane's own depth across a filter of radius normalOffset texels
+//        (the depth slope t tan(theta) per texel times the footprint equals the offset's height
+//        t sin(theta) / cos(theta)), without the blow-up of a slope-scaled depth bias at grazing
+//        angles; then a constant depth bias of constantBias texels towards the light (in depth
+//        units: t depthPerMetre, or depth / h.w x t for perspective maps). Both in texels of the
+//        map, so they shrink with the cascade's texels: a 0.2 m wall stays solid, a box on a
+//        floor does not leak.
+//     3. Filter: 3 x 3 bilinear comparisons one texel apart, i.e. 4 x 4 texel comparisons with
+//        separable weights (1 - a, 1, 1, a) (a the fraction of fx, likewise in y), / 9. A texel
+//        occludes when stored > dR + bias. Rows summed in order, ((w0 c0 + w1 c1) + w2 c2) + w3 c3,
+//        then the rows likewise, times 1 / 9.
+//     4. Penumbra (sun only, where cheap): the 16 texels' occluders give the mean blocker depth;
+//        the penumbra's width in texels is (dR - blocker) / depthPerMetre x tan(diameter) / t. Where
+//        it exceeds kWidePenumbraTexels (one vector's lanes test it), a second filter of 4 x 4
+//        bilinear taps spread over that width (capped at maxPenumbraTexels) replaces the first,
+//        with a slope bias of its extra radius x min(tan(theta), 4) texels. Elsewhere (most
+//        pixels: lit, fully shadowed, or near their blocker) the first filter is all.
+//   Texel coordinates are clamped to the map. All float, no FMA: the Highway kernel
+//   (shadow_kernels.cc) gives these bits on every target.
+// Thread safety: FitSunCascades and the lookups are pure; RenderSunVisibility uses oneTBB and
+// writes only its output plane.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/gbuffer.h"
+#include "core/math.h"
+#include "core/plane.h"
+#include "scene/lights.h"
+
+namespace gloam {
+
+constexpr int kMaxSunCascades = 8;
+constexpr int kShadowGuard = 3;            // texels a lookup keeps from a map's edge to pick it
+constexpr float kWidePenumbraTexels = 3.0f;
+
+struct ShadowSettings {
+  int cascades = 4;            // 1..8
+  int resolution = 2048;       // texels a side of every cascade, a multiple of 16, 64..8192
+  double maxDistance = 200.0;  // metres of view depth the cascades cover at most
+  double splitLambda = 0.8;    // 0 uniform .. 1 logarithmic splits
+  float normalOffset = 2.0f;   // texels (above)
+  float constantBias = 1.0f;   // texels
+  bool penumbra = true;        // widen the filter by the sun's angular diameter (above)
+  float maxPenumbraTexels = 16.0f;
+  // Local lights: the brightest `localShadows` (ranked by intensity / max(1 m, distance to the
+  // camera)^2) get maps of localResolution texels: a spot light of outer cone <= 60 degrees one
+  // perspective map, a point light (or a wider spot) six cube faces.
+  int localShadows = 4;        // 0..16
+  int localResolution = 512;   // a multiple of 16, 64..4096
+  // "" when valid, else what is wrong (names the setting).
+  std::string Validate() const;
+};
+
+struct ShadowMapView {
+  float clipFromWorld[16] = {};  // column-major
+  float texelScale = 0;          // world size of a texel at h.w = 1 (orthographic: the texel's size)
+  float depthPerMetre = 0;       // orthographic: depth units per metre towards the light; 0: perspective
+  bool orthographic = true;
+  // Orthographic only, for the rasterizer and for culling: the same matrix in double.
+  dmat4 clipFromWorldD{1.0};
+};
+
+// The sun's cascades of one frame.
+struct SunCascades {
+  int count = 0;             // 0: no shadow (the sun is unshadowed everywhere)
+  int resolution = 0;
+  double splits[kMaxSunCascades + 1] = {};  // view depth (metres) where each cascade starts; splits[count] = zFar
+  ShadowMapView views[kMaxSunCascades];
+  float radius[kMaxSunCascades] = {};       // bounding-sphere radius, metres
+};
+
+// Fits the cascades of `view` (perspective or orthographic cameras; a Matrix camera gets one
+// cascade over the whole scene) for a sun in unit direction `toSun`, over world bounds `scene`.
+SunCascades FitSunCascades(const FrameContext& view, const Bounds3& scene, vec3 toSun, const ShadowSettings& settings);
+
+// The shadow maps of a punctual light: a spot light whose outer cone is at most 60 degrees gets
+// one perspective map along its axis, any other light six cube faces (+x, -x, +y, -y, +z, -z,
+// shade_detail::CubeFace's order), each widened so that its cone (or 90 degree face) plus the
+// filter's reach lands inside the guard band. Perspective, reversed Z, infinite far plane, near
+// plane `zNear` metres. Returns the map count (1 or 6); views[k] for the lookups, frames[k] for
+// the rasterizer.
+constexpr double kMaxSingleMapSpotAngle = 3.14159265358979323846 / 3.0;
+int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6]);
+
+// The atlas the lookups read: `maps` square maps of `res` texels, map m at rows [m res, ...).
+struct ShadowAtlasView {
+  const float* depth = nullptr;
+  int stride = 0;  // floats per row
+  int res = 0;
+  int maps = 0;
+};
+
+// The filter's parameters of one lookup (above).
+struct ShadowFilter {
+  float normalOffset = 2.0f, constantBias = 1.0f;
+  bool penumbra = false;
+  float tanDiameter = 0;  // tan of the light's angular diameter (sun), for the penumbra width
+  float maxPenumbraTexels = 16.0f;
+};
+
+// Visibility of a light through map `map` of `atlas` for receiver p (unit normal n, unit
+// direction to the light l), steps 2-4 above. `info` (when given) says whether p's texel
+// coordinates fit the map's guard band (step 1) and whether the penumbra filter was widened.
+struct ShadowLookupInfo {
+  bool inside = false, wide = false;
+};
+float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapView& view, const ShadowFilter& filter,
+                         vec3 p, vec3 n, vec3 l, ShadowLookupInfo* info = nullptr);
+
+// The sun's visibility at every covered pixel (0 elsewhere and where n.l <= 0: a surface facing
+// away gets no sun whatever the map says), through the cascades drawn into `atlas`.
+// reference = true runs ShadowLookupScalar per pixel (the Highway kernel's twin, same bits).
+struct SunShadowPassStats {
+  uint64_t lookups = 0;  // pixels that needed one (covered, facing the sun)
+  uint64_t wide = 0;     // of them, those the penumbra filter widened
+};
+void RenderSunVisibility(const GBuffer& gbuffer, const FrameContext& frame, const SunCascades& cascades,
+                         const ShadowAtlasView& atlas, const ShadowFilter& filter, vec3 toSun, Plane<float>* out,
+                         SunShadowPassStats* stats = nullptr, bool reference = false);
+
+}  // namespace gloam
