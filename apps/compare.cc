@@ -145,6 +145,7 @@ void WriteJson(const std::string& path, const std::string& testPath, const std::
   field("ssim", JsonNumber(m.ssim));
   field("ssim_windows", std::to_string(m.ssimWindows));
   field("max_error", JsonNumber(m.maxError));
+  field("fraction_over_0.5", JsonNumber(m.fractionOverHalf));
   field("max_error_x", std::to_string(m.maxErrorX));
   field("max_error_y", std::to_string(m.maxErrorY));
   field("max_error_channel", m.maxErrorChannel >= 0 ? JsonString(channels[m.maxErrorChannel]) : "null", true);
@@ -287,6 +288,7 @@ int RunCompare(const std::vector<std::string>& args) {
                 m.maxErrorY, testChannels[m.maxErrorChannel].c_str());
   else
     std::printf("%-11s %s\n", "max error", FormatMetric(m.maxError).c_str());
+  std::printf("%-11s %s of the pixels\n", "error > 0.5", FormatMetric(m.fractionOverHalf).c_str());
   if (!heatmapPath.empty())
     std::printf("%-11s %s (scale 0 .. %s)\n", "heat map", heatmapPath.c_str(), FormatMetric(scale, 4).c_str());
   if (!jsonPath.empty()) std::printf("%-11s %s\n", "json", jsonPath.c_str());

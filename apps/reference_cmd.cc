@@ -36,6 +36,8 @@ const char* kUsage =
     "                  1 - f(d) hit, f(d) = 1 / (1 + (d / radius)^2)\n"
     "  ao-heightfield  the same AO against the depth buffer (of 'gloam render') seen as a height\n"
     "                  field: everything behind it is solid, as screen-space AO assumes\n"
+    "  sun-visibility  the fraction of the sun's disc each surface point sees ('sun_visibility'),\n"
+    "                  0 where its normal faces away: the shadow maps' ground truth\n"
     "  ao-screenspace  brute-force screen-space AO of the G-buffer (the LSAO pass's definition:\n"
     "                  every pixel of --slices slices, falloff lerp, normal clamp); --spp is\n"
     "                  ignored (not random)\n"
@@ -126,9 +128,9 @@ int RunReference(const std::vector<std::string>& args) {
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given");
   }
-  const char* kPasses = "ao, ao-heightfield, ao-screenspace, irradiance, reflection, full";
+  const char* kPasses = "ao, ao-heightfield, ao-screenspace, sun-visibility, irradiance, reflection, full";
   if (pass.empty()) throw InputError("--pass", std::string("is required (") + kPasses + ")");
-  const bool isAo = pass == "ao" || pass == "ao-heightfield" || pass == "ao-screenspace";
+  const bool isAo = pass == "ao" || pass == "ao-heightfield" || pass == "ao-screenspace" || pass == "sun-visibility";
   if (!isAo && pass != "irradiance" && pass != "reflection" && pass != "full")
     throw InputError("--pass", "unknown pass '" + pass + "'; available: " + kPasses);
   if (!haveSpp) throw InputError("--spp", "is required");
@@ -220,6 +222,14 @@ int RunReference(const std::vector<std::string>& args) {
     t1 = std::chrono::steady_clock::now();
     RenderAoReference(embree, frame, def, int(spp), &img, report);
     t2 = std::chrono::steady_clock::now();
+  } else if (pass == "sun-visibility") {
+    const LightSetup lights = lightOptions.Resolve(scene);
+    if (!lights.sun) throw InputError(scene.name, "has no sun: give --sun-direction and --sun-radiance");
+    t0 = std::chrono::steady_clock::now();
+    const EmbreeScene embree(scene);
+    t1 = std::chrono::steady_clock::now();
+    RenderSunVisibilityReference(embree, frame, *lights.sun, int(spp), &img, report);
+    t2 = std::chrono::steady_clock::now();
   } else if (pass == "ao-screenspace") {
     GBuffer gbuffer;
     Rasterizer().Render(scene, frame, {}, gbuffer);
@@ -252,7 +262,9 @@ int RunReference(const std::vector<std::string>& args) {
       coverage.at(x, y) = img.coverage.at(x, y);
       if (img.coverage.at(x, y)) ++covered, sumErr += img.stderr.at(x, y);
     }
-  WriteReferenceOutput(out, {{"ao", &img.value, nullptr}, {"ao.stderr", &img.stderr, nullptr}, {"coverage", &coverage, nullptr}});
+  const std::string layerName = pass == "sun-visibility" ? "sun_visibility" : "ao";
+  WriteReferenceOutput(out, {{layerName, &img.value, nullptr}, {layerName + ".stderr", &img.stderr, nullptr},
+                             {"coverage", &coverage, nullptr}});
   const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
   const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
   const double rays = double(width) * height + double(covered) * double(spp);

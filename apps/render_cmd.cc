@@ -19,6 +19,7 @@
 #include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
+#include "core/hash.h"
 #include "core/trace.h"
 #include "frame/frame.h"
 #include "io/io.h"
@@ -64,7 +65,8 @@ const char* kRenderUsage =
     "  --cascades N         sun cascades, 1..8 (default 4)\n"
     "  --shadow-size N      texels a side of each cascade, a multiple of 16, 64..8192 (2048)\n"
     "  --shadow-distance M  metres of view depth the cascades cover at most (200)\n"
-    "  --no-penumbra        a fixed 4x4-texel filter, not widened by the sun's angular size\n"
+    "  --pcf N              bilinear taps a side of the shadow filter, 1..3: (N+1)^2 texels (3)\n"
+    "  --no-penumbra        a fixed filter, not widened by the sun's angular size\n"
     "  --local-shadows N    punctual lights with shadow maps, the brightest first, 0..16 (4)\n"
     "  --local-shadow-size N  texels a side of their maps, 64..4096 (512)\n"
     "AO (line-sweep ambient obscurance, Quantum Break's LSAO; on by default):\n"
@@ -193,6 +195,7 @@ int RunRender(const std::vector<std::string>& args) {
       fs.shadow.maxDistance = ParseNumbers(a, value(), {1})[0];
       if (!(fs.shadow.maxDistance > 0 && fs.shadow.maxDistance <= 1e6)) throw InputError(a, "expected a distance in (0, 1e6] m");
     } else if (a == "--no-penumbra") fs.shadow.penumbra = false;
+    else if (a == "--pcf") fs.shadow.pcfTaps = ParseIntIn(a, value(), 1, 3);
     else if (a == "--local-shadows") fs.shadow.localShadows = ParseIntIn(a, value(), 0, 16);
     else if (a == "--local-shadow-size") {
       fs.shadow.localResolution = ParseIntIn(a, value(), 64, 4096);
@@ -367,7 +370,7 @@ int RunRender(const std::vector<std::string>& args) {
                  {"horizon_slices", fs.horizonSlices}, {"horizon_steps", fs.horizonSteps}};
     if (fs.gi) j["gi"] = {{"directory", fs.giDirectory}, {"radius", fs.giRadius}, {"time", fs.giTime}};
     j["shadow"] = {{"cascades", fs.shadow.cascades}, {"resolution", fs.shadow.resolution},
-                   {"max_distance", fs.shadow.maxDistance}, {"penumbra", fs.shadow.penumbra},
+                   {"max_distance", fs.shadow.maxDistance}, {"penumbra", fs.shadow.penumbra}, {"pcf", fs.shadow.pcfTaps},
                    {"local_shadows", fs.shadow.localShadows}, {"local_resolution", fs.shadow.localResolution}};
     j["lights"] = {{"sun", bool(fs.lights.sun)}, {"sky", bool(fs.lights.sky)}, {"emission", fs.lights.emission},
                    {"punctual", fs.lights.punctual.size()}, {"reflectors", fs.lights.reflectors.size()}};
@@ -382,7 +385,20 @@ int RunRender(const std::vector<std::string>& args) {
                   {"triangles_in", stats.trianglesIn}, {"triangles_set_up", stats.trianglesSetUp},
                   {"triangles_clipped", stats.trianglesClipped}, {"bin_entries", stats.binEntries},
                   {"fragments_passed", stats.fragmentsPassed}};
-    j["checksums"] = {{"covered", sums.covered}, {"sum_normal_z", sums.sumNormalZ}, {"sum_depth", sums.sumDepth}};
+    // The final image's bits (its linear planes and the display bytes), hashed in order.
+    uint64_t h = 0x243F6A8885A308D3ull;
+    auto mix = [&](const void* p, size_t n) {
+      const auto* b = static_cast<const unsigned char*>(p);
+      for (size_t i = 0; i < n; ++i) h = Mix64(h ^ b[i]) + i;
+    };
+    for (const FramePlane& p : out.planes)
+      if (p.name.rfind("final.", 0) == 0)
+        for (int y = 0; y < p.plane->height(); ++y) mix(p.plane->row(y), size_t(p.plane->width()) * 4);
+    mix(out.display.data(), out.display.size());
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)h);
+    j["checksums"] = {{"covered", sums.covered}, {"sum_normal_z", sums.sumNormalZ}, {"sum_depth", sums.sumDepth},
+                      {"final", hex}};
     j["notes"] = notes;
     WriteJsonFile(statsPath, j);
   }

@@ -104,7 +104,7 @@ struct FrameRenderer::Impl {
   std::unique_ptr<GiAtlas> atlas;
   std::string atlasDirectory;
   GiLighting litWith;
-  bool atlasRelit = false;
+  bool atlasRelit = false, relitReference = false;
   uint32_t giComponents = 0;
   Plane<float> gi[3], giSpecular[3];
   std::vector<std::pair<std::string, std::unique_ptr<Plane<float>[]>>> giParts;
@@ -195,7 +195,12 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   // G-buffer.
   RasterOptions ropts;
   ropts.depthOnly = s.depthOnly;
-  m.raster.Render(scene_, frame, ropts, m.gbuffer, &out->raster, &times);
+  if (s.reference) {
+    ScopedPassTimer t(&times, "raster(reference)");
+    RasterizeReference(scene_, frame, ropts, m.gbuffer, &out->raster);
+  } else {
+    m.raster.Render(scene_, frame, ropts, m.gbuffer, &out->raster, &times);
+  }
   out->gbuffer = &m.gbuffer;
   if (s.depthOnly) {
     out->display.clear();
@@ -299,15 +304,10 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   }
   if (sunShadows) {
     ScopedPassTimer t(&times, "shadow.lookup");
-    ShadowFilter f;
-    f.normalOffset = s.shadow.normalOffset;
-    f.constantBias = s.shadow.constantBias;
-    f.penumbra = s.shadow.penumbra;
-    f.tanDiameter = float(std::tan(double(sun->angularDiameterRadians)));
-    f.maxPenumbraTexels = s.shadow.maxPenumbraTexels;
+    const ShadowFilter f = MakeShadowFilter(s.shadow, s.shadow.penumbra, float(std::tan(double(sun->angularDiameterRadians))));
     const ShadowAtlasView av{m.sunAtlas.data(), m.sunAtlas.rowStride(), m.drawn.resolution, m.drawn.count};
     SunShadowPassStats st;
-    RenderSunVisibility(gb, frame, m.drawn, av, f, sun->directionToSun, &m.sunVisibility, &st);
+    RenderSunVisibility(gb, frame, m.drawn, av, f, sun->directionToSun, &m.sunVisibility, &st, s.reference);
     counter("shadow.lookups", double(st.lookups));
     counter("shadow.wide_penumbra", double(st.wide));
     out->planes.push_back({"sun_visibility", &m.sunVisibility});
@@ -317,12 +317,12 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   if (s.ao) {
     if (s.horizonSlices > 0) {
       ScopedPassTimer t(&times, "ao.horizon");
-      RenderHorizonAo(gb, frame, s.lsao, s.horizonSlices, s.horizonSteps, &m.ao);
+      RenderHorizonAo(gb, frame, s.lsao, s.horizonSlices, s.horizonSteps, &m.ao, s.reference);
     } else {
       LsaoStats st;
       {
         TraceSpan span("pass", "lsao");
-        m.lsao.Run(gb, frame, s.lsao, &m.ao, &st);
+        m.lsao.Run(gb, frame, s.lsao, &m.ao, &st, s.reference);
       }
       times.Add("lsao.setup", st.setupMs);
       times.Add("lsao.sweep", st.sweepMs);
@@ -370,18 +370,19 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     if (!s.lights.sun && (m.giComponents & kGiSunTransport))
       m.Note(out, "the GI volume holds sun transport but the frame has no sun: its GI is dark");
     auto relight = [&](const GiLighting& l) {
-      if (!m.atlasRelit || !m.atlas->relit() || std::memcmp(&l, &m.litWith, sizeof l) != 0) {
+      if (!m.atlasRelit || !m.atlas->relit() || std::memcmp(&l, &m.litWith, sizeof l) != 0 || m.relitReference != s.reference) {
         ScopedPassTimer t(&times, "gi.relight");
-        m.atlas->Relight(l);
+        m.atlas->Relight(l, s.reference);
         m.litWith = l;
         m.atlasRelit = true;
+        m.relitReference = s.reference;
       }
     };
     relight(lighting);
     GiPassStats st;
     {
       ScopedPassTimer t(&times, "gi");
-      RenderGi(*m.atlas, gb, frame, m.gi, &st, false, s.specular ? m.giSpecular : nullptr);
+      RenderGi(*m.atlas, gb, frame, m.gi, &st, s.reference, s.specular ? m.giSpecular : nullptr);
     }
     counter("gi.resident_cells", double(m.atlas->residentCount()));
     counter("gi.bytes", double(m.atlas->bytes()));
@@ -399,9 +400,9 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       for (float& x : localSun.skySh) x = 0.0f;
       Plane<float> a[3], b[3];
       relight(localOnly);
-      RenderGi(*m.atlas, gb, frame, a);
+      RenderGi(*m.atlas, gb, frame, a, nullptr, s.reference);
       relight(localSun);
-      RenderGi(*m.atlas, gb, frame, b);
+      RenderGi(*m.atlas, gb, frame, b, nullptr, s.reference);
       relight(lighting);
       auto add = [&](const char* name, auto value) {
         std::unique_ptr<Plane<float>[]> p(new Plane<float>[3]);
@@ -437,8 +438,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     in.lights = lights;
     in.localAtlas = localAtlasView;
     in.localViews = m.localViews.data();
-    in.localFilter.normalOffset = s.shadow.normalOffset;
-    in.localFilter.constantBias = s.shadow.constantBias;
+    in.localFilter = MakeShadowFilter(s.shadow, false, 0.0f);
     in.ao = s.ao ? &m.ao : nullptr;
     if (gi)
       for (int k = 0; k < 3; ++k) {
@@ -461,7 +461,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       in.emitted[k] = &m.comps[5][k];
     }
     ShadeStats st;
-    RenderShade(in, &st);
+    RenderShade(in, &st, s.reference);
     counter("shade.pixels", double(st.shaded));
     counter("shade.light_samples", double(st.lightSamples));
   }
@@ -519,7 +519,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     else if (s.view == FrameView::Gi && gi) ev = AutoExposureEv(m.gi, &gb.coverage);
     else ev = AutoExposureEv(m.finalRgb, &gb.coverage);
     out->exposureEv = ev;
-    ToneMapToSrgb(shown, mode == DisplayMode::ToneMapped ? ExposureScale(ev) : 1.0f, mode, &out->display);
+    ToneMapToSrgb(shown, mode == DisplayMode::ToneMapped ? ExposureScale(ev) : 1.0f, mode, &out->display, s.reference);
   }
   if (!sun && s.lights.punctual.empty() && !s.lights.sky && !(s.lights.emission && s.emission))
     m.Note(out, "the frame has no light: it is black but for what the GI volume holds");

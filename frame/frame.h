@@ -90,6 +90,11 @@ struct FrameSettings {
   // indirect_specular, emission (and sun_visibility, ao, gi whenever they run).
   bool components = false;
 
+  // Every pass runs its scalar reference twin instead of its Highway kernel (the rasterizer's
+  // RasterizeReference, the scalar LSAO, GI, shadow, shading and tone-mapping kernels): the same
+  // bits, slowly. For tests.
+  bool reference = false;
+
   // Everything off but the G-buffer: the rasterizer's benchmarks.
   static FrameSettings GBufferOnly(const Camera& camera, int width, int height);
   // "" when valid, else what is wrong, naming the setting.

@@ -42,6 +42,14 @@ Plane<uint32_t> ReadExrUint(const std::string& path, const std::string& channel)
 // 8-bit PNG writing through OpenImageIO. rgb is interleaved, width * height * channels bytes.
 void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels);
 
+// An 8-bit PNG read back (straight alpha: the file's own bytes), interleaved, rows top to bottom.
+// Throws InputError naming the file when it cannot be read or is not 8-bit.
+struct Png8 {
+  int width = 0, height = 0, channels = 0;
+  std::vector<uint8_t> pixels;
+};
+Png8 ReadPng(const std::string& path);
+
 // Previews a person can look at:
 // depth: depth of covered pixels normalised to their min..max range (near = bright, a single
 // depth value is white), grayscale, sky black;

@@ -30,6 +30,24 @@ void CheckGBuffer(const std::string& path, const GBuffer& g) {
 
 }  // namespace
 
+Png8 ReadPng(const std::string& path) {
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
+  if (!in) throw InputError(path, "cannot read the PNG: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (in->format_name() != std::string("png") || spec.format != OIIO::TypeDesc::UINT8)
+    throw InputError(path, "not an 8-bit PNG");
+  Png8 png;
+  png.width = spec.width;
+  png.height = spec.height;
+  png.channels = spec.nchannels;
+  png.pixels.resize(size_t(png.width) * size_t(png.height) * size_t(png.channels));
+  if (!in->read_image(0, 0, 0, png.channels, OIIO::TypeDesc::UINT8, png.pixels.data()))
+    throw InputError(path, "cannot read the PNG: " + in->geterror());
+  return png;
+}
+
 void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels) {
   if (width <= 0 || height <= 0) throw InputError(path, "empty image");
   if (channels < 1 || channels > 4) throw InputError(path, "PNG needs 1 to 4 channels");

@@ -29,16 +29,20 @@ struct MapCoords {
   VF fx, fy, depth, w;
 };
 
-// shadow_detail::ToMap.
-HWY_INLINE MapCoords ToMap(const float* m, int res, const VF p[3]) {
+// shadow_detail::ToMap (orthographic views without the w row, the same bits).
+HWY_INLINE MapCoords ToMap(const ShadowMapView& v, int res, const VF p[3]) {
   const DF d;
+  const float* m = v.clipFromWorld;
   VF h[4];
-  for (int r = 0; r < 4; ++r)
+  const int rows = v.orthographic ? 3 : 4;
+  for (int r = 0; r < rows; ++r)
     h[r] = hn::Add(hn::Add(hn::Add(hn::Mul(hn::Set(d, m[r]), p[0]), hn::Mul(hn::Set(d, m[4 + r]), p[1])),
                            hn::Mul(hn::Set(d, m[8 + r]), p[2])),
                    hn::Set(d, m[12 + r]));
-  const VF inv = hn::Div(hn::Set(d, 1.0f), h[3]);
   const VF half = hn::Set(d, 0.5f * float(res)), centre = hn::Set(d, 0.5f * float(res) - 0.5f);
+  if (v.orthographic)
+    return {hn::Add(hn::Mul(h[0], half), centre), hn::Add(hn::Mul(h[1], hn::Neg(half)), centre), h[2], hn::Set(d, 1.0f)};
+  const VF inv = hn::Div(hn::Set(d, 1.0f), h[3]);
   return {hn::Add(hn::Mul(hn::Mul(h[0], inv), half), centre), hn::Add(hn::Mul(hn::Mul(h[1], inv), hn::Neg(half)), centre),
           hn::Mul(h[2], inv), h[3]};
 }
@@ -80,27 +84,44 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
   const DI di;
   const int res = atlas.res;
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
-  const MapCoords c0 = ToMap(v.clipFromWorld, res, p);
+  // Only c0.w is needed (the texel's size at p): 1 for orthographic maps.
+  const VF w0 = v.orthographic ? one : ToMap(v, res, p).w;
   const VF nl = hn::Add(hn::Add(hn::Mul(n[0], l[0]), hn::Mul(n[1], l[1])), hn::Mul(n[2], l[2]));
   const VF sinT = hn::Sqrt(hn::Max(zero, hn::Sub(one, hn::Mul(nl, nl))));
-  const VF t = hn::Mul(hn::Set(d, v.texelScale), c0.w);
+  const VF t = hn::Mul(hn::Set(d, v.texelScale), w0);
   const VF off = hn::Mul(hn::Mul(hn::Set(d, f.normalOffset), t), sinT);
   const VF q[3] = {hn::Add(p[0], hn::Mul(n[0], off)), hn::Add(p[1], hn::Mul(n[1], off)), hn::Add(p[2], hn::Mul(n[2], off))};
-  const MapCoords c = ToMap(v.clipFromWorld, res, q);
+  const MapCoords c = ToMap(v, res, q);
   const VF biasD = v.orthographic ? hn::Mul(hn::Mul(hn::Set(d, f.constantBias), t), hn::Set(d, v.depthPerMetre))
                                   : hn::Mul(c.depth, hn::Set(d, f.constantBias * v.texelScale));
   const VF ref = hn::Add(c.depth, biasD);
   const VF fx = ClampCoord(c.fx, res), fy = ClampCoord(c.fy, res);
-  const VF fx0 = hn::Floor(fx), fy0 = hn::Floor(fy);
-  const VF ax = hn::Sub(fx, fx0), ay = hn::Sub(fy, fy0);
-  const VI x0 = hn::ConvertTo(di, fx0), y0 = hn::ConvertTo(di, fy0);
-  const VF wx[4] = {hn::Sub(one, ax), one, one, ax}, wy[4] = {hn::Sub(one, ay), one, one, ay};
+  const int taps = f.taps, m = taps + 1;
+  const VF back = hn::Set(d, 0.5f * float(taps - 1));
+  const VF ux = hn::Sub(fx, back), uy = hn::Sub(fy, back);
+  const VF ux0 = hn::Floor(ux), uy0 = hn::Floor(uy);
+  const VF ax = hn::Sub(ux, ux0), ay = hn::Sub(uy, uy0);
+  const VI x0 = hn::ConvertTo(di, ux0), y0 = hn::ConvertTo(di, uy0);
+  VF wx[4], wy[4];
+  for (int k = 0; k < m; ++k) {
+    wx[k] = k == 0 ? hn::Sub(one, ax) : k == taps ? ax : one;
+    wy[k] = k == 0 ? hn::Sub(one, ay) : k == taps ? ay : one;
+  }
+  // The clamped columns and the rows' first texels, once (Texel's clamp and index).
+  VI col[4], rowBase[4];
+  {
+    const VI lo = hn::Zero(di), hi = hn::Set(di, res - 1);
+    for (int k = 0; k < m; ++k) {
+      col[k] = hn::Min(hn::Max(hn::Add(x0, hn::Set(di, k)), lo), hi);
+      const VI y = hn::Min(hn::Max(hn::Add(y0, hn::Set(di, k)), lo), hi);
+      rowBase[k] = hn::Mul(hn::Add(y, hn::Set(di, map * res)), hn::Set(di, atlas.stride));
+    }
+  }
   VF rows = zero, blockSum = zero, blockCount = zero;
-  for (int j = 0; j < 4; ++j) {
+  for (int j = 0; j < m; ++j) {
     VF row = zero;
-    const VI y = hn::Add(y0, hn::Set(di, j - 1));
-    for (int k = 0; k < 4; ++k) {
-      const VF s = Texel(atlas, map, hn::Add(x0, hn::Set(di, k - 1)), y);
+    for (int k = 0; k < m; ++k) {
+      const VF s = hn::GatherIndex(d, atlas.depth, hn::Add(rowBase[j], col[k]));
       const MF occ = hn::Gt(s, ref);
       row = hn::Add(row, hn::Mul(wx[k], hn::IfThenZeroElse(occ, one)));
       blockSum = hn::Add(blockSum, hn::IfThenElseZero(occ, s));
@@ -108,7 +129,7 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
     }
     rows = hn::Add(rows, hn::Mul(wy[j], row));
   }
-  VF vis = hn::Mul(rows, hn::Set(d, 1.0f / 9.0f));
+  VF vis = hn::Mul(rows, hn::Set(d, kTapNorm[taps]));
   MF wide = hn::FirstN(d, 0);
   if (f.penumbra && v.orthographic) {
     const MF hasBlocker = hn::And(active, hn::Gt(blockCount, zero));
@@ -120,7 +141,26 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
         const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
         const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
         const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
-        const VF extra = hn::Max(zero, hn::Sub(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, f.normalOffset)));
+        const VF extra = hn::Max(zero, hn::Sub(hn::Mul(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, 1.41421356f)),
+                                               hn::Set(d, f.normalOffset)));
+        const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
+        // The umbra test of ShadowLookupScalar: all 16 occlude and so do the 4 corner texels.
+        MF umbra = hn::Eq(blockCount, hn::Set(d, float(m * m)));
+        for (int q = 0; q < 4 && !hn::AllFalse(d, hn::And(umbra, wide)); ++q) {
+          const VF cx = hn::Add(fx, hn::Mul(hn::Set(d, q & 1 ? 1.5f : -1.5f), spacing));
+          const VF cy = hn::Add(fy, hn::Mul(hn::Set(d, q & 2 ? 1.5f : -1.5f), spacing));
+          const VI ix = hn::ConvertTo(di, hn::Floor(hn::Add(cx, hn::Set(d, 0.5f))));
+          const VI iy = hn::ConvertTo(di, hn::Floor(hn::Add(cy, hn::Set(d, 0.5f))));
+          umbra = hn::And(umbra, hn::Gt(Texel(atlas, map, ix, iy), ref2));
+        }
+        wide = hn::AndNot(umbra, wide);
+      }
+      if (!hn::AllFalse(d, wide)) {
+        const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
+        const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
+        const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
+        const VF extra = hn::Max(zero, hn::Sub(hn::Mul(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, 1.41421356f)),
+                                               hn::Set(d, f.normalOffset)));
         const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
         VF sum = zero;
         for (int j = 0; j < 4; ++j)

@@ -19,7 +19,8 @@ std::string ShadowSettings::Validate() const {
   if (resolution < 64 || resolution > 8192 || resolution % 16) return "the cascade resolution must be a multiple of 16 from 64 to 8192";
   if (!(maxDistance > 0) || !(maxDistance <= 1e6)) return "the shadow distance must be in (0, 1e6] m";
   if (!(splitLambda >= 0 && splitLambda <= 1)) return "the split lambda must be in [0, 1]";
-  if (!(normalOffset >= 0 && normalOffset <= 16)) return "the normal offset must be in [0, 16] texels";
+  if (pcfTaps < 1 || pcfTaps > 3) return "the filter's taps must be 1, 2 or 3 a side";
+  if (!(normalOffset >= 0 && normalOffset <= 16)) return "the normal offset's margin must be in [0, 16] texels";
   if (!(constantBias >= 0 && constantBias <= 64)) return "the constant bias must be in [0, 64] texels";
   if (!(maxPenumbraTexels >= kWidePenumbraTexels && maxPenumbraTexels <= 64)) return "the penumbra cap must be in [3, 64] texels";
   if (localShadows < 0 || localShadows > 16) return "shadowed local lights must be from 0 to 16";
@@ -89,8 +90,13 @@ SunCascades FitSunCascades(const FrameContext& view, const Bounds3& scene, vec3 
     out.splits[1] = 1e30;
   } else {
     const dmat4 worldFromView = glm::inverse(view.viewFromWorld);
-    double farthest = 0;
-    for (const dvec3& p : cornersW) farthest = std::max(farthest, -(view.viewFromWorld * glm::dvec4(p, 1.0)).z);
+    // The far end: the scene's diagonal plus the camera's distance to its box, rounded up to a
+    // power of 2^(1/4), so that it (and every split and radius) stays the same while the camera
+    // moves around inside or near the scene.
+    const dvec3 eye = dvec3(worldFromView[3]);
+    const dvec3 outside = glm::max(dvec3(0.0), glm::max(dvec3(scene.lo) - eye, eye - dvec3(scene.hi)));
+    const double reach = glm::length(dvec3(scene.hi) - dvec3(scene.lo)) + glm::length(outside);
+    const double farthest = std::exp2(std::ceil(std::log2(std::max(reach, 1e-3)) * 4.0) / 4.0);
     const double zn = std::max(cam.zNear, 1e-6);
     double zf = std::min(settings.maxDistance, farthest);
     if (cam.projection == Camera::Projection::Orthographic) zf = std::min(zf, cam.zFar);
@@ -143,6 +149,17 @@ SunCascades FitSunCascades(const FrameContext& view, const Bounds3& scene, vec3 
   return out;
 }
 
+ShadowFilter MakeShadowFilter(const ShadowSettings& s, bool penumbra, float tanDiameter) {
+  ShadowFilter f;
+  f.taps = s.pcfTaps;
+  f.normalOffset = 0.5f * float(s.pcfTaps + 1) * 1.41421356f + s.normalOffset;
+  f.constantBias = s.constantBias;
+  f.penumbra = penumbra;
+  f.tanDiameter = tanDiameter;
+  f.maxPenumbraTexels = s.maxPenumbraTexels;
+  return f;
+}
+
 int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6]) {
   // The guard band plus the filter's two texels: the cone's edge maps to texel res - 1 - m.
   const double m = kShadowGuard + 2;
@@ -175,11 +192,16 @@ namespace shadow_detail {
 struct MapCoords {
   float fx, fy, depth, w;
 };
-inline MapCoords ToMap(const float* m, int res, vec3 p) {
+// An orthographic view's w row is (0, 0, 0, 1): h.w = 1 exactly and the division by it changes
+// nothing, so it is left out (the same bits, fewer operations).
+inline MapCoords ToMap(const ShadowMapView& v, int res, vec3 p) {
+  const float* m = v.clipFromWorld;
   float h[4];
-  for (int r = 0; r < 4; ++r) h[r] = ((m[r] * p.x + m[4 + r] * p.y) + m[8 + r] * p.z) + m[12 + r];
-  const float inv = 1.0f / h[3];
+  const int rows = v.orthographic ? 3 : 4;
+  for (int r = 0; r < rows; ++r) h[r] = ((m[r] * p.x + m[4 + r] * p.y) + m[8 + r] * p.z) + m[12 + r];
   const float half = 0.5f * float(res), centre = 0.5f * float(res) - 0.5f;
+  if (v.orthographic) return {h[0] * half + centre, h[1] * (-half) + centre, h[2], 1.0f};
+  const float inv = 1.0f / h[3];
   return {(h[0] * inv) * half + centre, (h[1] * inv) * (-half) + centre, h[2] * inv, h[3]};
 }
 inline bool InsideGuard(const MapCoords& c, int res) {
@@ -197,28 +219,37 @@ float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapV
                          vec3 p, vec3 n, vec3 l, ShadowLookupInfo* info) {
   using namespace shadow_detail;
   const int res = atlas.res;
-  const MapCoords c0 = ToMap(view.clipFromWorld, res, p);
+  const MapCoords c0 = ToMap(view, res, p);
   if (info) *info = {InsideGuard(c0, res), false};
   const float nl = (n.x * l.x + n.y * l.y) + n.z * l.z;
   const float sinT = std::sqrt(std::max(0.0f, 1.0f - nl * nl));
   const float t = view.texelScale * c0.w;
   const float off = (filter.normalOffset * t) * sinT;
   const vec3 q(p.x + n.x * off, p.y + n.y * off, p.z + n.z * off);
-  const MapCoords c = ToMap(view.clipFromWorld, res, q);
+  const MapCoords c = ToMap(view, res, q);
   const float biasD = view.orthographic ? (filter.constantBias * t) * view.depthPerMetre
                                         : c.depth * (filter.constantBias * view.texelScale);
   const float ref = c.depth + biasD;
   // Clamped a little beyond the map first (only far-off receivers move; their texels clamp).
   const float fx = std::min(std::max(c.fx, -2.0f), float(res + 1)), fy = std::min(std::max(c.fy, -2.0f), float(res + 1));
-  const float fx0 = std::floor(fx), fy0 = std::floor(fy);
-  const float ax = fx - fx0, ay = fy - fy0;
-  const int x0 = int(fx0), y0 = int(fy0);
-  const float wx[4] = {1.0f - ax, 1.0f, 1.0f, ax}, wy[4] = {1.0f - ay, 1.0f, 1.0f, ay};
+  // taps bilinear taps one texel apart a side: (taps + 1)^2 texels from u = f - (taps - 1) / 2,
+  // weights (1 - a, 1, ..., 1, a) in each axis.
+  const int taps = filter.taps, m = taps + 1;
+  const float back = 0.5f * float(taps - 1);
+  const float ux = fx - back, uy = fy - back;
+  const float ux0 = std::floor(ux), uy0 = std::floor(uy);
+  const float ax = ux - ux0, ay = uy - uy0;
+  const int x0 = int(ux0), y0 = int(uy0);
+  float wx[4], wy[4];
+  for (int k = 0; k < m; ++k) {
+    wx[k] = k == 0 ? 1.0f - ax : k == taps ? ax : 1.0f;
+    wy[k] = k == 0 ? 1.0f - ay : k == taps ? ay : 1.0f;
+  }
   float rows = 0, blockSum = 0, blockCount = 0;
-  for (int j = 0; j < 4; ++j) {
+  for (int j = 0; j < m; ++j) {
     float row = 0;
-    for (int k = 0; k < 4; ++k) {
-      const float s = Texel(atlas, map, x0 - 1 + k, y0 - 1 + j);
+    for (int k = 0; k < m; ++k) {
+      const float s = Texel(atlas, map, x0 + k, y0 + j);
       const bool occ = s > ref;
       row = row + wx[k] * (occ ? 0.0f : 1.0f);
       blockSum = blockSum + (occ ? s : 0.0f);
@@ -226,16 +257,23 @@ float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapV
     }
     rows = rows + wy[j] * row;
   }
-  float vis = rows * (1.0f / 9.0f);
+  float vis = rows * kTapNorm[taps];
   if (filter.penumbra && view.orthographic && blockCount > 0.0f) {
     const float blocker = blockSum / blockCount;
     const float width = ((blocker - c.depth) / view.depthPerMetre) * filter.tanDiameter / t;
-    if (width > kWidePenumbraTexels) {
-      const float w = std::min(width, filter.maxPenumbraTexels);
-      const float spacing = w * (1.0f / 3.0f);
-      const float tanT = std::min(sinT / std::max(nl, 1e-4f), 4.0f);
-      const float extra = std::max(0.0f, (0.5f * w + 1.0f) - filter.normalOffset);
-      const float ref2 = ref + ((extra * tanT) * t) * view.depthPerMetre;
+    const float w = std::min(width, filter.maxPenumbraTexels);
+    const float spacing = w * (1.0f / 3.0f);
+    const float tanT = std::min(sinT / std::max(nl, 1e-4f), 4.0f);
+    const float extra = std::max(0.0f, (0.5f * w + 1.0f) * 1.41421356f - filter.normalOffset);
+    const float ref2 = ref + ((extra * tanT) * t) * view.depthPerMetre;
+    // Deep in the umbra (every texel of the first filter occludes, and so do the texels nearest
+    // the wide filter's 4 corner taps) the wide filter would find no light: skipped.
+    bool umbra = blockCount == float(m * m);
+    for (int q = 0; q < 4 && umbra; ++q) {
+      const float cx = fx + (q & 1 ? 1.5f : -1.5f) * spacing, cy = fy + (q & 2 ? 1.5f : -1.5f) * spacing;
+      umbra = Texel(atlas, map, int(std::floor(cx + 0.5f)), int(std::floor(cy + 0.5f))) > ref2;
+    }
+    if (width > kWidePenumbraTexels && !umbra) {
       float sum = 0;
       for (int j = 0; j < 4; ++j)
         for (int k = 0; k < 4; ++k) {
@@ -274,7 +312,7 @@ long SunRowScalar(const SunRowContext& c, int y, long* wide) {
         const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
         vis = 1.0f;
         for (int k = 0; k < c.cascades; ++k) {
-          const MapCoords mc = ToMap(c.views[k].clipFromWorld, c.atlas.res, p);
+          const MapCoords mc = ToMap(c.views[k], c.atlas.res, p);
           if (!InsideGuard(mc, c.atlas.res)) continue;
           ShadowLookupInfo info;
           vis = ShadowLookupScalar(c.atlas, k, c.views[k], c.filter, p, n, l, &info);

@@ -19,32 +19,39 @@
 //   the texel grid in the light's frame: a camera that moves or turns moves every texel by whole
 //   texels, so edges do not shimmer. The box spans the scene's bounds along the sun, so every
 //   caster between the sun and a receiver is drawn; instances outside it are culled
-//   (rasterizer), per cascade. zFar = min(maxDistance, the farthest corner of the scene bounds);
-//   beyond it the sun is unshadowed. A cascade whose depth range holds no visible pixel is not
+//   (rasterizer), per cascade. zFar = min(maxDistance, the scene bounds' diagonal plus the
+//   camera's distance to them, rounded up to a power of 2^(1/4)): the same while the camera moves
+//   in the scene; beyond it the sun is unshadowed. A cascade whose depth range holds no visible pixel is not
 //   drawn (the lookup never picks it).
 // - Lookup (SunVisibility, ShadowLookupScalar), in the map's texels, for a receiver p with unit
 //   normal n and unit direction to the light l (nl = n.l):
 //     1. Cascade: the first whose texel coordinates of p lie inside [kGuard, res - 1 - kGuard]
 //        (the filter fits); none: visibility 1.
 //     2. Bias policy (t = the texel's world size at p: ShadowMapView::texelScale x h.w):
-//        normal offset: p' = p + n (normalOffset t sqrt(1 - nl^2)). Moving p' off the surface
-//        by that much clears the plane's own depth across a filter of radius normalOffset texels
-//        (the depth slope t tan(theta) per texel times the footprint equals the offset's height
-//        t sin(theta) / cos(theta)), without the blow-up of a slope-scaled depth bias at grazing
-//        angles; then a constant depth bias of constantBias texels towards the light (in depth
-//        units: t depthPerMetre, or depth / h.w x t for perspective maps). Both in texels of the
-//        map, so they shrink with the cascade's texels: a 0.2 m wall stays solid, a box on a
-//        floor does not leak.
-//     3. Filter: 3 x 3 bilinear comparisons one texel apart, i.e. 4 x 4 texel comparisons with
-//        separable weights (1 - a, 1, 1, a) (a the fraction of fx, likewise in y), / 9. A texel
-//        occludes when stored > dR + bias. Rows summed in order, ((w0 c0 + w1 c1) + w2 c2) + w3 c3,
-//        then the rows likewise, times 1 / 9.
-//     4. Penumbra (sun only, where cheap): the 16 texels' occluders give the mean blocker depth;
+//        normal offset: p' = p + n (o t sqrt(1 - nl^2)) with o = the filter's reach, (taps + 1)
+//        / 2 x sqrt(2) texels (its farthest texel centre, diagonally), plus a margin
+//        (ShadowSettings::normalOffset, 0.5 texels). Lifting p' off its plane by o t sin(theta)
+//        clears the plane's own depth at every texel of the filter: the plane's depth changes by
+//        t tan(theta) per texel, and the lift is worth o t tan(theta) of depth towards the light.
+//        So there is no acne at grazing angles and no slope-scaled bias to blow up there. Then a
+//        constant depth bias of constantBias texels towards the light (in depth units: t
+//        depthPerMetre, or depth / h.w x t for perspective maps). Both are in texels of the map,
+//        so they shrink with the cascade's texels: a 0.2 m wall stays solid, a box on a floor
+//        does not leak.
+//     3. Filter: n x n bilinear comparisons one texel apart (n = ShadowFilter::taps, 3 by
+//        default), i.e. (n + 1)^2 texel comparisons from u = fx - (n - 1) / 2 with separable
+//        weights (1 - a, 1, ..., 1, a) (a the fraction of u, likewise in y), / n^2. A texel
+//        occludes when stored > dR + bias. Each row summed in order from 0, then the rows.
+//     4. Penumbra (sun only, where cheap): the filter's occluders give the mean blocker depth;
 //        the penumbra's width in texels is (dR - blocker) / depthPerMetre x tan(diameter) / t. Where
 //        it exceeds kWidePenumbraTexels (one vector's lanes test it), a second filter of 4 x 4
 //        bilinear taps spread over that width (capped at maxPenumbraTexels) replaces the first,
-//        with a slope bias of its extra radius x min(tan(theta), 4) texels. Elsewhere (most
-//        pixels: lit, fully shadowed, or near their blocker) the first filter is all.
+//        with a slope bias of its extra reach ((w / 2 + 1) sqrt(2) - o texels) x min(tan(theta),
+//        4), unless the receiver
+//        is deep in the umbra (every texel of the first filter and the texels nearest the wide
+//        filter's 4 corner taps occlude). Elsewhere (most pixels: lit, fully shadowed, or near
+//        their blocker) the first filter is all. The wide filter softens the umbra's side of an
+//        edge (by symmetry the fraction there is right); the lit side keeps the first filter's.
 //   Texel coordinates are clamped to the map. All float, no FMA: the Highway kernel
 //   (shadow_kernels.cc) gives these bits on every target.
 // Thread safety: FitSunCascades and the lookups are pure; RenderSunVisibility uses oneTBB and
@@ -70,7 +77,8 @@ struct ShadowSettings {
   int resolution = 2048;       // texels a side of every cascade, a multiple of 16, 64..8192
   double maxDistance = 200.0;  // metres of view depth the cascades cover at most
   double splitLambda = 0.8;    // 0 uniform .. 1 logarithmic splits
-  float normalOffset = 2.0f;   // texels (above)
+  int pcfTaps = 3;             // bilinear taps a side of the filter, 1..3 (above)
+  float normalOffset = 0.5f;   // texels beyond the filter's reach (above)
   float constantBias = 1.0f;   // texels
   bool penumbra = true;        // widen the filter by the sun's angular diameter (above)
   float maxPenumbraTexels = 16.0f;
@@ -123,12 +131,18 @@ struct ShadowAtlasView {
 };
 
 // The filter's parameters of one lookup (above).
+constexpr float kTapNorm[4] = {0.0f, 1.0f, 0.25f, 1.0f / 9.0f};  // 1 / taps^2
 struct ShadowFilter {
-  float normalOffset = 2.0f, constantBias = 1.0f;
+  int taps = 3;  // bilinear taps a side, 1..3: (taps + 1)^2 texels
+  float normalOffset = 3.33f;  // texels, all of it (MakeShadowFilter: reach + margin)
+  float constantBias = 1.0f;
   bool penumbra = false;
   float tanDiameter = 0;  // tan of the light's angular diameter (sun), for the penumbra width
   float maxPenumbraTexels = 16.0f;
 };
+
+// The lookup's filter for these settings (the normal offset = the filter's reach + the margin).
+ShadowFilter MakeShadowFilter(const ShadowSettings& settings, bool penumbra, float tanDiameter);
 
 // Visibility of a light through map `map` of `atlas` for receiver p (unit normal n, unit
 // direction to the light l), steps 2-4 above. `info` (when given) says whether p's texel

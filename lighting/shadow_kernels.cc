@@ -47,7 +47,7 @@ long SunRowImpl(const SunRowContext& c, int y, long* wideCount) {
       vis = hn::Set(d, 1.0f);
       MF remaining = active;
       for (int k = 0; k < c.cascades && !hn::AllFalse(d, remaining); ++k) {
-        const sl::MapCoords mc = sl::ToMap(c.views[k].clipFromWorld, c.atlas.res, p);
+        const sl::MapCoords mc = sl::ToMap(c.views[k], c.atlas.res, p);
         const MF sel = hn::And(remaining, sl::InsideGuard(mc, c.atlas.res));
         if (hn::AllFalse(d, sel)) continue;
         MF wide;

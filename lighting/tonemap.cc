@@ -63,6 +63,8 @@ void ToneRowScalar(const ToneContext& c, int y) {
   uint8_t* out = c.out + size_t(y) * size_t(c.width) * 3;
   for (int x = 0; x < c.width; ++x) {
     float v[3] = {c.r[row + x] * c.scale, c.g[row + x] * c.scale, c.b[row + x] * c.scale};
+    // NaN to 0 and +inf to the largest finite float first: min and max then agree on every target.
+    for (float& q : v) q = q == q ? std::min(q, 3.4e38f) : 0.0f;
     if (c.toneMap) PbrNeutralRgb(v);
     for (int k = 0; k < 3; ++k) out[3 * x + k] = SrgbCode(v[k]);
   }

@@ -14,7 +14,8 @@
 //     peak = max(c); if peak < start: return c
 //     d = 1 - start; newPeak = 1 - d^2 / (peak + d - start); c *= newPeak / peak
 //     g = 1 - 1 / (desaturation (peak - newPeak) + 1); return c (1 - g) + newPeak g
-//   Operation order as written, float, no FMA (the Highway kernel gives these bits).
+//   Operation order as written, float, no FMA (the Highway kernel gives these bits). NaN inputs
+//   count as 0 and +inf as the largest finite float.
 // - sRGB8: core/color.h's LinearToSrgb (the nearest code, exact), through a 4096-entry table
 //   indexed by floor(x 4096) and one comparison with the next code's midpoint (each 1/4096 of
 //   [0, 1] holds at most one midpoint: the curve's steepest slope is 255 x 12.92 = 3295 codes per

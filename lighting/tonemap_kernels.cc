@@ -56,6 +56,7 @@ void ToneRowImpl(const ToneContext& c, int y) {
   for (int x = 0; x < c.width; x += int(N)) {  // rows are padded to whole vectors
     VF v[3] = {hn::Mul(hn::LoadU(d, c.r + row + x), scale), hn::Mul(hn::LoadU(d, c.g + row + x), scale),
                hn::Mul(hn::LoadU(d, c.b + row + x), scale)};
+    for (VF& q : v) q = hn::Min(hn::IfThenElseZero(hn::Eq(q, q), q), hn::Set(d, 3.4e38f));
     if (c.toneMap) PbrNeutral(v);
     for (int k = 0; k < 3; ++k) hn::Store(Code(v[k], t), DI(), codes[k]);
     const int n = std::min(int(N), c.width - x);

@@ -135,16 +135,18 @@ ImageMetrics ComputeMetrics(const std::vector<const Plane<float>*>& test,
   m.height = ref[0]->height();
   const Plane<uint8_t> counted = CountedPixels(test, ref, mask, &m);
   if (m.pixels == 0) {
-    m.rmse = m.mae = m.relMse = m.psnr = m.ssim = m.maxError = m.mse = m.peak = kNaN;
+    m.rmse = m.mae = m.relMse = m.psnr = m.ssim = m.maxError = m.mse = m.peak = m.fractionOverHalf = kNaN;
     return m;
   }
 
   double sumSq = 0, sumAbs = 0, sumRel = 0, peak = -std::numeric_limits<double>::infinity();
   double maxErr = -1;
+  uint64_t overHalf = 0;
   for (int y = 0; y < m.height; ++y) {
     double rowSq = 0, rowAbs = 0, rowRel = 0;
     for (int x = 0; x < m.width; ++x) {
       if (!counted.at(x, y)) continue;
+      bool wrong = false;
       for (int c = 0; c < m.channels; ++c) {
         const double r = ref[c]->at(x, y);
         const double d = double(test[c]->at(x, y)) - r;
@@ -159,7 +161,9 @@ ImageMetrics ComputeMetrics(const std::vector<const Plane<float>*>& test,
           m.maxErrorY = y;
           m.maxErrorChannel = c;
         }
+        wrong = wrong || ad > 0.5;
       }
+      overHalf += wrong;
     }
     sumSq += rowSq;
     sumAbs += rowAbs;
@@ -171,6 +175,7 @@ ImageMetrics ComputeMetrics(const std::vector<const Plane<float>*>& test,
   m.mae = sumAbs / n;
   m.relMse = sumRel / n;
   m.maxError = maxErr;
+  m.fractionOverHalf = double(overHalf) / double(m.pixels);
   m.peak = peak > 0 ? peak : 1.0;
   m.psnr = m.mse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(m.peak * m.peak / m.mse);
 

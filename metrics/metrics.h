@@ -13,6 +13,8 @@
 // - PSNR   = 10 log10(peak^2 / MSE) in dB; +infinity when MSE == 0 (identical counted samples).
 // - max error = the largest |d| over counted samples and where it is (x, y, channel index). Ties
 //   keep the first in raster order (rows top to bottom, x left to right, then channel order).
+// - fraction over 0.5 = the share of counted pixels where some channel's |d| > 0.5 (for
+//   visibilities in [0, 1]: pixels lit where they should be dark, or dark where lit).
 // - SSIM (Wang et al. 2004, the 8 x 8 uniform-window variant):
 //     * windows are 8 x 8 (min(8, width) x min(8, height) on smaller images), placed with stride
 //       4 from (0, 0); when the last window of a row or column does not reach the image's edge
@@ -51,6 +53,7 @@ struct ImageMetrics {
   double rmse = 0, mae = 0, relMse = 0, psnr = 0, ssim = 0, maxError = 0;
   int maxErrorX = -1, maxErrorY = -1, maxErrorChannel = -1;
   double mse = 0;
+  double fractionOverHalf = 0;  // counted pixels with |d| > 0.5 in some channel, / pixels
   double peak = 1;              // L of PSNR and SSIM
   int channels = 0;
   int width = 0, height = 0;

@@ -533,8 +533,10 @@ HWY_INLINE size_t VisibilityVector(const TileJob& job, const TriSetup& t, uint32
   // Shading constants now, while the record is in L1: the resolve would fetch it again.
   if (!alphaTest && !job.depthOnly) Shade(job, local);
   hn::Store(hn::IfThenElse(pass, z, zOld), df, zRow);
-  uint32_t* idRow = scratch.id + o;
-  hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), hn::Set(du, local), hn::Load(du, idRow)), du, idRow);
+  if (!job.depthOnly) {  // depth-only tiles resolve depth alone: no triangle ids
+    uint32_t* idRow = scratch.id + o;
+    hn::Store(hn::IfThenElse(hn::RebindMask(du, pass), hn::Set(du, local), hn::Load(du, idRow)), du, idRow);
+  }
   return hn::CountTrue(df, pass);
 }
 
@@ -557,7 +559,7 @@ uint64_t RasterizeTileImpl(const TileJob& job) {
   for (int y = 0; y < th; ++y)
     for (int x = 0; x < twv; x += N) {
       hn::Store(hn::Zero(df), df, scratch.depth + y * kTileSize + x);
-      hn::Store(hn::Set(du, kNoId), du, scratch.id + y * kTileSize + x);
+      if (!job.depthOnly) hn::Store(hn::Set(du, kNoId), du, scratch.id + y * kTileSize + x);
     }
   scratch.tris.clear();
   scratch.shadeReady.clear();

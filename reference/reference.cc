@@ -442,6 +442,43 @@ void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, cons
   }, progress);
 }
 
+void RenderSunVisibilityReference(const EmbreeScene& scene, const FrameContext& frame, const Sun& sun, int spp,
+                                  ReferenceImage* out, const std::function<void(double)>& progress) {
+  AllocateImage(frame, spp, out);
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  const vec3 l = glm::normalize(sun.directionToSun);
+  vec3 t, b;
+  Basis(l, &t, &b);
+  const double cosMax = std::cos(0.5 * double(sun.angularDiameterRadians));
+  ForEachRow(frame.height, [&](int y) {
+    for (int x = 0; x < frame.width; ++x) {
+      vec3 o, dir;
+      PixelRay(frame, worldFromClip, x, y, &o, &dir);
+      const EmbreeScene::Hit h = scene.IntersectPrimary(o, dir);
+      double sum = 0, sum2 = 0;
+      if (h.hit && glm::dot(h.shadingNormal, l) > 0) {
+        const vec3 origin = h.position + h.geometricNormal * (1e-4f * (1.0f + std::max({std::abs(h.position.x),
+                                                                                        std::abs(h.position.y),
+                                                                                        std::abs(h.position.z)})));
+        for (int s = 0; s < spp; ++s) {
+          double u1, u2;
+          Random2(uint64_t(y) * uint64_t(frame.width) + uint64_t(x), uint32_t(s), 0x5A11D15Cull, &u1, &u2);
+          const double c = 1.0 - u1 * (1.0 - cosMax), sn = std::sqrt(std::max(0.0, 1.0 - c * c)), phi = 2 * kPi * u2;
+          const vec3 w = glm::normalize(t * float(sn * std::cos(phi)) + b * float(sn * std::sin(phi)) + l * float(c));
+          const double v = scene.Unoccluded(origin, w, 0.0f, std::numeric_limits<float>::infinity()) ? 1.0 : 0.0;
+          sum += v;
+          sum2 += v * v;
+        }
+      }
+      const double mean = sum / spp;
+      const double var = spp > 1 ? std::max(0.0, (sum2 - sum * mean) / (spp - 1)) : 0.0;
+      out->value.at(x, y) = float(mean);
+      out->stderr.at(x, y) = float(std::sqrt(var / spp));
+      out->coverage.at(x, y) = h.hit ? 1 : 0;
+    }
+  }, progress);
+}
+
 void RenderAoHeightfieldReference(const GBuffer& gb, const FrameContext& frame, const AoDefinition& def, int spp,
                                   ReferenceImage* out, const std::function<void(double)>& progress) {
   AllocateImage(frame, spp, out);

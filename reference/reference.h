@@ -118,6 +118,14 @@ struct ReferenceImage {
 void RenderAoReference(const EmbreeScene& scene, const FrameContext& frame, const AoDefinition& def, int spp,
                        ReferenceImage* out, const std::function<void(double)>& progress = {});
 
+// The sun's visibility at the camera view's surface points (the shadow maps' ground truth): the
+// fraction of the sun's disc (Sun::angularDiameterRadians around directionToSun) seen from the
+// hit, from `spp` directions uniform in the disc's cone, hashed from (pixel, sample); 0 where the
+// shading normal faces away from the sun (n . l <= 0), as the frame's lookup defines it, and
+// where nothing is hit. Occluders are every triangle, both sides, alpha cut-outs tested.
+void RenderSunVisibilityReference(const EmbreeScene& scene, const FrameContext& frame, const Sun& sun, int spp,
+                                  ReferenceImage* out, const std::function<void(double)>& progress = {});
+
 // AO against the depth buffer seen as a height field (technique.md §4, reference (2) of LSAO): the
 // G-buffer's surface points (from its reversed-Z depth) are joined into a mesh, two triangles per
 // 2x2 block of covered pixels (one where three are covered), including across depth

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -74,6 +75,48 @@ TEST(Cli, RenderWritesEveryLayerPreviewsAndStats) {
   EXPECT_TRUE(j["passes_ms"].contains("raster.tiles"));
 }
 
+// The lit frame as a new user gets it: the tone-mapped image and the previews, a trace of the
+// passes and tasks, first-frame and steady-state times, the debug views.
+TEST(Cli, RenderLitFrameTraceTimesAndViews) {
+  const fs::path dir = test::ScratchDir("cli-lit");
+  const std::string png = (dir / "lit.png").string(), trace = (dir / "trace.json").string(),
+                    stats = (dir / "s.json").string();
+  const CliRun r = Gloam("render --size 96x54 --threads 2 --out " + (dir / "lit.exr").string() + " --png " + png +
+                         " --trace " + trace + " --stats " + stats);
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* col : {"first ms", "steady ms", "shadow.lookup", "shade", "tonemap", "gi", "lsao.gather"})
+    EXPECT_NE(r.output.find(col), std::string::npos) << col << "\n" << r.output;
+  for (const char* f : {"lit.png", "lit-albedo.png", "lit-depth.png", "lit-normal.png", "lit-ao.png", "lit-gi.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const ExrImage img = ReadExr((dir / "lit.exr").string());
+  for (const char* layer : {"final.R", "final.G", "final.B", "ao", "gi.R", "gi_specular.G", "sun_visibility"})
+    EXPECT_NE(img.Find(layer), nullptr) << layer;
+  std::ifstream ts(trace);
+  const nlohmann::json t = nlohmann::json::parse(ts);
+  std::set<std::string> passes, tasks;
+  std::set<int> threads;
+  for (const auto& e : t["traceEvents"]) {
+    if (e["ph"] != "X") continue;
+    (e["cat"] == "pass" ? passes : tasks).insert(e["name"].get<std::string>());
+    threads.insert(e["tid"].get<int>());
+    EXPECT_GE(e["dur"].get<double>(), 0.0);
+  }
+  for (const char* p : {"raster.tiles", "shadow.lookup", "lsao", "gi", "shade", "tonemap"}) EXPECT_TRUE(passes.count(p)) << p;
+  for (const char* p : {"raster.tile", "shade.rows", "gi.rows", "lsao.gather"}) EXPECT_TRUE(tasks.count(p)) << p;
+  EXPECT_GE(threads.size(), 1u);
+  std::ifstream ss(stats);
+  const nlohmann::json j = nlohmann::json::parse(ss);
+  EXPECT_TRUE(j["first_frame_ms"].contains("raster.allocate"));
+  EXPECT_TRUE(j["passes_ms"].contains("shade"));
+  EXPECT_EQ(j["frames"], 2);
+  // --view albedo shows the albedo preview's bytes; the default view is another picture.
+  const CliRun a = Gloam("render --size 96x54 --view albedo --png " + (dir / "a.png").string() + " --out " +
+                         (dir / "a.exr").string());
+  ASSERT_EQ(a.status, 0) << a.output;
+  EXPECT_EQ(ReadPng((dir / "a.png").string()).pixels, ReadPng((dir / "lit-albedo.png").string()).pixels);
+  EXPECT_NE(ReadPng(png).pixels, ReadPng((dir / "lit-albedo.png").string()).pixels);
+}
+
 TEST(Cli, OutputDoesNotDependOnThreadsOrIsa) {
   const fs::path dir = test::ScratchDir("cli-determinism");
   std::string first;
@@ -115,6 +158,13 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
       {"render soup:10", "soup:10"},
       {"render quads:-3", "quads:-3"},
       {"explode", "explode"},
+      {"render --exposure 50", "--exposure"},
+      {"render --view bogus", "--view"},
+      {"render --cascades 0", "--cascades"},
+      {"render --shadow-size 100", "--shadow-size"},
+      {"render --pcf 4", "--pcf"},
+      {"render --local-shadows 99", "--local-shadows"},
+      {"render --no-ao --ao-step 4", "--no-ao"},
   };
   for (const auto& c : cases) {
     const CliRun r = Gloam(c.args + out);

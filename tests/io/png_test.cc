@@ -15,30 +15,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Png {
-  int width = 0, height = 0, channels = 0;
-  std::vector<uint8_t> pixels;
+struct Png : Png8 {
   uint8_t at(int x, int y, int c) const { return pixels[(size_t(y) * width + x) * channels + c]; }
 };
 
-// Reads back with OpenImageIO, straight alpha (the file's own bytes).
-Png ReadPng(const std::string& path) {
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);
-  auto in = OIIO::ImageInput::open(path, &config);
-  if (!in) {
-    ADD_FAILURE() << "cannot open " << path << ": " << OIIO::geterror();
-    return {};
-  }
+Png ReadPngBack(const std::string& path) {
   Png png;
-  const OIIO::ImageSpec& spec = in->spec();
-  EXPECT_EQ(in->format_name(), std::string("png"));
-  EXPECT_EQ(spec.format, OIIO::TypeDesc::UINT8);
-  png.width = spec.width;
-  png.height = spec.height;
-  png.channels = spec.nchannels;
-  png.pixels.resize(size_t(png.width) * png.height * png.channels);
-  EXPECT_TRUE(in->read_image(0, 0, 0, png.channels, OIIO::TypeDesc::UINT8, png.pixels.data())) << in->geterror();
+  static_cast<Png8&>(png) = ReadPng(path);
   return png;
 }
 
@@ -97,7 +80,7 @@ TEST(Png, DepthPreview) {
   const fs::path dir = test::ScratchDir("png_depth");
   const std::string path = (dir / "depth.png").string();
   WriteDepthPng(path, MakeHandMade());
-  const Png png = ReadPng(path);
+  const Png png = ReadPngBack(path);
   ASSERT_EQ(png.width, kW);
   ASSERT_EQ(png.height, kH);
   ASSERT_EQ(png.channels, 1);
@@ -112,7 +95,7 @@ TEST(Png, DepthPreviewOfOneDepthIsWhite) {
       if (kCoverage[y][x]) g.depth.at(x, y) = 0.3f;
   const std::string path = (test::ScratchDir("png_depth_flat") / "d.png").string();
   WriteDepthPng(path, g);
-  const Png png = ReadPng(path);
+  const Png png = ReadPngBack(path);
   ASSERT_EQ(png.channels, 1);
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < kW; ++x) EXPECT_EQ(int(png.at(x, y, 0)), kCoverage[y][x] ? 255 : 0);
@@ -121,7 +104,7 @@ TEST(Png, DepthPreviewOfOneDepthIsWhite) {
 TEST(Png, NormalPreview) {
   const std::string path = (test::ScratchDir("png_normal") / "normal.png").string();
   WriteNormalPng(path, MakeHandMade());
-  const Png png = ReadPng(path);
+  const Png png = ReadPngBack(path);
   ASSERT_EQ(png.width, kW);
   ASSERT_EQ(png.height, kH);
   ASSERT_EQ(png.channels, 3);
@@ -136,7 +119,7 @@ TEST(Png, NormalPreview) {
 TEST(Png, AlbedoPreview) {
   const std::string path = (test::ScratchDir("png_albedo") / "albedo.png").string();
   WriteAlbedoPng(path, MakeHandMade());
-  const Png png = ReadPng(path);
+  const Png png = ReadPngBack(path);
   ASSERT_EQ(png.width, kW);
   ASSERT_EQ(png.height, kH);
   ASSERT_EQ(png.channels, 3);
@@ -156,7 +139,7 @@ TEST(Png, RgbaBytesAreWrittenAsGiven) {
   const std::string path = (test::ScratchDir("png_rgba") / "rgba.png").string();
   const std::vector<uint8_t> px = {10, 20, 30, 0, 200, 100, 50, 128, 1, 2, 3, 255};
   WritePng(path, 3, 1, 4, px.data());
-  const Png png = ReadPng(path);
+  const Png png = ReadPngBack(path);
   ASSERT_EQ(png.channels, 4);
   EXPECT_EQ(png.pixels, px);
 }

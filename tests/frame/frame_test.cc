@@ -1,0 +1,447 @@
+// The lit frame end to end (frame/frame.h): analytic cases with known answers, the shadow maps'
+// hard cases, bit-identical output for any thread count, SIMD target and the scalar twins, and a
+// golden image of the built-in room.
+#include <gtest/gtest.h>
+#include <hwy/targets.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <cstdlib>
+#include <functional>
+
+#include "apps/bake_cmd.h"
+#include "core/pixel.h"
+#include "frame/frame.h"
+#include "io/io.h"
+#include "lighting/shadow.h"
+#include "scene/builtin.h"
+#include "tests/test_support.h"
+
+namespace gloam {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr double kPi = 3.14159265358979323846;
+
+Material Matte(vec3 albedo, bool doubleSided = false) {
+  Material m;
+  m.name = "matte";
+  m.baseColorFactor = vec4(albedo, 1.0f);
+  m.roughness = 1.0f;
+  m.metallic = 0.0f;
+  m.doubleSided = doubleSided;
+  return m;
+}
+
+// A 40 x 40 m floor at y = 0 (a grid facing +y), material 0.
+Scene FloorScene() {
+  Scene s;
+  s.name = "floor";
+  s.materials.push_back(Matte(vec3(0.5f)));
+  s.meshes.push_back(MakeGridMesh(4, 0));
+  s.instances.push_back(Instance{0, glm::rotate(dmat4(1.0), -kPi / 2, dvec3(1, 0, 0)) * glm::scale(dmat4(1.0), dvec3(20, 20, 1)), "floor"});
+  return s;
+}
+
+void AddBox(Scene& s, vec3 lo, vec3 hi, uint32_t material, const std::string& name) {
+  s.meshes.push_back(MakeBoxMesh((hi - lo) * 0.5f, material));
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1), glm::translate(dmat4(1.0), dvec3((lo + hi) * 0.5f)), name});
+}
+
+// Direct light alone: no AO, no GI, no emission.
+FrameSettings DirectOnly(const Scene& scene, const Camera& camera, int w, int h) {
+  FrameSettings f;
+  f.camera = camera;
+  f.width = w;
+  f.height = h;
+  f.lights = LightSetup::FromScene(scene);
+  f.ao = false;
+  f.gi = false;
+  f.components = true;
+  return f;
+}
+
+Sun SunAt(double elevationDeg, double azimuthDeg) {
+  const double e = elevationDeg * kPi / 180, a = azimuthDeg * kPi / 180;
+  Sun sun;
+  sun.directionToSun = vec3(float(std::cos(e) * std::cos(a)), float(std::sin(e)), float(std::cos(e) * std::sin(a)));
+  sun.radiance = vec3(1000.0f, 900.0f, 800.0f);
+  sun.angularDiameterRadians = 0.0093f;
+  return sun;
+}
+
+// Calls f(x, y, worldPoint) for every covered pixel.
+void ForEachCovered(const FrameOutputs& out, const FrameSettings& s, const std::function<void(int, int, vec3)>& f) {
+  const FrameContext frame = FrameContext::Make(s.camera, s.width, s.height);
+  float m[16];
+  WorldFromClipFloat(frame, m);
+  const GBuffer& gb = *out.gbuffer;
+  for (int y = 0; y < gb.height; ++y)
+    for (int x = 0; x < gb.width; ++x)
+      if (gb.coverage.at(x, y)) f(x, y, PixelWorld(m, PixelNdcX(x, gb.width), PixelNdcY(y, gb.height), gb.depth.at(x, y)));
+}
+
+// A Lambert plane under the sun: E = E_sun cos(theta) exactly where lit, and lit everywhere (no
+// acne) from 60 degrees down to 3 degrees above the horizon.
+TEST(FrameAnalytic, PlaneUnderTheSunGetsESunCosTheta) {
+  for (const double elevation : {60.0, 30.0, 10.0, 5.0, 3.0}) {
+    Scene s = FloorScene();
+    s.sun = SunAt(elevation, 20);
+    const Camera cam = Camera::LookAt("cam", {0, 3, 6}, {0, 0, -2}, {0, 1, 0}, 60);
+    const FrameSettings f = DirectOnly(s, cam, 160, 90);
+    FrameRenderer r(s);
+    FrameOutputs out;
+    r.Render(f, &out);
+    const Plane<float>* vis = out.Find("sun_visibility");
+    const Plane<float>* e[3] = {out.Find("sun_direct.R"), out.Find("sun_direct.G"), out.Find("sun_direct.B")};
+    ASSERT_TRUE(vis && e[0] && e[1] && e[2]);
+    const vec3 eSun = SunIlluminance(*s.sun);
+    int covered = 0;
+    ForEachCovered(out, f, [&](int x, int y, vec3) {
+      ++covered;
+      ASSERT_EQ(vis->at(x, y), 1.0f) << "acne at " << x << "," << y << ", elevation " << elevation;
+      ASSERT_EQ(out.gbuffer->normalY.at(x, y), 1.0f);
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(e[c]->at(x, y), eSun[c] * s.sun->directionToSun.y) << elevation;
+    });
+    EXPECT_GT(covered, 160 * 90 / 2);
+    // And E_sun is the disc's: pi L sin^2(a).
+    const double sa = std::sin(0.5 * 0.0093);
+    EXPECT_NEAR(eSun.x, kPi * 1000.0 * sa * sa, 1e-6 * eSun.x);
+  }
+}
+
+// A point light's inverse-square law and a spot light's cone falloff, with their shadow maps on
+// (an open floor: nothing to shadow, so the maps must give 1).
+TEST(FrameAnalytic, PointLightInverseSquareAndSpotFalloff) {
+  for (const bool spot : {false, true}) {
+    Scene s = FloorScene();
+    PunctualLight l;
+    l.position = vec3(0.5f, 2.0f, -1.0f);
+    l.intensity = vec3(40.0f, 20.0f, 10.0f);
+    if (spot) {
+      l.type = PunctualType::Spot;
+      l.direction = glm::normalize(vec3(0.1f, -1.0f, 0.05f));
+      l.innerConeAngle = 0.3f;
+      l.outerConeAngle = 0.6f;
+    }
+    s.lights.push_back(l);
+    const Camera cam = Camera::LookAt("cam", {0, 4, 4}, {0, 0, -1}, {0, 1, 0}, 70);
+    const FrameSettings f = DirectOnly(s, cam, 128, 96);
+    FrameRenderer r(s);
+    FrameOutputs out;
+    r.Render(f, &out);
+    const Plane<float>* e = out.Find("local_direct.R");
+    ASSERT_TRUE(e);
+    double worst = 0;
+    int lit = 0, dark = 0;
+    ForEachCovered(out, f, [&](int x, int y, vec3 p) {
+      const dvec3 d = dvec3(l.position) - dvec3(p);
+      const double r2 = glm::dot(d, d), r = std::sqrt(r2);
+      const double full = double(l.intensity.x) * (d.y / r) / r2;
+      double want = full;
+      if (spot) {
+        const double cd = glm::dot(-d / r, dvec3(l.direction));
+        const double t = std::clamp((cd - std::cos(0.6)) / (std::cos(0.3) - std::cos(0.6)), 0.0, 1.0);
+        want *= t * t;
+        if (cd < std::cos(0.6) - 1e-4) {
+          EXPECT_EQ(e->at(x, y), 0.0f);
+          ++dark;
+          return;
+        }
+      }
+      ++lit;
+      // Relative to the unwindowed value: the cone's t^2 near 0 has float's absolute error.
+      worst = std::max(worst, std::abs(double(e->at(x, y)) - want) / full);
+    });
+    // float arithmetic of a point 4 m away: a few ulps of relative error.
+    EXPECT_LT(worst, 2e-5) << (spot ? "spot" : "point");
+    EXPECT_GT(lit, 300);
+    if (spot) {
+      EXPECT_GT(dark, 1000);
+    }
+    for (const auto& [name, v] : out.counters) {
+      if (name == "shadow.local_maps") {
+        EXPECT_EQ(v, spot ? 1.0 : 6.0);
+      }
+    }
+  }
+}
+
+// A box resting on a floor under a 40-degree sun: the floor in the box's shadow is dark up to
+// the box's base (no light leaking under it), and lit outside, away from the edge.
+TEST(FrameShadows, NoLeakUnderABoxOnAFloor) {
+  Scene s = FloorScene();
+  AddBox(s, vec3(-0.5f, 0.0f, -0.5f), vec3(0.5f, 1.0f, 0.5f), 0, "box");
+  s.sun = SunAt(40, 200);
+  const vec3 l = s.sun->directionToSun;
+  // The shadow on the floor: the footprint swept along the sun's floor projection by the box's
+  // height (the top face's shadow); q is shadowed when q - t sweep lies in the footprint for
+  // some t in [0, 1].
+  const vec2 sweep = -vec2(l.x, l.z) / l.y;
+  const Camera cam = Camera::LookAt("cam", {2.5, 3.0, 3.0}, {-0.6, 0.0, -0.3}, {0, 1, 0}, 60);
+  const FrameSettings f = DirectOnly(s, cam, 320, 180);
+  FrameRenderer r(s);
+  FrameOutputs out;
+  r.Render(f, &out);
+  const Plane<float>* vis = out.Find("sun_visibility");
+  ASSERT_TRUE(vis);
+  int inside = 0, outside = 0, nearBase = 0;
+  const float margin = 0.03f;  // a few texels of the cascades here, and the penumbra
+  ForEachCovered(out, f, [&](int x, int y, vec3 p) {
+    if (std::abs(p.y) > 1e-3f) return;  // floor pixels only
+    const vec2 q(p.x, p.z);
+    bool shadowed = false, clear = true;
+    for (int k = 0; k <= 200; ++k) {
+      const vec2 c = q - sweep * (float(k) / 200.0f);
+      const float m = std::max(std::abs(c.x), std::abs(c.y));
+      shadowed = shadowed || m < 0.5f - margin;
+      clear = clear && m > 0.5f + margin;
+    }
+    if (std::max(std::abs(q.x), std::abs(q.y)) < 0.5f) return;  // under the box: not visible
+    if (shadowed) {
+      ++inside;
+      EXPECT_EQ(vis->at(x, y), 0.0f) << "light under the box's shadow at (" << q.x << ", " << q.y << ")";
+      if (std::max(std::abs(q.x), std::abs(q.y)) < 0.5f + 2 * margin) ++nearBase;
+    } else if (clear) {
+      ++outside;
+      EXPECT_EQ(vis->at(x, y), 1.0f) << "shadow where the floor is lit at (" << q.x << ", " << q.y << ")";
+    }
+  });
+  EXPECT_GT(inside, 500);
+  EXPECT_GT(outside, 5000);
+  EXPECT_GT(nearBase, 50);  // the contact region was seen and is dark
+}
+
+// A thin wall (5 cm) standing on the floor, the sun low behind it: its shadow starts at its foot
+// (no peter-panning gap), and its sunlit face is lit (no acne on a thin caster).
+TEST(FrameShadows, ThinWallCastsFromItsFootAndIsLitOnItsFace) {
+  Scene s = FloorScene();
+  AddBox(s, vec3(-2.0f, 0.0f, -0.025f), vec3(2.0f, 1.0f, 0.025f), 0, "wall");
+  s.sun = SunAt(30, -90);  // the sun towards -z: the shadow falls towards +z
+  const Camera cam = Camera::LookAt("cam", {1.5, 2.0, 3.5}, {0, 0.2, 0.6}, {0, 1, 0}, 65);
+  const FrameSettings f = DirectOnly(s, cam, 320, 180);
+  FrameRenderer r(s);
+  FrameOutputs out;
+  r.Render(f, &out);
+  const Plane<float>* vis = out.Find("sun_visibility");
+  ASSERT_TRUE(vis);
+  const float shadowLength = 1.0f / std::tan(float(30 * kPi / 180));
+  int behind = 0, atFoot = 0;
+  ForEachCovered(out, f, [&](int x, int y, vec3 p) {
+    if (std::abs(p.y) > 1e-3f || std::abs(p.x) > 1.5f) return;
+    if (p.z > 0.025f && p.z < 0.025f + shadowLength - 0.05f) {
+      ++behind;
+      EXPECT_EQ(vis->at(x, y), 0.0f) << "a gap in the wall's shadow at z " << p.z;
+      if (p.z < 0.06f) ++atFoot;
+    }
+    if (p.z > 0.025f + shadowLength + 0.05f) {
+      EXPECT_EQ(vis->at(x, y), 1.0f) << "shadow beyond the wall's at z " << p.z;
+    }
+  });
+  EXPECT_GT(behind, 2000);
+  EXPECT_GT(atFoot, 10);
+  // The wall's sunlit face (its -z side, normal (0, 0, -1)) is lit: seen from a camera on that side.
+  const Camera front = Camera::LookAt("front", {0.8, 0.8, -3.0}, {0, 0.5, 0}, {0, 1, 0}, 50);
+  const FrameSettings g = DirectOnly(s, front, 160, 90);
+  r.Render(g, &out);
+  int face = 0;
+  ForEachCovered(out, g, [&](int x, int y, vec3 p) {
+    if (std::abs(p.z + 0.025f) > 1e-3f || p.y < 0.05f || p.y > 0.95f || std::abs(p.x) > 1.9f) return;
+    ++face;
+    EXPECT_EQ(out.Find("sun_visibility")->at(x, y), 1.0f) << "acne on the wall's face at " << p.x << "," << p.y;
+  });
+  EXPECT_GT(face, 1000);
+}
+
+// Cascades are snapped to their texels: moving the camera moves a fixed world point by a whole
+// number of texels in every cascade, so shadow edges do not crawl.
+TEST(FrameShadows, CascadesMoveByWholeTexels) {
+  const Scene room = MakeBuiltinRoom();
+  Bounds3 b;
+  for (const Instance& in : room.instances)
+    for (int c = 0; c < 8; ++c) {
+      const Mesh& m = room.meshes[in.mesh];
+      b.Extend(vec3(in.worldFromObject * glm::dvec4(c & 1 ? m.bounds.hi.x : m.bounds.lo.x, c & 2 ? m.bounds.hi.y : m.bounds.lo.y,
+                                                    c & 4 ? m.bounds.hi.z : m.bounds.lo.z, 1.0)));
+    }
+  ShadowSettings ss;
+  const vec3 toSun = room.sun->directionToSun;
+  const SunCascades a = FitSunCascades(FrameContext::Make(room.cameras[0], 1280, 720), b, toSun, ss);
+  Camera moved = room.cameras[0];
+  moved.worldFromView = glm::translate(dmat4(1.0), dvec3(0.0123, -0.0071, 0.0311)) * moved.worldFromView;
+  const SunCascades c = FitSunCascades(FrameContext::Make(moved, 1280, 720), b, toSun, ss);
+  ASSERT_EQ(a.count, ss.cascades);
+  ASSERT_EQ(c.count, ss.cascades);
+  for (int k = 0; k < a.count; ++k) {
+    EXPECT_EQ(a.radius[k], c.radius[k]) << k;
+    for (const dvec3 p : {dvec3(0.3, 0.2, -1.0), dvec3(-2.0, 1.0, 2.5)}) {
+      const glm::dvec4 pa = a.views[k].clipFromWorldD * glm::dvec4(p, 1.0), pc = c.views[k].clipFromWorldD * glm::dvec4(p, 1.0);
+      const double dx = (pa.x - pc.x) * 0.5 * ss.resolution, dy = (pa.y - pc.y) * 0.5 * ss.resolution;
+      EXPECT_NEAR(dx, std::round(dx), 1e-6) << "cascade " << k;
+      EXPECT_NEAR(dy, std::round(dy), 1e-6) << "cascade " << k;
+    }
+  }
+}
+
+// The room with a spot and a point light added, and its GI volume baked quickly.
+struct LitRoom {
+  Scene scene;
+  FrameSettings settings;
+};
+const LitRoom& Room() {
+  static const LitRoom r = [] {
+    LitRoom room;
+    room.scene = MakeBuiltinRoom();
+    PunctualLight spot;
+    spot.type = PunctualType::Spot;
+    spot.position = vec3(-1.5f, 2.6f, -2.0f);
+    spot.direction = glm::normalize(vec3(0.3f, -1.0f, 0.2f));
+    spot.intensity = vec3(8.0f, 6.0f, 4.0f);
+    spot.innerConeAngle = 0.3f;
+    spot.outerConeAngle = 0.7f;
+    PunctualLight point;
+    point.position = vec3(1.8f, 1.2f, 2.0f);
+    point.intensity = vec3(2.0f, 3.0f, 4.0f);
+    point.range = 6.0f;
+    room.scene.lights = {spot, point};
+    FrameSettings& f = room.settings;
+    f.camera = room.scene.cameras[0];
+    f.width = 160;
+    f.height = 90;
+    f.lights = LightSetup::FromScene(room.scene);
+    f.shadow.resolution = 256;
+    f.shadow.localResolution = 128;
+    f.components = true;
+    const fs::path dir = test::ScratchDir("frame-room-gi");
+    BakeSettings bake;
+    bake.directions = 16;
+    bake.path.maxBounces = 2;
+    cli::BakeScene(room.scene, f.lights, bake, {}, dir.string(), true);
+    f.giDirectory = dir.string();
+    return room;
+  }();
+  return r;
+}
+
+std::string DiffPlanes(const FrameOutputs& a, const FrameOutputs& b) {
+  if (a.planes.size() != b.planes.size()) return "different plane sets";
+  for (size_t i = 0; i < a.planes.size(); ++i) {
+    const Plane<float>& p = *a.planes[i].plane;
+    const Plane<float>& q = *b.planes[i].plane;
+    if (a.planes[i].name != b.planes[i].name) return "plane order differs";
+    for (int y = 0; y < p.height(); ++y)
+      if (std::memcmp(p.row(y), q.row(y), size_t(p.width()) * 4) != 0) return a.planes[i].name + " differs in row " + std::to_string(y);
+  }
+  if (a.display != b.display) return "display differs";
+  return "";
+}
+
+// Every plane and the display image: the same bits for 1, 2 and 3 threads, on every SIMD target,
+// and for the scalar twins of every pass.
+TEST(FrameDeterminism, SameBitsForThreadsTargetsAndScalarTwins) {
+  const LitRoom& room = Room();
+  FrameOutputs base;
+  FrameRenderer r0(room.scene);
+  tbb::task_arena(1).execute([&] { r0.Render(room.settings, &base); });
+  ASSERT_NE(base.Find("final.R"), nullptr);
+  ASSERT_NE(base.Find("gi.R"), nullptr);
+  ASSERT_NE(base.Find("sun_visibility"), nullptr);
+  double sumLocal = 0;
+  for (int y = 0; y < 90; ++y)
+    for (int x = 0; x < 160; ++x) sumLocal += base.Find("local_direct.G")->at(x, y);
+  EXPECT_GT(sumLocal, 0.0);
+  for (int threads : {2, 3}) {
+    FrameRenderer r(room.scene);
+    FrameOutputs out;
+    tbb::task_arena(threads).execute([&] { r.Render(room.settings, &out); });
+    EXPECT_EQ(DiffPlanes(out, base), "") << threads << " threads";
+  }
+  for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    FrameRenderer r(room.scene);
+    FrameOutputs out;
+    r.Render(room.settings, &out);
+    EXPECT_EQ(DiffPlanes(out, base), "") << hwy::TargetName(target);
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  FrameSettings ref = room.settings;
+  ref.reference = true;
+  FrameRenderer rr(room.scene);
+  FrameOutputs out;
+  rr.Render(ref, &out);
+  EXPECT_EQ(DiffPlanes(out, base), "") << "scalar twins";
+}
+
+// The final image's terms add up to it, the first frame is marked, the second reuses memory.
+TEST(FrameOutputsTest, TermsAddUpAndTheFirstFrameIsMarked) {
+  const LitRoom& room = Room();
+  FrameRenderer r(room.scene);
+  FrameOutputs out;
+  r.Render(room.settings, &out);
+  EXPECT_TRUE(out.firstFrame);
+  r.Render(room.settings, &out);
+  EXPECT_FALSE(out.firstFrame);
+  const GBuffer& gb = *out.gbuffer;
+  int checked = 0;
+  for (int y = 0; y < gb.height; ++y)
+    for (int x = 0; x < gb.width; ++x) {
+      if (!gb.coverage.at(x, y)) continue;
+      for (const char* c : {"R", "G", "B"}) {
+        auto v = [&](const std::string& n) { return out.Find(n + "." + c)->at(x, y); };
+        const float sum = ((v("direct") + v("indirect_diffuse")) + v("indirect_specular")) + v("emission");
+        ASSERT_EQ(sum, v("final")) << x << "," << y;
+      }
+      ++checked;
+    }
+  EXPECT_GT(checked, 10000);
+}
+
+// The golden image: the built-in room as `gloam render --size 320x180` makes it (its GI volume
+// baked with the default settings), against tests/golden/room-final-320x180.png. Metric: per
+// 8-bit channel, the mean absolute difference at most 0.5 codes and no pixel off by more than 24
+// codes (another compiler's or libm's last bits may move a shadow edge or a bake sample; a
+// change of the frame moves far more). GLOAM_UPDATE_GOLDEN=1 writes the image instead.
+TEST(FrameGolden, BuiltinRoom) {
+  const Scene scene = MakeBuiltinRoom();
+  FrameSettings f;
+  f.camera = scene.cameras[0];
+  f.width = 320;
+  f.height = 180;
+  f.lights = LightSetup::FromScene(scene);
+  const fs::path dir = test::ScratchDir("frame-golden-gi");
+  cli::BakeScene(scene, f.lights, BakeSettings{}, {}, dir.string(), true);
+  f.giDirectory = dir.string();
+  FrameRenderer r(scene);
+  FrameOutputs out;
+  r.Render(f, &out);
+  const std::string golden = std::string(GLOAM_SOURCE_DIR) + "/tests/golden/room-final-320x180.png";
+  if (std::getenv("GLOAM_UPDATE_GOLDEN")) {
+    WritePng(golden, 320, 180, 3, out.display.data());
+    GTEST_SKIP() << "wrote " << golden;
+  }
+  const Png8 want = ReadPng(golden);
+  ASSERT_EQ(want.width, 320);
+  ASSERT_EQ(want.height, 180);
+  ASSERT_EQ(want.channels, 3);
+  double sum = 0;
+  int worst = 0;
+  for (size_t i = 0; i < want.pixels.size(); ++i) {
+    const int d = std::abs(int(want.pixels[i]) - int(out.display[i]));
+    sum += d;
+    worst = std::max(worst, d);
+  }
+  EXPECT_LE(sum / double(want.pixels.size()), 0.5);
+  EXPECT_LE(worst, 24);
+  // The image is lit: sunlight on the floor near white, the shadowed room well above black.
+  double mean = 0;
+  for (uint8_t v : out.display) mean += v;
+  mean /= double(out.display.size());
+  EXPECT_GT(mean, 60.0);
+  EXPECT_LT(mean, 200.0);
+}
+
+}  // namespace
+}  // namespace gloam
