@@ -1,7 +1,6 @@
 // The lit frame's orchestration (frame.h).
 #include "frame/frame.h"
 
-#include <tbb/parallel_reduce.h>
 #include <tbb/blocked_range.h>
 
 #include <algorithm>
@@ -91,7 +90,8 @@ struct FrameRenderer::Impl {
   Bounds3 bounds;  // world bounds of the instances (the cascades' extent along the sun)
   Rasterizer raster;
   GBuffer gbuffer;
-  // Sun shadows: the cascades drawn this frame, their atlas and the visibility plane.
+  // Sun shadows: this frame's cascades (those no pixel picks are not drawn), their atlas and the
+  // visibility plane.
   Plane<float> sunAtlas, sunVisibility;
   SunCascades drawn;
   // Local lights' maps.
@@ -139,37 +139,6 @@ FrameRenderer::~FrameRenderer() = default;
 
 namespace {
 
-// The range of view distances of the covered pixels (perspective: zNear / depth; other cameras:
-// the whole range), for skipping cascades no pixel needs. min and max are exact in any order.
-void VisibleDepthRange(const GBuffer& gb, const FrameContext& frame, double* nearest, double* farthest) {
-  struct Range {
-    float lo = 2.0f, hi = -1.0f;  // depth: larger is nearer
-  };
-  const Range r = tbb::parallel_reduce(
-      tbb::blocked_range<int>(0, gb.height, 16), Range{},
-      [&](const tbb::blocked_range<int>& rows, Range acc) {
-        for (int y = rows.begin(); y < rows.end(); ++y)
-          for (int x = 0; x < gb.width; ++x)
-            if (gb.coverage.at(x, y)) {
-              const float d = gb.depth.at(x, y);
-              acc.lo = std::min(acc.lo, d);
-              acc.hi = std::max(acc.hi, d);
-            }
-        return acc;
-      },
-      [](Range a, Range b) { return Range{std::min(a.lo, b.lo), std::max(a.hi, b.hi)}; });
-  if (r.hi < 0) {
-    *nearest = 1, *farthest = 0;  // nothing covered
-    return;
-  }
-  if (frame.camera.projection != Camera::Projection::Perspective) {
-    *nearest = 0, *farthest = 1e30;
-    return;
-  }
-  *nearest = frame.camera.zNear / double(r.hi);
-  *farthest = r.lo > 0 ? frame.camera.zNear / double(r.lo) : 1e30;
-}
-
 void Resize(Plane<float>* p, int w, int h) {
   if (p->width() != w || p->height() != h) p->Allocate(w, h);
 }
@@ -212,43 +181,47 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   const Sun* sun = s.direct && s.lights.sun ? &*s.lights.sun : nullptr;
   const bool sunShadows = sun && s.shadows;
   m.drawn = SunCascades{};
+  const ShadowFilter sunFilter =
+      MakeShadowFilter(s.shadow, s.shadow.penumbra, sun ? float(std::tan(double(sun->angularDiameterRadians))) : 0.0f);
   if (sunShadows) {
-    SunCascades all;
-    double nearest, farthest;
+    // The cascades, and the texels of each that this frame's pixels read: a cascade is drawn
+    // only there (the rasterizer's scissor, which also culls the instances outside it), and not
+    // at all when no pixel picks it.
+    TexelRect need[kMaxSunCascades];
     {
       ScopedPassTimer t(&times, "shadow.fit");
-      all = FitSunCascades(frame, m.bounds, sun->directionToSun, s.shadow);
-      VisibleDepthRange(gb, frame, &nearest, &farthest);
+      m.drawn = FitSunCascades(frame, m.bounds, sun->directionToSun, s.shadow);
+      SunReceiverBounds(gb, frame, m.drawn, sun->directionToSun, need, s.reference);
     }
-    int first = all.count, last = -1;
-    for (int k = 0; k < all.count; ++k)
-      if (all.splits[k + 1] >= nearest && all.splits[k] <= farthest) first = std::min(first, k), last = k;
-    m.drawn.resolution = all.resolution;
-    if (last >= first) {
-      m.drawn.count = last - first + 1;
-      for (int k = 0; k <= m.drawn.count; ++k) m.drawn.splits[k] = all.splits[first + k];
-      for (int k = 0; k < m.drawn.count; ++k) m.drawn.views[k] = all.views[first + k], m.drawn.radius[k] = all.radius[first + k];
-      const int res = all.resolution;
-      if (m.sunAtlas.width() != res || m.sunAtlas.height() < res * m.drawn.count) m.sunAtlas.Allocate(res, res * s.shadow.cascades);
-      RasterOptions so;
-      so.depthOnly = true;
-      so.cullBackFaces = false;
-      for (int k = 0; k < m.drawn.count; ++k) {
-        const std::string name = "shadow.cascade" + std::to_string(first + k);
-        ScopedPassTimer t(&times, name);
-        Camera cam;
-        cam.name = name;
-        cam.projection = Camera::Projection::Matrix;
-        cam.clipFromWorldGiven = m.drawn.views[k].clipFromWorldD;
-        const FrameContext cf = FrameContext::Make(cam, res, res);
-        RasterStats st;
-        m.raster.RenderDepth(scene_, cf, so, DepthView{m.sunAtlas.row(k * res), res, res, m.sunAtlas.rowStride()}, &st);
-        counter(name + ".instances", double(st.instancesDrawn));
-        counter(name + ".triangles_in", double(st.trianglesIn));
-        counter(name + ".triangles_set_up", double(st.trianglesSetUp));
-      }
+    const int res = m.drawn.resolution, reach = ShadowLookupReach(sunFilter);
+    if (m.drawn.count > 0 && (m.sunAtlas.width() != res || m.sunAtlas.height() < res * m.drawn.count))
+      m.sunAtlas.Allocate(res, res * s.shadow.cascades);
+    RasterOptions so;
+    so.depthOnly = true;
+    so.cullBackFaces = false;
+    int drawnCount = 0;
+    for (int k = 0; k < m.drawn.count; ++k) {
+      if (need[k].Empty()) continue;
+      ++drawnCount;
+      const std::string name = "shadow.cascade" + std::to_string(k);
+      ScopedPassTimer t(&times, name);
+      Camera cam;
+      cam.name = name;
+      cam.projection = Camera::Projection::Matrix;
+      cam.clipFromWorldGiven = m.drawn.views[k].clipFromWorldD;
+      const FrameContext cf = FrameContext::Make(cam, res, res);
+      so.scissor.x0 = std::max(0, need[k].x0 - reach);
+      so.scissor.y0 = std::max(0, need[k].y0 - reach);
+      so.scissor.x1 = std::min(res, need[k].x1 + reach + 2);
+      so.scissor.y1 = std::min(res, need[k].y1 + reach + 2);
+      RasterStats st;
+      m.raster.RenderDepth(scene_, cf, so, DepthView{m.sunAtlas.row(k * res), res, res, m.sunAtlas.rowStride()}, &st);
+      counter(name + ".instances", double(st.instancesDrawn));
+      counter(name + ".triangles_in", double(st.trianglesIn));
+      counter(name + ".triangles_set_up", double(st.trianglesSetUp));
+      counter(name + ".texels", double(so.scissor.x1 - so.scissor.x0) * double(so.scissor.y1 - so.scissor.y0));
     }
-    counter("shadow.cascades_drawn", m.drawn.count);
+    counter("shadow.cascades_drawn", drawnCount);
   }
   // Local lights: the brightest few get maps.
   std::vector<ShadeLight> lights;
@@ -304,10 +277,9 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   }
   if (sunShadows) {
     ScopedPassTimer t(&times, "shadow.lookup");
-    const ShadowFilter f = MakeShadowFilter(s.shadow, s.shadow.penumbra, float(std::tan(double(sun->angularDiameterRadians))));
     const ShadowAtlasView av{m.sunAtlas.data(), m.sunAtlas.rowStride(), m.drawn.resolution, m.drawn.count};
     SunShadowPassStats st;
-    RenderSunVisibility(gb, frame, m.drawn, av, f, sun->directionToSun, &m.sunVisibility, &st, s.reference);
+    RenderSunVisibility(gb, frame, m.drawn, av, sunFilter, sun->directionToSun, &m.sunVisibility, &st, s.reference);
     counter("shadow.lookups", double(st.lookups));
     counter("shadow.wide_penumbra", double(st.wide));
     out->planes.push_back({"sun_visibility", &m.sunVisibility});

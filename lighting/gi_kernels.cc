@@ -25,6 +25,7 @@
 #include "lighting/gi_pass_kernels.h"
 #include "lighting/gi_relight.h"
 #include "simd/pixel-inl.h"
+#include "simd/tile-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace gloam::gi_detail::HWY_NAMESPACE {
@@ -837,73 +838,32 @@ long GiRowRun(const GiRowContext& c, int y) {
   return count;
 }
 
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
-constexpr int kTileRows = HWY_TARGET == HWY_AVX2 ? 2 : 4;  // 4 columns x kTileRows rows = lanes
-// Rows r of 4 floats at p + r * stride, as one vector (lane 4 r + j = p[r stride + j]).
-HWY_INLINE VF LoadTile(const float* p, size_t stride) {
-  const hn::Full128<float> d4;
-#if HWY_TARGET == HWY_AVX2
-  return hn::Combine(DF(), hn::LoadU(d4, p + stride), hn::LoadU(d4, p));
-#else
-  const hn::Full256<float> d8;
-  return hn::Combine(DF(), hn::Combine(d8, hn::LoadU(d4, p + 3 * stride), hn::LoadU(d4, p + 2 * stride)),
-                     hn::Combine(d8, hn::LoadU(d4, p + stride), hn::LoadU(d4, p)));
-#endif
-}
-HWY_INLINE void StoreTile(VF v, float* p, size_t stride) {
-  const hn::Full128<float> d4;
-#if HWY_TARGET == HWY_AVX2
-  hn::StoreU(hn::LowerHalf(d4, v), d4, p);
-  hn::StoreU(hn::UpperHalf(d4, v), d4, p + stride);
-#else
-  const hn::Full256<float> d8;
-  const auto lo = hn::LowerHalf(d8, v), hi = hn::UpperHalf(d8, v);
-  hn::StoreU(hn::LowerHalf(d4, lo), d4, p);
-  hn::StoreU(hn::UpperHalf(d4, lo), d4, p + stride);
-  hn::StoreU(hn::LowerHalf(d4, hi), d4, p + 2 * stride);
-  hn::StoreU(hn::UpperHalf(d4, hi), d4, p + 3 * stride);
-#endif
-}
-// Bit j of the result: byte j of the 4 at p is not 0 (the high bit of each nonzero byte, then
-// the 4 high bits moved to bits 28..31 by one product whose other terms stay below bit 28).
-HWY_INLINE uint32_t NonZeroBytes4(const uint8_t* p) {
-  uint32_t w;
-  std::memcpy(&w, p, 4);
-  const uint32_t high = (((w & 0x7F7F7F7Fu) + 0x7F7F7F7Fu) | w) & 0x80808080u;
-  return ((high >> 7) * 0x10204080u) >> 28;
-}
-#endif
-
 long GiBandImpl(const GiRowContext& c, int y0, int y1) {
   long count = 0;
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL || HWY_TARGET == HWY_AVX2
+  namespace tl = gloam::HWY_NAMESPACE;
   const DF d;
   const DI di;
   const size_t sf = size_t(c.strideF);
   const VI iota = hn::Iota(di, 0), col = hn::And(iota, hn::Set(di, 3)), rowOf = hn::ShiftRight<2>(iota);
-  for (; y0 + kTileRows <= y1; y0 += kTileRows) {
+  for (; y0 + tl::kTileRows <= y1; y0 += tl::kTileRows) {
     const size_t row = size_t(y0) * sf;
     for (int x = 0; x < c.width; x += 4) {  // rows are padded to whole vectors (of >= 4 floats)
       const VI xi = hn::Add(hn::Set(di, x), col);
-      uint64_t bits = 0;
-      for (int r = 0; r < kTileRows; ++r)
-        bits |= uint64_t(NonZeroBytes4(c.coverage + size_t(y0 + r) * size_t(c.strideB) + x)) << (4 * r);
-      uint8_t maskBytes[8];
-      std::memcpy(maskBytes, &bits, 8);
-      const MI covered = hn::And(hn::Lt(xi, hn::Set(di, c.width)), hn::LoadMaskBits(di, maskBytes));
+      const MI covered = tl::TileCoverage(c.coverage + size_t(y0) * size_t(c.strideB) + x, size_t(c.strideB), x, c.width);
       count += long(hn::CountTrue(di, covered));
       const size_t at = row + size_t(x);
-      VF nrm[3] = {LoadTile(c.normalX + at, sf), LoadTile(c.normalY + at, sf), LoadTile(c.normalZ + at, sf)};
+      VF nrm[3] = {tl::LoadTile(c.normalX + at, sf), tl::LoadTile(c.normalY + at, sf), tl::LoadTile(c.normalZ + at, sf)};
       VF e[3], sp[3];
-      const VF rough = c.specR ? LoadTile(c.roughness + at, sf) : hn::Zero(d);
-      ShadePixels(c, xi, hn::Add(hn::Set(di, y0), rowOf), covered, LoadTile(c.depth + at, sf), nrm, e, rough, sp);
-      StoreTile(e[0], c.outR + at, sf);
-      StoreTile(e[1], c.outG + at, sf);
-      StoreTile(e[2], c.outB + at, sf);
+      const VF rough = c.specR ? tl::LoadTile(c.roughness + at, sf) : hn::Zero(d);
+      ShadePixels(c, xi, hn::Add(hn::Set(di, y0), rowOf), covered, tl::LoadTile(c.depth + at, sf), nrm, e, rough, sp);
+      tl::StoreTile(e[0], c.outR + at, sf);
+      tl::StoreTile(e[1], c.outG + at, sf);
+      tl::StoreTile(e[2], c.outB + at, sf);
       if (c.specR) {
-        StoreTile(sp[0], c.specR + at, sf);
-        StoreTile(sp[1], c.specG + at, sf);
-        StoreTile(sp[2], c.specB + at, sf);
+        tl::StoreTile(sp[0], c.specR + at, sf);
+        tl::StoreTile(sp[1], c.specG + at, sf);
+        tl::StoreTile(sp[2], c.specB + at, sf);
       }
     }
   }

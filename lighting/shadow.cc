@@ -311,7 +311,7 @@ long SunRowScalar(const SunRowContext& c, int y, long* wide) {
         ++lookups;
         const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
         vis = 1.0f;
-        for (int k = 0; k < c.cascades; ++k) {
+        for (int k = FirstCascade(c, c.depth[i]); k < c.cascades; ++k) {
           const MapCoords mc = ToMap(c.views[k], c.atlas.res, p);
           if (!InsideGuard(mc, c.atlas.res)) continue;
           ShadowLookupInfo info;
@@ -328,13 +328,32 @@ long SunRowScalar(const SunRowContext& c, int y, long* wide) {
 
 }  // namespace shadow_detail
 
-void RenderSunVisibility(const GBuffer& gb, const FrameContext& frame, const SunCascades& cascades,
-                         const ShadowAtlasView& atlas, const ShadowFilter& filter, vec3 toSun, Plane<float>* out,
-                         SunShadowPassStats* stats, bool reference) {
-  if (out->width() != gb.width || out->height() != gb.height) out->Allocate(gb.width, gb.height);
-  GLOAM_CHECK(out->rowStride() == gb.depth.rowStride());
-  GLOAM_CHECK(cascades.count == 0 || (atlas.res == cascades.resolution && atlas.maps >= cascades.count));
-  shadow_detail::SunRowContext c;
+namespace shadow_detail {
+void BoundsRowsScalar(const SunRowContext& c, int y0, int y1, TexelRect* rects) {
+  const vec3 l(c.toSun[0], c.toSun[1], c.toSun[2]);
+  for (int y = y0; y < y1; ++y) {
+    const float ndcY = PixelNdcY(y, c.height);
+    for (int x = 0; x < c.width; ++x) {
+      const size_t i = size_t(y) * size_t(c.strideF) + size_t(x);
+      if (!c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) continue;
+      const float nl = (c.normalX[i] * l.x + c.normalY[i] * l.y) + c.normalZ[i] * l.z;
+      if (!(nl > 0.0f)) continue;
+      const vec3 p = PixelWorld(c.worldFromClip, PixelNdcX(x, c.width), ndcY, c.depth[i]);
+      for (int k = FirstCascade(c, c.depth[i]); k < c.cascades; ++k) {
+        const MapCoords mc = ToMap(c.views[k], c.atlas.res, p);
+        if (!InsideGuard(mc, c.atlas.res)) continue;
+        const int tx = int(std::floor(mc.fx)), ty = int(std::floor(mc.fy));
+        TexelRect& r = rects[k];
+        r.x0 = std::min(r.x0, tx), r.x1 = std::max(r.x1, tx), r.y0 = std::min(r.y0, ty), r.y1 = std::max(r.y1, ty);
+        break;
+      }
+    }
+  }
+}
+
+// The frame's constants shared by the sun's passes.
+SunRowContext SunContext(const GBuffer& gb, const FrameContext& frame, const SunCascades& cascades, vec3 toSun) {
+  SunRowContext c;
   c.width = gb.width;
   c.height = gb.height;
   c.strideF = gb.depth.rowStride();
@@ -350,6 +369,51 @@ void RenderSunVisibility(const GBuffer& gb, const FrameContext& frame, const Sun
   c.toSun[2] = toSun.z;
   c.cascades = cascades.count;
   c.views = cascades.views;
+  c.atlas.res = cascades.resolution;
+  const Camera& cam = frame.camera;
+  c.projection = cam.projection == Camera::Projection::Perspective ? 0 : cam.projection == Camera::Projection::Orthographic ? 1 : 2;
+  c.zNear = float(cam.zNear);
+  c.zFar = float(cam.zFar);
+  for (int k = 0; k <= kMaxSunCascades; ++k) c.splits[k] = float(cascades.splits[k]);
+  return c;
+}
+}  // namespace shadow_detail
+
+void SunReceiverBounds(const GBuffer& gb, const FrameContext& frame, const SunCascades& cascades, vec3 toSun,
+                       TexelRect out[kMaxSunCascades], bool reference) {
+  const shadow_detail::SunRowContext c = shadow_detail::SunContext(gb, frame, cascades, toSun);
+  const int bands = (gb.height + 15) / 16;
+  std::vector<TexelRect> rects(size_t(bands) * kMaxSunCascades);
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands), [&](const tbb::blocked_range<int>& range) {
+    TraceTask task("shadow.bounds.rows");
+    for (int b = range.begin(); b < range.end(); ++b) {
+      const int y0 = b * 16, y1 = std::min(gb.height, y0 + 16);
+      TexelRect* r = rects.data() + size_t(b) * kMaxSunCascades;
+      reference ? shadow_detail::BoundsRowsScalar(c, y0, y1, r) : shadow_detail::BoundsRows(c, y0, y1, r);
+    }
+  });
+  for (int k = 0; k < kMaxSunCascades; ++k) {
+    out[k] = TexelRect{};
+    for (int b = 0; b < bands; ++b) {
+      const TexelRect& r = rects[size_t(b) * kMaxSunCascades + size_t(k)];
+      out[k].x0 = std::min(out[k].x0, r.x0), out[k].x1 = std::max(out[k].x1, r.x1);
+      out[k].y0 = std::min(out[k].y0, r.y0), out[k].y1 = std::max(out[k].y1, r.y1);
+    }
+  }
+}
+
+int ShadowLookupReach(const ShadowFilter& f) {
+  const float wide = f.penumbra ? 0.5f * f.maxPenumbraTexels + 1.0f : 0.0f;
+  return int(std::ceil(f.normalOffset)) + (f.taps + 1) / 2 + 1 + int(std::ceil(wide)) + 2;
+}
+
+void RenderSunVisibility(const GBuffer& gb, const FrameContext& frame, const SunCascades& cascades,
+                         const ShadowAtlasView& atlas, const ShadowFilter& filter, vec3 toSun, Plane<float>* out,
+                         SunShadowPassStats* stats, bool reference) {
+  if (out->width() != gb.width || out->height() != gb.height) out->Allocate(gb.width, gb.height);
+  GLOAM_CHECK(out->rowStride() == gb.depth.rowStride());
+  GLOAM_CHECK(cascades.count == 0 || (atlas.res == cascades.resolution && atlas.maps >= cascades.count));
+  shadow_detail::SunRowContext c = shadow_detail::SunContext(gb, frame, cascades, toSun);
   c.atlas = atlas;
   c.filter = filter;
   c.out = out->data();
@@ -360,8 +424,10 @@ void RenderSunVisibility(const GBuffer& gb, const FrameContext& frame, const Sun
     for (int b = range.begin(); b < range.end(); ++b) {
       const int y0 = b * shadow_detail::kSunBandRows, y1 = std::min(gb.height, y0 + shadow_detail::kSunBandRows);
       long n = 0, w = 0;
-      for (int y = y0; y < y1; ++y)
-        n += reference ? shadow_detail::SunRowScalar(c, y, &w) : shadow_detail::SunRow(c, y, &w);
+      if (reference)
+        for (int y = y0; y < y1; ++y) n += shadow_detail::SunRowScalar(c, y, &w);
+      else
+        n = shadow_detail::SunBand(c, y0, y1, &w);
       lookups[size_t(b)] = n;
       wide[size_t(b)] = w;
     }

@@ -153,6 +153,22 @@ struct ShadowLookupInfo {
 float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapView& view, const ShadowFilter& filter,
                          vec3 p, vec3 n, vec3 l, ShadowLookupInfo* info = nullptr);
 
+// The texels of each cascade the lookups of this frame's pixels read around: per cascade, the
+// bounding box of floor(fx), floor(fy) over the covered pixels facing the sun that pick it
+// (step 1 above; empty when none do, x0 > x1). A lookup reads within
+// ShadowLookupReach(filter) texels of it, so a cascade needs rendering only there (the
+// rasterizer's scissor) and not at all when no pixel picks it. Same bits scalar and SIMD (the
+// lookup's own selection).
+struct TexelRect {
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);
+  bool Empty() const { return x0 > x1 || y0 > y1; }
+};
+void SunReceiverBounds(const GBuffer& gbuffer, const FrameContext& frame, const SunCascades& cascades, vec3 toSun,
+                       TexelRect out[kMaxSunCascades], bool reference = false);
+// How far from its receiver's texel a lookup reads, in texels: the normal offset, the filter's
+// reach, the wide penumbra filter's half width and its corner taps, and 2 to spare.
+int ShadowLookupReach(const ShadowFilter& filter);
+
 // The sun's visibility at every covered pixel (0 elsewhere and where n.l <= 0: a surface facing
 // away gets no sun whatever the map says), through the cascades drawn into `atlas`.
 // reference = true runs ShadowLookupScalar per pixel (the Highway kernel's twin, same bits).

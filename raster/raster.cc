@@ -113,7 +113,16 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
   {
     ScopedPassTimer timer(times, prefix + ".transform");
     m.UpdateTextures(scene);
-    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled, options.cullBackFaces);
+    double ndcRect[4];
+    const bool scissored = options.scissor.x1 > options.scissor.x0 && options.scissor.y1 > options.scissor.y0;
+    if (scissored) {
+      // Pixel x maps to NDC (x + 0.5) 2 / W - 1, so pixel edges x0 and x1 to x 2 / W - 1; y flips.
+      ndcRect[0] = 2.0 * options.scissor.x0 / frame.width - 1.0;
+      ndcRect[2] = 2.0 * options.scissor.x1 / frame.width - 1.0;
+      ndcRect[1] = 1.0 - 2.0 * options.scissor.y1 / frame.height;
+      ndcRect[3] = 1.0 - 2.0 * options.scissor.y0 / frame.height;
+    }
+    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled, options.cullBackFaces, scissored ? ndcRect : nullptr);
     stats.instancesDrawn = m.draws.size();
     size_t vertexCount = 0;
     struct Batch {
@@ -137,6 +146,14 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
   const int tilesX = (frame.width + kTileSize - 1) / kTileSize;
   const int tilesY = (frame.height + kTileSize - 1) / kTileSize;
   const int tileCount = tilesX * tilesY;
+  // The tiles the scissor touches (all without one).
+  int tx0 = 0, ty0 = 0, tx1 = tilesX - 1, ty1 = tilesY - 1;
+  if (options.scissor.x1 > options.scissor.x0 && options.scissor.y1 > options.scissor.y0) {
+    tx0 = std::max(0, options.scissor.x0 >> kTileSizeLog2);
+    ty0 = std::max(0, options.scissor.y0 >> kTileSizeLog2);
+    tx1 = std::min(tilesX - 1, (options.scissor.x1 - 1) >> kTileSizeLog2);
+    ty1 = std::min(tilesY - 1, (options.scissor.y1 - 1) >> kTileSizeLog2);
+  }
   {
     ScopedPassTimer timer(times, prefix + ".setup+bin");
     // Chunks: fixed ranges of the global triangle sequence (draw order, then triangle order).
@@ -173,8 +190,8 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
       if (count.size() < size_t(tileCount)) count.assign(size_t(tileCount), 0);
       bins.runs.clear();
       for (const TriSetup& t : tris)
-        for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
-          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx) {
+        for (int ty = std::max(ty0, t.y0 >> kTileSizeLog2); ty <= std::min(ty1, t.y1 >> kTileSizeLog2); ++ty)
+          for (int tx = std::max(tx0, t.x0 >> kTileSizeLog2); tx <= std::min(tx1, t.x1 >> kTileSizeLog2); ++tx) {
             const uint32_t tile = uint32_t(ty * tilesX + tx);
             if (count[tile]++ == 0) bins.runs.push_back({tile, 0, 0});
           }
@@ -186,8 +203,8 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
       }
       bins.binned.resize(offset);
       for (const TriSetup& t : tris)
-        for (int ty = t.y0 >> kTileSizeLog2; ty <= (t.y1 >> kTileSizeLog2); ++ty)
-          for (int tx = t.x0 >> kTileSizeLog2; tx <= (t.x1 >> kTileSizeLog2); ++tx)
+        for (int ty = std::max(ty0, t.y0 >> kTileSizeLog2); ty <= std::min(ty1, t.y1 >> kTileSizeLog2); ++ty)
+          for (int tx = std::max(tx0, t.x0 >> kTileSizeLog2); tx <= std::min(tx1, t.x1 >> kTileSizeLog2); ++tx)
             bins.binned[bins.runs[count[ty * tilesX + tx]].end++] = t;
       for (const TileRun& r : bins.runs) count[r.tile] = 0;
     });
@@ -214,6 +231,8 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
     const GBufferView& gv = target.gb;
     m.tileFragments.assign(size_t(tileCount), 0);
     tbb::parallel_for(0, tileCount, [&](int tile) {
+      const int tileX = tile % tilesX, tileY = tile / tilesX;
+      if (tileX < tx0 || tileX > tx1 || tileY < ty0 || tileY > ty1) return;  // outside the scissor
       TraceTask task("raster.tile");
       TileJob job;
       job.tileIndex = tile;

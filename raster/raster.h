@@ -30,6 +30,12 @@ struct RasterOptions {
   // false: both sides of every triangle are drawn, whatever the material says (shadow maps: a
   // shadow ray is stopped by either side, as the ray-traced references' are).
   bool cullBackFaces = true;
+  // Only the pixels [x0, x1) x [y0, y1) are needed (a shadow map's texels that receivers read):
+  // whole 64 x 64 tiles outside it are neither binned nor written (they keep what they held),
+  // and instances whose bounds lie outside it are culled. Empty (x0 >= x1): the whole image.
+  struct Rect {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  } scissor;
 };
 
 // Where a depth-only render goes: width x height floats at `depth`, rows `stride` floats apart

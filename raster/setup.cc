@@ -401,7 +401,9 @@ void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
 }
 
 void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
-                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces) {
+                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces, const double* ndcRect) {
+  const double rx0 = ndcRect ? ndcRect[0] : -1.0, ry0 = ndcRect ? ndcRect[1] : -1.0;
+  const double rx1 = ndcRect ? ndcRect[2] : 1.0, ry1 = ndcRect ? ndcRect[3] : 1.0;
   draws.clear();
   uint64_t culledCount = 0;
   uint32_t vertexOffset = 0;
@@ -419,10 +421,10 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
       uint32_t code = 0;
       if (p.z > p.w) code |= 1;
       if (p.z < 0) code |= 2;
-      if (p.x > p.w) code |= 4;
-      if (p.x < -p.w) code |= 8;
-      if (p.y > p.w) code |= 16;
-      if (p.y < -p.w) code |= 32;
+      if (p.x > rx1 * p.w) code |= 4;
+      if (p.x < rx0 * p.w) code |= 8;
+      if (p.y > ry1 * p.w) code |= 16;
+      if (p.y < ry0 * p.w) code |= 32;
       allOut &= code;
     }
     if (allOut) {

@@ -189,7 +189,9 @@ TEST(FrameShadows, NoLeakUnderABoxOnAFloor) {
   const Plane<float>* vis = out.Find("sun_visibility");
   ASSERT_TRUE(vis);
   int inside = 0, outside = 0, nearBase = 0;
-  const float margin = 0.03f;  // a few texels of the cascades here, and the penumbra
+  // A few texels of the cascade each pixel picks (about one a pixel: 2-3 cm here) and the
+  // penumbra; the contact region at the base is tested on its own (nearBase).
+  const float margin = 0.08f;
   ForEachCovered(out, f, [&](int x, int y, vec3 p) {
     if (std::abs(p.y) > 1e-3f) return;  // floor pixels only
     const vec2 q(p.x, p.z);
@@ -204,7 +206,7 @@ TEST(FrameShadows, NoLeakUnderABoxOnAFloor) {
     if (shadowed) {
       ++inside;
       EXPECT_EQ(vis->at(x, y), 0.0f) << "light under the box's shadow at (" << q.x << ", " << q.y << ")";
-      if (std::max(std::abs(q.x), std::abs(q.y)) < 0.5f + 2 * margin) ++nearBase;
+      if (std::max(std::abs(q.x), std::abs(q.y)) < 0.5f + 0.04f) ++nearBase;
     } else if (clear) {
       ++outside;
       EXPECT_EQ(vis->at(x, y), 1.0f) << "shadow where the floor is lit at (" << q.x << ", " << q.y << ")";
@@ -232,12 +234,12 @@ TEST(FrameShadows, ThinWallCastsFromItsFootAndIsLitOnItsFace) {
   int behind = 0, atFoot = 0;
   ForEachCovered(out, f, [&](int x, int y, vec3 p) {
     if (std::abs(p.y) > 1e-3f || std::abs(p.x) > 1.5f) return;
-    if (p.z > 0.025f && p.z < 0.025f + shadowLength - 0.05f) {
+    if (p.z > 0.025f && p.z < 0.025f + shadowLength - 0.1f) {
       ++behind;
       EXPECT_EQ(vis->at(x, y), 0.0f) << "a gap in the wall's shadow at z " << p.z;
       if (p.z < 0.06f) ++atFoot;
     }
-    if (p.z > 0.025f + shadowLength + 0.05f) {
+    if (p.z > 0.025f + shadowLength + 0.1f) {
       EXPECT_EQ(vis->at(x, y), 1.0f) << "shadow beyond the wall's at z " << p.z;
     }
   });
