@@ -5,7 +5,7 @@ target_link_libraries(gloam_cli PUBLIC gloam_scene gloam_simd gloam_raster gloam
 # gloam compare: its own small library, so metrics_tests can call RunCompare without the renderer.
 add_library(gloam_compare STATIC compare.cc)
 gloam_module(gloam_compare)
-target_link_libraries(gloam_compare PUBLIC gloam_metrics gloam_io)
+target_link_libraries(gloam_compare PUBLIC gloam_metrics gloam_io gloam_lighting)
 
 # The bake commands and the render's GI cache (Embree, through gloam_bake): also for the frame
 # benchmarks, which bake the volumes they render.

@@ -52,6 +52,12 @@ struct Hasher {
 
 }  // namespace
 
+BakeSettings CacheBakeSettings() {
+  BakeSettings s;
+  s.directions = kCacheBakeDirections;
+  return s;
+}
+
 std::string DefaultCacheRoot() {
   if (const char* e = std::getenv("GLOAM_CACHE"); e && *e) return e;
   if (const char* e = std::getenv("XDG_CACHE_HOME"); e && *e) return std::string(e) + "/gloam";

@@ -10,6 +10,9 @@
 //   $HOME/.cache/gloam. A bake writes its cells and then the file `complete` into a folder of
 //   its own (KEY.partial-PID), renamed to KEY when done; a folder without `complete` is baked
 //   again.
+// - The cache bakes with kCacheBakeDirections path samples per data point, 4x gloam bake's
+//   default: in a lit frame the volume's noise shows as blotches on walls at 256 (the room
+//   bakes in about 1.5 s; San Miguel in about 2 minutes, once).
 // Thread safety: call from one thread (it bakes with oneTBB).
 #pragma once
 #include <cstdint>
@@ -19,6 +22,10 @@
 #include "scene/scene.h"
 
 namespace gloam::cli {
+
+constexpr int kCacheBakeDirections = 1024;
+// The settings the cache bakes with: BakeSettings' defaults but kCacheBakeDirections.
+BakeSettings CacheBakeSettings();
 
 std::string DefaultCacheRoot();
 uint64_t BakeKey(const Scene& scene, const LightSetup& lights, const BakeSettings& settings);

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "core/error.h"
 #include "io/io.h"
 #include "metrics/heatmap.h"
+#include "lighting/tonemap.h"
 #include "metrics/metrics.h"
 
 namespace gloam {
@@ -29,6 +31,12 @@ const char* const kCompareUsage =
     "  --layer NAME         a channel (depth, albedo.R) or a layer of channels (albedo = albedo.*,\n"
     "                       averaged over its channels); required unless the files share exactly\n"
     "                       one layer (the --mask layer aside)\n"
+    "  --ref-layer NAME     the reference's layer, when its name differs (e.g. --layer final\n"
+    "                       --ref-layer color: gloam render's frame against gloam reference's)\n"
+    "  --tonemap EV         compare both as displayed: 2^EV exposure, PBR Neutral, sRGB codes / 255\n"
+    "                       (RGB layers; e.g. the EV gloam render printed)\n"
+    "  --exposure EV        scale both by 2^EV first (linear; relMSE's 0.01 at the display's scale)\n"
+    "  --side-by-side FILE.png   with --tonemap: TEST and REFERENCE as displayed, side by side\n"
     "  --mask LAYER         count only pixels where this channel is > 0.5 (e.g. coverage); taken\n"
     "                       from REFERENCE, or from TEST when REFERENCE lacks it\n"
     "  --heatmap FILE.png   write |TEST - REFERENCE| (max over channels) through the inferno colour\n"
@@ -175,9 +183,11 @@ void WriteJson(const std::string& path, const std::string& testPath, const std::
 
 int RunCompare(const std::vector<std::string>& args) {
   std::vector<std::string> files;
-  std::string layer, maskLayer, heatmapPath, jsonPath;
+  std::string layer, refLayer, maskLayer, heatmapPath, jsonPath;
   double heatmapMax = 0;
   bool layerGiven = false, maskGiven = false;
+  std::optional<double> toneMapEv, exposureEv;
+  std::string sideBySide;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
     const std::string& a = cursor.Arg();
     auto value = [&] { return cursor.Value(); };
@@ -187,6 +197,25 @@ int RunCompare(const std::vector<std::string>& args) {
     } else if (a == "--layer") {
       layer = value();
       layerGiven = true;
+    } else if (a == "--ref-layer") {
+      refLayer = value();
+      if (refLayer.empty()) throw InputError(a, "empty layer name");
+    } else if (a == "--tonemap") {
+      const std::string v = value();
+      char* end = nullptr;
+      const double ev = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
+        throw InputError(a, "expected an exposure from -40 to 40 EV, got '" + v + "'");
+      toneMapEv = ev;
+    } else if (a == "--exposure") {
+      const std::string v = value();
+      char* end = nullptr;
+      const double ev = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
+        throw InputError(a, "expected an exposure from -40 to 40 EV, got '" + v + "'");
+      exposureEv = ev;
+    } else if (a == "--side-by-side") {
+      sideBySide = value();
     } else if (a == "--mask") {
       maskLayer = value();
       maskGiven = true;
@@ -224,16 +253,69 @@ int RunCompare(const std::vector<std::string>& args) {
                                                        " have several layers in common: " + Join(common));
     layer = common[0];
   }
-  const std::vector<std::string> testChannels = Resolve(test, layer), refChannels = Resolve(ref, layer);
+  if (refLayer.empty()) refLayer = layer;
+  const std::vector<std::string> testChannels = Resolve(test, layer), refChannels = Resolve(ref, refLayer);
   if (testChannels.empty()) throw InputError(testPath, "no layer '" + layer + "'; its layers: " + Join(Layers(test)));
-  if (refChannels.empty()) throw InputError(refPath, "no layer '" + layer + "'; its layers: " + Join(Layers(ref)));
-  if (testChannels != refChannels)
-    throw InputError(testPath, "layer '" + layer + "' has channels " + Join(testChannels) + " but in " + refPath +
-                                   " it has " + Join(refChannels));
+  if (refChannels.empty()) throw InputError(refPath, "no layer '" + refLayer + "'; its layers: " + Join(Layers(ref)));
+  // The same channels: equal names after the layer's own name (final.R against color.R).
+  auto suffixes = [](const std::vector<std::string>& channels, const std::string& l) {
+    std::vector<std::string> v;
+    for (const std::string& c : channels) v.push_back(c.size() > l.size() ? c.substr(l.size()) : "");
+    return v;
+  };
+  if (suffixes(testChannels, layer) != suffixes(refChannels, refLayer))
+    throw InputError(testPath, "layer '" + layer + "' has channels " + Join(testChannels) + " but in " + refPath + " '" +
+                                   refLayer + "' has " + Join(refChannels));
   std::vector<const Plane<float>*> testPlanes, refPlanes;
-  for (const std::string& c : testChannels) {
-    testPlanes.push_back(test.Find(c));
-    refPlanes.push_back(ref.Find(c));
+  for (size_t i = 0; i < testChannels.size(); ++i) {
+    testPlanes.push_back(test.Find(testChannels[i]));
+    refPlanes.push_back(ref.Find(refChannels[i]));
+  }
+  // --exposure: both images scaled by 2^EV (relMSE's 0.01 then acts at the display's scale).
+  Plane<float> scaled[2][4];
+  if (exposureEv && !toneMapEv) {
+    if (testPlanes.size() > 4) throw InputError("--exposure", "needs a layer of at most 4 channels");
+    const float k = ExposureScale(float(*exposureEv));
+    for (int img = 0; img < 2; ++img) {
+      std::vector<const Plane<float>*>& src = img == 0 ? testPlanes : refPlanes;
+      for (size_t c = 0; c < src.size(); ++c) {
+        scaled[img][c].Allocate(test.width, test.height);
+        for (int y = 0; y < test.height; ++y)
+          for (int x = 0; x < test.width; ++x) scaled[img][c].at(x, y) = src[c]->at(x, y) * k;
+        src[c] = &scaled[img][c];
+      }
+    }
+  }
+  // --tonemap: both images as the display shows them (exposure, PBR Neutral, sRGB code / 255).
+  Plane<float> shown[2][3];
+  if (!sideBySide.empty() && !toneMapEv) throw InputError("--side-by-side", "needs --tonemap EV");
+  if (toneMapEv) {
+    if (testPlanes.size() != 3) throw InputError("--tonemap", "needs a layer of 3 channels (R, G, B)");
+    // EXR keeps channels sorted by name (B, G, R): put them in R, G, B order for the tone mapper.
+    int order[3] = {0, 1, 2};
+    for (int c = 0; c < 3; ++c) {
+      const std::string& n = testChannels[size_t(c)];
+      const char last = n.empty() ? ' ' : n.back();
+      order[last == 'R' ? 0 : last == 'G' ? 1 : last == 'B' ? 2 : c] = c;
+    }
+    for (int img = 0; img < 2; ++img) {
+      std::vector<const Plane<float>*>& src = img == 0 ? testPlanes : refPlanes;
+      const std::vector<const Plane<float>*> copy = src;
+      for (int c = 0; c < 3; ++c) src[size_t(c)] = copy[size_t(order[c])];
+    }
+    const float scale = ExposureScale(float(*toneMapEv));
+    for (int img = 0; img < 2; ++img) {
+      std::vector<const Plane<float>*>& src = img == 0 ? testPlanes : refPlanes;
+      for (int c = 0; c < 3; ++c) shown[img][c].Allocate(test.width, test.height);
+      for (int y = 0; y < test.height; ++y)
+        for (int x = 0; x < test.width; ++x) {
+          float v[3] = {src[0]->at(x, y) * scale, src[1]->at(x, y) * scale, src[2]->at(x, y) * scale};
+          for (float& q : v) q = q == q ? std::min(q, 3.4e38f) : 0.0f;
+          PbrNeutralRgb(v);
+          for (int c = 0; c < 3; ++c) shown[img][c].at(x, y) = float(SrgbCode(v[c])) / 255.0f;
+        }
+      for (int c = 0; c < 3; ++c) src[size_t(c)] = &shown[img][c];
+    }
   }
 
   // The mask: a single channel, from the reference if it has it, else from the test.
@@ -266,6 +348,18 @@ int RunCompare(const std::vector<std::string>& args) {
     WriteHeatmapPng(heatmapPath, AbsErrorPlane(testPlanes, refPlanes), maskPtr, scale);
   }
   if (!jsonPath.empty()) WriteJson(jsonPath, testPath, refPath, layer, testChannels, maskLayer, m);
+  if (!sideBySide.empty()) {
+    const int w = test.width, h = test.height;
+    std::vector<uint8_t> rgb(size_t(2 * w) * size_t(h) * 3);
+    for (int img = 0; img < 2; ++img)
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          for (int c = 0; c < 3; ++c)
+            rgb[(size_t(y) * size_t(2 * w) + size_t(img * w + x)) * 3 + size_t(c)] =
+                uint8_t(std::lround(shown[img][c].at(x, y) * 255.0f));
+    CreateParentDirs(sideBySide);
+    WritePng(sideBySide, 2 * w, h, 3, rgb.data());
+  }
 
   const uint64_t total = uint64_t(m.width) * uint64_t(m.height);
   std::printf("%-11s %s\n", "test", testPath.c_str());

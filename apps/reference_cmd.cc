@@ -180,7 +180,7 @@ int RunReference(const std::vector<std::string>& args) {
     Plane<float> coverage(width, height);
     double sumErr = 0;
     uint64_t covered = 0;
-    const RgbLayer& main = ref.layers.back().name == "irradiance" ? ref.layers.back() : ref.layers.front();
+    const RgbLayer& main = ref.Find("irradiance") ? *ref.Find("irradiance") : ref.layers.front();
     for (int y = 0; y < height; ++y)
       for (int x = 0; x < width; ++x) {
         coverage.at(x, y) = ref.coverage.at(x, y);

@@ -63,9 +63,9 @@ const char* kRenderUsage =
     "  --depth-only         rasterize depth only (shadow-map mode); nothing else runs\n"
     "shadows:\n"
     "  --cascades N         sun cascades, 1..8 (default 4)\n"
-    "  --shadow-size N      texels a side of each cascade, a multiple of 16, 64..8192 (2048)\n"
+    "  --shadow-size N      texels a side of each cascade, a multiple of 16, 64..8192 (1024)\n"
     "  --shadow-distance M  metres of view depth the cascades cover at most (200)\n"
-    "  --pcf N              bilinear taps a side of the shadow filter, 1..3: (N+1)^2 texels (3)\n"
+    "  --pcf N              bilinear taps a side of the shadow filter, 1..3: (N+1)^2 texels (1)\n"
     "  --no-penumbra        a fixed filter, not widened by the sun's angular size\n"
     "  --local-shadows N    punctual lights with shadow maps, the brightest first, 0..16 (4)\n"
     "  --local-shadow-size N  texels a side of their maps, 64..4096 (512)\n"
@@ -273,7 +273,7 @@ int RunRender(const std::vector<std::string>& args) {
     } else {
       ScopedPassTimer t(&loadTimes, "GI volume");
       bool baked = false;
-      fs.giDirectory = CachedBake(scene, fs.lights, BakeSettings{}, DefaultCacheRoot(), quiet, &baked);
+      fs.giDirectory = CachedBake(scene, fs.lights, CacheBakeSettings(), DefaultCacheRoot(), quiet, &baked);
       giSource = fs.giDirectory + (baked ? " (baked now)" : " (cached)");
     }
   } else if (fs.gi && (lightOptions.sunDirection || lightOptions.noEmission)) {

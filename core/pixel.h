@@ -9,6 +9,8 @@
 // rounded once to float (column-major, WorldFromClipFloat).
 // Thread safety: pure functions.
 #pragma once
+#include <cmath>
+
 #include "core/camera.h"
 
 namespace gloam {
@@ -31,7 +33,34 @@ inline void WorldFromClipFloat(const FrameContext& frame, float out[16]) {
 }
 
 // The camera's position in world space (perspective and orthographic cameras alike: the view
-// origin; for an orthographic camera the view direction is what matters, see ViewDirection).
+// origin; for an orthographic camera the view direction is what matters, see ViewRule).
 inline vec3 CameraPosition(const FrameContext& frame) { return vec3(glm::inverse(frame.viewFromWorld)[3]); }
+
+// The unit direction from a surface point towards the viewer (the BSDF's v): for a perspective
+// camera normalize(eye - p), with s (1 / sqrt(max(s.s, 1e-20))); for orthographic and Matrix
+// cameras the constant direction against the view axis (Matrix: its clip z towards the viewer).
+struct ViewRule {
+  bool perspective = true;
+  float eye[3] = {}, towards[3] = {0, 0, 1};
+};
+inline ViewRule MakeViewRule(const FrameContext& frame) {
+  ViewRule r;
+  r.perspective = frame.camera.projection == Camera::Projection::Perspective;
+  const vec3 eye = CameraPosition(frame);
+  for (int k = 0; k < 3; ++k) r.eye[k] = eye[k];
+  // World direction of clip +z (towards the near plane, the viewer, in reversed Z).
+  const dmat4 worldFromClip = glm::inverse(frame.clipFromWorld);
+  const glm::dvec4 a = worldFromClip * glm::dvec4(0, 0, 1, 1), b = worldFromClip * glm::dvec4(0, 0, 0.5, 1);
+  const dvec3 d = glm::normalize(dvec3(a) / a.w - dvec3(b) / b.w);
+  for (int k = 0; k < 3; ++k) r.towards[k] = float(d[k]);
+  return r;
+}
+inline vec3 TowardsViewer(const ViewRule& r, vec3 p) {
+  if (!r.perspective) return vec3(r.towards[0], r.towards[1], r.towards[2]);
+  const vec3 s(r.eye[0] - p.x, r.eye[1] - p.y, r.eye[2] - p.z);
+  const float len2 = (s.x * s.x + s.y * s.y) + s.z * s.z;
+  const float inv = 1.0f / std::sqrt(len2 > 1e-20f ? len2 : 1e-20f);
+  return vec3(s.x * inv, s.y * inv, s.z * inv);
+}
 
 }  // namespace gloam

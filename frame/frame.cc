@@ -112,6 +112,7 @@ struct FrameRenderer::Impl {
   Plane<float> finalRgb[3];
   Plane<float> comps[6][3];  // direct, sun_direct, local_direct, indirect_diffuse, indirect_specular, emission
   Plane<float> viewRgb[3];   // linear views (AO, albedo, normal, shadow)
+  Plane<float> split[2][3];  // frame_direct, frame_indirect (irradiance), with components
   bool allocatedOnce = false;
   int lastWidth = 0, lastHeight = 0;
   std::vector<std::string> notesGiven;
@@ -442,6 +443,19 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     const char* names[6] = {"direct", "sun_direct", "local_direct", "indirect_diffuse", "indirect_specular", "emission"};
     for (int c = 0; c < 6; ++c)
       for (int k = 0; k < 3; ++k) out->planes.push_back({std::string(names[c]) + "." + "RGB"[k], &m.comps[c][k]});
+    // The irradiance split of `gloam reference --pass irradiance`: frame_direct (the sun and the
+    // punctual lights) and frame_indirect (AO x the volume's irradiance).
+    for (int k = 0; k < 3; ++k) {
+      Resize(&m.split[0][k], w, h);
+      Resize(&m.split[1][k], w, h);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          m.split[0][k].at(x, y) = m.comps[1][k].at(x, y) + m.comps[2][k].at(x, y);
+          m.split[1][k].at(x, y) = gi ? (s.ao ? m.ao.at(x, y) : 1.0f) * m.gi[k].at(x, y) : 0.0f;
+        }
+    }
+    for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("frame_direct.") + "RGB"[k], &m.split[0][k]});
+    for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("frame_indirect.") + "RGB"[k], &m.split[1][k]});
   }
 
   // Display.

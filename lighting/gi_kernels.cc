@@ -797,12 +797,8 @@ HWY_INLINE void ShadePixels(const GiRowContext& c, VI xi, VI yi, MI covered, VF 
   const MF keep = hn::And(cf, ToF(ok));
   for (int ch = 0; ch < 3; ++ch) out[ch] = hn::IfThenElseZero(keep, Irradiance(sh, ch, p[3], p[4], p[5]));
   if (c.specR) {
-    VF pn[3], s[3], v[3];
-    gloam::HWY_NAMESPACE::PixelWorldLanes(d, m, ndcX, ndcY, hn::Set(d, 1.0f), pn);
-    for (int k = 0; k < 3; ++k) s[k] = hn::Sub(pn[k], world[k]);
-    const VF len2 = hn::Add(hn::Add(hn::Mul(s[0], s[0]), hn::Mul(s[1], s[1])), hn::Mul(s[2], s[2]));
-    const VF inv = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(hn::Max(len2, hn::Set(d, 1e-20f))));
-    for (int k = 0; k < 3; ++k) v[k] = hn::Mul(s[k], inv);
+    VF v[3];
+    gloam::HWY_NAMESPACE::TowardsViewerLanes(d, c.view.perspective, c.view.eye, c.view.towards, world, v);
     const VF nrm[3] = {p[3], p[4], p[5]};
     SpecularRadiance(sh, nrm, v, rough, spec);
     for (int k = 0; k < 3; ++k) spec[k] = hn::IfThenElseZero(keep, spec[k]);

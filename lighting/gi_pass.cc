@@ -32,7 +32,7 @@ long GiRowScalar(const GiAtlas& atlas, const GiRowContext& c, int y) {
       if (e.level >= 0) {
         for (int k = 0; k < 3; ++k) rgb[k] = e.rgb[k];
         if (c.specR)
-          EvalSpecularRadiance(e.sh, n, TowardsViewer(p, PixelWorld(c.worldFromClip, ndcX, ndcY, 1.0f)), c.roughness[i], spec);
+          EvalSpecularRadiance(e.sh, n, TowardsViewer(c.view, p), c.roughness[i], spec);
       }
     }
     c.outR[i] = rgb[0];
@@ -77,6 +77,7 @@ void RenderGi(const GiAtlas& atlas, const GBuffer& gb, const FrameContext& frame
     for (int k = 0; k < 3; ++k)
       if (specular[k].width() != gb.width || specular[k].height() != gb.height) specular[k].Allocate(gb.width, gb.height);
     c.roughness = gb.roughness.data();
+    c.view = MakeViewRule(frame);
     c.specR = specular[0].data();
     c.specG = specular[1].data();
     c.specB = specular[2].data();

@@ -19,18 +19,12 @@ struct GiRowContext {
   float worldFromClip[16] = {};  // column-major, inverse(clipFromWorld) rounded once to float
   const GiFlatWorld* world = nullptr;
   float *outR = nullptr, *outG = nullptr, *outB = nullptr;
-  // Optional (all or none): EvalSpecularRadiance at each covered pixel, v towards the pixel's
-  // point on the near plane, normalised as shade.h does (s (1 / sqrt(max(s.s, 1e-20)))).
+  // Optional (all or none): EvalSpecularRadiance at each covered pixel, v = TowardsViewer(view,
+  // p) (core/pixel.h).
   const float* roughness = nullptr;
   float *specR = nullptr, *specG = nullptr, *specB = nullptr;
+  ViewRule view;
 };
-// The unit direction from p towards the pixel's near-plane point pn (shade.h's v).
-inline vec3 TowardsViewer(vec3 p, vec3 pn) {
-  const vec3 s(pn.x - p.x, pn.y - p.y, pn.z - p.z);
-  const float len2 = (s.x * s.x + s.y * s.y) + s.z * s.z;
-  const float inv = 1.0f / std::sqrt(std::max(len2, 1e-20f));
-  return vec3(s.x * inv, s.y * inv, s.z * inv);
-}
 
 constexpr int kGiBandRows = 4;
 long GiBand(const GiRowContext& c, int y0, int y1);  // Highway; returns the covered pixels

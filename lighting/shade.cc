@@ -47,9 +47,9 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
     const float ndcX = PixelNdcX(x, c.width);
     float out[3] = {0, 0, 0}, direct[3] = {0, 0, 0}, eSun[3] = {0, 0, 0}, eLoc[3] = {0, 0, 0};
     float indD[3] = {0, 0, 0}, indS[3] = {0, 0, 0}, em[3] = {0, 0, 0};
-    const vec3 pn = PixelWorld(c.worldFromClip, ndcX, ndcY, 1.0f);
     if (!c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
       if (c.sky || c.sun) {
+        const vec3 pn = PixelWorld(c.worldFromClip, ndcX, ndcY, 1.0f);
         const vec3 pf = PixelWorld(c.worldFromClip, ndcX, ndcY, 0.5f);
         const float s[3] = {pf.x - pn.x, pf.y - pn.y, pf.z - pn.z};
         float dir[3];
@@ -64,9 +64,8 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
       const vec3 pw = PixelWorld(c.worldFromClip, ndcX, ndcY, c.depth[i]);
       const float p[3] = {pw.x, pw.y, pw.z};
       const float n[3] = {c.nx[i], c.ny[i], c.nz[i]};
-      const float s[3] = {pn.x - p[0], pn.y - p[1], pn.z - p[2]};
-      float v[3];
-      Normalize(s, v);
+      const vec3 vv = TowardsViewer(c.view, pw);
+      const float v[3] = {vv.x, vv.y, vv.z};
       const float nv = std::max(Dot(n, v), kMinNv);
       const float rough = c.rough[i];
       const bsdf::MetallicRoughness mr = bsdf::MetallicRoughness::Make(vec3(c.ar[i], c.ag[i], c.ab[i]), rough, c.metal[i]);
@@ -171,6 +170,7 @@ void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
   c.material = gb.materialId.data();
   c.coverage = gb.coverage.data();
   WorldFromClipFloat(in.frame, c.worldFromClip);
+  c.view = MakeViewRule(in.frame);
   if (in.sun) {
     c.sun = true;
     const vec3 e = SunIlluminance(*in.sun);
@@ -215,7 +215,8 @@ void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
       c.giSpec[k] = in.giSpecular[k]->data();
     }
   c.dfg = &Dfg();
-  if (!in.emission.empty()) {
+  // No emissive material: no emission lookups at all.
+  if (std::any_of(in.emission.begin(), in.emission.end(), [](float e) { return e != 0.0f; })) {
     c.emission = in.emission.data();
     c.materials = uint32_t(in.emission.size() / 3);
   }

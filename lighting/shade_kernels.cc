@@ -118,13 +118,12 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
         d, hn::And(hn::Lt(xi, hn::Set(di, c.width)), hn::Not(hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, cov + x)), hn::Zero(di)))));
     const size_t i = row + size_t(x);
     const VF ndcX = px::PixelNdcXLanes(d, hn::ConvertTo(d, xi), c.width);
-    VF pn[3];
-    px::PixelWorldLanes(d, c.worldFromClip, ndcX, ndcY, one, pn);
     VF out[3] = {zero, zero, zero}, direct[3] = {zero, zero, zero}, eSun[3] = {zero, zero, zero};
     VF eLoc[3] = {zero, zero, zero}, indD[3] = {zero, zero, zero}, indS[3] = {zero, zero, zero}, em[3] = {zero, zero, zero};
     // The background: every lane, kept where not covered.
     if (!hn::AllTrue(d, covered) && (c.sky || c.sun)) {
-      VF pf[3], s[3], dir[3];
+      VF pn[3], pf[3], s[3], dir[3];
+      px::PixelWorldLanes(d, c.worldFromClip, ndcX, ndcY, one, pn);
       px::PixelWorldLanes(d, c.worldFromClip, ndcX, ndcY, hn::Set(d, 0.5f), pf);
       for (int k = 0; k < 3; ++k) s[k] = hn::Sub(pf[k], pn[k]);
       Normalize(s, dir);
@@ -147,9 +146,8 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
       VF p[3];
       px::PixelWorldLanes(d, c.worldFromClip, ndcX, ndcY, hn::LoadU(d, c.depth + i), p);
       const VF n[3] = {hn::LoadU(d, c.nx + i), hn::LoadU(d, c.ny + i), hn::LoadU(d, c.nz + i)};
-      VF s[3], v[3];
-      for (int k = 0; k < 3; ++k) s[k] = hn::Sub(pn[k], p[k]);
-      Normalize(s, v);
+      VF v[3];
+      px::TowardsViewerLanes(d, c.view.perspective, c.view.eye, c.view.towards, p, v);
       const VF nv = hn::Max(Dot(n, v), hn::Set(d, kMinNv));
       const VF rough = hn::LoadU(d, c.rough + i);
       const VF base[3] = {hn::LoadU(d, c.ar + i), hn::LoadU(d, c.ag + i), hn::LoadU(d, c.ab + i)};

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 
+#include "core/pixel.h"
 #include "lighting/shade.h"
 
 namespace gloam::shade_detail {
@@ -15,6 +16,7 @@ struct ShadeContext {
   const uint32_t* material = nullptr;
   const uint8_t* coverage = nullptr;
   float worldFromClip[16] = {};
+  ViewRule view;  // v (core/pixel.h)
   // Sun: direction, E_sun, disc radiance and cos of its radius, alpha^2 widening; visibility.
   bool sun = false;
   float toSun[3] = {}, sunE[3] = {}, sunL[3] = {};

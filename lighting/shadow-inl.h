@@ -136,7 +136,7 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
     if (!hn::AllFalse(d, hasBlocker)) {
       const VF blocker = hn::Div(blockSum, hn::IfThenElse(hasBlocker, blockCount, one));
       const VF width = hn::Div(hn::Mul(hn::Div(hn::Sub(blocker, c.depth), hn::Set(d, v.depthPerMetre)), hn::Set(d, f.tanDiameter)), t);
-      wide = hn::And(hasBlocker, hn::Gt(width, hn::Set(d, kWidePenumbraTexels)));
+      wide = hn::And(hasBlocker, hn::Gt(width, hn::Set(d, WidePenumbraTexels(taps))));
       if (!hn::AllFalse(d, wide)) {
         const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
         const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
@@ -144,7 +144,8 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
         const VF extra = hn::Max(zero, hn::Sub(hn::Mul(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, 1.41421356f)),
                                                hn::Set(d, f.normalOffset)));
         const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
-        // The umbra test of ShadowLookupScalar: all 16 occlude and so do the 4 corner texels.
+        // The umbra test of ShadowLookupScalar: the whole filter occludes and so do the texels
+        // nearest the wide filter's 4 corner taps.
         MF umbra = hn::Eq(blockCount, hn::Set(d, float(m * m)));
         for (int q = 0; q < 4 && !hn::AllFalse(d, hn::And(umbra, wide)); ++q) {
           const VF cx = hn::Add(fx, hn::Mul(hn::Set(d, q & 1 ? 1.5f : -1.5f), spacing));
@@ -154,14 +155,10 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
           umbra = hn::And(umbra, hn::Gt(Texel(atlas, map, ix, iy), ref2));
         }
         wide = hn::AndNot(umbra, wide);
-      }
-      if (!hn::AllFalse(d, wide)) {
-        const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
-        const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
-        const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
-        const VF extra = hn::Max(zero, hn::Sub(hn::Mul(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, 1.41421356f)),
-                                               hn::Set(d, f.normalOffset)));
-        const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
+        if (hn::AllFalse(d, wide)) {
+          if (wideOut) *wideOut = wide;
+          return vis;
+        }
         VF sum = zero;
         for (int j = 0; j < 4; ++j)
           for (int k = 0; k < 4; ++k) {

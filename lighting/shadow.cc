@@ -22,7 +22,8 @@ std::string ShadowSettings::Validate() const {
   if (pcfTaps < 1 || pcfTaps > 3) return "the filter's taps must be 1, 2 or 3 a side";
   if (!(normalOffset >= 0 && normalOffset <= 16)) return "the normal offset's margin must be in [0, 16] texels";
   if (!(constantBias >= 0 && constantBias <= 64)) return "the constant bias must be in [0, 64] texels";
-  if (!(maxPenumbraTexels >= kWidePenumbraTexels && maxPenumbraTexels <= 64)) return "the penumbra cap must be in [3, 64] texels";
+  if (!(maxPenumbraTexels >= WidePenumbraTexels(pcfTaps) && maxPenumbraTexels <= 64))
+    return "the penumbra cap must be in [2 (taps + 1), 64] texels";
   if (localShadows < 0 || localShadows > 16) return "shadowed local lights must be from 0 to 16";
   if (localResolution < 64 || localResolution > 4096 || localResolution % 16)
     return "the local shadow resolution must be a multiple of 16 from 64 to 4096";
@@ -273,7 +274,7 @@ float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapV
       const float cx = fx + (q & 1 ? 1.5f : -1.5f) * spacing, cy = fy + (q & 2 ? 1.5f : -1.5f) * spacing;
       umbra = Texel(atlas, map, int(std::floor(cx + 0.5f)), int(std::floor(cy + 0.5f))) > ref2;
     }
-    if (width > kWidePenumbraTexels && !umbra) {
+    if (width > WidePenumbraTexels(taps) && !umbra) {
       float sum = 0;
       for (int j = 0; j < 4; ++j)
         for (int k = 0; k < 4; ++k) {

@@ -38,13 +38,13 @@
 //        depthPerMetre, or depth / h.w x t for perspective maps). Both are in texels of the map,
 //        so they shrink with the cascade's texels: a 0.2 m wall stays solid, a box on a floor
 //        does not leak.
-//     3. Filter: n x n bilinear comparisons one texel apart (n = ShadowFilter::taps, 3 by
+//     3. Filter: n x n bilinear comparisons one texel apart (n = ShadowFilter::taps, 1 by
 //        default), i.e. (n + 1)^2 texel comparisons from u = fx - (n - 1) / 2 with separable
 //        weights (1 - a, 1, ..., 1, a) (a the fraction of u, likewise in y), / n^2. A texel
 //        occludes when stored > dR + bias. Each row summed in order from 0, then the rows.
 //     4. Penumbra (sun only, where cheap): the filter's occluders give the mean blocker depth;
 //        the penumbra's width in texels is (dR - blocker) / depthPerMetre x tan(diameter) / t. Where
-//        it exceeds kWidePenumbraTexels (one vector's lanes test it), a second filter of 4 x 4
+//        it exceeds WidePenumbraTexels(taps) (one vector's lanes test it), a second filter of 4 x 4
 //        bilinear taps spread over that width (capped at maxPenumbraTexels) replaces the first,
 //        with a slope bias of its extra reach ((w / 2 + 1) sqrt(2) - o texels) x min(tan(theta),
 //        4), unless the receiver
@@ -70,14 +70,19 @@ namespace gloam {
 
 constexpr int kMaxSunCascades = 8;
 constexpr int kShadowGuard = 3;            // texels a lookup keeps from a map's edge to pick it
-constexpr float kWidePenumbraTexels = 3.0f;
+// The penumbra width (texels) above which the wide filter replaces the first: twice the first
+// filter's (taps + 1) texels, where it starts to show.
+constexpr float WidePenumbraTexels(int taps) { return 2.0f * float(taps + 1); }
 
 struct ShadowSettings {
   int cascades = 4;            // 1..8
-  int resolution = 2048;       // texels a side of every cascade, a multiple of 16, 64..8192
+  // Measured on the room at 1280x720 (README, "Shadows"): 1024 texels and 1 tap a side give
+  // 0.1 % of the pixels wrong by more than 0.5 for about 5 ms; wider filters blur the sun's
+  // narrow penumbra and measure worse.
+  int resolution = 1024;       // texels a side of every cascade, a multiple of 16, 64..8192
   double maxDistance = 200.0;  // metres of view depth the cascades cover at most
   double splitLambda = 0.8;    // 0 uniform .. 1 logarithmic splits
-  int pcfTaps = 3;             // bilinear taps a side of the filter, 1..3 (above)
+  int pcfTaps = 1;             // bilinear taps a side of the filter, 1..3 (above)
   float normalOffset = 0.5f;   // texels beyond the filter's reach (above)
   float constantBias = 1.0f;   // texels
   bool penumbra = true;        // widen the filter by the sun's angular diameter (above)
@@ -133,8 +138,8 @@ struct ShadowAtlasView {
 // The filter's parameters of one lookup (above).
 constexpr float kTapNorm[4] = {0.0f, 1.0f, 0.25f, 1.0f / 9.0f};  // 1 / taps^2
 struct ShadowFilter {
-  int taps = 3;  // bilinear taps a side, 1..3: (taps + 1)^2 texels
-  float normalOffset = 3.33f;  // texels, all of it (MakeShadowFilter: reach + margin)
+  int taps = 1;  // bilinear taps a side, 1..3: (taps + 1)^2 texels
+  float normalOffset = 1.92f;  // texels, all of it (MakeShadowFilter: reach + margin)
   float constantBias = 1.0f;
   bool penumbra = false;
   float tanDiameter = 0;  // tan of the light's angular diameter (sun), for the penumbra width

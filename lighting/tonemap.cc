@@ -87,15 +87,15 @@ float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask) {
   bool anyMasked = false;
   if (mask)
     for (int y = 0; y < h && !anyMasked; ++y)
-      for (int x = 0; x < w; ++x)
-        if (mask->at(x, y)) {
-          anyMasked = true;
-          break;
-        }
+      anyMasked = std::any_of(mask->row(y), mask->row(y) + w, [](uint8_t v) { return v != 0; });
   std::vector<uint64_t> hist(kBins, 0);
   uint64_t total = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
+  // Every kExposureStride-th pixel of every kExposureStride-th row (a fixed grid: 57,600 of a
+  // 1280x720 frame's pixels, plenty for a median; 16x cheaper than all of them). Small images
+  // use every pixel.
+  const int step = (w >= 64 && h >= 64) ? kExposureStride : 1;
+  for (int y = step / 2; y < h; y += step)
+    for (int x = step / 2; x < w; x += step) {
       if (anyMasked && !mask->at(x, y)) continue;
       const float lum = 0.2126f * rgb[0].at(x, y) + 0.7152f * rgb[1].at(x, y) + 0.0722f * rgb[2].at(x, y);
       if (!(lum >= 0x1p-40f) || !std::isfinite(lum)) continue;

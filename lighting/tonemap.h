@@ -3,7 +3,8 @@
 // - Exposure: 2^EV, EV from the user (`gloam render --exposure EV`) or automatic (AutoExposure):
 //   the median luminance of the covered pixels (Y = 0.2126 R + 0.7152 G + 0.0722 B) goes to 0.18,
 //   middle grey. The median comes from a histogram of their log2 luminance in 1/8-EV bins read
-//   off the float's bits (exponent and the top 3 mantissa bits: exact, no log), so EV is a
+//   off the float's bits (exponent and the top 3 mantissa bits: exact, no log), over a fixed
+//   grid of every 4th pixel of every 4th row (images of 64 pixels a side or more), so EV is a
 //   multiple of 1/8 that depends on no thread count; pixels darker than 2^-40 are left out.
 // - Khronos PBR Neutral (the glTF ecosystem's reference tone mapper, "PBR Neutral"
 //   specification): linear below its compression start, so base colours lit by a white light of
@@ -31,6 +32,7 @@
 namespace gloam {
 
 constexpr float kMinExposureEv = -40.0f, kMaxExposureEv = 40.0f;
+constexpr int kExposureStride = 4;
 
 // PBR Neutral in place on linear RGB (above).
 void PbrNeutralRgb(float rgb[3]);

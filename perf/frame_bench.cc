@@ -55,7 +55,7 @@ const Setup* GetSetup(const std::string& name) {
   f.lights = LightSetup::FromScene(*s->scene);
   if (name != "room") f.lights.emission = false;
   bool baked = false;
-  f.giDirectory = cli::CachedBake(*s->scene, f.lights, BakeSettings{}, cli::DefaultCacheRoot(), true, &baked);
+  f.giDirectory = cli::CachedBake(*s->scene, f.lights, cli::CacheBakeSettings(), cli::DefaultCacheRoot(), true, &baked);
   return s.get();
 }
 

@@ -11,10 +11,11 @@ $GLOAM_CACHE (default ~/.cache/gloam), keyed by scene, camera, size, pass and de
 reference's own remaining error is reported (its mean standard error), so a reader knows how far
 it is from converged.
 
-Passes: the Embree references themselves (`ao`, `ao-heightfield`, `ao-screenspace`, `irradiance`,
-`reflection`, `full`), whose quality setting is the sample count, and `ao-family`: LSAO's
-settings and plain horizon marching as two more curves beside the 3D AO reference's, all
-measured against the same cached high-spp 3D reference. The references' setting is the sample count: their curve (1, 4, 16, 64, 256
+Passes: the Embree references themselves (`ao`, `ao-heightfield`, `ao-screenspace`,
+`sun-visibility`, `irradiance`, `reflection`, `full`), whose quality setting is the sample count;
+`ao-family`: LSAO's settings and plain horizon marching as two more curves beside the 3D AO
+reference's, all measured against the same cached high-spp 3D reference; `shadow`: the sun's
+cascaded shadow maps over resolution and filter size against the ray-traced sun visibility. The references' setting is the sample count: their curve (1, 4, 16, 64, 256
 spp by default) is the baseline every later pass (LSAO, GI, SSR) is plotted against. The error is
 measured on one layer (--layer; by default the pass's main one: ao, irradiance, reflection,
 color), over the covered pixels.
@@ -38,7 +39,8 @@ import time
 
 # The layer each pass is measured on by default.
 MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "ao-screenspace": "ao", "irradiance": "irradiance",
-              "reflection": "reflection", "full": "color", "ao-family": "ao"}
+              "reflection": "reflection", "full": "color", "ao-family": "ao", "sun-visibility": "sun_visibility",
+              "shadow": "sun_visibility"}
 # ao-family: the AO methods as curves against the same 3D reference. Each setting is a list of
 # 'gloam render' options; the time is the sum of the AO pass's stages (the last of 2 frames).
 LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-directions", "18", "--ao-step", "20"]),
@@ -48,6 +50,11 @@ LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-directions", "18", "--ao-step", "20
                  ("72 dirs, step 5", ["--ao-directions", "72", "--ao-step", "5"])]
 HORIZON_SETTINGS = [("2x4", ["--ao-horizon", "2x4"]), ("4x8", ["--ao-horizon", "4x8"]),
                     ("8x16", ["--ao-horizon", "8x16"]), ("16x32", ["--ao-horizon", "16x32"])]
+# shadow: the sun's cascaded shadow maps (texels a side x bilinear taps a side) against the
+# ray-traced visibility of the same pixels; the time is the sum of the shadow passes (cascades,
+# fit, lookup) of the last of 2 frames.
+SHADOW_SETTINGS = [("%d texels, pcf %d" % (res, pcf), ["--shadow-size", str(res), "--pcf", str(pcf)])
+                   for pcf in (1, 2, 3) for res in (512, 1024, 2048, 4096)]
 # Bumped when a reference's definition changes (estimator, lights, materials), so cached
 # references made by an older binary are not reused.
 DEFINITION_VERSION = 2
@@ -101,6 +108,33 @@ def run_family(args, gloam, common, ref_exr, layer, rows):
                          "ssim": m.get("ssim"), "max_error": m.get("max_error")})
 
 
+def run_shadow(args, gloam, common, ref_exr, layer, rows):
+    """The cascades' settings as curves (one per filter size) beside the reference's."""
+    render_common = [c for c in common]
+    for label, setting in SHADOW_SETTINGS:
+        name = "-".join(x.lstrip("-") for x in setting)
+        exr = os.path.join(args.out, "shadow-%s.exr" % name)
+        png = os.path.join(args.out, "shadow-%s.png" % name)
+        stats_json = os.path.join(args.out, "shadow-%s.stats.json" % name)
+        times = []
+        for _ in range(args.repeat):
+            run([gloam, "render", "--frames", "2", "--no-gi", "--no-ao", "--out", exr, "--png", png,
+                 "--stats", stats_json] + render_common + setting)
+            with open(stats_json) as f:
+                st = json.load(f)
+            times.append(sum(v for k, v in st["passes_ms"].items() if k.startswith("shadow")))
+        metrics_json = os.path.join(args.out, "shadow-%s.metrics.json" % name)
+        run([gloam, "compare", exr, ref_exr, "--layer", layer, "--mask", "coverage", "--json", metrics_json])
+        with open(metrics_json) as f:
+            m = json.load(f)
+        rows.append({"pass": args.pass_name, "method": "cascades, pcf %s" % setting[3], "layer": layer, "setting": label,
+                     "spp": 0, "threads": st["threads"], "median_ms": statistics.median(times),
+                     "min_ms": min(times), "max_ms": max(times), "runs": len(times), "rmse": m.get("rmse"),
+                     "mae": m.get("mae"), "relmse": m.get("rel_mse"), "psnr_db": m.get("psnr"),
+                     "ssim": m.get("ssim"), "max_error": m.get("max_error"),
+                     "fraction_over_half": m.get("fraction_over_0.5")})
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("build_dir")
@@ -138,7 +172,7 @@ def main():
     common += extra
     layer = args.layer or MAIN_LAYER[args.pass_name]
 
-    ref_pass = "ao" if args.pass_name == "ao-family" else args.pass_name
+    ref_pass = {"ao-family": "ao", "shadow": "sun-visibility"}.get(args.pass_name, args.pass_name)
     # The cached reference: keyed by everything that defines it (not by the thread count: the
     # output does not depend on it).
     key_text = json.dumps({"pass": ref_pass, "scene": os.path.abspath(args.scene) if os.path.exists(args.scene)
@@ -162,6 +196,8 @@ def main():
     rows = []
     if args.pass_name == "ao-family":
         run_family(args, gloam, common, ref_exr, layer, rows)
+    if args.pass_name == "shadow":
+        run_shadow(args, gloam, common, ref_exr, layer, rows)
     for spp in [int(s) for s in args.spp.split(",") if s]:
         times = []
         test_exr = os.path.join(args.out, "%s-%dspp.exr" % (args.pass_name, spp))
@@ -179,9 +215,12 @@ def main():
         rows.append({"pass": args.pass_name, "method": "reference (Embree)", "layer": layer, "setting": "%d spp" % spp, "spp": spp, "threads": st["threads"],
                      "median_ms": statistics.median(times), "min_ms": min(times), "max_ms": max(times),
                      "runs": len(times), "rmse": m.get("rmse"), "mae": m.get("mae"), "relmse": m.get("rel_mse"),
-                     "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error")})
+                     "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error"),
+                     "fraction_over_half": m.get("fraction_over_0.5")})
 
     base = os.path.join(args.out, "%s-%s" % (args.pass_name, args.size))
+    for r in rows:
+        r.setdefault("fraction_over_half", None)
     with open(base + ".csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
@@ -196,12 +235,12 @@ def main():
     print("%s (layer %s) on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
         args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
         ref_stats["mean_stderr"]))
-    print("%-18s %-24s %10s %10s %10s %10s %10s %8s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
-                                                          "PSNR dB", "SSIM"))
+    print("%-18s %-24s %10s %10s %10s %10s %10s %8s %10s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
+                                                               "PSNR dB", "SSIM", "err > 0.5"))
     for r in rows:
-        print("%-18s %-24s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f" % (
+        print("%-18s %-24s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f %10.5f" % (
             r["method"], r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"], r["rmse"], r["mae"], r["psnr_db"],
-            r["ssim"]))
+            r["ssim"], r.get("fraction_over_half") or 0.0))
     try:
         import matplotlib
         matplotlib.use("Agg")

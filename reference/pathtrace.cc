@@ -80,8 +80,8 @@ IrradianceComponents EstimateIrradiance(const EmbreeScene& scene, const LightSet
   c.sunDirect = direct.sun * inv;
   c.sunIndirect = indirect.sun * inv;
   c.sky = (direct.sky + indirect.sky) * inv;
-  c.localDirect = direct.local * inv;
-  c.localIndirect = (indirect.local + direct.reflector + indirect.reflector) * inv;
+  c.localDirect = (direct.local + direct.punctual) * inv;
+  c.localIndirect = (indirect.local + indirect.punctual + direct.reflector + indirect.reflector) * inv;
   return c;
 }
 
@@ -96,7 +96,7 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
   out->layers.clear();
   out->coverage.Allocate(w, h);
   // The layers, in a fixed order; irradiance only for the lights the setup has.
-  enum Slot { kSunDirect, kSunIndirect, kSky, kLocalDirect, kLocalIndirect, kTotal, kCount };
+  enum Slot { kSunDirect, kSunIndirect, kSky, kLocalDirect, kLocalIndirect, kTotal, kFrameDirect, kFrameIndirect, kCount };
   int slotLayer[kCount];
   std::fill(slotLayer, slotLayer + kCount, -1);
   auto addLayer = [&](const char* name) {
@@ -111,6 +111,10 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
     if (tr.HasSky()) slotLayer[kSky] = addLayer("sky");
     if (tr.HasLocal()) slotLayer[kLocalDirect] = addLayer("local_direct"), slotLayer[kLocalIndirect] = addLayer("local_indirect");
     slotLayer[kTotal] = addLayer("irradiance");
+    // The split of the lit frame (frame/frame.h): what it computes as direct light (the sun seen
+    // from the point, the punctual lights) and what the GI volume and AO bring (the rest).
+    slotLayer[kFrameDirect] = addLayer("frame_direct");
+    slotLayer[kFrameIndirect] = addLayer("frame_indirect");
   } else if (pass == PathPass::Reflection) {
     addLayer("reflection");
     addLayer("specular");
@@ -146,7 +150,9 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
           Rng rng(key, uint32_t(s), kPassIrradiance);
           Split d, i;
           IrradianceSample(tr, hit.position, ng, n, rng, &d, &i, &rays);
-          const vec3 comp[kCount] = {d.sun, i.sun, d.sky + i.sky, d.local, i.local + d.reflector + i.reflector, d.Sum() + i.Sum()};
+          const vec3 all = d.Sum() + i.Sum(), frameDirect = d.sun + d.punctual;
+          const vec3 comp[kCount] = {d.sun,       i.sun, d.sky + i.sky, d.local + d.punctual,
+                                     i.local + i.punctual + d.reflector + i.reflector, all, frameDirect, all - frameDirect};
           for (int k = 0; k < kCount; ++k)
             if (slotLayer[k] >= 0) m.Add(slotLayer[k], comp[k]);
         }

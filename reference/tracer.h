@@ -77,22 +77,23 @@ inline bool PunctualDirection(vec3 origin, const PunctualLight& l, const SpotCon
 }
 
 struct Split {
-  vec3 sun{0.0f}, sky{0.0f}, local{0.0f};
+  vec3 sun{0.0f}, sky{0.0f}, local{0.0f};  // local: the emissive surfaces
+  vec3 punctual{0.0f};   // the punctual lights (also local light: the frame's direct, the volume's bounce)
   vec3 reflector{0.0f};  // the bake-only reflector lights (LightSetup::reflectors)
   // With sky transport (Tracer's skyBasis): the radiance each unit sky basis function ShBasis(k)
   // brings, instead of `sky`.
   vec3 skyBasis[4] = {vec3(0.0f), vec3(0.0f), vec3(0.0f), vec3(0.0f)};
   Split& operator+=(const Split& o) {
-    sun += o.sun, sky += o.sky, local += o.local, reflector += o.reflector;
+    sun += o.sun, sky += o.sky, local += o.local, punctual += o.punctual, reflector += o.reflector;
     for (int k = 0; k < 4; ++k) skyBasis[k] += o.skyBasis[k];
     return *this;
   }
   Split Scaled(vec3 w) const {
-    Split r{sun * w, sky * w, local * w, reflector * w};
+    Split r{sun * w, sky * w, local * w, punctual * w, reflector * w};
     for (int k = 0; k < 4; ++k) r.skyBasis[k] = skyBasis[k] * w;
     return r;
   }
-  vec3 Sum() const { return sun + sky + local + reflector; }
+  vec3 Sum() const { return sun + sky + local + punctual + reflector; }
 };
 
 // Vertex evaluators are callables vec3(vec3 wiWorld, float* pdf): f cos and the BSDF's pdf (solid
@@ -253,8 +254,8 @@ class Tracer {
       if (!(fcos.x > 0 || fcos.y > 0 || fcos.z > 0)) continue;
       ++*rays;
       if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) continue;
-      out->local += l.intensity * fcos * factor;
-      if (tinted) tinted->local += l.intensity * (fcos * tint(w)) * factor;
+      out->punctual += l.intensity * fcos * factor;
+      if (tinted) tinted->punctual += l.intensity * (fcos * tint(w)) * factor;
     }
     if (emitters_.empty()) return;
     const float u = rng.Next(), u1 = rng.Next(), u2 = rng.Next();

@@ -47,7 +47,7 @@ IncidentSample IncidentTracer::Trace(vec3 x, vec3 w, uint64_t key, uint32_t samp
   IncidentSample s;
   s.sunIndirect = indirect.sun;
   s.localDirect = direct.local;
-  s.localIndirect = indirect.local;
+  s.localIndirect = indirect.local + indirect.punctual;
   s.reflectorIndirect = indirect.reflector;
   for (int k = 0; k < 4; ++k) s.skyBasis[k] = direct.skyBasis[k] + indirect.skyBasis[k];
   return s;

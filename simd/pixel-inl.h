@@ -34,6 +34,20 @@ HWY_INLINE void PixelWorldLanes(D d, const float* m, V ndcX, V ndcY, V depth, V 
   for (int k = 0; k < 3; ++k) out[k] = hn::Mul(h[k], inv);
 }
 
+// TowardsViewer (core/pixel.h's ViewRule; pass the rule's fields).
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE void TowardsViewerLanes(D d, bool perspective, const float* eye, const float* towards, const V p[3], V out[3]) {
+  if (!perspective) {
+    for (int k = 0; k < 3; ++k) out[k] = hn::Set(d, towards[k]);
+    return;
+  }
+  V s[3];
+  for (int k = 0; k < 3; ++k) s[k] = hn::Sub(hn::Set(d, eye[k]), p[k]);
+  const V len2 = hn::Add(hn::Add(hn::Mul(s[0], s[0]), hn::Mul(s[1], s[1])), hn::Mul(s[2], s[2]));
+  const V inv = hn::Div(hn::Set(d, 1.0f), hn::Sqrt(hn::Max(len2, hn::Set(d, 1e-20f))));
+  for (int k = 0; k < 3; ++k) out[k] = hn::Mul(s[k], inv);
+}
+
 }  // namespace gloam::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <functional>
 
+#include "apps/bake_cache.h"
 #include "apps/bake_cmd.h"
 #include "core/pixel.h"
 #include "frame/frame.h"
@@ -402,7 +403,7 @@ TEST(FrameOutputsTest, TermsAddUpAndTheFirstFrameIsMarked) {
 }
 
 // The golden image: the built-in room as `gloam render --size 320x180` makes it (its GI volume
-// baked with the default settings), against tests/golden/room-final-320x180.png. Metric: per
+// baked as the render's cache bakes it), against tests/golden/room-final-320x180.png. Metric: per
 // 8-bit channel, the mean absolute difference at most 0.5 codes and no pixel off by more than 24
 // codes (another compiler's or libm's last bits may move a shadow edge or a bake sample; a
 // change of the frame moves far more). GLOAM_UPDATE_GOLDEN=1 writes the image instead.
@@ -414,7 +415,7 @@ TEST(FrameGolden, BuiltinRoom) {
   f.height = 180;
   f.lights = LightSetup::FromScene(scene);
   const fs::path dir = test::ScratchDir("frame-golden-gi");
-  cli::BakeScene(scene, f.lights, BakeSettings{}, {}, dir.string(), true);
+  cli::BakeScene(scene, f.lights, cli::CacheBakeSettings(), {}, dir.string(), true);
   f.giDirectory = dir.string();
   FrameRenderer r(scene);
   FrameOutputs out;

@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "io/io.h"
+#include "lighting/tonemap.h"
 #include "metrics/heatmap.h"
 #include "tests/test_support.h"
 
@@ -234,6 +235,47 @@ TEST_F(CompareCommand, OtherBadInput) {
 
   const std::string help = RunCapture({"--help"});
   EXPECT_TRUE(Has(help, "usage: gloam compare")) << help;
+}
+
+}  // namespace
+}  // namespace gloam
+
+namespace gloam {
+namespace {
+
+// The lit frame against a path-traced one: another layer name (--ref-layer), both scaled by an
+// exposure, both tone-mapped as displayed, and the side-by-side picture; visibilities wrong by
+// more than 0.5 counted.
+TEST_F(CompareCommand, FrameAgainstReferenceOptions) {
+  std::vector<Layer> t, r;
+  for (const char* c : {"R", "G", "B"}) {
+    AddLayer(&t, std::string("final.") + c, kW, kH, [](int x, int) { return 0.01f * float(x); });
+    AddLayer(&r, std::string("color.") + c, kW, kH, [](int x, int) { return 0.01f * float(x) + 0.005f; });
+  }
+  AddLayer(&t, "sun_visibility", kW, kH, [](int x, int) { return x < 2 ? 1.0f : 0.0f; });
+  AddLayer(&r, "sun_visibility", kW, kH, [](int, int) { return 0.0f; });
+  const std::string a = (dir_ / "frame.exr").string(), b = (dir_ / "path.exr").string();
+  Write(a, t);
+  Write(b, r);
+  EXPECT_TRUE(Has(RunCapture({a, b, "--layer", "final", "--ref-layer", "color"}), "RMSE        0.005\n"));
+  // 2^3 = 8 times the values: RMSE 0.04.
+  EXPECT_TRUE(Has(RunCapture({a, b, "--layer", "final", "--ref-layer", "color", "--exposure", "3"}), "RMSE        0.04\n"));
+  const std::string sbs = (dir_ / "sbs.png").string();
+  const std::string shown = RunCapture({a, b, "--layer", "final", "--ref-layer", "color", "--tonemap", "4", "--side-by-side", sbs});
+  EXPECT_TRUE(Has(shown, "SSIM")) << shown;
+  const Png8 png = ReadPng(sbs);
+  EXPECT_EQ(png.width, 2 * kW);
+  EXPECT_EQ(png.height, kH);
+  // Pixel 5 of the test, tone-mapped: 0.05 x 16 = 0.8 through PBR Neutral, as sRGB.
+  float v[3] = {0.8f, 0.8f, 0.8f};
+  PbrNeutralRgb(v);
+  EXPECT_EQ(png.pixels[5 * 3], SrgbCode(v[0]));
+  // 2 of 8 columns wrong by 1.
+  EXPECT_TRUE(Has(RunCapture({a, b, "--layer", "sun_visibility"}), "error > 0.5 0.25 of the pixels")) << RunCapture({a, b, "--layer", "sun_visibility"});
+  EXPECT_TRUE(Has(ErrorOf({a, b, "--layer", "final", "--ref-layer", "sun_visibility"}), "has channels"));
+  EXPECT_TRUE(Has(ErrorOf({a, b, "--layer", "sun_visibility", "--tonemap", "0"}), "3 channels"));
+  EXPECT_TRUE(Has(ErrorOf({a, b, "--layer", "final", "--ref-layer", "color", "--side-by-side", sbs}), "--tonemap"));
+  EXPECT_TRUE(Has(ErrorOf({a, b, "--layer", "final", "--tonemap", "99"}), "--tonemap"));
 }
 
 }  // namespace

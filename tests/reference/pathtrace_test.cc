@@ -73,7 +73,7 @@ TEST(PathReference, FurnaceIrradianceIsTheGeometricSeries) {
   PathReference ref;
   RenderPathReference(es, FrameContext::Make(s.cameras[0], 24, 24), LightSetup::FromScene(s), def,
                       PathPass::Irradiance, 64, &ref);
-  EXPECT_EQ(ref.layers.size(), 3u);  // local_direct, local_indirect, irradiance: no sun, no sky
+  EXPECT_EQ(ref.layers.size(), 5u);  // local_direct, local_indirect, irradiance, frame_direct, frame_indirect
   const double direct = kPi * le, indirect = kPi * le * (a - std::pow(a, def.maxBounces + 1)) / (1 - a);
   for (int c = 0; c < 3; ++c) {
     const ImageMean d = MeanOf(ref, "local_direct", c), i = MeanOf(ref, "local_indirect", c);
@@ -230,7 +230,7 @@ TEST(PathReference, OpenPlaneUnderTheGradientSky) {
   PathReference ref;
   RenderPathReference(es, FrameContext::Make(s.cameras[0], 16, 16), lights, PathDefinition{}, PathPass::Irradiance,
                       64, &ref);
-  ASSERT_EQ(ref.layers.size(), 2u);  // sky, irradiance
+  ASSERT_EQ(ref.layers.size(), 4u);  // sky, irradiance, frame_direct, frame_indirect
   for (int c = 0; c < 3; ++c) {
     const double z = lights.sky->zenith[c], h = lights.sky->horizon[c];
     const double expected = kPi * h + 2 * kPi / 3 * (z - h);
@@ -289,7 +289,7 @@ TEST(PathReference, RoomIrradianceComponentsAddUp) {
   RenderPathReference(es, FrameContext::Make(s.cameras[0], 32, 18), LightSetup::FromScene(s), {},
                       PathPass::Irradiance, 8, &ref);
   const char* parts[] = {"sun_direct", "sun_indirect", "sky"};
-  ASSERT_EQ(ref.layers.size(), 4u);
+  ASSERT_EQ(ref.layers.size(), 6u);  // and irradiance, frame_direct, frame_indirect
   EXPECT_EQ(ref.Find("local_direct"), nullptr);  // the room has no emissive surface
   double sums[3] = {};
   for (int k = 0; k < 3; ++k) {
@@ -306,6 +306,10 @@ TEST(PathReference, RoomIrradianceComponentsAddUp) {
           total += v;
         }
         EXPECT_NEAR(ref.Find("irradiance")->value[c].at(x, y), total, 1e-4f * (1 + total));
+        // The lit frame's split: the sun seen directly, and the rest.
+        EXPECT_EQ(ref.Find("frame_direct")->value[c].at(x, y), ref.Find("sun_direct")->value[c].at(x, y));
+        EXPECT_NEAR(ref.Find("frame_indirect")->value[c].at(x, y),
+                    ref.Find("sun_indirect")->value[c].at(x, y) + ref.Find("sky")->value[c].at(x, y), 1e-4f * (1 + total));
       }
 }
 
