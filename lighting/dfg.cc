@@ -24,11 +24,12 @@ void Hammersley(int s, int n, double* u1, double* u2) {
   *u2 = double(b) * (1.0 / 4294967296.0);
 }
 
-float Coord(float x, int* i) {
-  x = std::min(std::max(x * float(kDfgSize) - 0.5f, 0.0f), float(kDfgSize - 1));
-  *i = std::min(int(std::floor(x)), kDfgSize - 2);
+float NvCoord(float x, int* i) {
+  x = std::min(std::max(x * float(kDfgNv) - 0.5f, 0.0f), float(kDfgNv - 1));
+  *i = std::min(int(std::floor(x)), kDfgNv - 2);
   return x - float(*i);
 }
+int RoughBin(float r) { return std::min(int(std::min(std::max(r, 0.0f), 1.0f) * float(kDfgRough)), kDfgRough - 1); }
 
 }  // namespace
 
@@ -36,11 +37,11 @@ const DfgTable& Dfg() { return kTable; }
 
 DfgTable BuildDfgTable(int samples) {
   DfgTable t{};
-  for (int i = 0; i < kDfgSize; ++i) {
-    const float nv = (float(i) + 0.5f) / float(kDfgSize);
+  for (int i = 0; i < kDfgNv; ++i) {
+    const float nv = (float(i) + 0.5f) / float(kDfgNv);
     const vec3 wo(std::sqrt(1.0f - nv * nv), 0.0f, nv);
-    for (int j = 0; j < kDfgSize; ++j) {
-      const float r = (float(j) + 0.5f) / float(kDfgSize);
+    for (int j = 0; j < kDfgRough; ++j) {
+      const float r = (float(j) + 0.5f) / float(kDfgRough);
       const float alpha = bsdf::AlphaFromRoughness(r), alpha2 = alpha * alpha;
       const float g1 = 1.0f / (1.0f + bsdf::GgxLambda(alpha2, nv));
       double sa = 0, sb = 0;
@@ -56,8 +57,8 @@ DfgTable BuildDfgTable(int samples) {
         sa += w * (1.0 - fc);
         sb += w * fc;
       }
-      t.a[i * kDfgSize + j] = float(sa / samples);
-      t.b[i * kDfgSize + j] = float(sb / samples);
+      t.a[i * kDfgRough + j] = float(sa / samples);
+      t.b[i * kDfgRough + j] = float(sb / samples);
     }
     double sd = 0;
     for (int s = 0; s < samples; ++s) {
@@ -74,13 +75,11 @@ DfgTable BuildDfgTable(int samples) {
 }
 
 DfgTerms LookupDfg(const DfgTable& t, float nv, float roughness) {
-  int i, j;
-  const float a = Coord(nv, &i), b = Coord(roughness, &j);
-  auto lerp2 = [&](const float* v) {
-    const int k = i * kDfgSize + j;
-    return (v[k] * (1.0f - a) + v[k + kDfgSize] * a) * (1.0f - b) + (v[k + 1] * (1.0f - a) + v[k + kDfgSize + 1] * a) * b;
-  };
-  return {lerp2(t.a), lerp2(t.b), t.fd[i] * (1.0f - a) + t.fd[i + 1] * a};
+  int i;
+  const float a = NvCoord(nv, &i);
+  const int k = i * kDfgRough + RoughBin(roughness);
+  return {t.a[k] * (1.0f - a) + t.a[k + kDfgRough] * a, t.b[k] * (1.0f - a) + t.b[k + kDfgRough] * a,
+          t.fd[i] * (1.0f - a) + t.fd[i + 1] * a};
 }
 
 }  // namespace gloam

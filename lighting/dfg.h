@@ -10,28 +10,31 @@
 // The diffuse term is our addition: the BSDF weights its Lambert lobe by 1 - F(v.h), so uniform
 // light meets (1 - F0) Fd of it, not all (0.87-0.96 of a dielectric's, by nv).
 //
-// Table: kDfgSize x kDfgSize entries at nv = (i + 0.5) / kDfgSize, r = (j + 0.5) / kDfgSize
-// (Fd: kDfgSize entries in nv), built by BuildDfgTable with kDfgSamples Hammersley samples per
-// entry and committed as lighting/dfg_table.inc (the tool perf/gloam_dfg_table prints it; a test
-// rebuilds it and compares). Lookup: bilinear in (nv kDfgSize - 0.5, r kDfgSize - 0.5), each
-// coordinate clamped to [0, kDfgSize - 1]; in this order (float, no FMA):
-//   x = clamp(nv * N - 0.5), i = min(floor(x), N - 2), a = x - i (likewise y, j, b)
-//   v = (t[i][j] (1 - a) + t[i+1][j] a) (1 - b) + (t[i][j+1] (1 - a) + t[i+1][j+1] a) b
-// so a coordinate of N - 1 takes i = N - 2, a = 1. The Highway kernels repeat it (shade_kernels.cc).
+// Table: kDfgNv x kDfgRough entries at nv = (i + 0.5) / kDfgNv and r = (j + 0.5) / kDfgRough (Fd:
+// kDfgNv entries in nv), built by BuildDfgTable with kDfgSamples Hammersley samples per entry and
+// committed as lighting/dfg_table.inc (the tool perf/gloam_dfg_table prints it; a test rebuilds
+// it and compares). Lookup: linear in nv, the nearest of the 64 roughness bins (one gather less
+// per term than bilinear: A and B change by at most 0.01 across a bin, and a surface's roughness
+// is one value per material, so no band shows), in this order (float, no FMA):
+//   x = clamp(nv * kDfgNv - 0.5, 0, kDfgNv - 1), i = min(floor(x), kDfgNv - 2), a = x - i
+//   j = min(int(clamp(r, 0, 1) * kDfgRough), kDfgRough - 1)
+//   v = t[i][j] (1 - a) + t[i+1][j] a
+// so a coordinate of kDfgNv - 1 takes i = kDfgNv - 2, a = 1. The Highway kernels repeat it
+// (shade_kernels.cc).
 // Thread safety: constant data and pure functions.
 #pragma once
 #include <vector>
 
 namespace gloam {
 
-constexpr int kDfgSize = 32;
+constexpr int kDfgNv = 32, kDfgRough = 64;
 constexpr int kDfgSamples = 4096;
 
 struct DfgTable {
-  // a[i * kDfgSize + j], b[...]: nv index i, roughness index j.
-  float a[kDfgSize * kDfgSize];
-  float b[kDfgSize * kDfgSize];
-  float fd[kDfgSize];  // nv index
+  // a[i * kDfgRough + j], b[...]: nv index i, roughness index j.
+  float a[kDfgNv * kDfgRough];
+  float b[kDfgNv * kDfgRough];
+  float fd[kDfgNv];  // nv index
 };
 
 // The committed table (dfg_table.inc).

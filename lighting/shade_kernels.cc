@@ -78,25 +78,27 @@ HWY_INLINE void EvalCos(const Lobe& m, VF alpha2, VF nl, VF nv, VF nh, VF vh, VF
   }
 }
 
-// LookupDfg's coordinate: a and the index i.
-HWY_INLINE VF DfgCoord(VF x, VI* i) {
+// LookupDfg's nv coordinate (a, and the index i) and roughness bin j.
+HWY_INLINE VF DfgNvCoord(VF x, VI* i) {
   const DF d;
   const DI di;
-  x = hn::Min(hn::Max(hn::Sub(hn::Mul(x, hn::Set(d, float(kDfgSize))), hn::Set(d, 0.5f)), hn::Zero(d)),
-              hn::Set(d, float(kDfgSize - 1)));
-  const VF fi = hn::Min(hn::Floor(x), hn::Set(d, float(kDfgSize - 2)));
+  x = hn::Min(hn::Max(hn::Sub(hn::Mul(x, hn::Set(d, float(kDfgNv))), hn::Set(d, 0.5f)), hn::Zero(d)),
+              hn::Set(d, float(kDfgNv - 1)));
+  const VF fi = hn::Min(hn::Floor(x), hn::Set(d, float(kDfgNv - 2)));
   *i = hn::ConvertTo(di, fi);
   return hn::Sub(x, fi);
 }
-HWY_INLINE VF Lerp2(const float* t, VI k, VF a, VF b) {
+HWY_INLINE VI DfgRoughBin(VF r) {
   const DF d;
   const DI di;
-  const VF one = hn::Set(d, 1.0f), ia = hn::Sub(one, a);
-  const VI kn = hn::Add(k, hn::Set(di, kDfgSize));
-  const VF v00 = hn::GatherIndex(d, t, k), v10 = hn::GatherIndex(d, t, kn);
-  const VF v01 = hn::GatherIndex(d, t, hn::Add(k, hn::Set(di, 1))), v11 = hn::GatherIndex(d, t, hn::Add(kn, hn::Set(di, 1)));
-  return hn::Add(hn::Mul(hn::Add(hn::Mul(v00, ia), hn::Mul(v10, a)), hn::Sub(one, b)),
-                 hn::Mul(hn::Add(hn::Mul(v01, ia), hn::Mul(v11, a)), b));
+  return hn::Min(hn::ConvertTo(di, hn::Mul(Clamp01(r), hn::Set(d, float(kDfgRough)))), hn::Set(di, kDfgRough - 1));
+}
+// t[k] (1 - a) + t[k + stride] a.
+HWY_INLINE VF Lerp(const float* t, VI k, int stride, VF a) {
+  const DF d;
+  const DI di;
+  return hn::Add(hn::Mul(hn::GatherIndex(d, t, k), hn::Sub(hn::Set(d, 1.0f), a)),
+                 hn::Mul(hn::GatherIndex(d, t, hn::Add(k, hn::Set(di, stride))), a));
 }
 
 long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
@@ -225,12 +227,11 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
           eLoc[k] = hn::Add(eLoc[k], hn::IfThenElseZero(lit, hn::Mul(hn::Mul(hn::Mul(I, factor), nl), vis)));
         }
       }
-      VI ii, jj;
-      const VF a = DfgCoord(nv, &ii), b = DfgCoord(rough, &jj);
-      const VI k0 = hn::Add(hn::Mul(ii, hn::Set(di, kDfgSize)), jj);
-      const VF dfgA = Lerp2(c.dfg->a, k0, a, b), dfgB = Lerp2(c.dfg->b, k0, a, b);
-      const VF fd = hn::Add(hn::Mul(hn::GatherIndex(d, c.dfg->fd, ii), hn::Sub(one, a)),
-                            hn::Mul(hn::GatherIndex(d, c.dfg->fd, hn::Add(ii, hn::Set(di, 1))), a));
+      VI ii;
+      const VF a = DfgNvCoord(nv, &ii);
+      const VI k0 = hn::Add(hn::Mul(ii, hn::Set(di, kDfgRough)), DfgRoughBin(rough));
+      const VF dfgA = Lerp(c.dfg->a, k0, kDfgRough, a), dfgB = Lerp(c.dfg->b, k0, kDfgRough, a);
+      const VF fd = Lerp(c.dfg->fd, ii, 1, a);
       const VF ao = c.ao ? hn::LoadU(d, c.ao + i) : one;
       VI emIndex = hn::Zero(di);
       MF hasEm = hn::FirstN(d, 0);

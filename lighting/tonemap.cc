@@ -53,6 +53,7 @@ const SrgbTables& Tables() {
       std::memcpy(&s.mid[c], &hi, 4);
     }
     s.mid[255] = std::numeric_limits<float>::infinity();
+    for (int i = 0; i <= kSrgbTableSize; ++i) s.binMid[i] = s.mid[s.code[i]];
     return s;
   }();
   return t;

@@ -41,7 +41,7 @@ HWY_INLINE VI Code(VF x, const SrgbTables& t) {
   x = hn::Min(hn::Max(x, hn::Zero(d)), hn::Set(d, 1.0f));
   const VI i = hn::Min(hn::ConvertTo(di, hn::Mul(x, hn::Set(d, float(kSrgbTableSize)))), hn::Set(di, kSrgbTableSize - 1));
   const VI c = hn::GatherIndex(di, t.code, i);
-  const VF mid = hn::GatherIndex(d, t.mid, c);
+  const VF mid = hn::GatherIndex(d, t.binMid, i);
   return hn::Add(c, hn::IfThenElseZero(hn::RebindMask(di, hn::Ge(x, mid)), hn::Set(di, 1)));
 }
 
@@ -52,15 +52,22 @@ void ToneRowImpl(const ToneContext& c, int y) {
   const size_t row = size_t(y) * size_t(c.stride);
   uint8_t* out = c.out + size_t(y) * size_t(c.width) * 3;
   const VF scale = hn::Set(d, c.scale);
+  const hn::Rebind<uint8_t, DI> d8;
   HWY_ALIGN int32_t codes[3][64];  // >= any target's lanes
   for (int x = 0; x < c.width; x += int(N)) {  // rows are padded to whole vectors
     VF v[3] = {hn::Mul(hn::LoadU(d, c.r + row + x), scale), hn::Mul(hn::LoadU(d, c.g + row + x), scale),
                hn::Mul(hn::LoadU(d, c.b + row + x), scale)};
     for (VF& q : v) q = hn::Min(hn::IfThenElseZero(hn::Eq(q, q), q), hn::Set(d, 3.4e38f));
     if (c.toneMap) PbrNeutral(v);
-    for (int k = 0; k < 3; ++k) hn::Store(Code(v[k], t), DI(), codes[k]);
-    const int n = std::min(int(N), c.width - x);
-    for (int j = 0; j < n; ++j)
+    const VI r = Code(v[0], t), g = Code(v[1], t), b = Code(v[2], t);
+    if (x + int(N) <= c.width) {  // whole vectors interleave in registers; the tail byte by byte
+      hn::StoreInterleaved3(hn::DemoteTo(d8, r), hn::DemoteTo(d8, g), hn::DemoteTo(d8, b), d8, out + 3 * x);
+      continue;
+    }
+    hn::Store(r, DI(), codes[0]);
+    hn::Store(g, DI(), codes[1]);
+    hn::Store(b, DI(), codes[2]);
+    for (int j = 0; j < c.width - x; ++j)
       for (int k = 0; k < 3; ++k) out[3 * (x + j) + k] = uint8_t(codes[k][j]);
   }
 }

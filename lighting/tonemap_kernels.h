@@ -13,6 +13,8 @@ constexpr int kSrgbTableSize = 4096;
 struct SrgbTables {
   int32_t code[kSrgbTableSize + 1];
   float mid[256];
+  // binMid[i] = mid[code[i]]: the kernel's two gathers then do not wait on each other.
+  float binMid[kSrgbTableSize + 1];
 };
 const SrgbTables& Tables();
 

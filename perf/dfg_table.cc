@@ -14,11 +14,11 @@ int main() {
     for (int k = 0; k < n; ++k) std::printf("%s%.9g", k % 8 ? ", " : (k ? ",\n " : ""), double(v[k]));
     std::printf("}");
   };
-  print(t.a, kDfgSize * kDfgSize);
+  print(t.a, kDfgNv * kDfgRough);
   std::printf(",\n");
-  print(t.b, kDfgSize * kDfgSize);
+  print(t.b, kDfgNv * kDfgRough);
   std::printf(",\n");
-  print(t.fd, kDfgSize);
+  print(t.fd, kDfgNv);
   std::printf("\n");
   return 0;
 }

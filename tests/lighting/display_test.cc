@@ -21,20 +21,20 @@ namespace {
 TEST(Dfg, CommittedTableIsItsBuild) {
   const DfgTable built = BuildDfgTable(kDfgSamples);
   const DfgTable& t = Dfg();
-  for (int i = 0; i < kDfgSize * kDfgSize; ++i) {
+  for (int i = 0; i < kDfgNv * kDfgRough; ++i) {
     ASSERT_NEAR(t.a[i], built.a[i], 2e-6f) << i;
     ASSERT_NEAR(t.b[i], built.b[i], 2e-6f) << i;
   }
-  for (int i = 0; i < kDfgSize; ++i) ASSERT_NEAR(t.fd[i], built.fd[i], 2e-6f) << i;
+  for (int i = 0; i < kDfgNv; ++i) ASSERT_NEAR(t.fd[i], built.fd[i], 2e-6f) << i;
 }
 
 // A + B is the lobe's albedo with F = 1: at most 1 (single scattering loses energy at high
 // roughness), close to 1 for a mirror seen head on; B (the Fresnel part) vanishes head on.
 TEST(Dfg, EnergyAndLimits) {
   const DfgTable& t = Dfg();
-  for (int i = 0; i < kDfgSize; ++i)
-    for (int j = 0; j < kDfgSize; ++j) {
-      const float a = t.a[i * kDfgSize + j], b = t.b[i * kDfgSize + j];
+  for (int i = 0; i < kDfgNv; ++i)
+    for (int j = 0; j < kDfgRough; ++j) {
+      const float a = t.a[i * kDfgRough + j], b = t.b[i * kDfgRough + j];
       EXPECT_GE(a, 0.0f);
       EXPECT_GE(b, 0.0f);
       EXPECT_LE(a + b, 1.0f + 1e-4f) << i << "," << j;
