@@ -105,6 +105,7 @@ uint64_t BakeKey(const Scene& scene, const LightSetup& lights, const BakeSetting
   }
   k.Value(bool(lights.sky));
   k.Value(lights.emission);
+  k.Value(lights.areaLights);
   for (const PunctualLight& l : lights.punctual) {
     k.Value(l.type);
     k.Value(l.position);

@@ -11,6 +11,8 @@ const char* kLightOptionsHelp =
     "  --sun-radiance R,G,B     the sun disc's radiance (needed when the scene has no sun)\n"
     "  --sun-diameter DEG       its angular diameter (default: the scene sun's, else 0.533)\n"
     "  --no-sun, --no-sky, --no-emission   leave that light out\n"
+    "  --no-area-lights    small emitters (<= 16 triangles) are not direct lights of their own:\n"
+    "                    the GI volume holds all their light (default: the frame draws theirs)\n"
     "  --reflector X,Y,Z,R,G,B  a bake-only point light at (X, Y, Z) m of intensity R,G,B (a surface\n"
     "                    facing it at r metres receives intensity / r^2); it lights the GI volume's\n"
     "                    local light in full, direct and bounced (technique.md 2.3). Repeatable\n"
@@ -48,6 +50,8 @@ bool LightOptions::Parse(ArgCursor& cursor) {
     noSky = true;
   } else if (a == "--no-emission") {
     noEmission = true;
+  } else if (a == "--no-area-lights") {
+    noAreaLights = true;
   } else if (a == "--reflector") {
     const std::vector<double> v = ParseNumbers(a, cursor.Value(), {6});
     for (int i = 0; i < 3; ++i)
@@ -78,6 +82,7 @@ LightSetup LightOptions::Resolve(const Scene& scene) const {
   if (noSun) lights.sun.reset();
   if (noSky) lights.sky.reset();
   if (noEmission) lights.emission = false;
+  if (noAreaLights) lights.areaLights = false;
   lights.reflectors.insert(lights.reflectors.end(), reflectors.begin(), reflectors.end());
   return lights;
 }

@@ -15,7 +15,7 @@ struct LightOptions {
   std::optional<vec3> sunDirection, sunRadiance;
   std::optional<double> sunDiameterDeg;
   std::optional<Sky> sky;
-  bool noSun = false, noSky = false, noEmission = false;
+  bool noSun = false, noSky = false, noEmission = false, noAreaLights = false;
   std::vector<ReflectorLight> reflectors;  // --reflector, in the order given
 
   // Consumes the current option of `cursor` when it is a light option; false otherwise.

@@ -5,7 +5,10 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -238,6 +241,12 @@ int RunRender(const std::vector<std::string>& args) {
     else if (sceneSpec.empty()) sceneSpec = a;
     else throw InputError(a, "only one scene may be given (already have '" + sceneSpec + "')");
   }
+  auto endsWith = [](const std::string& s, const char* tail) {
+    const size_t n = std::strlen(tail);
+    return s.size() > n && std::equal(s.end() - long(n), s.end(), tail, [](char a, char b) { return std::tolower(a) == b; });
+  };
+  if (!endsWith(outExr, ".exr")) throw InputError("--out", "writes an OpenEXR file: give FILE.exr (the picture is --png FILE.png)");
+  if (!endsWith(outPng, ".png")) throw InputError("--png", "writes a PNG file: give FILE.png");
   if (aoAsked && !fs.ao) throw InputError("--no-ao", "contradicts the AO options given");
   if (aoAsked && fs.depthOnly) throw InputError("--ao", "needs normals: not with --depth-only");
   if (fs.depthOnly && !fs.giDirectory.empty()) throw InputError("--gi", "needs normals: not with --depth-only");

@@ -78,6 +78,15 @@ inline vec3 EvalCos(const MetallicRoughness& m, float nl, float nv, float nh, fl
   return spec + diff;
 }
 
+// The specular part of EvalCos alone: F ((D G2) / (4 nv)), the same operations (the frame's area
+// lights take their diffuse part from the split-sum weights instead, lighting/shade.h).
+inline vec3 EvalSpecCos(const MetallicRoughness& m, float nl, float nv, float nh, float vh) {
+  const vec3 fresnel = m.f0 + (vec3(1.0f) - m.f0) * SchlickWeight(vh);
+  const float d = GgxD(m.alpha2, nh);
+  const float g2 = 1.0f / (1.0f + GgxLambda(m.alpha2, nv) + GgxLambda(m.alpha2, nl));
+  return fresnel * (d * g2 / (4.0f * nv));
+}
+
 // A visible normal of the GGX lobe seen from wo (local frame, z = the normal, wo.z > 0), from
 // (u1, u2) in [0, 1) (Heitz 2018). Library sin/cos: for the references and table builds only.
 inline vec3 SampleGgxVisibleNormal(vec3 wo, float alpha, float u1, float u2) {

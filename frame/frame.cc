@@ -94,7 +94,8 @@ struct FrameRenderer::Impl {
   // visibility plane.
   Plane<float> sunAtlas, sunVisibility;
   SunCascades drawn;
-  // Local lights' maps.
+  // The scene's area lights (FindAreaLights), and the local lights' maps.
+  std::vector<AreaLight> areaLights;
   Plane<float> localAtlas;
   std::vector<ShadowMapView> localViews;
   // AO.
@@ -125,6 +126,7 @@ struct FrameRenderer::Impl {
 };
 
 FrameRenderer::FrameRenderer(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+  impl_->areaLights = FindAreaLights(scene);
   for (const Instance& in : scene.instances) {
     const Mesh& m = scene.meshes[in.mesh];
     if (m.bounds.Empty()) continue;
@@ -139,6 +141,22 @@ FrameRenderer::FrameRenderer(const Scene& scene) : scene_(scene), impl_(std::mak
 FrameRenderer::~FrameRenderer() = default;
 
 namespace {
+
+// Whether a cube face of a one-sided area light's maps (eye at `eye`) looks only behind every
+// one of its triangles: its frustum's 4 corner rays all point to the back of each.
+bool BehindOneSidedLight(const AreaLight& light, const ShadowMapView& view, vec3 eye) {
+  if (light.twoSided) return false;
+  const dmat4 worldFromClip = glm::inverse(view.clipFromWorldD);
+  for (int c = 0; c < 4; ++c) {
+    const glm::dvec4 h = worldFromClip * glm::dvec4(c & 1 ? 1.0 : -1.0, c & 2 ? 1.0 : -1.0, 0.5, 1.0);
+    const dvec3 ray = dvec3(h) / h.w - dvec3(eye);
+    for (size_t t = 0; t + 2 < light.triangles.size(); t += 3) {
+      const dvec3 a(light.triangles[t]), b(light.triangles[t + 1]), cc(light.triangles[t + 2]);
+      if (glm::dot(ray, glm::cross(b - a, cc - a)) > 0) return false;
+    }
+  }
+  return true;
+}
 
 void Resize(Plane<float>* p, int w, int h) {
   if (p->width() != w || p->height() != h) p->Allocate(w, h);
@@ -224,48 +242,121 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     }
     counter("shadow.cascades_drawn", drawnCount);
   }
-  // Local lights: the brightest few get maps.
+  // The GI volume's cells (streamed before the lights: what it holds decides who lights the area
+  // lights' direct light).
+  const bool gi = s.gi && !s.giDirectory.empty();
+  bool volumeHoldsAreaDirect = false;
+  if (gi) {
+    if (!m.atlas || m.atlasDirectory != s.giDirectory) {
+      ScopedPassTimer t(&times, "gi.load");
+      if (!std::filesystem::is_directory(s.giDirectory)) throw InputError(s.giDirectory, "is not a folder");
+      m.atlas = std::make_unique<GiAtlas>(s.giDirectory);
+      m.atlasDirectory = s.giDirectory;
+      m.atlasRelit = false;
+    }
+    {
+      ScopedPassTimer t(&times, "gi.stream");
+      m.atlas->Update(CameraPosition(frame), float(s.giRadius));
+    }
+    if (m.atlas->residentCount() == 0)
+      throw InputError(s.giDirectory, "holds no GI cell within " + std::to_string(int(s.giRadius)) +
+                                          " m of the camera (bake the scene with 'gloam bake')");
+    m.giComponents = 0;
+    for (ivec3 key : m.atlas->ResidentKeys()) {
+      m.giComponents |= m.atlas->CellAt(key)->components();
+      if (!(m.atlas->CellAt(key)->flags() & kGiFlagAreaLightsApart)) volumeHoldsAreaDirect = true;
+    }
+  }
+  // Local lights (punctual and area lights): the brightest few get maps.
   std::vector<ShadeLight> lights;
-  if (s.direct)
+  std::vector<ShadeAreaLight> areaLights;
+  if (s.direct) {
     for (const PunctualLight& l : s.lights.punctual) lights.push_back(MakeShadeLight(l));
+    // A volume baked with their direct light in it (gloam bake --no-area-lights) lights them.
+    if (s.emission && s.lights.emission && !m.areaLights.empty()) {
+      if (!volumeHoldsAreaDirect)
+        for (const AreaLight& l : m.areaLights) areaLights.push_back(MakeShadeAreaLight(l));
+      if (volumeHoldsAreaDirect && s.lights.areaLights)
+        m.Note(out, "the GI volume holds the area lights' direct light (baked with --no-area-lights): it lights them");
+      if (!volumeHoldsAreaDirect && !s.lights.areaLights)
+        m.Note(out, "the GI volume leaves the area lights' direct light to the frame: they are drawn analytically");
+    }
+  }
   ShadowAtlasView localAtlasView;
-  if (!lights.empty() && s.shadows && s.shadow.localShadows > 0) {
+  if ((!lights.empty() || !areaLights.empty()) && s.shadows && s.shadow.localShadows > 0) {
     ScopedPassTimer t(&times, "shadow.local");
     const vec3 eye = vec3(glm::inverse(frame.viewFromWorld)[3]);
+    // (-luminous intensity / max(1 m, distance)^2, index): punctual lights first, then area
+    // lights (intensity L A along their normal), so ties keep that order.
     std::vector<std::pair<double, int>> rank;
-    for (size_t i = 0; i < s.lights.punctual.size(); ++i) {
-      const PunctualLight& l = s.lights.punctual[i];
-      const double d = std::max(1.0, double(glm::length(l.position - eye)));
-      const double lum = 0.2126 * l.intensity.x + 0.7152 * l.intensity.y + 0.0722 * l.intensity.z;
-      rank.emplace_back(-lum / (d * d), int(i));
-    }
+    auto score = [&](vec3 intensity, vec3 position) {
+      const double d = std::max(1.0, double(glm::length(position - eye)));
+      return -(0.2126 * intensity.x + 0.7152 * intensity.y + 0.0722 * intensity.z) / (d * d);
+    };
+    const int punctualCount = int(s.lights.punctual.size());
+    for (int i = 0; i < punctualCount; ++i)
+      rank.emplace_back(score(s.lights.punctual[size_t(i)].intensity, s.lights.punctual[size_t(i)].position), i);
+    for (size_t i = 0; i < areaLights.size(); ++i)
+      rank.emplace_back(score(m.areaLights[i].radiance * m.areaLights[i].area, m.areaLights[i].centroid), punctualCount + int(i));
     std::sort(rank.begin(), rank.end());  // brightest first, index order on ties
     const int res = s.shadow.localResolution;
     std::vector<int> chosen;
     int maps = 0;
     for (size_t r = 0; r < rank.size() && int(r) < s.shadow.localShadows; ++r) {
-      const PunctualLight& l = s.lights.punctual[size_t(rank[r].second)];
-      const int n = l.type == PunctualType::Spot && double(l.outerConeAngle) <= kMaxSingleMapSpotAngle ? 1 : 6;
-      lights[size_t(rank[r].second)].firstMap = maps;
-      lights[size_t(rank[r].second)].maps = n;
-      chosen.push_back(rank[r].second);
-      maps += n;
+      const int li = rank[r].second;
+      if (li < punctualCount) {
+        const PunctualLight& l = s.lights.punctual[size_t(li)];
+        const int n = l.type == PunctualType::Spot && double(l.outerConeAngle) <= kMaxSingleMapSpotAngle ? 1 : 6;
+        lights[size_t(li)].firstMap = maps;
+        lights[size_t(li)].maps = n;
+        maps += n;
+      } else {
+        ShadeAreaLight& a = areaLights[size_t(li - punctualCount)];
+        a.firstMap = maps;
+        a.filter = MakeShadowFilter(s.shadow, s.shadow.penumbra, 0.0f);
+        a.filter.lightDiameter = 2.0f * std::sqrt(a.area / 3.14159265f);
+        a.filter.maxPenumbraTexels = s.shadow.areaMaxPenumbraTexels;
+        maps += 6;
+      }
+      chosen.push_back(li);
     }
     if (m.localAtlas.width() != res || m.localAtlas.height() < res * maps) m.localAtlas.Allocate(res, res * maps);
     m.localViews.assign(size_t(maps), ShadowMapView{});
-    RasterOptions so;
-    so.depthOnly = true;
-    so.cullBackFaces = false;
     uint64_t tris = 0;
+    int skippedFaces = 0;
     for (int li : chosen) {
-      const PunctualLight& l = s.lights.punctual[size_t(li)];
+      RasterOptions so;
+      so.depthOnly = true;
+      so.cullBackFaces = false;
+      PunctualLight l;
+      int firstMap = 0;
+      double zNear = 0.02;
+      int extraTexels = 0;
+      if (li < punctualCount) {
+        l = s.lights.punctual[size_t(li)];
+        firstMap = lights[size_t(li)].firstMap;
+        if (l.range > 0) zNear = std::min(0.02, 0.01 * double(l.range));
+      } else {
+        // A point just in front of the light, which its own instance does not occlude.
+        const AreaLight& a = m.areaLights[size_t(li - punctualCount)];
+        const ShadeAreaLight& sa = areaLights[size_t(li - punctualCount)];
+        l.position = a.centroid + a.normal * sa.shadowOffset;
+        firstMap = sa.firstMap;
+        so.skipInstance = a.instance;
+        if (sa.filter.penumbra) extraTexels = int(std::ceil(0.5f * sa.filter.maxPenumbraTexels)) + 1;
+      }
       ShadowMapView views[6];
       FrameContext frames[6];
-      const double zNear = l.range > 0 ? std::min(0.02, 0.01 * double(l.range)) : 0.02;
-      const int n = LocalShadowViews(l, res, zNear, views, frames);
+      const int n = LocalShadowViews(l, res, zNear, views, frames, extraTexels);
       for (int k = 0; k < n; ++k) {
-        const int map = lights[size_t(li)].firstMap + k;
+        const int map = firstMap + k;
         m.localViews[size_t(map)] = views[k];
+        if (li >= punctualCount && BehindOneSidedLight(m.areaLights[size_t(li - punctualCount)], views[k], l.position)) {
+          // No receiver this face sees can see the light's front: nothing drawn (all lit).
+          for (int y = 0; y < res; ++y) std::fill_n(m.localAtlas.row(map * res + y), res, 0.0f);
+          ++skippedFaces;
+          continue;
+        }
         RasterStats st;
         m.raster.RenderDepth(scene_, frames[k], so, DepthView{m.localAtlas.row(map * res), res, res, m.localAtlas.rowStride()}, &st);
         tris += st.trianglesSetUp;
@@ -274,8 +365,10 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     localAtlasView = {m.localAtlas.data(), m.localAtlas.rowStride(), res, maps};
     counter("shadow.local_lights", double(chosen.size()));
     counter("shadow.local_maps", maps);
+    counter("shadow.local_maps_behind_lights", skippedFaces);
     counter("shadow.local_triangles_set_up", double(tris));
   }
+  counter("shade.area_lights", double(areaLights.size()));
   if (sunShadows) {
     ScopedPassTimer t(&times, "shadow.lookup");
     const ShadowAtlasView av{m.sunAtlas.data(), m.sunAtlas.rowStride(), m.drawn.resolution, m.drawn.count};
@@ -307,25 +400,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     out->planes.push_back({"ao", &m.ao});
   }
 
-  // GI.
-  const bool gi = s.gi && !s.giDirectory.empty();
   if (gi) {
-    if (!m.atlas || m.atlasDirectory != s.giDirectory) {
-      ScopedPassTimer t(&times, "gi.load");
-      if (!std::filesystem::is_directory(s.giDirectory)) throw InputError(s.giDirectory, "is not a folder");
-      m.atlas = std::make_unique<GiAtlas>(s.giDirectory);
-      m.atlasDirectory = s.giDirectory;
-      m.atlasRelit = false;
-    }
-    {
-      ScopedPassTimer t(&times, "gi.stream");
-      m.atlas->Update(CameraPosition(frame), float(s.giRadius));
-    }
-    if (m.atlas->residentCount() == 0)
-      throw InputError(s.giDirectory, "holds no GI cell within " + std::to_string(int(s.giRadius)) +
-                                          " m of the camera (bake the scene with 'gloam bake')");
-    m.giComponents = 0;
-    for (ivec3 key : m.atlas->ResidentKeys()) m.giComponents |= m.atlas->CellAt(key)->components();
     GiLighting lighting;
     if (s.lights.sun) {
       // The bake's unit: sun radiance x the disc's solid angle (lighting/bake/bake.h).
@@ -409,6 +484,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     in.sunVisibility = sunShadows ? &m.sunVisibility : nullptr;
     in.sky = s.lights.sky ? &*s.lights.sky : nullptr;
     in.lights = lights;
+    in.areaLights = areaLights;
     in.localAtlas = localAtlasView;
     in.localViews = m.localViews.data();
     in.localFilter = MakeShadowFilter(s.shadow, false, 0.0f);
@@ -443,8 +519,8 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     const char* names[6] = {"direct", "sun_direct", "local_direct", "indirect_diffuse", "indirect_specular", "emission"};
     for (int c = 0; c < 6; ++c)
       for (int k = 0; k < 3; ++k) out->planes.push_back({std::string(names[c]) + "." + "RGB"[k], &m.comps[c][k]});
-    // The irradiance split of `gloam reference --pass irradiance`: frame_direct (the sun and the
-    // punctual lights) and frame_indirect (AO x the volume's irradiance).
+    // The irradiance split of `gloam reference --pass irradiance`: frame_direct (the sun, the
+    // punctual and the area lights) and frame_indirect (AO x the volume's irradiance).
     for (int k = 0; k < 3; ++k) {
       Resize(&m.split[0][k], w, h);
       Resize(&m.split[1][k], w, h);

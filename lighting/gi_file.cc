@@ -144,7 +144,8 @@ CellBuffer LinearizeCell(const CellTree& tree, const CellPayload& payload) {
   h.componentMask = comps;
   h.sunKeyframes = uint32_t(payload.sunKeyframes);
   h.planeStride = GiPlaneStride(numData);
-  h.flags = (tree.droppedSubdivisions ? kGiFlagCoarsened : 0) | (tree.budgetMet ? 0 : kGiFlagOverBudget);
+  h.flags = (tree.droppedSubdivisions ? kGiFlagCoarsened : 0) | (tree.budgetMet ? 0 : kGiFlagOverBudget) |
+            (payload.flags & kGiFlagAreaLightsApart);
   h.delta1 = tree.delta1;
   h.delta2 = tree.delta2;
   h.budget = tree.budget;
@@ -216,7 +217,7 @@ std::string ValidateCell(const uint8_t* data, size_t size) {
   }
   if (h.planeStride != GiPlaneStride(uint32_t(numData)))
     return "planeStride " + Num(h.planeStride) + ", expected " + Num(GiPlaneStride(uint32_t(numData)));
-  if (h.flags & ~(kGiFlagCoarsened | kGiFlagOverBudget)) return "unknown flag bits " + Num(h.flags);
+  if (h.flags & ~(kGiFlagCoarsened | kGiFlagOverBudget | kGiFlagAreaLightsApart)) return "unknown flag bits " + Num(h.flags);
   for (uint8_t b : h.reserved)
     if (b) return "reserved header bytes are not zero";
 

@@ -109,6 +109,9 @@ static_assert(offsetof(GiCellHeader, componentOffset) == 176);
 static_assert(offsetof(GiCellHeader, reserved) == 216);
 constexpr uint32_t kGiFlagCoarsened = 1u << 0;      // the budget removed refinements
 constexpr uint32_t kGiFlagOverBudget = 1u << 1;     // still over budget after coarsening
+// LocalIrr leaves out the direct light of the emitters scene/lights.h's IsAreaLight picks: the
+// frame draws them (LightSetup::areaLights). Files without it hold every emitter's direct light.
+constexpr uint32_t kGiFlagAreaLightsApart = 1u << 2;
 constexpr size_t kGiChecksumStart = 32;
 
 // GloamHash64: a word-wise multiply-xorshift hash. The bytes are read as little-endian 64-bit
@@ -146,6 +149,7 @@ struct CellPayload {
   uint32_t components = 0;  // GiComponent bits
   int sunKeyframes = 0;     // K_tod in [1, 8] with SunTransport, else 0
   float sunTimes[kGiMaxSunKeyframes] = {};
+  uint32_t flags = 0;  // kGiFlagAreaLightsApart or 0 (the build sets the others)
   std::vector<uint16_t> sh[3];  // binary16 planes of LocalIrr, SunTransport, SkyTransport
   std::vector<uint8_t> probeVis;
   std::vector<uint16_t> clearance;  // binary16 planes of Clearance
@@ -193,6 +197,7 @@ class CellView {
   uint32_t numTop() const { return uint32_t(topDims_.x * topDims_.y * topDims_.z); }
   int LevelOf(uint32_t index) const { return index < numTop() ? 0 : index < numNodes() ? 1 : 2; }
   uint32_t components() const { return header_->componentMask; }
+  uint32_t flags() const { return header_->flags; }
   int sunKeyframes() const { return int(header_->sunKeyframes); }
   uint32_t planeStride() const { return header_->planeStride; }
   // Plane p of SH component c (bit index 0..2), or nullptr when the component is absent.

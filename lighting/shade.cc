@@ -10,6 +10,7 @@
 #include "core/bsdf.h"
 #include "core/check.h"
 #include "core/pixel.h"
+#include "simd/math_scalar.h"
 #include "core/trace.h"
 #include "lighting/shade_kernels.h"
 
@@ -28,6 +29,35 @@ ShadeLight MakeShadeLight(const PunctualLight& l) {
   return s;
 }
 
+ShadeAreaLight MakeShadeAreaLight(const AreaLight& l) {
+  ShadeAreaLight s;
+  for (size_t t = 0; t + 2 < l.triangles.size(); t += 3) {
+    const vec3 a = l.triangles[t], b = l.triangles[t + 1], c = l.triangles[t + 2];
+    for (const vec3& v : {a, b, c})
+      for (int k = 0; k < 3; ++k) s.triangles.push_back(v[k]);
+    const dvec3 nd = glm::cross(dvec3(b) - dvec3(a), dvec3(c) - dvec3(a));
+    const double len = glm::length(nd);
+    const dvec3 centroid = (dvec3(a) + dvec3(b) + dvec3(c)) / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      s.normals.push_back(float(nd[k]));
+      s.unitNormals.push_back(len > 0 ? float(nd[k] / len) : 0.0f);
+      s.centroids.push_back(float(centroid[k]));
+    }
+    s.areas.push_back(float(0.5 * len));
+  }
+  for (int k = 0; k < 3; ++k) {
+    s.radiance[k] = l.radiance[k];
+    s.centroid[k] = l.centroid[k];
+    s.normal[k] = l.normal[k];
+  }
+  s.twoSided = l.twoSided;
+  s.area = l.area;
+  s.shadowOffset = AreaShadowOffset(l);
+  return s;
+}
+
+float AreaShadowOffset(const AreaLight& l) { return std::max(0.005f, 0.02f * std::sqrt(l.area)); }
+
 namespace shade_detail {
 namespace {
 
@@ -38,6 +68,87 @@ inline void Normalize(const float* s, float* out) {
 }
 
 }  // namespace
+
+float AreaIrradianceScalar(const ShadeAreaLight& l, const float* p, const float* n) {
+  float e = 0;
+  const size_t count = l.triangles.size() / 9;
+  for (size_t t = 0; t < count; ++t) {
+    const float* v = &l.triangles[9 * t];
+    const float* ct = &l.centroids[3 * t];
+    const float dc[3] = {ct[0] - p[0], ct[1] - p[1], ct[2] - p[2]};
+    const float r2 = Dot(dc, dc);
+    if (r2 > kAreaFarField * l.areas[t]) {
+      const float cp = Dot(n, dc), cl0 = -Dot(&l.unitNormals[3 * t], dc);
+      const float cl = l.twoSided ? std::abs(cl0) : cl0;
+      if (cp > 0.0f && cl > 0.0f) e = e + ((cp * cl) / (r2 * r2)) * l.areas[t];
+      continue;
+    }
+    float q[3][3], d[3];
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) q[k][c] = v[3 * k + c] - p[c];
+      d[k] = Dot(n, q[k]);
+    }
+    const float toP[3] = {-q[0][0], -q[0][1], -q[0][2]};
+    const float side = Dot(&l.normals[3 * t], toP);
+    if (!(side > 0.0f) && !l.twoSided) continue;
+    float slot[6][3];
+    bool kept[6];
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3;
+      const float da = d[k], db = d[k1];
+      const float f = da / (da - db);
+      for (int c = 0; c < 3; ++c) {
+        slot[2 * k][c] = q[k][c];
+        slot[2 * k + 1][c] = q[k][c] + (q[k1][c] - q[k][c]) * f;
+      }
+      kept[2 * k] = da >= 0.0f;
+      kept[2 * k + 1] = (da >= 0.0f) != (db >= 0.0f);
+    }
+    int last = -1;
+    for (int k = 0; k < 6; ++k)
+      if (kept[k]) last = k;
+    if (last < 0) continue;
+    float run[3] = {slot[last][0], slot[last][1], slot[last][2]};
+    float u[6][3];
+    for (int k = 0; k < 6; ++k) {
+      if (kept[k])
+        for (int c = 0; c < 3; ++c) run[c] = slot[k][c];
+      Normalize(run, u[k]);
+    }
+    float sum = 0;
+    for (int k = 0; k < 6; ++k) {
+      const int k1 = (k + 1) % 6;
+      const float chord[3] = {u[k][0] - u[k1][0], u[k][1] - u[k1][1], u[k][2] - u[k1][2]};
+      const float theta = scalar::UnitAngle(Dot(u[k], u[k1]), Dot(chord, chord));
+      const float g[3] = {u[k][1] * u[k1][2] - u[k][2] * u[k1][1], u[k][2] * u[k1][0] - u[k][0] * u[k1][2],
+                          u[k][0] * u[k1][1] - u[k][1] * u[k1][0]};
+      const float ng = Dot(n, g) * (1.0f / std::sqrt(std::max(Dot(g, g), 1e-30f)));
+      sum = sum + (kept[k1] ? theta * ng : 0.0f);
+    }
+    e = e + std::abs(sum) * 0.5f;
+  }
+  return e;
+}
+
+// The light's area projected along w (from p to its centroid, unit), facing sides only:
+// 1/2 Sum_t max(-cross_t . w, 0) (|.| when two-sided).
+float ProjectedArea(const ShadeAreaLight& l, const float* w) {
+  float sum = 0;
+  for (size_t t = 0; t < l.normals.size() / 3; ++t) {
+    const float c = -Dot(&l.normals[3 * t], w);
+    sum = sum + (l.twoSided ? std::abs(c) : std::max(c, 0.0f));
+  }
+  return sum * 0.5f;
+}
+
+}  // namespace shade_detail
+
+float AreaIrradiance(const ShadeAreaLight& light, vec3 p, vec3 n) {
+  const float pp[3] = {p.x, p.y, p.z}, nn[3] = {n.x, n.y, n.z};
+  return shade_detail::AreaIrradianceScalar(light, pp, nn);
+}
+
+namespace shade_detail {
 
 long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
   long covered = 0;
@@ -114,6 +225,45 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
         }
       }
       const DfgTerms t = LookupDfg(*c.dfg, nv, rough);
+      for (int ai = 0; ai < c.areaLightCount; ++ai) {
+        const ShadeAreaLight& a = c.areaLights[ai];
+        const float e = AreaIrradianceScalar(a, p, n);
+        const float d[3] = {a.centroid[0] - p[0], a.centroid[1] - p[1], a.centroid[2] - p[2]};
+        const float dist2 = std::max(Dot(d, d), kMinLen2);
+        const float inv = 1.0f / std::sqrt(dist2);
+        const float w[3] = {d[0] * inv, d[1] * inv, d[2] * inv};
+        const float nl = Dot(n, w);
+        const float proj = ProjectedArea(a, w);
+        if (!(e > 0.0f) && !(nl > 0.0f && proj > 0.0f)) continue;
+        ++*samples;
+        float vis = 1.0f;
+        if (a.firstMap >= 0) {
+          const float o[3] = {a.centroid[0] + a.normal[0] * a.shadowOffset, a.centroid[1] + a.normal[1] * a.shadowOffset,
+                              a.centroid[2] + a.normal[2] * a.shadowOffset};
+          const float od[3] = {o[0] - p[0], o[1] - p[1], o[2] - p[2]};
+          const float oinv = 1.0f / std::sqrt(std::max(Dot(od, od), kMinLen2));
+          const vec3 ow(od[0] * oinv, od[1] * oinv, od[2] * oinv);
+          const int map = a.firstMap + CubeFace(-od[0], -od[1], -od[2]);
+          vis = ShadowLookupScalar(c.localAtlas, map, c.localViews[map], a.filter, pw, vec3(n[0], n[1], n[2]), ow);
+        }
+        float spec[3] = {0, 0, 0};
+        if (nl > 0.0f && proj > 0.0f) {
+          const float hs[3] = {v[0] + w[0], v[1] + w[1], v[2] + w[2]};
+          float h[3];
+          Normalize(hs, h);
+          bsdf::MetallicRoughness lobe = mr;
+          lobe.alpha2 = mr.alpha2 + (proj * bsdf::kInvPi) / dist2;
+          const vec3 f = bsdf::EvalSpecCos(lobe, nl, nv, Dot(n, h), std::max(0.0f, Dot(v, h)));
+          const float scale = (proj / dist2) * vis;
+          for (int k = 0; k < 3; ++k) spec[k] = (f[k] * a.radiance[k]) * scale;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const float ek = (a.radiance[k] * e) * vis;
+          const float kd = mr.diffuse[k] * bsdf::kInvPi;
+          lLoc[k] = lLoc[k] + (((kd * ((1.0f - mr.f0[k]) * t.fd)) * ek) + spec[k]);
+          eLoc[k] = eLoc[k] + ek;
+        }
+      }
       const float ao = c.ao ? c.ao[i] : 1.0f;
       const uint32_t mat = c.material[size_t(y) * size_t(c.strideU) + size_t(x)];
       for (int k = 0; k < 3; ++k) {
@@ -197,6 +347,8 @@ void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
   }
   c.lights = in.lights.data();
   c.lightCount = int(in.lights.size());
+  c.areaLights = in.areaLights.data();
+  c.areaLightCount = int(in.areaLights.size());
   c.localAtlas = in.localAtlas;
   c.localViews = in.localViews;
   c.localFilter = in.localFilter;

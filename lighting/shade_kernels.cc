@@ -10,6 +10,7 @@
 #include "core/bsdf.h"
 #include "lighting/shade_kernels.h"
 #include "lighting/shadow-inl.h"
+#include "simd/math-inl.h"
 #include "simd/pixel-inl.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -60,22 +61,151 @@ HWY_INLINE VF Lambda(VF alpha2, VF c) {
   const VF c2 = hn::Max(hn::Mul(c, c), hn::Set(d, 1e-12f));
   return hn::Mul(hn::Set(d, 0.5f), hn::Sub(hn::Sqrt(hn::Add(one, hn::Div(hn::Mul(alpha2, hn::Sub(one, c2)), c2))), one));
 }
-// bsdf::EvalCos with the lobe's alpha2 replaced by `alpha2`.
-HWY_INLINE void EvalCos(const Lobe& m, VF alpha2, VF nl, VF nv, VF nh, VF vh, VF* f) {
+// bsdf::EvalSpecCos's weight D G2 / (4 nv) and Schlick weight, alpha2 for the lobe's.
+HWY_INLINE VF SpecWeight(VF alpha2, VF nl, VF nv, VF nh, VF vh, VF* fc) {
   const DF d;
   const VF one = hn::Set(d, 1.0f);
   const VF mm = Clamp01(hn::Sub(one, vh));
   const VF m2 = hn::Mul(mm, mm);
-  const VF fc = hn::Mul(hn::Mul(m2, m2), mm);
+  *fc = hn::Mul(hn::Mul(m2, m2), mm);
   const VF dd = hn::Add(hn::Mul(hn::Mul(nh, nh), hn::Sub(alpha2, one)), one);
   const VF D = hn::Div(alpha2, hn::Mul(hn::Mul(hn::Set(d, bsdf::kPi), dd), dd));
   const VF g2 = hn::Div(one, hn::Add(hn::Add(one, Lambda(alpha2, nv)), Lambda(alpha2, nl)));
-  const VF specW = hn::Div(hn::Mul(D, g2), hn::Mul(hn::Set(d, 4.0f), nv));
+  return hn::Div(hn::Mul(D, g2), hn::Mul(hn::Set(d, 4.0f), nv));
+}
+// bsdf::EvalCos with the lobe's alpha2 replaced by `alpha2`.
+HWY_INLINE void EvalCos(const Lobe& m, VF alpha2, VF nl, VF nv, VF nh, VF vh, VF* f) {
+  const DF d;
+  const VF one = hn::Set(d, 1.0f);
+  VF fc;
+  const VF specW = SpecWeight(alpha2, nl, nv, nh, vh, &fc);
   const VF diffW = hn::Mul(nl, hn::Set(d, bsdf::kInvPi));
   for (int k = 0; k < 3; ++k) {
     const VF fr = hn::Add(m.f0[k], hn::Mul(hn::Sub(one, m.f0[k]), fc));
     f[k] = hn::Add(hn::Mul(fr, specW), hn::Mul(hn::Mul(hn::Sub(one, fr), m.diffuse[k]), diffW));
   }
+}
+// bsdf::EvalSpecCos, alpha2 likewise.
+HWY_INLINE void EvalSpecCos(const Lobe& m, VF alpha2, VF nl, VF nv, VF nh, VF vh, VF* f) {
+  const DF d;
+  const VF one = hn::Set(d, 1.0f);
+  VF fc;
+  const VF specW = SpecWeight(alpha2, nl, nv, nh, vh, &fc);
+  for (int k = 0; k < 3; ++k) f[k] = hn::Mul(hn::Add(m.f0[k], hn::Mul(hn::Sub(one, m.f0[k]), fc)), specW);
+}
+
+// Visibility from a cube map's 6 faces (firstMap on): per lane the face CubeFace picks for -dv
+// (dv: receiver to light), then one lookup per face the `lanes` use; 1 elsewhere.
+HWY_INLINE VF CubeShadow(const ShadeContext& c, const ShadowFilter& filter, int firstMap, const VF* dv, const VF* p,
+                         const VF* n, const VF* w, MF lanes) {
+  const DF d;
+  const DI di;
+  const VF zero = hn::Zero(d);
+  const VF ax = hn::Abs(dv[0]), ay = hn::Abs(dv[1]), az = hn::Abs(dv[2]);
+  const MF xMajor = hn::And(hn::Ge(ax, ay), hn::Ge(ax, az)), yMajor = hn::AndNot(xMajor, hn::Ge(ay, az));
+  // -dv >= 0 is dv <= 0 (CubeFace tests its argument >= 0).
+  const VI fx = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[0], zero)), hn::Set(di, 0), hn::Set(di, 1));
+  const VI fy = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[1], zero)), hn::Set(di, 2), hn::Set(di, 3));
+  const VI fz = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[2], zero)), hn::Set(di, 4), hn::Set(di, 5));
+  const VI face = hn::IfThenElse(hn::RebindMask(di, xMajor), fx, hn::IfThenElse(hn::RebindMask(di, yMajor), fy, fz));
+  VF vis = hn::Set(d, 1.0f);
+  MF todo = lanes;
+  for (int fi = 0; fi < 6 && !hn::AllFalse(d, todo); ++fi) {
+    const MF sel = hn::And(todo, hn::RebindMask(d, hn::Eq(face, hn::Set(di, fi))));
+    if (hn::AllFalse(d, sel)) continue;
+    const int map = firstMap + fi;
+    const VF fv = sl::ShadowLookup(c.localAtlas, map, c.localViews[map], filter, p, n, w, sel, nullptr);
+    vis = hn::IfThenElse(sel, fv, vis);
+    todo = hn::AndNot(sel, todo);
+  }
+  return vis;
+}
+
+// shade.cc's AreaIrradianceScalar per lane: E / L of the light's triangles at p, unit normal n.
+HWY_INLINE VF AreaIrradiance(const ShadeAreaLight& l, const VF* p, const VF* n, MF lanes) {
+  const DF d;
+  const VF zero = hn::Zero(d);
+  VF e = zero;
+  const size_t count = l.triangles.size() / 9;
+  for (size_t t = 0; t < count; ++t) {
+    const float* v = &l.triangles[9 * t];
+    VF dc[3];
+    for (int c = 0; c < 3; ++c) dc[c] = hn::Sub(hn::Set(d, l.centroids[3 * t + c]), p[c]);
+    const VF r2 = Dot(dc, dc);
+    const MF far = hn::Gt(r2, hn::Set(d, kAreaFarField * l.areas[t]));
+    VF term = zero;
+    if (!hn::AllFalse(d, hn::And(lanes, far))) {
+      const VF un[3] = {hn::Set(d, l.unitNormals[3 * t]), hn::Set(d, l.unitNormals[3 * t + 1]), hn::Set(d, l.unitNormals[3 * t + 2])};
+      const VF cp = Dot(n, dc), cl0 = hn::Neg(Dot(un, dc));
+      const VF cl = l.twoSided ? hn::Abs(cl0) : cl0;
+      const MF ok = hn::And(far, hn::And(hn::Gt(cp, zero), hn::Gt(cl, zero)));
+      term = hn::IfThenElseZero(ok, hn::Mul(hn::Div(hn::Mul(cp, cl), hn::Mul(r2, r2)), hn::Set(d, l.areas[t])));
+    }
+    if (hn::AllFalse(d, hn::AndNot(far, lanes))) {
+      e = hn::Add(e, term);
+      continue;
+    }
+    VF q[3][3], dn[3];
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) q[k][c] = hn::Sub(hn::Set(d, v[3 * k + c]), p[c]);
+      dn[k] = Dot(n, q[k]);
+    }
+    MF on = hn::AndNot(far, lanes);
+    if (!l.twoSided) {
+      const VF toP[3] = {hn::Neg(q[0][0]), hn::Neg(q[0][1]), hn::Neg(q[0][2])};
+      const VF tn[3] = {hn::Set(d, l.normals[3 * t]), hn::Set(d, l.normals[3 * t + 1]), hn::Set(d, l.normals[3 * t + 2])};
+      on = hn::And(on, hn::Gt(Dot(tn, toP), zero));
+    }
+    VF slot[6][3];
+    MF kept[6];
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3;
+      const VF da = dn[k], db = dn[k1];
+      const VF f = hn::Div(da, hn::Sub(da, db));
+      for (int c = 0; c < 3; ++c) {
+        slot[2 * k][c] = q[k][c];
+        slot[2 * k + 1][c] = hn::Add(q[k][c], hn::Mul(hn::Sub(q[k1][c], q[k][c]), f));
+      }
+      const MF ga = hn::Ge(da, zero), gb = hn::Ge(db, zero);
+      kept[2 * k] = ga;
+      kept[2 * k + 1] = hn::Xor(ga, gb);
+    }
+    MF any = hn::Or(hn::Or(kept[0], kept[2]), kept[4]);
+    on = hn::And(on, any);  // a vertex below the plane with none above crosses nothing
+    if (hn::AllFalse(d, on)) {
+      e = hn::Add(e, term);
+      continue;
+    }
+    // An edge's term: its angle times n . the unit normal of the plane through p and the edge.
+    auto edge = [&](const VF* a, const VF* b) {
+      const VF chord[3] = {hn::Sub(a[0], b[0]), hn::Sub(a[1], b[1]), hn::Sub(a[2], b[2])};
+      const VF theta = gloam::HWY_NAMESPACE::UnitAngle(d, Dot(a, b), Dot(chord, chord));
+      const VF g[3] = {hn::Sub(hn::Mul(a[1], b[2]), hn::Mul(a[2], b[1])), hn::Sub(hn::Mul(a[2], b[0]), hn::Mul(a[0], b[2])),
+                       hn::Sub(hn::Mul(a[0], b[1]), hn::Mul(a[1], b[0]))};
+      const VF ng = hn::Mul(Dot(n, g), hn::Div(hn::Set(d, 1.0f), hn::Sqrt(hn::Max(Dot(g, g), hn::Set(d, 1e-30f)))));
+      return hn::Mul(theta, ng);
+    };
+    VF sum = zero;
+    if (hn::AllFalse(d, hn::AndNot(hn::And(hn::And(kept[0], kept[2]), kept[4]), on))) {
+      // Unclipped on every lane (the common case): the 6 slots are the 3 vertices each followed
+      // by its copy, whose edges add +0, so the 3 edges alone give the same sum, bit for bit.
+      VF u[3][3];
+      for (int k = 0; k < 3; ++k) Normalize(q[k], u[k]);
+      for (int k = 0; k < 3; ++k) sum = hn::Add(sum, edge(u[k], u[(k + 1) % 3]));
+    } else {
+      VF run[3] = {zero, zero, zero};
+      for (int k = 0; k < 6; ++k)
+        for (int c = 0; c < 3; ++c) run[c] = hn::IfThenElse(kept[k], slot[k][c], run[c]);
+      VF u[6][3];
+      for (int k = 0; k < 6; ++k) {
+        for (int c = 0; c < 3; ++c) run[c] = hn::IfThenElse(kept[k], slot[k][c], run[c]);
+        Normalize(run, u[k]);
+      }
+      for (int k = 0; k < 6; ++k) sum = hn::Add(sum, hn::IfThenElseZero(kept[(k + 1) % 6], edge(u[k], u[(k + 1) % 6])));
+    }
+    e = hn::Add(e, hn::IfThenElse(on, hn::Mul(hn::Abs(sum), hn::Set(d, 0.5f)), term));
+  }
+  return e;
 }
 
 // LookupDfg's nv coordinate (a, and the index i) and roughness bin j.
@@ -170,6 +300,11 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
           }
         }
       }
+      VI ii;
+      const VF a = DfgNvCoord(nv, &ii);
+      const VI k0 = hn::Add(hn::Mul(ii, hn::Set(di, kDfgRough)), DfgRoughBin(rough));
+      const VF dfgA = Lerp(c.dfg->a, k0, kDfgRough, a), dfgB = Lerp(c.dfg->b, k0, kDfgRough, a);
+      const VF fd = Lerp(c.dfg->fd, ii, 1, a);
       for (int li = 0; li < c.lightCount; ++li) {
         const ShadeLight& l = c.lights[li];
         VF dv[3], w[3];
@@ -196,23 +331,7 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
         VF vis = one;
         if (l.firstMap >= 0) {
           if (l.maps == 6) {
-            // Face per lane (CubeFace of -dv: light to receiver), then one lookup per face used.
-            const VF ax = hn::Abs(dv[0]), ay = hn::Abs(dv[1]), az = hn::Abs(dv[2]);
-            const MF xMajor = hn::And(hn::Ge(ax, ay), hn::Ge(ax, az)), yMajor = hn::AndNot(xMajor, hn::Ge(ay, az));
-            // -dv >= 0 is dv <= 0 (CubeFace tests its argument >= 0).
-            const VI fx = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[0], zero)), hn::Set(di, 0), hn::Set(di, 1));
-            const VI fy = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[1], zero)), hn::Set(di, 2), hn::Set(di, 3));
-            const VI fz = hn::IfThenElse(hn::RebindMask(di, hn::Le(dv[2], zero)), hn::Set(di, 4), hn::Set(di, 5));
-            const VI face = hn::IfThenElse(hn::RebindMask(di, xMajor), fx, hn::IfThenElse(hn::RebindMask(di, yMajor), fy, fz));
-            MF todo = lit;
-            for (int fi = 0; fi < 6 && !hn::AllFalse(d, todo); ++fi) {
-              const MF sel = hn::And(todo, hn::RebindMask(d, hn::Eq(face, hn::Set(di, fi))));
-              if (hn::AllFalse(d, sel)) continue;
-              const int map = l.firstMap + fi;
-              const VF fv = sl::ShadowLookup(c.localAtlas, map, c.localViews[map], c.localFilter, p, n, w, sel, nullptr);
-              vis = hn::IfThenElse(sel, fv, vis);
-              todo = hn::AndNot(sel, todo);
-            }
+            vis = CubeShadow(c, c.localFilter, l.firstMap, dv, p, n, w, lit);
           } else {
             vis = sl::ShadowLookup(c.localAtlas, l.firstMap, c.localViews[l.firstMap], c.localFilter, p, n, w, lit, nullptr);
           }
@@ -227,11 +346,54 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
           eLoc[k] = hn::Add(eLoc[k], hn::IfThenElseZero(lit, hn::Mul(hn::Mul(hn::Mul(I, factor), nl), vis)));
         }
       }
-      VI ii;
-      const VF a = DfgNvCoord(nv, &ii);
-      const VI k0 = hn::Add(hn::Mul(ii, hn::Set(di, kDfgRough)), DfgRoughBin(rough));
-      const VF dfgA = Lerp(c.dfg->a, k0, kDfgRough, a), dfgB = Lerp(c.dfg->b, k0, kDfgRough, a);
-      const VF fd = Lerp(c.dfg->fd, ii, 1, a);
+      for (int ai = 0; ai < c.areaLightCount; ++ai) {
+        const ShadeAreaLight& al = c.areaLights[ai];
+        const VF e = AreaIrradiance(al, p, n, covered);
+        VF dv[3], w[3];
+        for (int k = 0; k < 3; ++k) dv[k] = hn::Sub(hn::Set(d, al.centroid[k]), p[k]);
+        const VF dist2 = hn::Max(Dot(dv, dv), hn::Set(d, kMinLen2));
+        const VF inv = hn::Div(one, hn::Sqrt(dist2));
+        for (int k = 0; k < 3; ++k) w[k] = hn::Mul(dv[k], inv);
+        const VF nl = Dot(n, w);
+        VF proj = zero;  // shade.cc's ProjectedArea
+        for (size_t t = 0; t < al.normals.size() / 3; ++t) {
+          const VF tn[3] = {hn::Set(d, al.normals[3 * t]), hn::Set(d, al.normals[3 * t + 1]), hn::Set(d, al.normals[3 * t + 2])};
+          const VF cl = hn::Neg(Dot(tn, w));
+          proj = hn::Add(proj, al.twoSided ? hn::Abs(cl) : hn::Max(cl, zero));
+        }
+        proj = hn::Mul(proj, hn::Set(d, 0.5f));
+        const MF front = hn::And(hn::Gt(nl, zero), hn::Gt(proj, zero));
+        const MF lit = hn::And(covered, hn::Or(hn::Gt(e, zero), front));
+        if (hn::AllFalse(d, lit)) continue;
+        *samples += hn::CountTrue(d, lit);
+        VF vis = one;
+        if (al.firstMap >= 0) {
+          VF od[3], ow[3];
+          for (int k = 0; k < 3; ++k) od[k] = hn::Sub(hn::Set(d, al.centroid[k] + al.normal[k] * al.shadowOffset), p[k]);
+          const VF oinv = hn::Div(one, hn::Sqrt(hn::Max(Dot(od, od), hn::Set(d, kMinLen2))));
+          for (int k = 0; k < 3; ++k) ow[k] = hn::Mul(od[k], oinv);
+          vis = CubeShadow(c, al.filter, al.firstMap, od, p, n, ow, lit);
+        }
+        VF spec[3] = {zero, zero, zero};
+        const MF specLanes = hn::And(lit, front);
+        if (!hn::AllFalse(d, specLanes)) {
+          VF hs[3], h[3];
+          for (int k = 0; k < 3; ++k) hs[k] = hn::Add(v[k], w[k]);
+          Normalize(hs, h);
+          const VF alpha2 = hn::Add(lobe.alpha2, hn::Div(hn::Mul(proj, hn::Set(d, bsdf::kInvPi)), dist2));
+          EvalSpecCos(lobe, alpha2, nl, nv, Dot(n, h), hn::Max(zero, Dot(v, h)), spec);
+          const VF scale = hn::Mul(hn::Div(proj, dist2), vis);
+          for (int k = 0; k < 3; ++k)
+            spec[k] = hn::IfThenElseZero(specLanes, hn::Mul(hn::Mul(spec[k], hn::Set(d, al.radiance[k])), scale));
+        }
+        for (int k = 0; k < 3; ++k) {
+          const VF ek = hn::Mul(hn::Mul(hn::Set(d, al.radiance[k]), e), vis);
+          const VF kd = hn::Mul(lobe.diffuse[k], hn::Set(d, bsdf::kInvPi));
+          const VF lk = hn::Add(hn::Mul(hn::Mul(kd, hn::Mul(hn::Sub(one, lobe.f0[k]), fd)), ek), spec[k]);
+          lLoc[k] = hn::Add(lLoc[k], hn::IfThenElseZero(lit, lk));
+          eLoc[k] = hn::Add(eLoc[k], hn::IfThenElseZero(lit, ek));
+        }
+      }
       const VF ao = c.ao ? hn::LoadU(d, c.ao + i) : one;
       VI emIndex = hn::Zero(di);
       MF hasEm = hn::FirstN(d, 0);

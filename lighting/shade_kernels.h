@@ -26,6 +26,8 @@ struct ShadeContext {
   float zenith[3] = {}, horizon[3] = {}, ground[3] = {};
   const ShadeLight* lights = nullptr;
   int lightCount = 0;
+  const ShadeAreaLight* areaLights = nullptr;
+  int areaLightCount = 0;
   ShadowAtlasView localAtlas;
   const ShadowMapView* localViews = nullptr;
   ShadowFilter localFilter;

@@ -74,6 +74,34 @@ HWY_INLINE VF ClampCoord(VF x, int res) {
   return hn::Min(hn::Max(x, hn::Set(d, -2.0f)), hn::Set(d, float(res + 1)));
 }
 
+// shadow_detail::ReceiverPlane per lane.
+HWY_INLINE void ReceiverPlane(const ShadowMapView& v, int res, const VF q[3], const VF n[3], VF t, const MapCoords& c, VF* gx,
+                              VF* gy) {
+  const DF d;
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const MF yLow = hn::Lt(hn::Abs(n[1]), hn::Set(d, 0.9f));
+  const VF a[3] = {hn::IfThenZeroElse(yLow, one), hn::IfThenElseZero(yLow, one), zero};
+  const VF c1[3] = {hn::Sub(hn::Mul(n[1], a[2]), hn::Mul(n[2], a[1])), hn::Sub(hn::Mul(n[2], a[0]), hn::Mul(n[0], a[2])),
+                    hn::Sub(hn::Mul(n[0], a[1]), hn::Mul(n[1], a[0]))};
+  const VF inv = hn::Div(one, hn::Sqrt(hn::Add(hn::Add(hn::Mul(c1[0], c1[0]), hn::Mul(c1[1], c1[1])), hn::Mul(c1[2], c1[2]))));
+  const VF t1[3] = {hn::Mul(c1[0], inv), hn::Mul(c1[1], inv), hn::Mul(c1[2], inv)};
+  const VF t2[3] = {hn::Sub(hn::Mul(n[1], t1[2]), hn::Mul(n[2], t1[1])), hn::Sub(hn::Mul(n[2], t1[0]), hn::Mul(n[0], t1[2])),
+                    hn::Sub(hn::Mul(n[0], t1[1]), hn::Mul(n[1], t1[0]))};
+  VF p1[3], p2[3];
+  for (int k = 0; k < 3; ++k) {
+    p1[k] = hn::Add(q[k], hn::Mul(t1[k], t));
+    p2[k] = hn::Add(q[k], hn::Mul(t2[k], t));
+  }
+  const MapCoords m1 = ToMap(v, res, p1), m2 = ToMap(v, res, p2);
+  const VF du1 = hn::Sub(m1.fx, c.fx), dv1 = hn::Sub(m1.fy, c.fy), dz1 = hn::Sub(m1.depth, c.depth);
+  const VF du2 = hn::Sub(m2.fx, c.fx), dv2 = hn::Sub(m2.fy, c.fy), dz2 = hn::Sub(m2.depth, c.depth);
+  const VF det = hn::Sub(hn::Mul(du1, dv2), hn::Mul(du2, dv1));
+  const MF ok = hn::Gt(hn::Abs(det), hn::Set(d, 1e-6f));
+  const VF safe = hn::IfThenElse(ok, det, one);
+  *gx = hn::IfThenElseZero(ok, hn::Div(hn::Sub(hn::Mul(dz1, dv2), hn::Mul(dz2, dv1)), safe));
+  *gy = hn::IfThenElseZero(ok, hn::Div(hn::Sub(hn::Mul(du1, dz2), hn::Mul(du2, dz1)), safe));
+}
+
 // ShadowLookupScalar for every lane through map `map` (view `v`), given the lanes' receiver p,
 // unit normal n and unit light direction l. `wideOut` (when given) gets the lanes whose
 // penumbra filter was widened. Lanes outside `active` compute garbage safely (clamped
@@ -131,28 +159,61 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
   }
   VF vis = hn::Mul(rows, hn::Set(d, kTapNorm[taps]));
   MF wide = hn::FirstN(d, 0);
-  if (f.penumbra && v.orthographic) {
-    const MF hasBlocker = hn::And(active, hn::Gt(blockCount, zero));
+  if (f.penumbra && (v.orthographic || f.lightDiameter > 0.0f)) {
+    const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
+    VF searchSum = blockSum, searchCount = blockCount;
+    // ShadowLookupScalar's receiver plane (perspective maps).
+    VF gx = zero, gy = zero;
+    if (!v.orthographic) ReceiverPlane(v, res, q, n, t, c, &gx, &gy);
+    auto planeRef = [&](VI ix, VI iy) {
+      return hn::Add(ref, hn::Add(hn::Mul(gx, hn::Sub(hn::ConvertTo(d, ix), fx)), hn::Mul(gy, hn::Sub(hn::ConvertTo(d, iy), fy))));
+    };
+    if (!v.orthographic) {
+      // ShadowLookupScalar's blocker search at the widest filter's corner taps.
+      const MF none = hn::And(active, hn::Eq(blockCount, zero));
+      if (!hn::AllFalse(d, none)) {
+        const VF spacingMax = hn::Set(d, f.maxPenumbraTexels * (1.0f / 3.0f));
+        for (int k = 0; k < 4; ++k) {
+          const VF cx = hn::Add(fx, hn::Mul(hn::Set(d, k & 1 ? 1.5f : -1.5f), spacingMax));
+          const VF cy = hn::Add(fy, hn::Mul(hn::Set(d, k & 2 ? 1.5f : -1.5f), spacingMax));
+          const VI ix = hn::ConvertTo(di, hn::Floor(hn::Add(cx, hn::Set(d, 0.5f))));
+          const VI iy = hn::ConvertTo(di, hn::Floor(hn::Add(cy, hn::Set(d, 0.5f))));
+          const VF s = Texel(atlas, map, ix, iy);
+          const MF occ = hn::And(none, hn::Gt(s, planeRef(ix, iy)));
+          searchSum = hn::Add(searchSum, hn::IfThenElseZero(occ, s));
+          searchCount = hn::Add(searchCount, hn::IfThenElseZero(occ, one));
+        }
+      }
+    }
+    const MF hasBlocker = hn::And(active, hn::Gt(searchCount, zero));
     if (!hn::AllFalse(d, hasBlocker)) {
-      const VF blocker = hn::Div(blockSum, hn::IfThenElse(hasBlocker, blockCount, one));
-      const VF width = hn::Div(hn::Mul(hn::Div(hn::Sub(blocker, c.depth), hn::Set(d, v.depthPerMetre)), hn::Set(d, f.tanDiameter)), t);
+      const VF blocker = hn::Div(searchSum, hn::IfThenElse(hasBlocker, searchCount, one));
+      const VF width =
+          v.orthographic
+              ? hn::Div(hn::Mul(hn::Div(hn::Sub(blocker, c.depth), hn::Set(d, v.depthPerMetre)), hn::Set(d, f.tanDiameter)), t)
+              : hn::Mul(hn::Sub(blocker, c.depth), hn::Set(d, f.lightDiameter / (v.zNear * v.texelScale)));
       wide = hn::And(hasBlocker, hn::Gt(width, hn::Set(d, WidePenumbraTexels(taps))));
       if (!hn::AllFalse(d, wide)) {
         const VF w = hn::Min(width, hn::Set(d, f.maxPenumbraTexels));
-        const VF spacing = hn::Mul(w, hn::Set(d, 1.0f / 3.0f));
-        const VF tanT = hn::Min(hn::Div(sinT, hn::Max(nl, hn::Set(d, 1e-4f))), hn::Set(d, 4.0f));
+        const VF spacing = hn::Mul(w, hn::Set(d, v.orthographic ? 1.0f / 3.0f : kRotatedTapSpacing));
+        auto tapX = [&](int j, int k) {
+          return hn::Add(fx, hn::Mul(hn::Set(d, v.orthographic ? float(k) - 1.5f : kRotatedTapX[4 * j + k]), spacing));
+        };
+        auto tapY = [&](int j, int k) {
+          return hn::Add(fy, hn::Mul(hn::Set(d, v.orthographic ? float(j) - 1.5f : kRotatedTapY[4 * j + k]), spacing));
+        };
         const VF extra = hn::Max(zero, hn::Sub(hn::Mul(hn::Add(hn::Mul(hn::Set(d, 0.5f), w), one), hn::Set(d, 1.41421356f)),
                                                hn::Set(d, f.normalOffset)));
-        const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));
+        const VF ref2 = hn::Add(ref, hn::Mul(hn::Mul(hn::Mul(extra, tanT), t), hn::Set(d, v.depthPerMetre)));  // the sun's
+        auto refAt = [&](VI ix, VI iy) { return v.orthographic ? ref2 : planeRef(ix, iy); };
         // The umbra test of ShadowLookupScalar: the whole filter occludes and so do the texels
         // nearest the wide filter's 4 corner taps.
         MF umbra = hn::Eq(blockCount, hn::Set(d, float(m * m)));
-        for (int q = 0; q < 4 && !hn::AllFalse(d, hn::And(umbra, wide)); ++q) {
-          const VF cx = hn::Add(fx, hn::Mul(hn::Set(d, q & 1 ? 1.5f : -1.5f), spacing));
-          const VF cy = hn::Add(fy, hn::Mul(hn::Set(d, q & 2 ? 1.5f : -1.5f), spacing));
+        for (int k = 0; k < 4 && !hn::AllFalse(d, hn::And(umbra, wide)); ++k) {
+          const VF cx = tapX(k & 2 ? 3 : 0, k & 1 ? 3 : 0), cy = tapY(k & 2 ? 3 : 0, k & 1 ? 3 : 0);
           const VI ix = hn::ConvertTo(di, hn::Floor(hn::Add(cx, hn::Set(d, 0.5f))));
           const VI iy = hn::ConvertTo(di, hn::Floor(hn::Add(cy, hn::Set(d, 0.5f))));
-          umbra = hn::And(umbra, hn::Gt(Texel(atlas, map, ix, iy), ref2));
+          umbra = hn::And(umbra, hn::Gt(Texel(atlas, map, ix, iy), refAt(ix, iy)));
         }
         wide = hn::AndNot(umbra, wide);
         if (hn::AllFalse(d, wide)) {
@@ -162,14 +223,13 @@ HWY_INLINE VF ShadowLookup(const ShadowAtlasView& atlas, int map, const ShadowMa
         VF sum = zero;
         for (int j = 0; j < 4; ++j)
           for (int k = 0; k < 4; ++k) {
-            const VF tx = hn::Add(fx, hn::Mul(hn::Set(d, float(k) - 1.5f), spacing));
-            const VF ty = hn::Add(fy, hn::Mul(hn::Set(d, float(j) - 1.5f), spacing));
+            const VF tx = tapX(j, k), ty = tapY(j, k);
             const VF tx0 = hn::Floor(tx), ty0 = hn::Floor(ty);
             const VF a = hn::Sub(tx, tx0), b = hn::Sub(ty, ty0);
             const VI ix = hn::ConvertTo(di, tx0), iy = hn::ConvertTo(di, ty0);
             const VI ix1 = hn::Add(ix, hn::Set(di, 1)), iy1 = hn::Add(iy, hn::Set(di, 1));
-            const VF l00 = Lit(Texel(atlas, map, ix, iy), ref2), l10 = Lit(Texel(atlas, map, ix1, iy), ref2);
-            const VF l01 = Lit(Texel(atlas, map, ix, iy1), ref2), l11 = Lit(Texel(atlas, map, ix1, iy1), ref2);
+            const VF l00 = Lit(Texel(atlas, map, ix, iy), refAt(ix, iy)), l10 = Lit(Texel(atlas, map, ix1, iy), refAt(ix1, iy));
+            const VF l01 = Lit(Texel(atlas, map, ix, iy1), refAt(ix, iy1)), l11 = Lit(Texel(atlas, map, ix1, iy1), refAt(ix1, iy1));
             const VF ia = hn::Sub(one, a), ib = hn::Sub(one, b);
             sum = hn::Add(sum, hn::Add(hn::Mul(hn::Add(hn::Mul(ia, l00), hn::Mul(a, l10)), ib),
                                        hn::Mul(hn::Add(hn::Mul(ia, l01), hn::Mul(a, l11)), b)));

@@ -24,6 +24,8 @@ std::string ShadowSettings::Validate() const {
   if (!(constantBias >= 0 && constantBias <= 64)) return "the constant bias must be in [0, 64] texels";
   if (!(maxPenumbraTexels >= WidePenumbraTexels(pcfTaps) && maxPenumbraTexels <= 64))
     return "the penumbra cap must be in [2 (taps + 1), 64] texels";
+  if (!(areaMaxPenumbraTexels >= WidePenumbraTexels(pcfTaps) && areaMaxPenumbraTexels <= 64))
+    return "the area lights' penumbra cap must be in [2 (taps + 1), 64] texels";
   if (localShadows < 0 || localShadows > 16) return "shadowed local lights must be from 0 to 16";
   if (localResolution < 64 || localResolution > 4096 || localResolution % 16)
     return "the local shadow resolution must be a multiple of 16 from 64 to 4096";
@@ -161,9 +163,10 @@ ShadowFilter MakeShadowFilter(const ShadowSettings& s, bool penumbra, float tanD
   return f;
 }
 
-int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6]) {
+int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6],
+                     int extraTexels) {
   // The guard band plus the filter's two texels: the cone's edge maps to texel res - 1 - m.
-  const double m = kShadowGuard + 2;
+  const double m = kShadowGuard + 2 + extraTexels;
   const double widen = double(res) / (double(res) - 2.0 * m - 1.0);
   const dvec3 p(light.position);
   auto make = [&](int k, dvec3 forward, dvec3 up, double tanHalf) {
@@ -175,6 +178,7 @@ int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMa
       for (int r = 0; r < 4; ++r) v.clipFromWorld[4 * c + r] = float(frames[k].clipFromWorld[c][r]);
     v.texelScale = float(2.0 * tanHalf / res);
     v.depthPerMetre = 0;
+    v.zNear = float(zNear);
     v.orthographic = false;
   };
   if (light.type == PunctualType::Spot && double(light.outerConeAngle) <= kMaxSingleMapSpotAngle) {
@@ -210,6 +214,23 @@ inline bool InsideGuard(const MapCoords& c, int res) {
   return c.fx >= lo && c.fx <= hi && c.fy >= lo && c.fy <= hi;
 }
 inline int ClampTexel(int i, int res) { return std::min(std::max(i, 0), res - 1); }
+// The depth gradient over texel coordinates of the plane through q with unit normal n, from two
+// steps of t metres along the plane's tangents; 0 where the plane is edge-on to the map.
+inline void ReceiverPlane(const ShadowMapView& v, int res, vec3 q, vec3 n, float t, const MapCoords& c, float* gx, float* gy) {
+  const vec3 a = std::abs(n.y) < 0.9f ? vec3(0, 1, 0) : vec3(1, 0, 0);
+  const vec3 c1(n.y * a.z - n.z * a.y, n.z * a.x - n.x * a.z, n.x * a.y - n.y * a.x);
+  const float inv = 1.0f / std::sqrt((c1.x * c1.x + c1.y * c1.y) + c1.z * c1.z);
+  const vec3 t1(c1.x * inv, c1.y * inv, c1.z * inv);
+  const vec3 t2(n.y * t1.z - n.z * t1.y, n.z * t1.x - n.x * t1.z, n.x * t1.y - n.y * t1.x);
+  const MapCoords m1 = ToMap(v, res, vec3(q.x + t1.x * t, q.y + t1.y * t, q.z + t1.z * t));
+  const MapCoords m2 = ToMap(v, res, vec3(q.x + t2.x * t, q.y + t2.y * t, q.z + t2.z * t));
+  const float du1 = m1.fx - c.fx, dv1 = m1.fy - c.fy, dz1 = m1.depth - c.depth;
+  const float du2 = m2.fx - c.fx, dv2 = m2.fy - c.fy, dz2 = m2.depth - c.depth;
+  const float det = du1 * dv2 - du2 * dv1;
+  const bool ok = std::abs(det) > 1e-6f;
+  *gx = ok ? (dz1 * dv2 - dz2 * dv1) / det : 0.0f;
+  *gy = ok ? (du1 * dz2 - du2 * dz1) / det : 0.0f;
+}
 inline float Texel(const ShadowAtlasView& a, int map, int x, int y) {
   return a.depth[(size_t(map) * size_t(a.res) + size_t(ClampTexel(y, a.res))) * size_t(a.stride) + size_t(ClampTexel(x, a.res))];
 }
@@ -259,33 +280,61 @@ float ShadowLookupScalar(const ShadowAtlasView& atlas, int map, const ShadowMapV
     rows = rows + wy[j] * row;
   }
   float vis = rows * kTapNorm[taps];
-  if (filter.penumbra && view.orthographic && blockCount > 0.0f) {
-    const float blocker = blockSum / blockCount;
-    const float width = ((blocker - c.depth) / view.depthPerMetre) * filter.tanDiameter / t;
+  const bool penumbra = filter.penumbra && (view.orthographic || filter.lightDiameter > 0.0f);
+  const float tanT = std::min(sinT / std::max(nl, 1e-4f), 4.0f);
+  float searchSum = blockSum, searchCount = blockCount;
+  // Perspective maps (area lights): the receiver's plane through q, as depth = ref + gx (x - fx)
+  // + gy (y - fy) over texel coordinates (exact for a plane: a perspective map's depth is affine
+  // in its texel coordinates over one), is the reference of every wide tap.
+  float gx = 0, gy = 0;
+  if (penumbra && !view.orthographic) ReceiverPlane(view, res, q, n, t, c, &gx, &gy);
+  auto planeRef = [&](int ix, int iy) { return ref + (gx * (float(ix) - fx) + gy * (float(iy) - fy)); };
+  if (penumbra && !view.orthographic && blockCount == 0.0f) {
+    // The blocker search of perspective maps (area lights, whose penumbrae are wide): without a
+    // blocker in the first filter, the texels nearest the widest filter's corner taps find the
+    // casters of the penumbra's lit half.
+    const float spacingMax = filter.maxPenumbraTexels * (1.0f / 3.0f);
+    for (int k = 0; k < 4; ++k) {
+      const float cx = fx + (k & 1 ? 1.5f : -1.5f) * spacingMax, cy = fy + (k & 2 ? 1.5f : -1.5f) * spacingMax;
+      const int ix = int(std::floor(cx + 0.5f)), iy = int(std::floor(cy + 0.5f));
+      const float s = Texel(atlas, map, ix, iy);
+      if (s > planeRef(ix, iy)) {
+        searchSum = searchSum + s;
+        searchCount = searchCount + 1.0f;
+      }
+    }
+  }
+  if (penumbra && searchCount > 0.0f) {
+    const float blocker = searchSum / searchCount;
+    const float width = view.orthographic ? ((blocker - c.depth) / view.depthPerMetre) * filter.tanDiameter / t
+                                          : (blocker - c.depth) * (filter.lightDiameter / (view.zNear * view.texelScale));
     const float w = std::min(width, filter.maxPenumbraTexels);
-    const float spacing = w * (1.0f / 3.0f);
-    const float tanT = std::min(sinT / std::max(nl, 1e-4f), 4.0f);
+    const float spacing = view.orthographic ? w * (1.0f / 3.0f) : w * kRotatedTapSpacing;
+    auto tapX = [&](int j, int k) { return view.orthographic ? fx + (float(k) - 1.5f) * spacing : fx + kRotatedTapX[4 * j + k] * spacing; };
+    auto tapY = [&](int j, int k) { return view.orthographic ? fy + (float(j) - 1.5f) * spacing : fy + kRotatedTapY[4 * j + k] * spacing; };
     const float extra = std::max(0.0f, (0.5f * w + 1.0f) * 1.41421356f - filter.normalOffset);
-    const float ref2 = ref + ((extra * tanT) * t) * view.depthPerMetre;
+    const float ref2 = ref + ((extra * tanT) * t) * view.depthPerMetre;  // the sun's
     // Deep in the umbra (every texel of the first filter occludes, and so do the texels nearest
     // the wide filter's 4 corner taps) the wide filter would find no light: skipped.
+    auto refAt = [&](int ix, int iy) { return view.orthographic ? ref2 : planeRef(ix, iy); };
     bool umbra = blockCount == float(m * m);
-    for (int q = 0; q < 4 && umbra; ++q) {
-      const float cx = fx + (q & 1 ? 1.5f : -1.5f) * spacing, cy = fy + (q & 2 ? 1.5f : -1.5f) * spacing;
-      umbra = Texel(atlas, map, int(std::floor(cx + 0.5f)), int(std::floor(cy + 0.5f))) > ref2;
+    for (int k = 0; k < 4 && umbra; ++k) {
+      const float cx = tapX(k & 2 ? 3 : 0, k & 1 ? 3 : 0), cy = tapY(k & 2 ? 3 : 0, k & 1 ? 3 : 0);
+      const int ix = int(std::floor(cx + 0.5f)), iy = int(std::floor(cy + 0.5f));
+      umbra = Texel(atlas, map, ix, iy) > refAt(ix, iy);
     }
     if (width > WidePenumbraTexels(taps) && !umbra) {
       float sum = 0;
       for (int j = 0; j < 4; ++j)
         for (int k = 0; k < 4; ++k) {
-          const float tx = fx + (float(k) - 1.5f) * spacing, ty = fy + (float(j) - 1.5f) * spacing;
+          const float tx = tapX(j, k), ty = tapY(j, k);
           const float tx0 = std::floor(tx), ty0 = std::floor(ty);
           const float a = tx - tx0, b = ty - ty0;
           const int ix = int(tx0), iy = int(ty0);
-          const float l00 = Texel(atlas, map, ix, iy) > ref2 ? 0.0f : 1.0f;
-          const float l10 = Texel(atlas, map, ix + 1, iy) > ref2 ? 0.0f : 1.0f;
-          const float l01 = Texel(atlas, map, ix, iy + 1) > ref2 ? 0.0f : 1.0f;
-          const float l11 = Texel(atlas, map, ix + 1, iy + 1) > ref2 ? 0.0f : 1.0f;
+          const float l00 = Texel(atlas, map, ix, iy) > refAt(ix, iy) ? 0.0f : 1.0f;
+          const float l10 = Texel(atlas, map, ix + 1, iy) > refAt(ix + 1, iy) ? 0.0f : 1.0f;
+          const float l01 = Texel(atlas, map, ix, iy + 1) > refAt(ix, iy + 1) ? 0.0f : 1.0f;
+          const float l11 = Texel(atlas, map, ix + 1, iy + 1) > refAt(ix + 1, iy + 1) ? 0.0f : 1.0f;
           sum = sum + (((1.0f - a) * l00 + a * l10) * (1.0f - b) + ((1.0f - a) * l01 + a * l11) * b);
         }
       vis = sum * (1.0f / 16.0f);

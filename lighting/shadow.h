@@ -42,16 +42,23 @@
 //        default), i.e. (n + 1)^2 texel comparisons from u = fx - (n - 1) / 2 with separable
 //        weights (1 - a, 1, ..., 1, a) (a the fraction of u, likewise in y), / n^2. A texel
 //        occludes when stored > dR + bias. Each row summed in order from 0, then the rows.
-//     4. Penumbra (sun only, where cheap): the filter's occluders give the mean blocker depth;
-//        the penumbra's width in texels is (dR - blocker) / depthPerMetre x tan(diameter) / t. Where
+//     4. Penumbra (the sun, and area lights' perspective maps), where cheap: the filter's
+//        occluders give the mean blocker depth; the penumbra's width in texels is (dR - blocker)
+//        / depthPerMetre x tan(diameter) / t for the sun, (blocker - dR) x D / (zNear
+//        texelScale) for a light of diameter D at a perspective map's eye (its depth is zNear /
+//        distance, so D (1/d_blocker - 1/d_receiver) / texelScale). Perspective maps, whose
+//        penumbrae are wide, also search: a receiver with no occluder in the first filter tests
+//        the texels nearest the widest filter's 4 corner taps (biased for that reach), and their
+//        occluders give the blocker depth, so the lit half of a penumbra is soft too. Where
 //        it exceeds WidePenumbraTexels(taps) (one vector's lanes test it), a second filter of 4 x 4
 //        bilinear taps spread over that width (capped at maxPenumbraTexels) replaces the first,
 //        with a slope bias of its extra reach ((w / 2 + 1) sqrt(2) - o texels) x min(tan(theta),
-//        4), unless the receiver
-//        is deep in the umbra (every texel of the first filter and the texels nearest the wide
-//        filter's 4 corner taps occlude). Elsewhere (most pixels: lit, fully shadowed, or near
-//        their blocker) the first filter is all. The wide filter softens the umbra's side of an
-//        edge (by symmetry the fraction there is right); the lit side keeps the first filter's.
+//        4), unless the receiver is deep in the umbra (every texel of the first filter and the
+//        texels nearest the wide filter's 4 corner taps occlude). Elsewhere (most pixels: lit,
+//        fully shadowed, or near their blocker) the first filter is all. For the sun the wide
+//        filter softens the umbra's side of an edge (by symmetry the fraction there is right);
+//        the lit side keeps the first filter's. A caster thinner than the search's taps are
+//        apart (maxPenumbraTexels) can hide from it: its lit side stays hard.
 //   Texel coordinates are clamped to the map. All float, no FMA: the Highway kernel
 //   (shadow_kernels.cc) gives these bits on every target.
 // Thread safety: FitSunCascades and the lookups are pure; RenderSunVisibility uses oneTBB and
@@ -87,6 +94,10 @@ struct ShadowSettings {
   float constantBias = 1.0f;   // texels
   bool penumbra = true;        // widen the filter by the sun's angular diameter (above)
   float maxPenumbraTexels = 16.0f;
+  // Area lights' penumbrae are wide (a light of 0.1 m at 0.5 m from a box's edge): their filter
+  // spreads up to this many texels of their cube faces (the Cornell box's soft shadows need
+  // about 40 at 512 texels; wider filters band, 4 x 4 taps).
+  float areaMaxPenumbraTexels = 32.0f;
   // Local lights: the brightest `localShadows` (ranked by intensity / max(1 m, distance to the
   // camera)^2) get maps of localResolution texels: a spot light of outer cone <= 60 degrees one
   // perspective map, a point light (or a wider spot) six cube faces.
@@ -100,6 +111,7 @@ struct ShadowMapView {
   float clipFromWorld[16] = {};  // column-major
   float texelScale = 0;          // world size of a texel at h.w = 1 (orthographic: the texel's size)
   float depthPerMetre = 0;       // orthographic: depth units per metre towards the light; 0: perspective
+  float zNear = 0;               // perspective: the near plane, metres (depth = zNear / distance)
   bool orthographic = true;
   // Orthographic only, for the rasterizer and for culling: the same matrix in double.
   dmat4 clipFromWorldD{1.0};
@@ -123,9 +135,11 @@ SunCascades FitSunCascades(const FrameContext& view, const Bounds3& scene, vec3 
 // shade_detail::CubeFace's order), each widened so that its cone (or 90 degree face) plus the
 // filter's reach lands inside the guard band. Perspective, reversed Z, infinite far plane, near
 // plane `zNear` metres. Returns the map count (1 or 6); views[k] for the lookups, frames[k] for
-// the rasterizer.
+// the rasterizer. extraTexels widens the band further (the reach of an area light's penumbra
+// filter, so that it reads the face it picked, not texels clamped at its edge).
 constexpr double kMaxSingleMapSpotAngle = 3.14159265358979323846 / 3.0;
-int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6]);
+int LocalShadowViews(const PunctualLight& light, int res, double zNear, ShadowMapView views[6], FrameContext frames[6],
+                     int extraTexels = 0);
 
 // The atlas the lookups read: `maps` square maps of `res` texels, map m at rows [m res, ...).
 struct ShadowAtlasView {
@@ -135,6 +149,18 @@ struct ShadowAtlasView {
   int maps = 0;
 };
 
+// The wide filter of perspective maps (area lights): its 4 x 4 grid turned by atan(1/4), so
+// that the taps' 16 x (and y) coordinates are evenly spaced and a straight edge along a map axis
+// crosses them one at a time (16 steps across the penumbra, not 4). Offsets in units of the
+// spacing, which is w / (3 (cos + sin)): the taps span w along each axis.
+constexpr float kRotatedTapX[16] = {-1.09141031f, -0.121267813f, 0.848874688f, 1.81901719f, -1.33394594f, -0.363803438f,
+                                    0.606339063f, 1.57648156f,   -1.57648156f, -0.606339063f, 0.363803438f, 1.33394594f,
+                                    -1.81901719f, -0.848874688f, 0.121267813f, 1.09141031f};
+constexpr float kRotatedTapY[16] = {-1.81901719f, -1.57648156f, -1.33394594f, -1.09141031f, -0.848874688f, -0.606339063f,
+                                    -0.363803438f, -0.121267813f, 0.121267813f, 0.363803438f, 0.606339063f, 0.848874688f,
+                                    1.09141031f,   1.33394594f,   1.57648156f,   1.81901719f};
+constexpr float kRotatedTapSpacing = 0.274873708f;
+
 // The filter's parameters of one lookup (above).
 constexpr float kTapNorm[4] = {0.0f, 1.0f, 0.25f, 1.0f / 9.0f};  // 1 / taps^2
 struct ShadowFilter {
@@ -143,6 +169,7 @@ struct ShadowFilter {
   float constantBias = 1.0f;
   bool penumbra = false;
   float tanDiameter = 0;  // tan of the light's angular diameter (sun), for the penumbra width
+  float lightDiameter = 0;  // perspective maps (area lights): the light's diameter, metres
   float maxPenumbraTexels = 16.0f;
 };
 

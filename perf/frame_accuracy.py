@@ -7,12 +7,15 @@ at the same size and camera, then `gloam compare`:
 - final against color: relMSE on the linear HDR scaled by the frame's exposure (so that the
   metric's 0.01 acts at the display's scale), and PSNR and SSIM of the tone-mapped images
   (--tonemap EV: the frame's own exposure, PBR Neutral, sRGB);
-- the irradiance split: frame_direct (the sun and the punctual lights) and frame_indirect (AO x the
+- the irradiance split: frame_direct (the sun, the punctual and the area lights) and frame_indirect (AO x the
   GI volume) against the reference's layers of the same names (MAE and relMSE, unscaled);
 - a side-by-side picture and a heat map of each scene in the output folder.
 
+With --no-area-lights, the small emitters light the frame through the GI volume alone (render,
+bake and the irradiance split all take the option), to compare against their analytic default.
+
 Usage: perf/frame_accuracy.py BUILD_DIR [--out DIR] [--scenes room,cornell,san-miguel,staircase]
-       [--shared ../shared]
+       [--shared ../shared] [--no-area-lights]
 Python 3 standard library. Prints a Markdown table; exit status 1 when a run failed.
 """
 import argparse
@@ -58,7 +61,9 @@ def main():
     ap.add_argument("--out", default="out/frame-accuracy")
     ap.add_argument("--scenes", default="room,cornell,san-miguel,staircase")
     ap.add_argument("--shared", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared"))
+    ap.add_argument("--no-area-lights", action="store_true")
     args = ap.parse_args()
+    area = ["--no-area-lights"] if args.no_area_lights else []
     gloam = os.path.join(args.build_dir, "apps", "gloam")
     os.makedirs(args.out, exist_ok=True)
     cache = os.environ.get("GLOAM_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "gloam"))
@@ -73,9 +78,12 @@ def main():
         common = [s["scene"], "--size", s["size"]] + s["args"]
         refs = {}
         for ref_pass, spp in (("full", s["full_spp"]), ("irradiance", s["irr_spp"])):
-            cmd = ["reference"] + common + ["--pass", ref_pass, "--spp", str(spp)]
+            # The full pass is the same image either way; the irradiance split moves the area
+            # lights between frame_direct and frame_indirect.
+            split = area + ["area-split 1"] if ref_pass == "irradiance" else []
+            cmd = ["reference"] + common + ["--pass", ref_pass, "--spp", str(spp)] + split[:-1]
             key = hashlib.sha256(json.dumps([os.path.abspath(s["scene"]) if s["scene"] != "room" else "room"] + cmd[2:] +
-                                            ["frame-accuracy 1"]).encode()).hexdigest()[:16]
+                                            ["frame-accuracy 1"] + split[-1:]).encode()).hexdigest()[:16]
             path = os.path.join(cache, "frame-ref-%s.exr" % key)
             if not os.path.exists(path):
                 print("making %s's %s reference (%d spp), cached as %s" % (name, ref_pass, spp, path), file=sys.stderr)
@@ -84,7 +92,7 @@ def main():
             refs[ref_pass] = path
         exr = os.path.join(args.out, "%s.exr" % name)
         stats = os.path.join(args.out, "%s.json" % name)
-        run([gloam, "render"] + common + ["--components", "--frames", "1", "--quiet", "--out", exr, "--png",
+        run([gloam, "render"] + common + area + ["--components", "--frames", "1", "--quiet", "--out", exr, "--png",
                                           os.path.join(args.out, "%s.png" % name), "--stats", stats])
         with open(stats) as f:
             ev = json.load(f)["exposure_ev"]

@@ -122,7 +122,8 @@ void Rasterizer::RenderTo(const Scene& scene, const FrameContext& frame, const R
       ndcRect[1] = 1.0 - 2.0 * options.scissor.y1 / frame.height;
       ndcRect[3] = 1.0 - 2.0 * options.scissor.y0 / frame.height;
     }
-    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled, options.cullBackFaces, scissored ? ndcRect : nullptr);
+    BuildDraws(scene, frame, m.texViews, m.draws, &stats.instancesCulled, options.cullBackFaces, scissored ? ndcRect : nullptr,
+               options.skipInstance);
     stats.instancesDrawn = m.draws.size();
     size_t vertexCount = 0;
     struct Batch {

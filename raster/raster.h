@@ -36,6 +36,8 @@ struct RasterOptions {
   struct Rect {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   } scissor;
+  // An instance left out (an area light's own shadow maps: a light does not shadow itself).
+  uint32_t skipInstance = UINT32_MAX;
 };
 
 // Where a depth-only render goes: width x height floats at `depth`, rows `stride` floats apart

@@ -54,7 +54,7 @@ void RasterizeReference(const Scene& scene, const FrameContext& frame, const Ras
   std::vector<std::vector<uint32_t>> texStorage;
   BuildTexViews(scene, texViews, texStorage);
   std::vector<DrawInfo> draws;
-  BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled, options.cullBackFaces);
+  BuildDraws(scene, frame, texViews, draws, &stats.instancesCulled, options.cullBackFaces, nullptr, options.skipInstance);
   stats.instancesDrawn = draws.size();
   FrameVertices verts;
   TransformAllVertices(draws, vp, verts);

@@ -401,7 +401,8 @@ void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
 }
 
 void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
-                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces, const double* ndcRect) {
+                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces, const double* ndcRect,
+                uint32_t skipInstance) {
   const double rx0 = ndcRect ? ndcRect[0] : -1.0, ry0 = ndcRect ? ndcRect[1] : -1.0;
   const double rx1 = ndcRect ? ndcRect[2] : 1.0, ry1 = ndcRect ? ndcRect[3] : 1.0;
   draws.clear();
@@ -410,7 +411,7 @@ void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector
   for (uint32_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];
     const Mesh& mesh = scene.meshes[inst.mesh];
-    if (mesh.triangleCount() == 0) continue;
+    if (mesh.triangleCount() == 0 || i == skipInstance) continue;
     const dmat4 clipFromObject = frame.clipFromWorld * inst.worldFromObject;
     // Frustum culling: all 8 corners of the object-space box outside one clip plane.
     uint32_t allOut = 0x3F;

@@ -195,9 +195,10 @@ void ComputeShadeConst(const TriSetup& t, const DrawInfo& draw, ShadeConst* s);
 // Builds the draw list for a frame: frustum-culls instances, composes matrices, assigns vertex
 // offsets. `texViews` must outlive the draws (one per scene texture).
 // cullBackFaces = false draws both sides of every material. ndcRect (x0, y0, x1, y1), when given,
-// narrows the frustum's x and y to that NDC rectangle for culling.
+// narrows the frustum's x and y to that NDC rectangle for culling. skipInstance is not drawn.
 void BuildDraws(const Scene& scene, const FrameContext& frame, const std::vector<TexView>& texViews,
-                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces = true, const double* ndcRect = nullptr);
+                std::vector<DrawInfo>& draws, uint64_t* culled, bool cullBackFaces = true, const double* ndcRect = nullptr,
+                uint32_t skipInstance = UINT32_MAX);
 void BuildTexViews(const Scene& scene, std::vector<TexView>& views,
                    std::vector<std::vector<uint32_t>>& storage);
 

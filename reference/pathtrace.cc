@@ -80,8 +80,8 @@ IrradianceComponents EstimateIrradiance(const EmbreeScene& scene, const LightSet
   c.sunDirect = direct.sun * inv;
   c.sunIndirect = indirect.sun * inv;
   c.sky = (direct.sky + indirect.sky) * inv;
-  c.localDirect = (direct.local + direct.punctual) * inv;
-  c.localIndirect = (indirect.local + indirect.punctual + direct.reflector + indirect.reflector) * inv;
+  c.localDirect = (direct.local + direct.area + direct.punctual) * inv;
+  c.localIndirect = (indirect.local + indirect.area + indirect.punctual + direct.reflector + indirect.reflector) * inv;
   return c;
 }
 
@@ -150,9 +150,10 @@ void RenderPathReference(const EmbreeScene& scene, const FrameContext& frame, co
           Rng rng(key, uint32_t(s), kPassIrradiance);
           Split d, i;
           IrradianceSample(tr, hit.position, ng, n, rng, &d, &i, &rays);
-          const vec3 all = d.Sum() + i.Sum(), frameDirect = d.sun + d.punctual;
-          const vec3 comp[kCount] = {d.sun,       i.sun, d.sky + i.sky, d.local + d.punctual,
-                                     i.local + i.punctual + d.reflector + i.reflector, all, frameDirect, all - frameDirect};
+          const vec3 all = d.Sum() + i.Sum(), frameDirect = d.sun + d.punctual + d.area;
+          const vec3 comp[kCount] = {d.sun, i.sun, d.sky + i.sky, d.local + d.area + d.punctual,
+                                     i.local + i.area + i.punctual + d.reflector + i.reflector, all, frameDirect,
+                                     all - frameDirect};
           for (int k = 0; k < kCount; ++k)
             if (slotLayer[k] >= 0) m.Add(slotLayer[k], comp[k]);
         }

@@ -30,8 +30,8 @@
 //   (sun light after >= 1 bounce), sky (direct and bounced), local_direct, local_indirect (with
 //   the reflector lights' direct and bounced light). Only the components of lights the setup
 //   has are written; "irradiance" is their sum. "frame_direct" is what the lit frame computes
-//   as direct light (sun_direct and the punctual lights seen from p), "frame_indirect" the rest
-//   (what AO x the GI volume stands for there).
+//   as direct light (sun_direct, the punctual lights and the area lights seen from p;
+//   scene/lights.h), "frame_indirect" the rest (what AO x the GI volume stands for there).
 // - Reflection: R(p, v) = Integral L_in(w) f1(v, w) (n . w) dw / Integral f1(v, w) (n . w) dw with
 //   f1 the GGX specular BRDF with F = 1 at the pixel's roughness: the lobe-weighted mean of the
 //   incident radiance, which the composite multiplies by the split-sum DFG term (technique.md 1.3).

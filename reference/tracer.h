@@ -77,23 +77,24 @@ inline bool PunctualDirection(vec3 origin, const PunctualLight& l, const SpotCon
 }
 
 struct Split {
-  vec3 sun{0.0f}, sky{0.0f}, local{0.0f};  // local: the emissive surfaces
+  vec3 sun{0.0f}, sky{0.0f}, local{0.0f};  // local: the emissive surfaces but the area lights
+  vec3 area{0.0f};       // the area lights (scene/lights.h IsAreaLight, with LightSetup::areaLights)
   vec3 punctual{0.0f};   // the punctual lights (also local light: the frame's direct, the volume's bounce)
   vec3 reflector{0.0f};  // the bake-only reflector lights (LightSetup::reflectors)
   // With sky transport (Tracer's skyBasis): the radiance each unit sky basis function ShBasis(k)
   // brings, instead of `sky`.
   vec3 skyBasis[4] = {vec3(0.0f), vec3(0.0f), vec3(0.0f), vec3(0.0f)};
   Split& operator+=(const Split& o) {
-    sun += o.sun, sky += o.sky, local += o.local, punctual += o.punctual, reflector += o.reflector;
+    sun += o.sun, sky += o.sky, local += o.local, area += o.area, punctual += o.punctual, reflector += o.reflector;
     for (int k = 0; k < 4; ++k) skyBasis[k] += o.skyBasis[k];
     return *this;
   }
   Split Scaled(vec3 w) const {
-    Split r{sun * w, sky * w, local * w, punctual * w, reflector * w};
+    Split r{sun * w, sky * w, local * w, area * w, punctual * w, reflector * w};
     for (int k = 0; k < 4; ++k) r.skyBasis[k] = skyBasis[k] * w;
     return r;
   }
-  vec3 Sum() const { return sun + sky + local + punctual + reflector; }
+  vec3 Sum() const { return sun + sky + local + area + punctual + reflector; }
 };
 
 // Vertex evaluators are callables vec3(vec3 wiWorld, float* pdf): f cos and the BSDF's pdf (solid
@@ -106,6 +107,7 @@ struct Emitter {
   double area;
   vec3 radiance;
   bool twoSided;
+  bool isAreaLight;  // an area light's triangle: its light goes to Split::area
 };
 
 class Tracer {
@@ -126,6 +128,9 @@ class Tracer {
     }
     firstEmitter_.assign(s.instances.size(), -1);
     hitOnly_.assign(s.instances.size(), 0);
+    areaLight_.assign(s.instances.size(), 0);
+    if (lights.emission && lights.areaLights)
+      for (uint32_t i = 0; i < s.instances.size(); ++i) areaLight_[i] = IsAreaLight(s, i) ? 1 : 0;
     if (!lights.emission) return;
     double total = 0;
     for (size_t i = 0; i < s.instances.size(); ++i) {
@@ -155,6 +160,7 @@ class Tracer {
         e.normal = len > 0 ? vec3(c / len) : vec3(0, 0, 1);
         e.radiance = m.emissive;
         e.twoSided = m.doubleSided;
+        e.isAreaLight = areaLight_[i] != 0;
         emitters_.push_back(e);
         total += e.area * double(Bsdf::Luminance(m.emissive)) * (e.twoSided ? 2 : 1);
         cdf_.push_back(total);
@@ -278,8 +284,9 @@ class Tracer {
     if (!scene_.Unoccluded(origin, w, 0.0f, float(dist * (1.0 - 1e-4)))) return;
     const double pl = prob_[k] * dist2 / (e.area * cosL);
     const float mis = Mis(pl, pdf);
-    out->local += e.radiance * fcos * float(1.0 / pl) * mis;
-    if (tinted) tinted->local += e.radiance * (fcos * tint(w)) * float(1.0 / pl) * mis;
+    vec3& sink = e.isAreaLight ? out->area : out->local;
+    sink += e.radiance * fcos * float(1.0 / pl) * mis;
+    if (tinted) (e.isAreaLight ? tinted->area : tinted->local) += e.radiance * (fcos * tint(w)) * float(1.0 / pl) * mis;
   }
 
   // Radiance arriving at `origin` from `dir`: `direct` is what this ray meets itself (sky, sun,
@@ -295,7 +302,7 @@ class Tracer {
       return;
     }
     const EmbreeScene::Surface s = scene_.Shade(h);
-    direct->local += Emitted(h, s, origin, pdfPrev);
+    (areaLight_[h.instance] ? direct->area : direct->local) += Emitted(h, s, origin, pdfPrev);
     if (depth > def_.maxBounces) return;
     const Frame f(h.shadingNormal);
     const vec3 wo = f.ToLocal(-dir);
@@ -344,6 +351,7 @@ class Tracer {
   std::vector<float> invRange2_;
   std::vector<int64_t> firstEmitter_;  // per instance: its first triangle in emitters_, or -1
   std::vector<uint8_t> hitOnly_;       // per instance: emissive, found by hits only
+  std::vector<uint8_t> areaLight_;     // per instance: an area light (Split::area)
 };
 
 }  // namespace gloam::refdetail

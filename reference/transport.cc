@@ -47,7 +47,8 @@ IncidentSample IncidentTracer::Trace(vec3 x, vec3 w, uint64_t key, uint32_t samp
   IncidentSample s;
   s.sunIndirect = indirect.sun;
   s.localDirect = direct.local;
-  s.localIndirect = indirect.local + indirect.punctual;
+  s.areaDirect = direct.area;
+  s.localIndirect = indirect.local + indirect.area + indirect.punctual;
   s.reflectorIndirect = indirect.reflector;
   for (int k = 0; k < 4; ++k) s.skyBasis[k] = direct.skyBasis[k] + indirect.skyBasis[k];
   return s;

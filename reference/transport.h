@@ -5,7 +5,8 @@
 //   shadow-mapped direct light), for a white sun of unit illuminance: sun radiance x the disc's
 //   solid angle = 1. The runtime multiplies by the sun's illuminance, RGB.
 // - localDirect / localIndirect: emission of the scene's emissive surfaces ("local lights") seen
-//   directly from x / after >= 1 bounce.
+//   directly from x / after >= 1 bounce (indirect: the area lights' and the punctual lights'
+//   bounce too); areaDirect: the area lights (scene/lights.h) seen directly, the frame's own.
 // - reflectorIndirect: the reflector lights' light after >= 1 bounce (their direct light at x is
 //   a delta per light, which direction sampling cannot find: ReflectorDirectSh adds it).
 // - skyBasis[k]: the radiance the sky brings, directly and bounced, when the sky's radiance is
@@ -28,7 +29,7 @@ class Tracer;
 }
 
 struct IncidentSample {
-  vec3 sunIndirect{0.0f}, localDirect{0.0f}, localIndirect{0.0f}, reflectorIndirect{0.0f};
+  vec3 sunIndirect{0.0f}, localDirect{0.0f}, areaDirect{0.0f}, localIndirect{0.0f}, reflectorIndirect{0.0f};
   vec3 skyBasis[4] = {vec3(0.0f), vec3(0.0f), vec3(0.0f), vec3(0.0f)};
 };
 

@@ -11,7 +11,8 @@
 //   with a half the diameter (SunIlluminance), the same as the path tracer's integral of the disc.
 // - Sky: radiance by direction (Sky::Radiance); the sun's disc is not part of it.
 // - Emissive surfaces: Material::emissive from the triangles' front side (both sides when the
-//   material is double-sided); LightSetup::emission turns them all on or off.
+//   material is double-sided); LightSetup::emission turns them all on or off. The small ones are
+//   area lights (IsAreaLight below).
 // - Punctual lights (glTF KHR_lights_punctual): `intensity` is the radiant intensity, colour x
 //   the extension's intensity (candela in glTF, here the scene's radiance units times m^2); a
 //   surface facing a point light at distance r receives
@@ -111,11 +112,37 @@ struct ReflectorLight {
 
 struct Scene;
 
+// Area lights: the emissive instances the frame lights analytically (their direct light, with a
+// shadow map), small enough to integrate per pixel: at most kMaxAreaLightTriangles triangles, an
+// emissive material that is not alpha-tested by a texture (where it exists is known at hits
+// only) and not cut out everywhere. Every other emitter (a lamp shade of many triangles, a
+// glowing sign) lights the frame through the GI volume alone, direct light included
+// (BakeSettings::emissiveDirect). All three consumers decide with IsAreaLight.
+constexpr uint32_t kMaxAreaLightTriangles = 16;
+struct AreaLight {
+  uint32_t instance = 0;
+  // World space, 3 vertices a triangle in the mesh's order; the front (emitting) side is the one
+  // cross(v1 - v0, v2 - v0) points to, as the path tracer's light sampling takes it.
+  std::vector<vec3> triangles;
+  vec3 radiance{0.0f};          // Material::emissive
+  bool twoSided = false;        // the material is double-sided: both sides emit
+  vec3 centroid{0.0f};          // area-weighted, world space
+  vec3 normal{0, 1, 0};         // area-weighted front normal, unit
+  float area = 0;               // m^2
+};
+bool IsAreaLight(const Scene& scene, uint32_t instance);
+// The scene's area lights, in instance order.
+std::vector<AreaLight> FindAreaLights(const Scene& scene);
+
 // Every light a frame, a bake or a reference is lit by.
 struct LightSetup {
   std::optional<Sun> sun;
   std::optional<Sky> sky;
   bool emission = true;                    // emissive surfaces light the scene
+  // The emitters IsAreaLight picks are the frame's direct lights (analytic, shadow-mapped): the
+  // bake leaves their direct light out of the volume, the references count it as the frame's
+  // direct light. false: every emitter's light goes through the volume.
+  bool areaLights = true;
   std::vector<PunctualLight> punctual;     // the scene's KHR_lights_punctual lights
   std::vector<ReflectorLight> reflectors;  // bake-only lights (above); none in a scene file
   // The scene's own sun, sky, emission and punctual lights.

@@ -250,6 +250,51 @@ void ValidateScene(const Scene& scene, const std::string& where) {
       throw InputError(where, "light " + std::to_string(i) + " (\"" + scene.lights[i].name + "\"): " + e);
 }
 
+bool IsAreaLight(const Scene& scene, uint32_t instance) {
+  const Mesh& mesh = scene.meshes[scene.instances[instance].mesh];
+  const Material& m = scene.materials[mesh.material];
+  if (!(m.emissive.x > 0 || m.emissive.y > 0 || m.emissive.z > 0)) return false;
+  if (mesh.triangleCount() == 0 || mesh.triangleCount() > kMaxAreaLightTriangles) return false;
+  if (IsCutOutEverywhere(scene, mesh)) return false;
+  return !(m.alphaMode == AlphaMode::Mask && SamplesBaseColorTexture(scene, mesh));
+}
+
+std::vector<AreaLight> FindAreaLights(const Scene& scene) {
+  std::vector<AreaLight> lights;
+  for (uint32_t i = 0; i < scene.instances.size(); ++i) {
+    if (!IsAreaLight(scene, i)) continue;
+    const Instance& in = scene.instances[i];
+    const Mesh& mesh = scene.meshes[in.mesh];
+    const Material& m = scene.materials[mesh.material];
+    AreaLight l;
+    l.instance = i;
+    l.radiance = m.emissive;
+    l.twoSided = m.doubleSided;
+    dvec3 centroid(0.0), normal(0.0);
+    double area = 0;
+    for (uint32_t t = 0; t < mesh.triangleCount(); ++t) {
+      dvec3 p[3];
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t v = mesh.indices[3 * t + uint32_t(c)];
+        p[c] = dvec3(in.worldFromObject * glm::dvec4(mesh.px[v], mesh.py[v], mesh.pz[v], 1.0));
+      }
+      for (const dvec3& q : p) l.triangles.push_back(vec3(q));
+      const dvec3 c = glm::cross(p[1] - p[0], p[2] - p[0]);
+      const double a = 0.5 * glm::length(c);
+      centroid += (p[0] + p[1] + p[2]) * (a / 3.0);
+      normal += c * 0.5;
+      area += a;
+    }
+    if (!(area > 0)) continue;
+    l.centroid = vec3(centroid / area);
+    const double nlen = glm::length(normal);
+    l.normal = nlen > 0 ? vec3(normal / nlen) : vec3(0, 1, 0);
+    l.area = float(area);
+    lights.push_back(std::move(l));
+  }
+  return lights;
+}
+
 LightSetup LightSetup::FromScene(const Scene& scene) {
   LightSetup l;
   l.sun = scene.sun;

@@ -10,6 +10,7 @@
 
 #include "screenspace/lsao.h"
 #include "screenspace/lsao_kernels.h"
+#include "simd/math-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace gloam::lsao::HWY_NAMESPACE {
@@ -36,20 +37,7 @@ HWY_INLINE V3 Cross(V3 a, V3 b) {
 }
 HWY_INLINE V3 Splat(DF d, Vec3f v) { return {hn::Set(d, v.x), hn::Set(d, v.y), hn::Set(d, v.z)}; }
 
-HWY_INLINE VF Acos(DF d, VF x) {
-  x = hn::Min(hn::Max(x, hn::Set(d, -1.0f)), hn::Set(d, 1.0f));
-  const VF a = hn::Abs(x);
-  VF p = hn::Set(d, -0.0012624911f);
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0066700901f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0170881256f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0308918810f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0501743046f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0889789874f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.2145988016f));
-  p = hn::Add(hn::Mul(p, a), hn::Set(d, 1.5707963050f));
-  const VF r = hn::Mul(hn::Sqrt(hn::Sub(hn::Set(d, 1.0f), a)), p);
-  return hn::IfThenElse(hn::Lt(x, hn::Zero(d)), hn::Sub(hn::Set(d, 3.14159265358979f), r), r);
-}
+HWY_INLINE VF Acos(DF d, VF x) { return gloam::HWY_NAMESPACE::Acos(d, x); }  // simd/math-inl.h
 
 struct Side {
   V3 v, side, axis;

@@ -7,24 +7,11 @@
 #include <cmath>
 #include <cstdint>
 
+#include "simd/math_scalar.h"
+
 namespace gloam::lsao {
 
-// acos(x) for x in [-1, 1] (clamped), from sqrt and a degree-7 polynomial (Abramowitz and Stegun
-// 4.4.46: |error| <= 2e-8 in exact arithmetic; in float about 3e-7 rad).
-inline float Acos(float x) {
-  x = std::min(std::max(x, -1.0f), 1.0f);
-  const float a = std::abs(x);
-  float p = -0.0012624911f;
-  p = p * a + 0.0066700901f;
-  p = p * a + -0.0170881256f;
-  p = p * a + 0.0308918810f;
-  p = p * a + -0.0501743046f;
-  p = p * a + 0.0889789874f;
-  p = p * a + -0.2145988016f;
-  p = p * a + 1.5707963050f;
-  const float r = std::sqrt(1.0f - a) * p;
-  return x < 0.0f ? 3.14159265358979f - r : r;
-}
+using scalar::Acos;  // simd/math_scalar.h
 
 struct Vec3f {
   float x, y, z;

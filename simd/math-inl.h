@@ -33,6 +33,35 @@ HWY_INLINE V Log2(D d, V x) {
   return hn::Add(exponent, hn::Mul(series, hn::Set(d, 2.8853900817779268f)));
 }
 
+// See scalar::Acos.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V Acos(D d, V x) {
+  x = hn::Min(hn::Max(x, hn::Set(d, -1.0f)), hn::Set(d, 1.0f));
+  const V a = hn::Abs(x);
+  V p = hn::Set(d, -0.0012624911f);
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0066700901f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0170881256f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0308918810f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.0501743046f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 0.0889789874f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, -0.2145988016f));
+  p = hn::Add(hn::Mul(p, a), hn::Set(d, 1.5707963050f));
+  const V r = hn::Mul(hn::Sqrt(hn::Sub(hn::Set(d, 1.0f), a)), p);
+  return hn::IfThenElse(hn::Lt(x, hn::Zero(d)), hn::Sub(hn::Set(d, 3.14159265358979f), r), r);
+}
+
+// See scalar::UnitAngle.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V UnitAngle(D d, V dot, V chord2) {
+  const V x = hn::Mul(hn::Set(d, 0.5f), hn::Sqrt(chord2));
+  const V x2 = hn::Mul(x, x);
+  V p = hn::Add(hn::Set(d, 0.044642857f), hn::Mul(x2, hn::Set(d, 0.030381944f)));
+  p = hn::Add(hn::Set(d, 0.075f), hn::Mul(x2, p));
+  p = hn::Add(hn::Set(d, 0.16666667f), hn::Mul(x2, p));
+  const V series = hn::Mul(x, hn::Add(hn::Set(d, 1.0f), hn::Mul(x2, p)));
+  return hn::IfThenElse(hn::Gt(dot, hn::Set(d, 0.9f)), hn::Mul(hn::Set(d, 2.0f), series), Acos(d, dot));
+}
+
 }  // namespace gloam::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

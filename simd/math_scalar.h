@@ -2,6 +2,7 @@
 // bits as every SIMD target (with -ffp-contract=off). Used by reference implementations.
 #pragma once
 #include <cstdint>
+#include <cmath>
 #include <cstring>
 
 namespace gloam::scalar {
@@ -21,6 +22,36 @@ inline float Log2(float x) {
   const float s2 = s * s;
   const float series = s * (1.0f + s2 * (0.33333333f + s2 * (0.2f + s2 * 0.14285715f)));
   return exponent + series * 2.8853900817779268f;  // 2 / ln 2
+}
+
+// acos(x) for x in [-1, 1] (clamped), from sqrt and a degree-7 polynomial (Abramowitz and Stegun
+// 4.4.46: |error| <= 2e-8 in exact arithmetic; in float about 3e-7 rad).
+inline float Acos(float x) {
+  x = x < -1.0f ? -1.0f : x;
+  x = x > 1.0f ? 1.0f : x;
+  const float a = x < 0.0f ? -x : x;
+  float p = -0.0012624911f;
+  p = p * a + 0.0066700901f;
+  p = p * a + -0.0170881256f;
+  p = p * a + 0.0308918810f;
+  p = p * a + -0.0501743046f;
+  p = p * a + 0.0889789874f;
+  p = p * a + -0.2145988016f;
+  p = p * a + 1.5707963050f;
+  const float r = std::sqrt(1.0f - a) * p;
+  return x < 0.0f ? 3.14159265358979f - r : r;
+}
+
+// The angle between unit vectors u and v from their dot product and |u - v|^2: Acos(dot) where
+// that is well conditioned (dot <= 0.9), else 2 asin(|u - v| / 2) by its series (|u - v| / 2 <=
+// 0.23: the tail after 5 terms is below 1e-8 relative). Small angles keep their few ulps that
+// acos near 1 loses (dot's rounding of 6e-8 is an angle error of 6e-8 / sin(angle)): an edge of
+// a small, distant area light subtends milliradians.
+inline float UnitAngle(float dot, float chord2) {
+  const float x = 0.5f * std::sqrt(chord2);
+  const float x2 = x * x;
+  const float series = x * (1.0f + x2 * (0.16666667f + x2 * (0.075f + x2 * (0.044642857f + x2 * 0.030381944f))));
+  return dot > 0.9f ? 2.0f * series : Acos(dot);
 }
 
 }  // namespace gloam::scalar

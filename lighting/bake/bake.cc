@@ -285,6 +285,9 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   };
   payload.Allocate(tree.numData(), components, keyCount);
   for (int k = 0; k < keyCount; ++k) payload.sunTimes[k] = keys[size_t(k)].first;
+  // The tracer routes the area lights' emission to areaDirect (LightSetup::areaLights), which
+  // LocalIrr leaves out.
+  if (!settings.emissiveDirect || !lights.emission || lights.areaLights) payload.flags = kGiFlagAreaLightsApart;
   const size_t perPoint = size_t(std::max(0, keyCount - 1)) * 12;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t di = uint32_t(i);

@@ -7,9 +7,9 @@
 // coordinates: a cell bakes the same values alone or with its neighbours, on any number of
 // threads):
 // - L1 SH projections (technique.md §2.3's conventions) of the incident radiance: LocalIrr =
-//   emission (seen directly with BakeSettings::emissiveDirect, and after >= 1 bounce), the
-//   punctual lights after >= 1 bounce (their direct light is the frame's), plus the bake-only
-//   reflector lights (LightSetup::reflectors) in full: their bounced light sampled with the rest,
+//   emission (seen directly with BakeSettings::emissiveDirect but the area lights', and after
+//   >= 1 bounce), the punctual lights after >= 1 bounce (their direct light is the frame's),
+//   plus the bake-only reflector lights (LightSetup::reflectors) in full: their bounced light sampled with the rest,
 //   their direct light at the point added exactly (intensity / r^2 times the SH basis in the
 //   light's direction, when the point sees the light);
 //   SunTransport = sunlight after >= 1 bounce for a white sun of unit illuminance, per sun
@@ -49,10 +49,11 @@ struct BakeSettings {
   // capped at its voxel size. Off: the lookup uses QB's geometry weights alone.
   bool clearance = true;
   float insideFraction = 0.3f;
-  // Emissive surfaces ("area lights") seen directly from the point go into LocalIrr too, so the
-  // frame shows their direct light through the volume (static emitters; the frame has no
-  // analytic area lights). Off: LocalIrr holds their light after >= 1 bounce only (the split of
-  // technique.md §2.3, for a renderer that draws them itself).
+  // Emissive surfaces seen directly from the point go into LocalIrr too, so the frame shows
+  // their direct light through the volume, except the area lights' (scene/lights.h IsAreaLight)
+  // when LightSetup::areaLights: the frame draws those analytically, and the cell says so
+  // (kGiFlagAreaLightsApart). Off: LocalIrr holds every emitter's light after >= 1 bounce only
+  // (the split of technique.md §2.3).
   bool emissiveDirect = true;
   PathDefinition path;   // bounce cap and roulette of the references
   TreeBuildSettings tree;

@@ -11,12 +11,15 @@
 #include <filesystem>
 #include <cstdlib>
 #include <functional>
+#include <memory>
 
 #include "apps/bake_cache.h"
 #include "apps/bake_cmd.h"
 #include "core/pixel.h"
 #include "frame/frame.h"
 #include "io/io.h"
+#include "lighting/gi_file.h"
+#include "lighting/shade.h"
 #include "lighting/shadow.h"
 #include "scene/builtin.h"
 #include "tests/test_support.h"
@@ -72,6 +75,23 @@ Sun SunAt(double elevationDeg, double azimuthDeg) {
   sun.radiance = vec3(1000.0f, 900.0f, 800.0f);
   sun.angularDiameterRadians = 0.0093f;
   return sun;
+}
+
+// One frame of `scene`; the renderer lives as long as its outputs' planes.
+struct Rendered {
+  std::unique_ptr<FrameRenderer> renderer;
+  FrameOutputs out;
+};
+Rendered RenderOnce(const Scene& scene, const FrameSettings& f) {
+  Rendered r{std::make_unique<FrameRenderer>(scene), {}};
+  r.renderer->Render(f, &r.out);
+  return r;
+}
+// A counter of the frame, -1 when absent.
+double Counter(const FrameOutputs& out, const std::string& name) {
+  for (const auto& [n, v] : out.counters)
+    if (n == name) return v;
+  return -1;
 }
 
 // Calls f(x, y, worldPoint) for every covered pixel.
@@ -131,9 +151,8 @@ TEST(FrameAnalytic, PointLightInverseSquareAndSpotFalloff) {
     s.lights.push_back(l);
     const Camera cam = Camera::LookAt("cam", {0, 4, 4}, {0, 0, -1}, {0, 1, 0}, 70);
     const FrameSettings f = DirectOnly(s, cam, 128, 96);
-    FrameRenderer r(s);
-    FrameOutputs out;
-    r.Render(f, &out);
+    const Rendered rendered = RenderOnce(s, f);
+    const FrameOutputs& out = rendered.out;
     const Plane<float>* e = out.Find("local_direct.R");
     ASSERT_TRUE(e);
     double worst = 0;
@@ -163,11 +182,7 @@ TEST(FrameAnalytic, PointLightInverseSquareAndSpotFalloff) {
     if (spot) {
       EXPECT_GT(dark, 1000);
     }
-    for (const auto& [name, v] : out.counters) {
-      if (name == "shadow.local_maps") {
-        EXPECT_EQ(v, spot ? 1.0 : 6.0);
-      }
-    }
+    EXPECT_EQ(Counter(out, "shadow.local_maps"), spot ? 1.0 : 6.0);
   }
 }
 
@@ -289,7 +304,210 @@ TEST(FrameShadows, CascadesMoveByWholeTexels) {
   }
 }
 
-// The room with a spot and a point light added, and its GI volume baked quickly.
+// Area lights (scene/lights.h): a one-sided emissive rectangle of half sizes (hx, hz) at height
+// y facing down, material `material`.
+void AddCeilingLight(Scene& s, vec3 centre, float hx, float hz, uint32_t material) {
+  s.meshes.push_back(MakeGridMesh(1, material));  // z = 0, facing +z; turned to face -y
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1),
+                                 glm::translate(dmat4(1.0), dvec3(centre)) * glm::rotate(dmat4(1.0), kPi / 2, dvec3(1, 0, 0)) *
+                                     glm::scale(dmat4(1.0), dvec3(hx, hz, 1)),
+                                 "ceiling light"});
+}
+Material Emitter(vec3 radiance) {
+  Material m = Matte(vec3(0.0f));
+  m.name = "emitter";
+  m.emissive = radiance;
+  return m;
+}
+
+// E / L at p (unit normal n) of a one-sided rectangle facing -y at height y0 (half sizes hx, hz
+// about (cx, cz)), numerically: an N x N midpoint rule in double, with both cosines clamped, and
+// only the light's points `seen` accepts.
+double RectIrradiance(dvec3 p, dvec3 n, dvec3 centre, double hx, double hz, const std::function<bool(dvec3)>& seen = {},
+                      int N = 100) {
+  double sum = 0;
+  const double dA = (2 * hx / N) * (2 * hz / N);
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) {
+      const dvec3 q(centre.x - hx + (i + 0.5) * 2 * hx / N, centre.y, centre.z - hz + (j + 0.5) * 2 * hz / N);
+      const dvec3 d = q - p;
+      const double r2 = glm::dot(d, d), r = std::sqrt(r2);
+      const double cp = glm::dot(n, d) / r, cl = d.y / r;  // the light faces -y: its cosine towards p
+      if (cp <= 0 || cl <= 0) continue;
+      if (seen && !seen(q)) continue;
+      sum += cp * cl / r2 * dA;
+    }
+  return sum;
+}
+
+// Lambert's polygon formula (lighting/shade.h AreaIrradiance) against numerical integration:
+// the whole light above the receiver, a receiver whose horizon cuts the light, one facing away,
+// the light's back side (dark unless two-sided), and points far off.
+TEST(FrameAreaLights, IrradianceIsLambertsPolygonFormula) {
+  AreaLight a;
+  const vec3 A(-0.5f, 1, -0.3f), B(0.5f, 1, -0.3f), C(0.5f, 1, 0.3f), D(-0.5f, 1, 0.3f);  // cross(B - A, C - A) = -y
+  a.triangles = {A, B, C, A, C, D};
+  a.radiance = vec3(1.0f);
+  a.centroid = vec3(0, 1, 0);
+  a.normal = vec3(0, -1, 0);
+  a.area = 0.6f;
+  const ShadeAreaLight one = MakeShadeAreaLight(a);
+  a.twoSided = true;
+  const ShadeAreaLight two = MakeShadeAreaLight(a);
+  const dvec3 centre(0, 1, 0);
+  struct Case {
+    dvec3 p, n;
+  };
+  const Case cases[] = {
+      {{0, 0, 0}, {0, 1, 0}},                                  // below, facing it
+      {{0.7, 0.2, -0.4}, glm::normalize(dvec3(-0.3, 1, 0.2))},  // off to a side, tilted
+      {{0, 0.8, 0}, {1, 0, 0}},                                // horizon through the light's middle
+      {{0.2, 0.95, 0.1}, glm::normalize(dvec3(-1, 0.3, 0.5))},  // near the light, horizon cutting it
+      {{0, 0.5, 0}, {0, -1, 0}},                               // facing away: 0
+      {{8, -3, 5}, glm::normalize(dvec3(-0.6, 1, -0.4))},       // far off: a small solid angle
+      {{0.1, 1.4, 0.2}, {0, -1, 0}},                           // above it: its back side
+  };
+  for (const Case& c : cases) {
+    const double want = RectIrradiance(c.p, c.n, centre, 0.5, 0.3, {}, 400);
+    const float got = AreaIrradiance(one, vec3(c.p), vec3(c.n));
+    // float sums of a few acos terms: 2e-5 of the light's largest E here (about 0.4) plus 1e-4
+    // relative; the midpoint rule is good to about 1e-6.
+    EXPECT_NEAR(got, want, 1e-4 * want + 1e-5) << c.p.x << "," << c.p.y << "," << c.p.z;
+    // Two-sided: the back side shines the same as the front, mirrored through the light's plane.
+    const dvec3 pm(c.p.x, 2.0 - c.p.y, c.p.z), nm(c.n.x, -c.n.y, c.n.z);
+    const double wantBack = RectIrradiance(pm, nm, centre, 0.5, 0.3, {}, 400);
+    EXPECT_NEAR(AreaIrradiance(two, vec3(c.p), vec3(c.n)), want + wantBack, 1e-4 * (want + wantBack) + 1e-5);
+  }
+  EXPECT_EQ(AreaIrradiance(one, vec3(0, 0.5f, 0), vec3(0, -1, 0)), 0.0f);
+  EXPECT_EQ(AreaIrradiance(one, vec3(0.1f, 1.4f, 0.2f), vec3(0, -1, 0)), 0.0f);  // behind a one-sided light
+  EXPECT_GT(AreaIrradiance(one, vec3(0.2f, 0.95f, 0.1f), vec3(-1, 0.3f, 0.5f) / std::sqrt(1.34f)), 0.0f);
+}
+
+// An emissive rectangle over an open floor, with its shadow maps on: the frame's local_direct is
+// L E(p) of the polygon formula at every floor pixel, to 1 metre and out to grazing angles 10 m
+// away (no acne, no false blocker from the penumbra's search).
+TEST(FrameAreaLights, OpenFloorGetsTheRectanglesIrradiance) {
+  Scene s = FloorScene();
+  s.materials.push_back(Emitter(vec3(5.0f, 4.0f, 3.0f)));
+  AddCeilingLight(s, vec3(0.3f, 1.5f, -0.2f), 0.4f, 0.25f, 1);
+  const Camera cam = Camera::LookAt("cam", {0, 1.0, 4}, {0, 0, -3}, {0, 1, 0}, 75);
+  const FrameSettings f = DirectOnly(s, cam, 160, 90);
+  const Rendered rendered = RenderOnce(s, f);
+  const FrameOutputs& out = rendered.out;
+  const Plane<float>* e = out.Find("local_direct.R");
+  ASSERT_TRUE(e);
+  // Relative error, absolute below 1e-3 (the peak is about 2): within 14 m of the light the
+  // polygon formula's float error (~1e-5 measured), beyond it the far field's point (7e-4 of the
+  // value at 20 m); and the shadow maps' visibility 1 everywhere.
+  double worst = 0, peak = 0;
+  int n = 0;
+  ForEachCovered(out, f, [&](int x, int y, vec3 p) {
+    if (std::abs(p.y) > 1e-4f) return;
+    const double want = 5.0 * RectIrradiance(dvec3(p), {0, 1, 0}, {0.3, 1.5, -0.2}, 0.4, 0.25);
+    const double err = std::abs(double(e->at(x, y)) - want) / std::max(want, 1e-3);
+    worst = std::max(worst, err);
+    peak = std::max(peak, want);
+    ++n;
+  });
+  EXPECT_GT(n, 6000);
+  EXPECT_GT(peak, 0.5);
+  EXPECT_LT(worst, 2e-4);
+  EXPECT_EQ(Counter(out, "shade.area_lights"), 1.0);
+  EXPECT_EQ(Counter(out, "shadow.local_maps"), 6.0);
+  EXPECT_EQ(Counter(out, "shadow.local_maps_behind_lights"), 1.0);  // the +y face sees only the light's back
+}
+
+// The soft shadow of a straight edge: a thin slab at 1 m covers x < 0 between a 0.6 m square
+// light at 2 m and the floor. The true visibility at a floor point is the part of the light's
+// irradiance whose rays pass the slab's edge (midpoint rule); the frame's (local_direct over the
+// unshadowed E) must be 0 in the umbra, 1 in the light, and follow the penumbra between.
+TEST(FrameAreaLights, SoftShadowOfAnEdgeFollowsTheTrueVisibility) {
+  Scene s = FloorScene();
+  s.materials.push_back(Emitter(vec3(4.0f)));
+  AddCeilingLight(s, vec3(0.0f, 2.0f, 0.0f), 0.3f, 0.3f, 1);
+  AddBox(s, vec3(-3.0f, 0.99f, -3.0f), vec3(0.0f, 1.01f, 3.0f), 0, "slab");
+  const Camera cam = Camera::LookAt("cam", {0, 0.6, 2.2}, {0, 0, 0}, {0, 1, 0}, 60);
+  FrameSettings f = DirectOnly(s, cam, 192, 108);
+  // Texels of 3 cm at the floor: the penumbra (0.6 m wide) spans ~20 of them, within the cap.
+  f.shadow.localResolution = 128;
+  const Rendered rendered = RenderOnce(s, f);
+  const FrameOutputs& out = rendered.out;
+  const Plane<float>* e = out.Find("local_direct.R");
+  ASSERT_TRUE(e);
+  int umbra = 0, lit = 0, pen = 0;
+  double penErr = 0, penWorst = 0;
+  ForEachCovered(out, f, [&](int x, int y, vec3 p) {
+    if (std::abs(p.y) > 1e-4f || std::abs(p.z) > 1.0f || std::abs(p.x) > 1.0f) return;
+    const dvec3 pd(p);
+    auto passes = [&](dvec3 q) {
+      for (const double h : {0.99, 1.01}) {
+        const double t = h / q.y;  // the ray's parameter at height h (the floor is at 0)
+        if (pd.x + (q.x - pd.x) * t < 0) return false;
+      }
+      return true;
+    };
+    const double full = RectIrradiance(pd, {0, 1, 0}, {0, 2, 0}, 0.3, 0.3);
+    const double truth = RectIrradiance(pd, {0, 1, 0}, {0, 2, 0}, 0.3, 0.3, passes) / full;
+    const double vis = double(e->at(x, y)) / (4.0 * full);
+    if (truth == 0.0 && p.x < -0.45f) {
+      ++umbra;
+      EXPECT_EQ(e->at(x, y), 0.0f) << "light in the umbra at x " << p.x;
+    } else if (truth == 1.0 && p.x > 0.45f) {
+      ++lit;
+      EXPECT_NEAR(vis, 1.0, 2e-4) << "shadow in the light at x " << p.x;
+    } else {
+      ++pen;
+      penErr += std::abs(vis - truth);
+      penWorst = std::max(penWorst, std::abs(vis - truth));
+    }
+  });
+  EXPECT_GT(umbra, 500);
+  EXPECT_GT(lit, 500);
+  ASSERT_GT(pen, 1000);
+  // Measured: mean 0.039, worst 0.10 (the filter's width is the equal-area disc's, 13 % wider
+  // than the square's side). A hard shadow scores 0.25 and 0.5; the 4 x 4 grid unturned, in 4
+  // steps, 0.088 and 0.25.
+  EXPECT_LT(penErr / pen, 0.06) << pen << " penumbra pixels";
+  EXPECT_LT(penWorst, 0.15);
+}
+
+// The bake says whether its LocalIrr holds the area lights' direct light; the frame draws them
+// analytically only when it does not (no double counting, no missing light) and says so.
+TEST(FrameAreaLights, TheVolumeDecidesWhoLightsThem) {
+  Scene s = FloorScene();
+  s.materials.push_back(Emitter(vec3(5.0f)));
+  AddCeilingLight(s, vec3(0.0f, 1.5f, 0.0f), 0.4f, 0.4f, 1);
+  const Camera cam = Camera::LookAt("cam", {0, 1.0, 3}, {0, 0, -1}, {0, 1, 0}, 60);
+  FrameSettings f = DirectOnly(s, cam, 64, 36);
+  BakeSettings bake;
+  bake.directions = 8;
+  bake.path.maxBounces = 1;
+  for (const bool apart : {true, false}) {
+    LightSetup lights = f.lights;
+    lights.areaLights = apart;
+    const fs::path dir = test::ScratchDir(apart ? "frame-area-apart" : "frame-area-in-volume");
+    cli::BakeScene(s, lights, bake, {}, dir.string(), true);
+    int cells = 0;
+    for (const auto& file : fs::directory_iterator(dir)) {
+      const CellBuffer cell = ReadCellFile(file.path().string());
+      const CellView view(cell.data());
+      EXPECT_EQ((view.flags() & kGiFlagAreaLightsApart) != 0, apart);
+      ++cells;
+    }
+    EXPECT_GT(cells, 0);
+    FrameSettings g = f;
+    g.gi = true;
+    g.giDirectory = dir.string();
+    const Rendered rendered = RenderOnce(s, g);
+    const FrameOutputs& out = rendered.out;
+    EXPECT_EQ(Counter(out, "shade.area_lights"), apart ? 1.0 : 0.0);
+    bool noted = false;
+    for (const std::string& n : out.notes) noted = noted || n.find("area lights' direct light") != std::string::npos;
+    EXPECT_EQ(noted, !apart);  // the frame asked for analytic area lights, the volume holds them
+  }
+}
+
+// The room with a spot, a point and an area light added, and its GI volume baked quickly.
 struct LitRoom {
   Scene scene;
   FrameSettings settings;
@@ -310,6 +528,9 @@ const LitRoom& Room() {
     point.intensity = vec3(2.0f, 3.0f, 4.0f);
     point.range = 6.0f;
     room.scene.lights = {spot, point};
+    // And an area light on the ceiling (analytic, shadow-mapped; left out of the bake).
+    room.scene.materials.push_back(Emitter(vec3(6.0f, 5.0f, 4.0f)));
+    AddCeilingLight(room.scene, vec3(1.5f, 2.98f, 1.0f), 0.3f, 0.2f, uint32_t(room.scene.materials.size() - 1));
     FrameSettings& f = room.settings;
     f.camera = room.scene.cameras[0];
     f.width = 160;

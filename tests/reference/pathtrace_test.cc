@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "reference/bsdf.h"
+#include "core/pixel.h"
 #include "reference/pathtrace.h"
 #include "scene/builtin.h"
 
@@ -277,6 +278,58 @@ TEST(PathReference, SameBitsForAnyThreadCount) {
             ASSERT_EQ(one.layers[k].value[c].at(x, y), three.layers[k].value[c].at(x, y)) << one.layers[k].name;
             ASSERT_EQ(one.layers[k].stderr[c].at(x, y), three.layers[k].stderr[c].at(x, y));
           }
+  }
+}
+
+// A small emitter (scene/lights.h IsAreaLight) is the frame's direct light: with
+// LightSetup::areaLights its irradiance on an open plane is frame_direct, L times the rectangle's
+// E (a midpoint rule in double), and next to none of it is frame_indirect (the emitter is black); without,
+// it all moves to frame_indirect.
+TEST(PathReference, AreaLightIsTheFramesDirectLight) {
+  Scene s = OpenPlane();
+  Material emitter;
+  emitter.baseColorFactor = vec4(0, 0, 0, 1);
+  emitter.emissive = vec3(3.0f);
+  s.materials.push_back(emitter);
+  s.meshes.push_back(MakeGridMesh(1, uint32_t(s.materials.size() - 1)));  // z = 0 facing +z: turned to face -y
+  s.instances.push_back(Instance{uint32_t(s.meshes.size() - 1),
+                                 glm::translate(dmat4(1.0), dvec3(0.2, 1.5, 0)) * glm::rotate(dmat4(1.0), kPi / 2, dvec3(1, 0, 0)) *
+                                     glm::scale(dmat4(1.0), dvec3(0.3, 0.3, 1)),
+                                 "light"});
+  ASSERT_TRUE(IsAreaLight(s, uint32_t(s.instances.size() - 1)));
+  const EmbreeScene es(s);
+  const FrameContext frame = FrameContext::Make(s.cameras[0], 16, 16);
+  float worldFromClip[16];
+  WorldFromClipFloat(frame, worldFromClip);
+  // The analytic mean over the pixels: each pixel's ray meets the plane y = 0.
+  double want = 0;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const vec3 a = PixelWorld(worldFromClip, PixelNdcX(x, 16), PixelNdcY(y, 16), 1.0f);
+      const vec3 b = PixelWorld(worldFromClip, PixelNdcX(x, 16), PixelNdcY(y, 16), 0.5f);
+      const dvec3 p = dvec3(a) + (dvec3(b) - dvec3(a)) * (double(a.y) / (double(a.y) - double(b.y)));
+      const int N = 200;
+      double e = 0;
+      for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j) {
+          const dvec3 q(0.2 - 0.3 + (i + 0.5) * 0.6 / N, 1.5, -0.3 + (j + 0.5) * 0.6 / N);
+          const dvec3 d = q - p;
+          const double r2 = glm::dot(d, d);
+          e += (d.y * d.y) / (r2 * r2) * (0.36 / (N * N));  // cos_p cos_l / r^2, both d.y / r
+        }
+      want += 3.0 * e / 256.0;
+    }
+  for (const bool areaLights : {true, false}) {
+    LightSetup lights = LightSetup::FromScene(s);
+    lights.areaLights = areaLights;
+    PathReference ref;
+    RenderPathReference(es, frame, lights, {}, PathPass::Irradiance, 64, &ref);
+    const ImageMean direct = MeanOf(ref, "frame_direct", 1), indirect = MeanOf(ref, "frame_indirect", 1);
+    ASSERT_EQ(direct.pixels, 256);
+    const ImageMean lit = areaLights ? direct : indirect, dark = areaLights ? indirect : direct;
+    EXPECT_NEAR(lit.mean, want, 4.5 * lit.stderr + 1e-4 * want) << areaLights;
+    EXPECT_LT(lit.stderr, 0.01 * want);
+    EXPECT_LT(dark.mean, 1e-5 * want) << areaLights;  // the emitter's 4 % specular reflection
   }
 }
 
