@@ -3,6 +3,7 @@
 // never link it. Errors in input or options print one line naming the file or option and exit
 // with status 2; no output file is written unless the frame rendered.
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "apps/reference_cmd.h"
 #include "apps/render_cmd.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace gloam {
 namespace {
@@ -29,7 +31,32 @@ const char* kUsage =
     "  bake       the GI volume of a scene (Embree): one file per 128 m world cell\n"
     "  info       validate a GI cell file and print its header, counts and memory by level\n"
     "\n"
-    "Run 'gloam render --help' for the options of a command.\n";
+    "Run 'gloam render --help' for the options of a command. Every command also takes:\n"
+    "  --allow-outside-paths  files a scene names may lie outside its folder (absolute paths,\n"
+    "                         \"..\" or links out of it); by default they are errors\n"
+    "  --max-memory MB        the memory budget a file may ask for (default: 3/4 of the\n"
+    "                         machine's memory); larger requests are errors naming the field\n";
+
+// Takes the input-policy options (core/input_file.h) out of args, wherever they stand.
+void TakeInputPolicy(std::vector<std::string>& args) {
+  InputPolicy& policy = GlobalInputPolicy();
+  for (size_t i = 0; i < args.size();) {
+    if (args[i] == "--allow-outside-paths") {
+      policy.allowOutsidePaths = true;
+      args.erase(args.begin() + long(i));
+    } else if (args[i] == "--max-memory") {
+      if (i + 1 >= args.size()) throw InputError("--max-memory", "expects a value in megabytes");
+      char* end = nullptr;
+      const double mb = std::strtod(args[i + 1].c_str(), &end);
+      if (end == args[i + 1].c_str() || *end != '\0' || !(mb >= 16 && mb <= 1e9))
+        throw InputError("--max-memory", "expects megabytes from 16 to 1e9, got \"" + args[i + 1] + "\"");
+      policy.maxMemoryBytes = uint64_t(mb * 1e6);
+      args.erase(args.begin() + long(i), args.begin() + long(i) + 2);
+    } else {
+      ++i;
+    }
+  }
+}
 
 }  // namespace
 }  // namespace gloam
@@ -43,6 +70,7 @@ int main(int argc, char** argv) {
     }
     const std::string cmd = args[0];
     args.erase(args.begin());
+    gloam::TakeInputPolicy(args);
     if (cmd == "render") return gloam::cli::RunRender(args);
     if (cmd == "reference") return gloam::cli::RunReference(args);
     if (cmd == "compare") return gloam::RunCompare(args);

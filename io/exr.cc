@@ -15,6 +15,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "io/atomic_write.h"
 #include "io/io.h"
 
@@ -41,9 +42,7 @@ struct OpenedExr {
 };
 
 OpenedExr OpenExr(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(path, "file not found");
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "not a regular file");
+  CheckRegularFile(path);  // core/input_file.h: exists, regular (a FIFO would block)
   OpenedExr r;
   r.file = std::make_unique<Imf::InputFile>(path.c_str());
   r.dw = r.file->header().dataWindow();
@@ -170,6 +169,9 @@ ExrImage ReadExr(const std::string& path) {
       image.planes.emplace_back(exr.width, exr.height);
     }
     if (image.names.empty()) throw InputError(path, "no channels");
+    CheckAllocation(double(exr.width) * double(exr.height) * 4.0 * double(image.names.size()), path,
+                    std::to_string(image.names.size()) + " channels of " + std::to_string(exr.width) + " x " +
+                        std::to_string(exr.height));
     // Slices are inserted after all planes exist: the vector must not reallocate under them.
     // OpenEXR converts HALF and UINT channels to the FLOAT slices.
     Imf::FrameBuffer fb;

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "io/atomic_write.h"  // header-only; gloam_lighting does not link gloam_io
 #include "lighting/half.h"
 
@@ -301,9 +302,11 @@ void WriteCellFile(const std::string& path, const CellBuffer& buffer) {
 }
 
 CellBuffer ReadCellFile(const std::string& path) {
-  std::error_code ec;
-  const uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) throw InputError(path, "cannot read: " + ec.message());
+  const uint64_t size = CheckRegularFile(path);  // core/input_file.h
+  if (size > kGiMaxCellFileBytes)
+    throw InputError(path, std::to_string(size) + " bytes: larger than any cell file (at most " +
+                               std::to_string(kGiMaxCellFileBytes >> 20) + " MiB; 65,536 data points take about 22 MB)");
+  CheckAllocation(double(size), path, "the cell file");
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw InputError(path, "cannot open: " + io_detail::ErrnoText(errno));
   CellBuffer buf(size);

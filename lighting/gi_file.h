@@ -113,6 +113,8 @@ constexpr uint32_t kGiFlagOverBudget = 1u << 1;     // still over budget after c
 // frame draws them (LightSetup::areaLights). Files without it hold every emitter's direct light.
 constexpr uint32_t kGiFlagAreaLightsApart = 1u << 2;
 constexpr size_t kGiChecksumStart = 32;
+// ReadCellFile refuses larger files before reading them.
+constexpr uint64_t kGiMaxCellFileBytes = uint64_t(1) << 30;
 
 // GloamHash64: a word-wise multiply-xorshift hash. The bytes are read as little-endian 64-bit
 // words w_0..w_{m-1} (the last one zero-padded); word i goes to lane i mod 4:

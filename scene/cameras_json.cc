@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "scene/load.h"
 
 namespace gloam {
@@ -127,11 +128,11 @@ Sun ReadSun(const Reader& r, const json& s) {
 }  // namespace
 
 void LoadCamerasJson(const std::string& path, Scene& scene) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open file");
+  const std::vector<unsigned char> bytes = ReadInputFile(path);
+  if (JsonNestingDepth(reinterpret_cast<const char*>(bytes.data()), bytes.size(), kMaxJsonNesting) > kMaxJsonNesting)
+    throw InputError(path, "its JSON nests arrays and objects more than " + std::to_string(kMaxJsonNesting) + " levels deep");
   std::stringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path, "read error");
+  text.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
 
   json doc;
   try {

@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace gloam {
 
@@ -21,14 +22,13 @@ Scene LoadScene(const std::string& path) {
     throw InputError(path, "unknown scene file extension \"" + p.extension().string() +
                                "\" (expected .gltf, .glb or .obj)");
   std::error_code ec;
-  if (!fs::is_regular_file(p, ec))
-    throw InputError(path, fs::exists(p, ec) ? "not a regular file" : "file not found");
+  CheckRegularFile(path);
 
   Scene scene = ext == ".obj" ? LoadObj(path) : LoadGltf(path);
   scene.name = path;
 
   const fs::path cameras = p.parent_path() / "cameras.json";
-  if (fs::is_regular_file(cameras, ec)) LoadCamerasJson(cameras.string(), scene);
+  if (fs::exists(cameras, ec)) LoadCamerasJson(cameras.string(), scene);  // a FIFO or folder is an error
 
   ValidateScene(scene, path);
   return scene;

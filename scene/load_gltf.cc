@@ -28,8 +28,10 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "scene/load.h"
 
 namespace gloam {
@@ -37,17 +39,52 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<unsigned char> ReadWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw InputError(path, "cannot open file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw InputError(path, "cannot read file");
-  std::vector<unsigned char> bytes(static_cast<size_t>(size));
-  in.seekg(0);
-  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
-    throw InputError(path, "read error");
-  return bytes;
+// tinygltf's file system (buffer and image URIs) through core/input_file.h's rules. A refusal
+// is kept in `problem` (tinygltf's own message would be "file not found") and thrown after.
+struct GltfFiles {
+  std::string folder, path;  // the scene's folder and file
+  std::optional<InputError> problem;  // the first refusal
+  double reserved = 0;       // bytes the scene's images and meshes need so far
+  const tinygltf::Model* model = nullptr;
+};
+bool GltfFileExists(const std::string& file, void* user) {
+  GltfFiles& f = *static_cast<GltfFiles*>(user);
+  try {
+    const std::string uri = file.size() > f.folder.size() + 1 && file.compare(0, f.folder.size(), f.folder) == 0
+                                ? file.substr(f.folder.size() + 1)
+                                : file;
+    ResolveInside(f.folder, uri, f.path, "a file it names");
+  } catch (const InputError& e) {
+    if (!f.problem) f.problem = e;
+    return false;
+  }
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return false;  // tinygltf names it, and the loader after it
+  try {
+    CheckRegularFile(file);
+    return true;
+  } catch (const InputError& e) {
+    if (!f.problem) f.problem = InputError(f.path, e.what());
+    return false;
+  }
 }
+std::string GltfExpandPath(const std::string& path, void*) { return path; }  // no ~ or $VAR expansion
+bool GltfReadFile(std::vector<unsigned char>* out, std::string* err, const std::string& file, void* user) {
+  GltfFiles& f = *static_cast<GltfFiles*>(user);
+  if (!GltfFileExists(file, user)) {
+    if (err && f.problem) *err += std::string(f.problem->what()) + "\n";
+    return false;
+  }
+  try {
+    *out = ReadInputFile(file);
+    return true;
+  } catch (const InputError& e) {
+    if (!f.problem) f.problem = e;
+    if (err) *err += std::string(e.what()) + "\n";
+    return false;
+  }
+}
+bool GltfWriteFile(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
 
 uint32_t ReadU32(const unsigned char* p) {
   uint32_t v;
@@ -94,7 +131,8 @@ size_t CheckGlbContainer(const std::vector<unsigned char>& b, const std::string&
 bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err, std::string*,
                  int reqWidth, int reqHeight, const unsigned char* bytes, int size,
                  void* userData) {
-  const tinygltf::Model* model = static_cast<const tinygltf::Model*>(userData);
+  GltfFiles& files = *static_cast<GltfFiles*>(userData);
+  const tinygltf::Model* model = files.model;
   const std::string label = "image " + std::to_string(imageIndex) + " (\"" +
                             (image->uri.empty() ? image->name : image->uri) + "\")";
   if (image->bufferView >= 0) {
@@ -121,6 +159,17 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
     return false;
   }
   int w = 0, h = 0, comp = 0;
+  // Its size before decoding: stb's RGBA8, tinygltf's copy, the texture and its mips.
+  if (stbi_info_from_memory(bytes, size, &w, &h, &comp) && w > 0 && h > 0) {
+    files.reserved += double(w) * double(h) * 4.0 * (2.0 + 4.0 / 3.0);
+    const std::string problem = AllocationProblem(files.reserved, label + ", " + std::to_string(w) + " x " +
+                                                                      std::to_string(h) + " texels (with the scene's earlier images)");
+    if (!problem.empty()) {
+      *err += problem + "\n";
+      if (!files.problem) files.problem = InputError(files.path, problem);
+      return false;
+    }
+  }
   unsigned char* data = stbi_load_from_memory(bytes, size, &w, &h, &comp, 4);
   if (!data) {
     const char* why = stbi_failure_reason();
@@ -233,7 +282,11 @@ struct AccessorView {
 
 class GltfLoader {
  public:
-  GltfLoader(tinygltf::Model& model, std::string path) : model_(model), path_(std::move(path)) {}
+  // reserved: the bytes the scene's images need (DecodeImage's count); meshes add theirs.
+  GltfLoader(tinygltf::Model& model, std::string path, double reserved)
+      : model_(model), path_(std::move(path)) {
+    reserved_ = reserved;
+  }
 
   Scene Load() {
     for (const std::string& ext : model_.extensionsRequired)
@@ -247,6 +300,13 @@ class GltfLoader {
 
  private:
   [[noreturn]] void Fail(const std::string& what) const { throw InputError(path_, what); }
+  // Adds what `field` makes the scene allocate to its total and checks the total against the
+  // memory budget, before allocating.
+  void Reserve(double bytes, const std::string& field) {
+    reserved_ += bytes;
+    CheckAllocation(reserved_, path_, field + " (with the scene's earlier data)");
+  }
+  double reserved_ = 0;
   bool hasDirectional_ = false;
 
   void WalkNodes() {
@@ -497,6 +557,8 @@ class GltfLoader {
     if (pos.components != 3) Fail(label + " POSITION: must be VEC3");
     const size_t n = pos.count;
     if (n > size_t(UINT32_MAX)) Fail(label + ": too many vertices");
+    // Position, normal, uv and colour planes, and the rasterizer's transformed copy.
+    Reserve(double(n) * 64.0, label + " POSITION, " + std::to_string(n) + " vertices");
     mesh.px.resize(n);
     mesh.py.resize(n);
     mesh.pz.resize(n);
@@ -577,6 +639,7 @@ class GltfLoader {
            iv.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
            iv.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
         Fail(label + " indices: must be SCALAR u8, u16 or u32 in a buffer view");
+      Reserve(double(iv.count) * 8.0, label + " indices, " + std::to_string(iv.count) + " of them");
       corners.resize(iv.count);
       for (size_t i = 0; i < iv.count; ++i) {
         corners[i] = iv.GetIndex(i);
@@ -755,7 +818,7 @@ class GltfLoader {
 }  // namespace
 
 Scene LoadGltf(const std::string& path) {
-  const std::vector<unsigned char> bytes = ReadWholeFile(path);
+  const std::vector<unsigned char> bytes = ReadInputFile(path);
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
   std::string ext = fs::path(path).extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -763,12 +826,29 @@ Scene LoadGltf(const std::string& path) {
   const size_t length = binary ? CheckGlbContainer(bytes, path) : bytes.size();
   if (length > size_t(UINT32_MAX)) throw InputError(path, "file larger than 4 GiB");
 
+  // JSON nesting, before tinygltf's recursive conversion sees it (15,000 nested arrays in
+  // `extras` overflowed its stack).
+  const unsigned char* json = bytes.data();
+  size_t jsonSize = length;
+  if (binary) {
+    json = bytes.data() + 20;
+    jsonSize = ReadU32(&bytes[12]);
+  }
+  if (JsonNestingDepth(reinterpret_cast<const char*>(json), jsonSize, kMaxJsonNesting) > kMaxJsonNesting)
+    throw InputError(path, "its JSON nests arrays and objects more than " + std::to_string(kMaxJsonNesting) +
+                               " levels deep (glTF needs about 10)");
+
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(&DecodeImage, &model);
   std::string err, warn;
   std::string baseDir = fs::path(path).parent_path().string();
   if (baseDir.empty()) baseDir = ".";
+  GltfFiles files;
+  files.folder = baseDir;
+  files.path = path;
+  files.model = &model;
+  loader.SetImageLoader(&DecodeImage, &files);
+  loader.SetFsCallbacks(tinygltf::FsCallbacks{&GltfFileExists, &GltfExpandPath, &GltfReadFile, &GltfWriteFile, &files});
   bool ok = false;
   try {
     ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
@@ -780,10 +860,12 @@ Scene LoadGltf(const std::string& path) {
     throw InputError(path, std::string("glTF parser failed: ") + e.what());
   }
   while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
+  // A refused file is an error even where tinygltf only warns (a missing image).
+  if (files.problem) throw *files.problem;
   if (!ok) throw InputError(path, "invalid glTF: " + (err.empty() ? std::string("unknown error") : err));
   if (!warn.empty()) std::cerr << path << ": warning: " << warn << (warn.back() == '\n' ? "" : "\n");
 
-  Scene scene = GltfLoader(model, path).Load();
+  Scene scene = GltfLoader(model, path, files.reserved).Load();
   ValidateScene(scene, path);
   return scene;
 }

@@ -26,6 +26,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "scene/load.h"
 
 namespace gloam {
@@ -37,12 +38,19 @@ namespace fs = std::filesystem;
 // from (its textures are relative to that MTL) and which MTL files are missing.
 class MtlReader : public tinyobj::MaterialReader {
  public:
-  explicit MtlReader(fs::path objFolder) : objFolder_(std::move(objFolder)) {}
+  MtlReader(fs::path objFolder, std::string objPath) : objFolder_(std::move(objFolder)), objPath_(std::move(objPath)) {}
 
   bool operator()(const std::string& matId, std::vector<tinyobj::material_t>* materials,
                   std::map<std::string, int>* matMap, std::string* warn,
                   std::string* err) override {
-    const fs::path mtlPath = objFolder_ / matId;
+    // core/input_file.h's rules: inside the OBJ's folder, a regular file (throws InputError).
+    const fs::path mtlPath = ResolveInside(objFolder_.string(), matId, objPath_, "mtllib");
+    std::error_code ec;
+    if (!fs::exists(mtlPath, ec)) {
+      missing.push_back(mtlPath.string());
+      return false;
+    }
+    CheckAllocation(double(CheckRegularFile(mtlPath.string())), mtlPath.string(), "the file");
     std::ifstream in(mtlPath, std::ios::binary);
     if (!in) {
       missing.push_back(mtlPath.string());
@@ -61,6 +69,7 @@ class MtlReader : public tinyobj::MaterialReader {
 
  private:
   fs::path objFolder_;
+  std::string objPath_;
 };
 
 struct Corner {
@@ -78,9 +87,13 @@ struct CornerHash {
 
 Texture LoadTextureFile(const std::string& path, const std::string& usedBy) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw InputError(path, "texture file not found (" + usedBy + ")");
+  if (!fs::exists(path, ec)) throw InputError(path, "texture file not found (" + usedBy + ")");
+  CheckRegularFile(path);
   int w = 0, h = 0, n = 0;
+  // Its size before decoding: stb's RGBA8, the texture and its mips.
+  if (stbi_info(path.c_str(), &w, &h, &n) && w > 0 && h > 0)
+    CheckAllocation(double(w) * double(h) * 4.0 * (1.0 + 4.0 / 3.0), path,
+                    "the texture (" + std::to_string(w) + " x " + std::to_string(h) + " texels, " + usedBy + ")");
   unsigned char* data = stbi_load(path.c_str(), &w, &h, &n, 4);
   if (!data) {
     const char* why = stbi_failure_reason();
@@ -112,6 +125,8 @@ float RoughnessFromShininess(float ns) {
 }  // namespace
 
 Scene LoadObj(const std::string& path) {
+  // tinyobjloader keeps every vertex in memory: about 3 times the file's bytes at most.
+  CheckAllocation(3.0 * double(CheckRegularFile(path)), path, "parsing the file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open file");
   const fs::path objPath(path);
@@ -120,11 +135,13 @@ Scene LoadObj(const std::string& path) {
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> objMaterials;
   std::string warn, err;
-  MtlReader mtl(objPath.parent_path());
+  MtlReader mtl(objPath.parent_path(), path);
   bool ok = false;
   try {
     ok = tinyobj::LoadObj(&attrib, &shapes, &objMaterials, &warn, &err, &in, &mtl,
                           /*triangulate=*/false, /*default_vcols_fallback=*/false);
+  } catch (const InputError&) {
+    throw;  // the MTL reader's, naming its file
   } catch (const std::exception& e) {
     throw InputError(path, std::string("OBJ parser failed: ") + e.what());
   }
@@ -157,11 +174,11 @@ Scene LoadObj(const std::string& path) {
       std::replace(name.begin(), name.end(), '\\', '/');  // files written on Windows
       const fs::path folder =
           i < mtl.materialFolder.size() ? mtl.materialFolder[i] : objPath.parent_path();
-      const fs::path texPath = fs::path(name).is_absolute() ? fs::path(name) : folder / name;
+      const std::string mtlFile = i < mtl.materialFile.size() ? mtl.materialFile[i] : path;
+      const fs::path texPath = ResolveInside(folder.string(), name, mtlFile, "map_Kd of material \"" + om.name + "\"");
       const std::string key = texPath.lexically_normal().string();
       auto it = textureByPath.find(key);
       if (it == textureByPath.end()) {
-        const std::string mtlFile = i < mtl.materialFile.size() ? mtl.materialFile[i] : path;
         Texture t = LoadTextureFile(key, "map_Kd of material \"" + om.name + "\" in " + mtlFile);
         if (om.diffuse_texopt.clamp) t.wrapS = t.wrapT = WrapMode::ClampToEdge;
         it = textureByPath.emplace(key, int(scene.textures.size())).first;

@@ -165,6 +165,9 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
       {"render --pcf 4", "--pcf"},
       {"render --local-shadows 99", "--local-shadows"},
       {"render --no-ao --ao-step 4", "--no-ao"},
+      {"render --max-memory 5", "--max-memory"},
+      {"render --max-memory lots", "--max-memory"},
+      {"render --max-memory", "--max-memory"},
   };
   for (const auto& c : cases) {
     const CliRun r = Gloam(c.args + out);
@@ -174,6 +177,25 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
     EXPECT_FALSE(fs::exists(dir / "x.exr")) << c.args;
     EXPECT_FALSE(fs::exists(dir / "x.png")) << c.args;
   }
+}
+
+// A scene naming a file outside its folder is refused (exit 2, naming the scene and the file, no
+// output) unless --allow-outside-paths is given, wherever it stands on the command line.
+TEST(Cli, FilesOutsideTheSceneFolderNeedTheOption) {
+  const fs::path dir = fs::path(GLOAM_BINARY_DIR) / "test-scratch" / "cli-outside";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "scene");
+  std::ofstream(dir / "red.mtl") << "newmtl red\nKd 1 0 0\n";
+  std::ofstream(dir / "scene" / "tri.obj") << "mtllib ../red.mtl\nv -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nusemtl red\nf 1 2 3\n";
+  const std::string out = " --size 32x32 --no-gi --out " + (dir / "x.exr").string() + " --png " + (dir / "x.png").string();
+  CliRun r = Gloam("render " + (dir / "scene" / "tri.obj").string() + out);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("tri.obj"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("../red.mtl"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "x.exr"));
+  r = Gloam("render " + (dir / "scene" / "tri.obj").string() + out + " --allow-outside-paths");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "x.exr"));
 }
 
 TEST(Cli, HelpDocumentsEveryOption) {

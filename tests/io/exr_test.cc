@@ -298,7 +298,7 @@ TEST(Exr, ReadErrorsNameTheFile) {
 
   const std::string missing = (dir / "missing.exr").string();
   EXPECT_EQ(ErrorOf([&] { ReadExr(missing); }), missing + ": file not found");
-  EXPECT_EQ(ErrorOf([&] { ReadExr(dir.string()); }), dir.string() + ": not a regular file");
+  EXPECT_EQ(ErrorOf([&] { ReadExr(dir.string()); }), dir.string() + ": is a folder, not a file");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // The cell file: field offsets, layout, checksum, round trip, and the validator rejecting broken
 // files with a message naming the file and the problem.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -194,11 +196,35 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
                  true, "SkyTransport plane 5 data index 7 is not finite", "nan");
   ExpectRejected(g, [&](auto& b) { Poke<float>(b, 140, 1.0f); }, true, "sun keyframe time 1", "sun_times");
   ExpectRejected(g, [&](auto& b) { b[250] = 1; }, true, "reserved header bytes", "reserved");
+  // An 8 GiB cell file (sparse, so the test writes nothing) is refused before it is read, not
+  // allocated until the machine runs out of memory; a FIFO is refused, not waited on.
+  {
+    const std::string dir = test::ScratchDir("gi-file-hostile").string();
+    const std::string huge = dir + "/cell_0_0_0.gloamgi";
+    std::FILE* f = std::fopen(huge.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    ASSERT_EQ(ftruncate(fileno(f), off_t(8) << 30), 0);
+    std::fclose(f);
+    try {
+      ReadCellFile(huge);
+      ADD_FAILURE() << "an 8 GiB cell file was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("larger than any cell file"), std::string::npos) << e.what();
+    }
+    const std::string fifo = dir + "/cell_1_0_0.gloamgi";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    try {
+      ReadCellFile(fifo);
+      ADD_FAILURE() << "a FIFO was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+    }
+  }
   try {
     ReadCellFile("/nonexistent-gloam-dir/cell.gi");
     ADD_FAILURE();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent-gloam-dir/cell.gi: cannot read"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent-gloam-dir/cell.gi: file not found"), std::string::npos) << e.what();
   }
 }
 

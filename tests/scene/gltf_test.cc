@@ -16,7 +16,9 @@ namespace gloam {
 namespace {
 
 namespace fs = std::filesystem;
+using test::Checker4x4;
 using test::GltfBuilder;
+using test::TexturedDoc;
 using test::json;
 
 void ExpectMatrixNear(const dmat4& a, const dmat4& b, double tol = 1e-12) {
@@ -269,35 +271,6 @@ TEST(GltfLoader, StridedNormalizedAccessorsAndStrip) {
   for (size_t i = 0; i < 4; ++i) EXPECT_FLOAT_EQ(m.nz[i], 1.0f);
 }
 
-std::vector<uint32_t> Checker4x4() {
-  std::vector<uint32_t> t;
-  for (int y = 0; y < 4; ++y)
-    for (int x = 0; x < 4; ++x)
-      t.push_back(uint32_t(x * 60 + 20) | uint32_t(y * 70 + 10) << 8 | uint32_t(200) << 16 |
-                  uint32_t(x < 2 ? 255 : 51) << 24);
-  return t;
-}
-
-// A textured quad; `image` is the glTF image object.
-GltfBuilder TexturedDoc(const json& image) {
-  GltfBuilder b;
-  const int pos = b.AddFloats({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, "VEC3", 4);
-  const int uv = b.AddFloats({0, 1, 1, 1, 1, 0, 0, 0}, "VEC2", 4);
-  const int idx = b.AddIndices32({0, 1, 2, 0, 2, 3});
-  b.doc["meshes"].push_back(
-      {{"primitives", json::array({{{"attributes", {{"POSITION", pos}, {"TEXCOORD_0", uv}}},
-                                    {"indices", idx},
-                                    {"material", 0}}})}});
-  b.doc["materials"].push_back(
-      {{"name", "textured"},
-       {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}}}});
-  b.doc["images"] = json::array({image});
-  b.doc["samplers"] = json::array({{{"wrapS", 33071}, {"wrapT", 33648}}});
-  b.doc["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
-  b.doc["nodes"].push_back({{"mesh", 0}});
-  b.doc["scenes"] = json::array({{{"nodes", {0}}}});
-  return b;
-}
 
 void CheckCheckerTexture(const Scene& s, bool srgb) {
   ASSERT_EQ(s.textures.size(), 1u);

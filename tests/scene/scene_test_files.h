@@ -169,4 +169,35 @@ class GltfBuilder {
   std::vector<uint8_t> bin;
 };
 
+// A 4 x 4 RGBA checker (two columns half transparent).
+inline std::vector<uint32_t> Checker4x4() {
+  std::vector<uint32_t> t;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x)
+      t.push_back(uint32_t(x * 60 + 20) | uint32_t(y * 70 + 10) << 8 | uint32_t(200) << 16 |
+                  uint32_t(x < 2 ? 255 : 51) << 24);
+  return t;
+}
+
+// A textured quad; `image` is the glTF image object.
+inline GltfBuilder TexturedDoc(const json& image) {
+  GltfBuilder b;
+  const int pos = b.AddFloats({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, "VEC3", 4);
+  const int uv = b.AddFloats({0, 1, 1, 1, 1, 0, 0, 0}, "VEC2", 4);
+  const int idx = b.AddIndices32({0, 1, 2, 0, 2, 3});
+  b.doc["meshes"].push_back(
+      {{"primitives", json::array({{{"attributes", {{"POSITION", pos}, {"TEXCOORD_0", uv}}},
+                                    {"indices", idx},
+                                    {"material", 0}}})}});
+  b.doc["materials"].push_back(
+      {{"name", "textured"},
+       {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}}}});
+  b.doc["images"] = json::array({image});
+  b.doc["samplers"] = json::array({{{"wrapS", 33071}, {"wrapT", 33648}}});
+  b.doc["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
+  b.doc["nodes"].push_back({{"mesh", 0}});
+  b.doc["scenes"] = json::array({{{"nodes", {0}}}});
+  return b;
+}
+
 }  // namespace gloam::test

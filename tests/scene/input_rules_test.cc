@@ -1,0 +1,199 @@
+// core/input_file.h's rules as the loaders apply them, on hostile files the tests write: URIs
+// that leave the scene's folder (.., absolute, a link), files that are not regular (a FIFO that
+// would block forever, a folder), JSON nested deep enough to overflow a recursive parser, and
+// files that ask for more memory than the budget (an accessor of 2^30 elements with no data, a
+// small PNG of 16000 x 16000 texels).
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <zlib.h>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/input_file.h"
+#include "scene/load.h"
+#include "tests/scene/scene_test_files.h"
+#include "tests/test_support.h"
+
+namespace gloam {
+namespace {
+
+namespace fs = std::filesystem;
+using test::GltfBuilder;
+using test::json;
+using test::TexturedDoc;
+
+// Sets the process-wide policy for one test and restores the default after.
+struct PolicyScope {
+  explicit PolicyScope(InputPolicy p) { GlobalInputPolicy() = p; }
+  ~PolicyScope() { GlobalInputPolicy() = InputPolicy{}; }
+};
+
+std::string LoadError(const fs::path& p) {
+  try {
+    LoadScene(p.string());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(loaded)";
+}
+
+bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(InputRules, GltfUrisStayInTheSceneFolder) {
+  const fs::path dir = test::ScratchDir("rules-gltf-uris");
+  fs::create_directories(dir / "scene");
+  test::WriteBytes(dir / "secret.png", test::EncodePng(4, 4, test::Checker4x4()));
+  const fs::path inside = dir / "scene";
+
+  test::WriteText(inside / "up.gltf", TexturedDoc({{"uri", "../secret.png"}}).GltfDataUri());
+  std::string e = LoadError(inside / "up.gltf");
+  EXPECT_TRUE(Contains(e, "up.gltf") && Contains(e, "../secret.png") && Contains(e, "outside the scene's folder")) << e;
+
+  test::WriteText(inside / "absolute.gltf", TexturedDoc({{"uri", (dir / "secret.png").string()}}).GltfDataUri());
+  e = LoadError(inside / "absolute.gltf");
+  EXPECT_TRUE(Contains(e, "absolute.gltf") && (Contains(e, "outside") || Contains(e, "absolute"))) << e;
+
+  fs::create_symlink(dir / "secret.png", inside / "link.png");
+  test::WriteText(inside / "link.gltf", TexturedDoc({{"uri", "link.png"}}).GltfDataUri());
+  e = LoadError(inside / "link.gltf");
+  EXPECT_TRUE(Contains(e, "link.gltf") && Contains(e, "outside the scene's folder")) << e;
+
+  // A buffer beside the folder, named with "..".
+  GltfBuilder b = TexturedDoc({{"uri", "tex.png"}});
+  test::WriteBytes(inside / "tex.png", test::EncodePng(4, 4, test::Checker4x4()));
+  json doc = json::parse(b.GltfWithBin(dir / "data.bin"));
+  doc["buffers"][0]["uri"] = "../data.bin";
+  test::WriteText(inside / "buffer.gltf", doc.dump());
+  e = LoadError(inside / "buffer.gltf");
+  EXPECT_TRUE(Contains(e, "buffer.gltf") && Contains(e, "../data.bin")) << e;
+
+  // With --allow-outside-paths they load (the texture is the outside file's).
+  PolicyScope allow({true, 0});
+  for (const char* name : {"up.gltf", "link.gltf", "buffer.gltf"}) {
+    const Scene s = LoadScene((inside / name).string());
+    EXPECT_EQ(s.textures.size(), 1u) << name;
+  }
+}
+
+TEST(InputRules, OnlyRegularFilesAreRead) {
+  const fs::path dir = test::ScratchDir("rules-regular");
+  ASSERT_EQ(mkfifo((dir / "pipe.png").c_str(), 0600), 0);
+  test::WriteText(dir / "fifo.gltf", TexturedDoc({{"uri", "pipe.png"}}).GltfDataUri());
+  std::string e = LoadError(dir / "fifo.gltf");  // used to block forever in open()
+  EXPECT_TRUE(Contains(e, "pipe.png") && Contains(e, "not a regular file")) << e;
+
+  fs::create_directories(dir / "folder.png");
+  test::WriteText(dir / "folder.gltf", TexturedDoc({{"uri", "folder.png"}}).GltfDataUri());
+  e = LoadError(dir / "folder.gltf");
+  EXPECT_TRUE(Contains(e, "folder.png") && Contains(e, "folder")) << e;
+
+  ASSERT_EQ(mkfifo((dir / "scene.gltf").c_str(), 0600), 0);
+  e = LoadError(dir / "scene.gltf");
+  EXPECT_TRUE(Contains(e, "scene.gltf") && Contains(e, "not a regular file")) << e;
+}
+
+TEST(InputRules, DeeplyNestedJsonIsRefusedBeforeParsing) {
+  const fs::path dir = test::ScratchDir("rules-nesting");
+  GltfBuilder b = TexturedDoc({{"uri", "tex.png"}});
+  std::string text = b.GltfDataUri();
+  // 15,000 nested arrays in the asset's extras overflowed tinygltf's recursive conversion.
+  const std::string deep = std::string(15000, '[') + std::string(15000, ']');
+  const size_t at = text.find("\"asset\"");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at, "\"extras\": " + deep + ", ");
+  test::WriteText(dir / "deep.gltf", text);
+  const std::string e = LoadError(dir / "deep.gltf");
+  EXPECT_TRUE(Contains(e, "deep.gltf") && Contains(e, "nests")) << e;
+  EXPECT_EQ(JsonNestingDepth("[[\"[[[\"]]", 9, 10), 2);  // brackets inside strings do not count
+  EXPECT_EQ(JsonNestingDepth("{\"a\":[{}]}", 10, 10), 3);
+}
+
+TEST(InputRules, ObjFilesStayInTheirFolder) {
+  const fs::path dir = test::ScratchDir("rules-obj");
+  fs::create_directories(dir / "scene");
+  test::WriteText(dir / "outside.mtl", "newmtl m\nKd 1 0 0\n");
+  test::WriteBytes(dir / "secret.png", test::EncodePng(4, 4, test::Checker4x4()));
+  const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n";
+  test::WriteText(dir / "scene" / "up.obj", "mtllib ../outside.mtl\n" + tri);
+  std::string e = LoadError(dir / "scene" / "up.obj");
+  EXPECT_TRUE(Contains(e, "up.obj") && Contains(e, "mtllib") && Contains(e, "outside")) << e;
+  test::WriteText(dir / "scene" / "abs.obj", "mtllib " + (dir / "outside.mtl").string() + "\n" + tri);
+  e = LoadError(dir / "scene" / "abs.obj");
+  EXPECT_TRUE(Contains(e, "abs.obj") && Contains(e, "mtllib")) << e;
+  test::WriteText(dir / "scene" / "tex.mtl", "newmtl m\nKd 1 1 1\nmap_Kd ../secret.png\n");
+  test::WriteText(dir / "scene" / "tex.obj", "mtllib tex.mtl\n" + tri);
+  e = LoadError(dir / "scene" / "tex.obj");
+  EXPECT_TRUE(Contains(e, "tex.mtl") && Contains(e, "map_Kd") && Contains(e, "outside")) << e;
+}
+
+// A PNG of w x h grey texels, all 0, deflated row by row (a 16000 x 16000 one is under 1 MB).
+std::vector<uint8_t> ZeroPng(uint32_t w, uint32_t h) {
+  std::vector<uint8_t> idat(compressBound(uLong(w + 1) * 64) + 1024);
+  std::vector<uint8_t> out;
+  z_stream z{};
+  deflateInit(&z, 1);
+  const std::vector<uint8_t> row(w + 1, 0);  // filter byte 0, then the texels
+  std::vector<uint8_t> compressed;
+  for (uint32_t y = 0; y < h; ++y) {
+    z.next_in = const_cast<Bytef*>(row.data());
+    z.avail_in = uInt(row.size());
+    do {
+      z.next_out = idat.data();
+      z.avail_out = uInt(idat.size());
+      deflate(&z, y + 1 == h ? Z_FINISH : Z_NO_FLUSH);
+      compressed.insert(compressed.end(), idat.data(), idat.data() + (idat.size() - z.avail_out));
+    } while (z.avail_out == 0 || (y + 1 == h && z.avail_in > 0));
+  }
+  deflateEnd(&z);
+  auto be32 = [&](std::vector<uint8_t>& v, uint32_t x) {
+    for (int i = 3; i >= 0; --i) v.push_back(uint8_t(x >> (8 * i)));
+  };
+  auto chunk = [&](const char* type, const std::vector<uint8_t>& data) {
+    be32(out, uint32_t(data.size()));
+    std::vector<uint8_t> body(type, type + 4);
+    body.insert(body.end(), data.begin(), data.end());
+    out.insert(out.end(), body.begin(), body.end());
+    be32(out, uint32_t(crc32(0, body.data(), uInt(body.size()))));
+  };
+  const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  out.assign(sig, sig + 8);
+  std::vector<uint8_t> ihdr;
+  be32(ihdr, w);
+  be32(ihdr, h);
+  ihdr.insert(ihdr.end(), {8, 0, 0, 0, 0});  // 8-bit grey
+  chunk("IHDR", ihdr);
+  chunk("IDAT", compressed);
+  chunk("IEND", {});
+  return out;
+}
+
+TEST(InputRules, MemoryBudgetIsCheckedBeforeAllocating) {
+  const fs::path dir = test::ScratchDir("rules-memory");
+  PolicyScope budget({false, uint64_t(1) << 30});  // 1 GiB, whatever the machine has
+  // An 11 KB-sized document: POSITION of 2^30 elements and no buffer view (all zeros, legal).
+  GltfBuilder b;
+  const uint32_t word = 0;
+  b.AddView(&word, 4);  // a buffer to hold, unused
+  b.doc["accessors"].push_back({{"componentType", 5126}, {"count", 1u << 30}, {"type", "VEC3"}});
+  b.doc["meshes"].push_back({{"primitives", json::array({{{"attributes", {{"POSITION", 0}}}}})}});
+  b.doc["nodes"].push_back({{"mesh", 0}});
+  b.doc["scenes"] = json::array({{{"nodes", {0}}}});
+  test::WriteText(dir / "huge.gltf", b.GltfDataUri());
+  std::string e = LoadError(dir / "huge.gltf");
+  EXPECT_TRUE(Contains(e, "huge.gltf") && Contains(e, "POSITION") && Contains(e, "memory budget")) << e;
+
+  // A PNG well under 1 MB that decodes to 16000 x 16000 texels (1 GB of RGBA8, 3.4 GB with copies).
+  test::WriteBytes(dir / "zeros.png", ZeroPng(16000, 16000));
+  EXPECT_LT(fs::file_size(dir / "zeros.png"), 2u << 20);
+  test::WriteText(dir / "bigtex.gltf", TexturedDoc({{"uri", "zeros.png"}}).GltfDataUri());
+  e = LoadError(dir / "bigtex.gltf");
+  EXPECT_TRUE(Contains(e, "bigtex.gltf") && Contains(e, "16000 x 16000") && Contains(e, "memory budget")) << e;
+  test::WriteText(dir / "bigtex.mtl", "newmtl m\nKd 1 1 1\nmap_Kd zeros.png\n");
+  test::WriteText(dir / "bigtex.obj", "mtllib bigtex.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+  e = LoadError(dir / "bigtex.obj");
+  EXPECT_TRUE(Contains(e, "zeros.png") && Contains(e, "16000 x 16000") && Contains(e, "memory budget")) << e;
+}
+
+}  // namespace
+}  // namespace gloam
