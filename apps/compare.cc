@@ -44,8 +44,11 @@ const char* const kCompareUsage =
     "  --heatmap-max V      error shown as the top colour (default: the max error)\n"
     "  --json FILE          write the metrics as JSON (PSNR null when the images are identical)\n"
     "\n"
-    "Metrics over the counted pixels (selected by the mask, finite in both images; NaN/inf pixels\n"
-    "are counted apart and excluded): RMSE, MAE, relMSE = mean((t-r)^2/(r^2+0.01)),\n"
+    "  --ignore-non-finite  measure the finite pixels when some are NaN or inf (by default the\n"
+    "                       comparison fails: exit 2, naming the image and the count)\n"
+    "\n"
+    "Metrics over the counted pixels (selected by the mask; with --ignore-non-finite, NaN/inf\n"
+    "pixels are counted apart and excluded): RMSE, MAE, relMSE = mean((t-r)^2/(r^2+0.01)),\n"
     "PSNR = 10 log10(peak^2/MSE) with peak = max of REFERENCE (1 if <= 0; inf when identical),\n"
     "SSIM (8x8 windows, stride 4, C1 = (0.01 peak)^2, C2 = (0.03 peak)^2) and the max error with\n"
     "its pixel.\n";
@@ -185,7 +188,7 @@ int RunCompare(const std::vector<std::string>& args) {
   std::vector<std::string> files;
   std::string layer, refLayer, maskLayer, heatmapPath, jsonPath;
   double heatmapMax = 0;
-  bool layerGiven = false, maskGiven = false;
+  bool layerGiven = false, maskGiven = false, ignoreNonFinite = false;
   std::optional<double> toneMapEv, exposureEv;
   std::string sideBySide;
   for (cli::ArgCursor cursor(args); cursor.Next();) {
@@ -214,6 +217,8 @@ int RunCompare(const std::vector<std::string>& args) {
       if (v.empty() || *end || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
         throw InputError(a, "expected an exposure from -40 to 40 EV, got '" + v + "'");
       exposureEv = ev;
+    } else if (a == "--ignore-non-finite") {
+      ignoreNonFinite = true;
     } else if (a == "--side-by-side") {
       sideBySide = value();
     } else if (a == "--mask") {
@@ -271,6 +276,7 @@ int RunCompare(const std::vector<std::string>& args) {
     testPlanes.push_back(test.Find(testChannels[i]));
     refPlanes.push_back(ref.Find(refChannels[i]));
   }
+  const std::vector<const Plane<float>*> testRead = testPlanes, refRead = refPlanes;  // before scaling or tone mapping
   // --exposure: both images scaled by 2^EV (relMSE's 0.01 then acts at the display's scale).
   Plane<float> scaled[2][4];
   if (exposureEv && !toneMapEv) {
@@ -338,6 +344,23 @@ int RunCompare(const std::vector<std::string>& args) {
       throw InputError("--mask", "channel '" + maskLayer + "' of " + maskSource + " selects no pixels (none > 0.5)");
   }
   const Plane<uint8_t>* maskPtr = maskLayer.empty() ? nullptr : &mask;
+  // Non-finite pixels in the compared region fail the comparison (a test image that is a third
+  // NaN must not score "identical" on the rest), unless --ignore-non-finite.
+  if (!ignoreNonFinite)
+    for (int img = 0; img < 2; ++img) {
+      uint64_t bad = 0;
+      for (int y = 0; y < test.height; ++y)
+        for (int x = 0; x < test.width; ++x) {
+          if (maskPtr && !maskPtr->at(x, y)) continue;
+          bool finite = true;
+          for (const Plane<float>* p : img == 0 ? testRead : refRead) finite = finite && std::isfinite(p->at(x, y));
+          bad += finite ? 0 : 1;
+        }
+      if (bad)
+        throw InputError(img == 0 ? testPath : refPath,
+                         std::to_string(bad) + " compared pixels of '" + (img == 0 ? layer : refLayer) +
+                             "' are NaN or infinite: no metric is meaningful (--ignore-non-finite leaves them out)");
+    }
   const ImageMetrics m = ComputeMetrics(testPlanes, refPlanes, maskPtr);
 
   // Outputs are written only once everything above has succeeded.

@@ -35,7 +35,8 @@ const char* kUsage =
     "  --allow-outside-paths  files a scene names may lie outside its folder (absolute paths,\n"
     "                         \"..\" or links out of it); by default they are errors\n"
     "  --max-memory MB        the memory budget a file may ask for (default: 3/4 of the\n"
-    "                         machine's memory); larger requests are errors naming the field\n";
+    "                         machine's memory); larger requests are errors naming the field\n"
+    "  --allow-empty          a scene file with nothing to draw loads (by default an error)\n";
 
 // Takes the input-policy options (core/input_file.h) out of args, wherever they stand.
 void TakeInputPolicy(std::vector<std::string>& args) {
@@ -43,6 +44,9 @@ void TakeInputPolicy(std::vector<std::string>& args) {
   for (size_t i = 0; i < args.size();) {
     if (args[i] == "--allow-outside-paths") {
       policy.allowOutsidePaths = true;
+      args.erase(args.begin() + long(i));
+    } else if (args[i] == "--allow-empty") {
+      policy.allowEmptyScene = true;
       args.erase(args.begin() + long(i));
     } else if (args[i] == "--max-memory") {
       if (i + 1 >= args.size()) throw InputError("--max-memory", "expects a value in megabytes");

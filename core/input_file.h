@@ -22,6 +22,7 @@ namespace gloam {
 struct InputPolicy {
   bool allowOutsidePaths = false;
   uint64_t maxMemoryBytes = 0;  // 0: DefaultMemoryBudget()
+  bool allowEmptyScene = false;  // a scene file with no triangle loads (`--allow-empty`)
 };
 // The policy in force (set it before loading anything).
 InputPolicy& GlobalInputPolicy();

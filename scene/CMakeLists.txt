@@ -1,4 +1,4 @@
-add_library(gloam_scene STATIC scene.cc load.cc load_gltf.cc load_obj.cc cameras_json.cc builtin.cc)
+add_library(gloam_scene STATIC scene.cc load.cc load_gltf.cc gltf_json_check.cc load_obj.cc cameras_json.cc builtin.cc)
 gloam_module(gloam_scene)
 # Debian's libstb-dev ships stb_image compiled (libstb.so): the loaders decode textures with it
 # and include <stb/stb_image.h> without STB_IMAGE_IMPLEMENTATION.

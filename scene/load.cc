@@ -31,6 +31,12 @@ Scene LoadScene(const std::string& path) {
   if (fs::exists(cameras, ec)) LoadCamerasJson(cameras.string(), scene);  // a FIFO or folder is an error
 
   ValidateScene(scene, path);
+  // Nothing to draw is an error, not an empty frame: random bytes or a UTF-16 file read as OBJ
+  // parse to nothing, and an exported scene whose meshes went missing renders black.
+  uint64_t triangles = 0;
+  for (const Instance& in : scene.instances) triangles += scene.meshes[in.mesh].triangleCount();
+  if (triangles == 0 && !GlobalInputPolicy().allowEmptyScene)
+    throw InputError(path, "has nothing to draw (no triangle in any instance); --allow-empty renders it anyway");
   return scene;
 }
 

@@ -32,6 +32,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
+#include "scene/gltf_json_check.h"
 #include "scene/load.h"
 
 namespace gloam {
@@ -837,6 +838,7 @@ Scene LoadGltf(const std::string& path) {
   if (JsonNestingDepth(reinterpret_cast<const char*>(json), jsonSize, kMaxJsonNesting) > kMaxJsonNesting)
     throw InputError(path, "its JSON nests arrays and objects more than " + std::to_string(kMaxJsonNesting) +
                                " levels deep (glTF needs about 10)");
+  CheckGltfIntegerFields(reinterpret_cast<const char*>(json), jsonSize, path);
 
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;

@@ -13,6 +13,10 @@
 //   Ke -> emissive, Ns -> roughness = sqrt(2 / (Ns + 2)) clamped to [0, 1] (the usual mapping of
 //   a Phong exponent to a microfacet width), metallic 0, single-sided. d / Tr are ignored: OBJ
 //   transparency is too loosely defined to map onto alphaMode, so everything is opaque.
+// - Numbers are read strictly before tinyobjloader sees the text (it turns "nan" or "x" into 0):
+//   every component of v, vn and vt, and of the MTL's Kd, Ka, Ks, Ke, Tf, Ns, Ni, d and Tr, must
+//   be a finite number, with at least the components the statement needs; anything else is an
+//   error naming the file and the line.
 // - Like every loader, the result is validated (ValidateScene) before it is returned.
 #include <stb/stb_image.h>
 #include <tiny_obj_loader.h>
@@ -23,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <unordered_map>
 
 #include "core/error.h"
@@ -33,6 +38,46 @@ namespace gloam {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The strict number check above, over the whole text of an OBJ (mtl = false) or MTL file.
+void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
+  size_t begin = 0;
+  for (int line = 1; begin < text.size(); ++line) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    std::istringstream in(text.substr(begin, end - begin));
+    begin = end + 1;
+    std::string keyword;
+    if (!(in >> keyword) || keyword[0] == '#') continue;
+    int need = -1, most = 0;  // components
+    if (!mtl) {
+      if (keyword == "v") need = 3, most = 7;  // x y z [w] or x y z r g b
+      else if (keyword == "vn") need = 3, most = 3;
+      else if (keyword == "vt") need = 1, most = 3;
+    } else {
+      if (keyword == "Kd" || keyword == "Ka" || keyword == "Ks" || keyword == "Ke" || keyword == "Tf") need = 1, most = 3;
+      else if (keyword == "Ns" || keyword == "Ni" || keyword == "d" || keyword == "Tr") need = 1, most = 1;
+    }
+    if (need < 0) continue;
+    std::string token;
+    int count = 0;
+    while (in >> token) {
+      if (token[0] == '#') break;
+      if (mtl && count == 0 && token == "spectral") break;  // a spectral curve file: not a number
+      if (mtl && count == 0 && token == "xyz") continue;     // CIE XYZ components follow
+      char* stop = nullptr;
+      const double x = std::strtod(token.c_str(), &stop);
+      if (stop == token.c_str() || *stop != '\0' || !std::isfinite(x) || std::abs(x) > 3.4e38)
+        throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" component \"" + token +
+                                   "\" is not a finite number");
+      ++count;
+    }
+    if (count < need || count > most)
+      throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" has " + std::to_string(count) +
+                                 " components, expected " +
+                                 (need == most ? std::to_string(need) : std::to_string(need) + " to " + std::to_string(most)));
+  }
+}
 
 // Resolves mtllib names against the OBJ's folder and remembers which MTL each material came
 // from (its textures are relative to that MTL) and which MTL files are missing.
@@ -50,12 +95,10 @@ class MtlReader : public tinyobj::MaterialReader {
       missing.push_back(mtlPath.string());
       return false;
     }
-    CheckAllocation(double(CheckRegularFile(mtlPath.string())), mtlPath.string(), "the file");
-    std::ifstream in(mtlPath, std::ios::binary);
-    if (!in) {
-      missing.push_back(mtlPath.string());
-      return false;
-    }
+    const std::vector<unsigned char> bytes = ReadInputFile(mtlPath.string());
+    const std::string text(bytes.begin(), bytes.end());
+    CheckNumbers(text, mtlPath.string(), true);
+    std::istringstream in(text);
     tinyobj::MaterialStreamReader stream(in);
     const bool ok = stream(matId, materials, matMap, warn, err);
     materialFolder.resize(materials->size(), mtlPath.parent_path());
@@ -127,8 +170,10 @@ float RoughnessFromShininess(float ns) {
 Scene LoadObj(const std::string& path) {
   // tinyobjloader keeps every vertex in memory: about 3 times the file's bytes at most.
   CheckAllocation(3.0 * double(CheckRegularFile(path)), path, "parsing the file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open file");
+  const std::vector<unsigned char> bytes = ReadInputFile(path);
+  const std::string text(bytes.begin(), bytes.end());
+  CheckNumbers(text, path, false);
+  std::istringstream in(text);
   const fs::path objPath(path);
 
   tinyobj::attrib_t attrib;

@@ -176,6 +176,11 @@ void ValidateTexture(const Texture& t, size_t ti, const std::string& where) {
 
 }  // namespace
 
+namespace {
+constexpr double kMinFovRadians = 0.01 * 3.14159265358979323846 / 180.0;
+constexpr double kMaxFovRadians = 179.0 * 3.14159265358979323846 / 180.0;
+}  // namespace
+
 void ValidateScene(const Scene& scene, const std::string& where) {
   for (size_t i = 0; i < scene.meshes.size(); ++i) ValidateMesh(scene, i, where);
   for (size_t i = 0; i < scene.materials.size(); ++i) {
@@ -211,9 +216,12 @@ void ValidateScene(const Scene& scene, const std::string& where) {
     const std::string label = "camera \"" + cam.name + "\"";
     if (!Finite(cam.worldFromView) || !Finite(cam.clipFromWorldGiven))
       throw InputError(where, label + ": non-finite matrix");
+    // A field of view that renders: below 0.01 degrees the projection's scale (1 / tan) leaves
+    // float's range for the frame's matrices; at 180 the tangent is infinite.
     if (cam.projection == Camera::Projection::Perspective &&
-        !(cam.vfovRadians > 0.0 && cam.vfovRadians < 3.14159265358979323846))
-      throw InputError(where, label + ": vertical field of view out of (0, 180) degrees");
+        !(cam.vfovRadians >= kMinFovRadians && cam.vfovRadians <= kMaxFovRadians))
+      throw InputError(where, label + ": vertical field of view " + std::to_string(cam.vfovRadians * 57.29577951308232) +
+                                  " degrees, outside [0.01, 179] degrees");
     // Orthographic depth is linear, so a near plane at 0 is fine there (glTF allows it).
     if (cam.projection == Camera::Projection::Perspective &&
         (!(cam.zNear > 0.0) || !std::isfinite(cam.zNear)))

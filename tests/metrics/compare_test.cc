@@ -5,6 +5,8 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -235,6 +237,29 @@ TEST_F(CompareCommand, OtherBadInput) {
 
   const std::string help = RunCapture({"--help"});
   EXPECT_TRUE(Has(help, "usage: gloam compare")) << help;
+}
+
+// A test image a third NaN is not "identical" to its reference on the rest: the comparison fails,
+// naming the image and the count, and writes nothing; --ignore-non-finite measures the rest;
+// NaNs where the mask leaves pixels out do not matter.
+TEST_F(CompareCommand, NonFinitePixelsFailTheComparison) {
+  const std::string nan = (dir_ / "nan.exr").string(), good = (dir_ / "good.exr").string();
+  std::vector<Layer> ln, lg;
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  AddLayer(&ln, "ao", 6, 6, [&](int x, int) { return x < 2 ? qnan : 0.5f; });
+  AddLayer(&ln, "coverage", 6, 6, [](int x, int) { return x < 2 ? 0.0f : 1.0f; });
+  AddLayer(&lg, "ao", 6, 6, [](int, int) { return 0.5f; });
+  AddLayer(&lg, "coverage", 6, 6, [](int x, int) { return x < 2 ? 0.0f : 1.0f; });
+  Write(nan, ln);
+  Write(good, lg);
+  const std::string json = (dir_ / "nan.json").string();
+  const std::string e = ErrorOf({nan, good, "--layer", "ao", "--json", json});
+  EXPECT_TRUE(Has(e, "nan.exr") && Has(e, "12 compared pixels") && Has(e, "NaN or infinite")) << e;
+  EXPECT_FALSE(fs::exists(json));
+  const std::string rest = RunCapture({nan, good, "--layer", "ao", "--ignore-non-finite"});
+  EXPECT_TRUE(Has(rest, "24 counted, 12 non-finite")) << rest;
+  const std::string masked = RunCapture({nan, good, "--layer", "ao", "--mask", "coverage"});
+  EXPECT_TRUE(Has(masked, "RMSE        0\n")) << masked;
 }
 
 }  // namespace

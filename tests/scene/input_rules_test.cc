@@ -2,7 +2,8 @@
 // that leave the scene's folder (.., absolute, a link), files that are not regular (a FIFO that
 // would block forever, a folder), JSON nested deep enough to overflow a recursive parser, and
 // files that ask for more memory than the budget (an accessor of 2^30 elements with no data, a
-// small PNG of 16000 x 16000 texels).
+// small PNG of 16000 x 16000 texels); and no silent wrong output: OBJ and MTL numbers read
+// strictly, a scene with nothing to draw, a field of view that cannot render.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <zlib.h>
@@ -193,6 +194,99 @@ TEST(InputRules, MemoryBudgetIsCheckedBeforeAllocating) {
   test::WriteText(dir / "bigtex.obj", "mtllib bigtex.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
   e = LoadError(dir / "bigtex.obj");
   EXPECT_TRUE(Contains(e, "zeros.png") && Contains(e, "16000 x 16000") && Contains(e, "memory budget")) << e;
+}
+
+TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
+  const fs::path dir = test::ScratchDir("strict-obj");
+  const struct {
+    const char* obj;
+    const char* mention;
+  } cases[] = {
+      {"v nan nan nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1"},  // tinyobjloader made it 0
+      {"v 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n", "line 3"},
+      {"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2"},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 inf\nf 1//1 2//1 3//1\n", "line 4"},
+      {"v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n", "line 2"},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    const fs::path p = dir / ("bad" + std::to_string(k++) + ".obj");
+    test::WriteText(p, c.obj);
+    const std::string e = LoadError(p);
+    EXPECT_TRUE(Contains(e, p.filename().string()) && Contains(e, c.mention)) << c.obj << " -> " << e;
+  }
+  test::WriteText(dir / "bad.mtl", "newmtl m\nKd 1 nan 0\n");
+  test::WriteText(dir / "mtl.obj", "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
+  const std::string e = LoadError(dir / "mtl.obj");
+  EXPECT_TRUE(Contains(e, "bad.mtl") && Contains(e, "line 2") && Contains(e, "Kd")) << e;
+  // Comments, w and vertex colours are fine.
+  test::WriteText(dir / "good.obj", "# c\nv 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 # end\nvt 0.5\nf 1 2 3\n");
+  EXPECT_EQ(LoadScene((dir / "good.obj").string()).meshes.size(), 1u);
+}
+
+TEST(StrictInput, NothingToDrawIsAnErrorUnlessAllowed) {
+  const fs::path dir = test::ScratchDir("strict-empty");
+  std::vector<uint8_t> noise(4096);
+  uint32_t x = 12345;
+  for (uint8_t& b : noise) b = uint8_t((x = x * 1664525u + 1013904223u) >> 24);
+  test::WriteBytes(dir / "noise.obj", noise);
+  test::WriteText(dir / "empty.obj", "");
+  // "v 0 0 0 ..." in UTF-16: every other byte is 0, and no line starts with a keyword.
+  const std::string ascii = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::vector<uint8_t> utf16 = {0xFF, 0xFE};
+  for (char c : ascii) utf16.insert(utf16.end(), {uint8_t(c), 0});
+  test::WriteBytes(dir / "utf16.obj", utf16);
+  GltfBuilder b;
+  const uint32_t word = 0;
+  b.AddView(&word, 4);
+  b.doc["nodes"].push_back({{"name", "nothing"}});
+  b.doc["scenes"] = json::array({{{"nodes", {0}}}});
+  test::WriteText(dir / "nodes.gltf", b.GltfDataUri());
+  for (const char* name : {"noise.obj", "empty.obj", "utf16.obj", "nodes.gltf"}) {
+    const std::string e = LoadError(dir / name);
+    EXPECT_TRUE(Contains(e, name) && Contains(e, "nothing to draw")) << name << ": " << e;
+  }
+  InputPolicy p;
+  p.allowEmptyScene = true;
+  PolicyScope allow(p);
+  EXPECT_EQ(LoadScene((dir / "empty.obj").string()).instances.size(), 0u);
+}
+
+TEST(StrictInput, FieldOfViewMustRender) {
+  const fs::path dir = test::ScratchDir("strict-fov");
+  for (const double yfov : {1e-11, 3.1415})  // 1e-9 degrees rendered nothing; 179.99 degrees
+  {
+    GltfBuilder b = TexturedDoc({{"uri", "tex.png"}});
+    test::WriteBytes(dir / "tex.png", test::EncodePng(4, 4, test::Checker4x4()));
+    b.doc["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", yfov}, {"znear", 0.1}}}}});
+    b.doc["nodes"].push_back({{"camera", 0}});
+    b.doc["scenes"][0]["nodes"].push_back(1);
+    test::WriteText(dir / "cam.gltf", b.GltfDataUri());
+    const std::string e = LoadError(dir / "cam.gltf");
+    EXPECT_TRUE(Contains(e, "cam.gltf") && Contains(e, "field of view")) << yfov << ": " << e;
+  }
+}
+
+// tinygltf drops a negative or fractional offset, stride or count (the field keeps its default):
+// Gloam refuses them, naming the field.
+TEST(StrictInput, GltfIntegerFieldsTinygltfDrops) {
+  const fs::path dir = test::ScratchDir("strict-gltf-ints");
+  test::WriteBytes(dir / "tex.png", test::EncodePng(4, 4, test::Checker4x4()));
+  const struct {
+    const char* array;
+    const char* field;
+    json value;
+  } cases[] = {{"bufferViews", "byteOffset", -4}, {"bufferViews", "byteStride", 12.5},
+               {"accessors", "byteOffset", -12}, {"accessors", "count", 3.5}};
+  for (const auto& c : cases) {
+    json doc = json::parse(TexturedDoc({{"uri", "tex.png"}}).GltfDataUri());
+    doc[c.array][0][c.field] = c.value;
+    test::WriteText(dir / "bad.gltf", doc.dump());
+    const std::string e = LoadError(dir / "bad.gltf");
+    EXPECT_TRUE(Contains(e, "bad.gltf") && Contains(e, std::string(c.array) + "[0]." + c.field) &&
+                Contains(e, "non-negative integer"))
+        << c.field << ": " << e;
+  }
 }
 
 }  // namespace
