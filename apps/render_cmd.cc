@@ -305,7 +305,7 @@ int RunRender(const std::vector<std::string>& args) {
     }
   }
   trace.Stop();
-  const GBuffer& gbuffer = *out.gbuffer;
+  const GBuffer* gbuffer = out.gbuffer;  // null with --depth-only: the "depth" plane alone
   PassTimes writeTimes;
   if (!noOutput) {
     for (const std::string& p : {outExr, outPng}) {
@@ -316,27 +316,41 @@ int RunRender(const std::vector<std::string>& args) {
     ScopedPassTimer t(&writeTimes, "write images");
     std::vector<ExrLayer> extra;
     for (const FramePlane& p : out.planes) extra.push_back({p.name, p.plane, nullptr});
-    WriteGBufferExr(outExr, gbuffer, extra);
     if (fs.depthOnly) {
-      WriteDepthPng(outPng, gbuffer);
+      WriteExr(outExr, extra);
+      WriteDepthPng(outPng, *out.Find("depth"));
     } else {
+      WriteGBufferExr(outExr, *gbuffer, extra);
       WritePng(outPng, fs.width, fs.height, 3, out.display.data());
-      WriteAlbedoPng(SiblingPng(outPng, "-albedo"), gbuffer);
-      WriteDepthPng(SiblingPng(outPng, "-depth"), gbuffer);
-      WriteNormalPng(SiblingPng(outPng, "-normal"), gbuffer);
+      WriteAlbedoPng(SiblingPng(outPng, "-albedo"), *gbuffer);
+      WriteDepthPng(SiblingPng(outPng, "-depth"), *gbuffer);
+      WriteNormalPng(SiblingPng(outPng, "-normal"), *gbuffer);
       if (const Plane<float>* ao = out.Find("ao")) WriteUnitPlanePng(SiblingPng(outPng, "-ao"), *ao);
       if (out.Find("gi.R")) {
         const Plane<float>* gp[3] = {out.Find("gi.R"), out.Find("gi.G"), out.Find("gi.B")};
         Plane<float> g[3];
         for (int k = 0; k < 3; ++k) gp[k]->CopyTo(g[k]);
         std::vector<uint8_t> rgb8;
-        ToneMapToSrgb(g, ExposureScale(AutoExposureEv(g, &gbuffer.coverage)), DisplayMode::ToneMapped, &rgb8);
+        ToneMapToSrgb(g, ExposureScale(AutoExposureEv(g, &gbuffer->coverage)), DisplayMode::ToneMapped, &rgb8);
         WritePng(SiblingPng(outPng, "-gi"), fs.width, fs.height, 3, rgb8.data());
       }
     }
   }
   if (!tracePath.empty()) trace.WriteJson(tracePath);
-  const GBufferChecksums sums = ComputeChecksums(gbuffer);
+  GBufferChecksums sums;
+  if (gbuffer) {
+    sums = ComputeChecksums(*gbuffer);
+  } else {  // depth alone: covered where drawn (depth > 0), rows summed in order
+    const Plane<float>& d = *out.Find("depth");
+    uint64_t covered = 0;
+    for (int y = 0; y < d.height(); ++y) {
+      double row = 0;
+      for (int x = 0; x < d.width(); ++x)
+        if (d.at(x, y) > 0.0f) ++covered, row += d.at(x, y);
+      sums.sumDepth += row;
+    }
+    sums.covered = double(covered) / (double(d.width()) * d.height());
+  }
   const PassTimes* steady = frames > 1 ? &out.times : nullptr;
   if (!quiet) {
     for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());

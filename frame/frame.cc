@@ -90,6 +90,7 @@ struct FrameRenderer::Impl {
   Bounds3 bounds;  // world bounds of the instances (the cascades' extent along the sun)
   Rasterizer raster;
   GBuffer gbuffer;
+  DepthTarget depth;  // FrameSettings::depthOnly
   // Sun shadows: this frame's cascades (those no pixel picks are not drawn), their atlas and the
   // visibility plane.
   Plane<float> sunAtlas, sunVisibility;
@@ -180,9 +181,25 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
   const FrameContext frame = FrameContext::Make(s.camera, w, h, s.frameIndex);
   auto counter = [&](const std::string& name, double v) { out->counters.emplace_back(name, v); };
 
-  // G-buffer.
+  // Depth alone.
   RasterOptions ropts;
   ropts.depthOnly = s.depthOnly;
+  if (s.depthOnly) {
+    if (m.depth.width != w || m.depth.height != h) m.depth.Allocate(w, h);
+    if (s.reference) {
+      ScopedPassTimer t(&times, "raster(reference)");
+      RasterizeReference(scene_, frame, ropts, m.gbuffer, &out->raster);
+      for (int y = 0; y < h; ++y) std::copy_n(m.gbuffer.depth.row(y), w, m.depth.depth.row(y));
+    } else {
+      m.raster.RenderDepth(scene_, frame, ropts, m.depth, &out->raster, &times);
+    }
+    out->gbuffer = nullptr;
+    out->planes.push_back({"depth", &m.depth.depth});
+    out->display.clear();
+    return;
+  }
+
+  // G-buffer.
   if (s.reference) {
     ScopedPassTimer t(&times, "raster(reference)");
     RasterizeReference(scene_, frame, ropts, m.gbuffer, &out->raster);
@@ -190,10 +207,6 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     m.raster.Render(scene_, frame, ropts, m.gbuffer, &out->raster, &times);
   }
   out->gbuffer = &m.gbuffer;
-  if (s.depthOnly) {
-    out->display.clear();
-    return;
-  }
   const GBuffer& gb = m.gbuffer;
 
   // Sun shadows.

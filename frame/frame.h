@@ -65,7 +65,10 @@ struct FrameSettings {
   LightSetup lights;  // usually LightSetup::FromScene(scene) with the user's changes
   uint32_t frameIndex = 0;
 
-  bool depthOnly = false;  // the G-buffer's depth only, nothing else (shadow-map benchmarks)
+  // Depth alone (shadow-map benchmarks): a 4-byte-a-pixel depth target, the plane "depth", no
+  // G-buffer (FrameOutputs::gbuffer is null) and no other pass. With `reference`, the scalar
+  // rasterizer fills a G-buffer and its depth is copied (the twin's test mode).
+  bool depthOnly = false;
 
   bool ao = true;
   LsaoSettings lsao;
@@ -107,7 +110,7 @@ struct FramePlane {
 };
 
 struct FrameOutputs {
-  const GBuffer* gbuffer = nullptr;
+  const GBuffer* gbuffer = nullptr;  // null with FrameSettings::depthOnly
   std::vector<FramePlane> planes;  // every plane the frame made, in pass order
   std::vector<uint8_t> display;    // the view, sRGB, width x height x 3 bytes
   float exposureEv = 0;            // the EV the display used

@@ -55,6 +55,8 @@ Png8 ReadPng(const std::string& path);
 // depth value is white), grayscale, sky black;
 // normals: world normal * 0.5 + 0.5; albedo: sRGB-encoded base colour.
 void WriteDepthPng(const std::string& path, const GBuffer& gbuffer);
+// The same of a depth target alone (covered where depth > 0).
+void WriteDepthPng(const std::string& path, const Plane<float>& depth);
 void WriteNormalPng(const std::string& path, const GBuffer& gbuffer);
 void WriteAlbedoPng(const std::string& path, const GBuffer& gbuffer);
 // A grey preview of a plane of values in [0, 1] (clamped), encoded as sRGB (e.g. an AO plane).

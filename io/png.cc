@@ -66,28 +66,43 @@ void WritePng(const std::string& path, int width, int height, int channels, cons
   });
 }
 
-void WriteDepthPng(const std::string& path, const GBuffer& g) {
-  CheckGBuffer(path, g);
+namespace {
+
+// The depth preview over the pixels `covered` accepts.
+template <class Covered>
+void DepthPng(const std::string& path, const Plane<float>& depth, Covered covered) {
+  const int w = depth.width(), h = depth.height();
   // Range over covered pixels only: sky (depth 0) would otherwise pin the far end.
   float lo = INFINITY, hi = -INFINITY;
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x) {
-      const float d = g.depth.at(x, y);
-      if (!g.coverage.at(x, y) || !std::isfinite(d)) continue;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float d = depth.at(x, y);
+      if (!covered(x, y) || !std::isfinite(d)) continue;
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
   // Reversed Z: greater depth is nearer, so (d - lo) / (hi - lo) is 1 (white) at the nearest
   // surface. A single depth value (hi == lo) shows as white, like the nearest surface.
   const float range = hi - lo;
-  std::vector<uint8_t> pixels(size_t(g.width) * g.height, 0);
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x) {
-      if (!g.coverage.at(x, y)) continue;
-      const float d = g.depth.at(x, y);
-      pixels[size_t(y) * g.width + x] = range > 0.0f ? UnitToByte((d - lo) / range) : (std::isfinite(d) ? 255 : 0);
+  std::vector<uint8_t> pixels(size_t(w) * h, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (!covered(x, y)) continue;
+      const float d = depth.at(x, y);
+      pixels[size_t(y) * w + x] = range > 0.0f ? UnitToByte((d - lo) / range) : (std::isfinite(d) ? 255 : 0);
     }
-  WritePng(path, g.width, g.height, 1, pixels.data());
+  WritePng(path, w, h, 1, pixels.data());
+}
+
+}  // namespace
+
+void WriteDepthPng(const std::string& path, const GBuffer& g) {
+  CheckGBuffer(path, g);
+  DepthPng(path, g.depth, [&](int x, int y) { return g.coverage.at(x, y) != 0; });
+}
+
+void WriteDepthPng(const std::string& path, const Plane<float>& depth) {
+  DepthPng(path, depth, [&](int x, int y) { return depth.at(x, y) > 0.0f; });
 }
 
 void WriteNormalPng(const std::string& path, const GBuffer& g) {

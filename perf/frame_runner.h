@@ -57,9 +57,11 @@ inline FrameResult RunFrames(const Scene& scene, const FrameSettings& settings, 
   r.lastTimes = out.times;
   r.stats = out.raster;
   r.counters = out.counters;
-  const GBufferChecksums sums = ComputeChecksums(*out.gbuffer);
-  r.covered = sums.covered;
-  r.sumNormalZ = sums.sumNormalZ;
+  if (out.gbuffer) {  // none with depthOnly
+    const GBufferChecksums sums = ComputeChecksums(*out.gbuffer);
+    r.covered = sums.covered;
+    r.sumNormalZ = sums.sumNormalZ;
+  }
   r.passedFragments = r.stats.fragmentsPassed;
   return r;
 }

@@ -198,6 +198,24 @@ TEST(Cli, FilesOutsideTheSceneFolderNeedTheOption) {
   EXPECT_TRUE(fs::exists(dir / "x.exr"));
 }
 
+// --depth-only writes the depth and nothing else (it used to write all 13 G-buffer layers
+// zero-filled, ids 0 where the contract says kNoId).
+TEST(Cli, DepthOnlyWritesDepthAlone) {
+  const fs::path dir = fs::path(GLOAM_BINARY_DIR) / "test-scratch" / "cli-depth-only";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const CliRun r = Gloam("render --depth-only --size 64x36 --no-gi --out " + (dir / "d.exr").string() + " --png " +
+                         (dir / "d.png").string() + " --stats " + (dir / "d.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const ExrImage e = ReadExr((dir / "d.exr").string());
+  EXPECT_EQ(e.names, std::vector<std::string>{"depth"});
+  EXPECT_TRUE(fs::exists(dir / "d.png"));
+  EXPECT_FALSE(fs::exists(dir / "d-albedo.png"));
+  std::ifstream j(dir / "d.json");
+  const nlohmann::json stats = nlohmann::json::parse(j);
+  EXPECT_GT(stats["checksums"]["covered"].get<double>(), 0.5);
+}
+
 TEST(Cli, HelpDocumentsEveryOption) {
   const CliRun r = Gloam("render --help");
   EXPECT_EQ(r.status, 0);

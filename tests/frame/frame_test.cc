@@ -599,6 +599,32 @@ TEST(FrameDeterminism, SameBitsForThreadsTargetsAndScalarTwins) {
   EXPECT_EQ(DiffPlanes(out, base), "") << "scalar twins";
 }
 
+// Depth alone: one plane, "depth", no G-buffer, and the same bits as the full frame's depth
+// (SIMD and the scalar twin).
+TEST(FrameDepthOnly, DepthAloneWithTheGBuffersBits) {
+  const LitRoom& room = Room();
+  FrameSettings f = room.settings;
+  f.gi = false;
+  const Rendered full = RenderOnce(room.scene, f);
+  f.depthOnly = true;
+  f.ao = false;
+  for (const bool reference : {false, true}) {
+    f.reference = reference;
+    const Rendered d = RenderOnce(room.scene, f);
+    EXPECT_EQ(d.out.gbuffer, nullptr);
+    ASSERT_EQ(d.out.planes.size(), 1u);
+    ASSERT_EQ(d.out.planes[0].name, "depth");
+    const Plane<float>& depth = *d.out.planes[0].plane;
+    int drawn = 0;
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 0; x < f.width; ++x) {
+        ASSERT_EQ(depth.at(x, y), full.out.gbuffer->depth.at(x, y)) << x << "," << y << (reference ? " (scalar)" : "");
+        drawn += depth.at(x, y) > 0;
+      }
+    EXPECT_GT(drawn, f.width * f.height / 2);
+  }
+}
+
 // The final image's terms add up to it, the first frame is marked, the second reuses memory.
 TEST(FrameOutputsTest, TermsAddUpAndTheFirstFrameIsMarked) {
   const LitRoom& room = Room();
