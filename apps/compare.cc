@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/output_file.h"
 #include "io/io.h"
 #include "metrics/heatmap.h"
 #include "lighting/tonemap.h"
@@ -101,12 +102,6 @@ double ParsePositive(const std::string& option, const std::string& text) {
   return v;
 }
 
-void CreateParentDirs(const std::string& path) {
-  const fs::path dir = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!dir.empty()) fs::create_directories(dir, ec);
-}
-
 std::string JsonString(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
@@ -161,25 +156,7 @@ void WriteJson(const std::string& path, const std::string& testPath, const std::
   field("max_error_y", std::to_string(m.maxErrorY));
   field("max_error_channel", m.maxErrorChannel >= 0 ? JsonString(channels[m.maxErrorChannel]) : "null", true);
   j += "}\n";
-  CreateParentDirs(path);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path, "cannot write the JSON file");
-    out << j;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw InputError(path, "cannot write the JSON file");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(path, "cannot write the JSON file");
-  }
+  WriteTextFile(path, j);
 }
 
 }  // namespace
@@ -237,6 +214,12 @@ int RunCompare(const std::vector<std::string>& args) {
   if (layerGiven && layer.empty()) throw InputError("--layer", "empty layer name");
   if (maskGiven && maskLayer.empty()) throw InputError("--mask", "empty channel name");
 
+  OutputSet outputs;  // core/output_file.h: checked before reading, written together at the end
+  outputs.AddInput(testPath);
+  outputs.AddInput(refPath);
+  if (!heatmapPath.empty()) outputs.Plan(heatmapPath, "--heatmap");
+  if (!jsonPath.empty()) outputs.Plan(jsonPath, "--json");
+  if (!sideBySide.empty()) outputs.Plan(sideBySide, "--side-by-side");
   const ExrImage test = ReadExr(testPath);
   const ExrImage ref = ReadExr(refPath);
   if (test.width != ref.width || test.height != ref.height)
@@ -367,10 +350,10 @@ int RunCompare(const std::vector<std::string>& args) {
   double scale = heatmapMax > 0 ? heatmapMax : m.maxError;
   if (!(scale > 0) || !std::isfinite(scale)) scale = 1;
   if (!heatmapPath.empty()) {
-    CreateParentDirs(heatmapPath);
-    WriteHeatmapPng(heatmapPath, AbsErrorPlane(testPlanes, refPlanes), maskPtr, scale);
+    outputs.Write(heatmapPath, [&](const std::string& p) { WriteHeatmapPng(p, AbsErrorPlane(testPlanes, refPlanes), maskPtr, scale); });
   }
-  if (!jsonPath.empty()) WriteJson(jsonPath, testPath, refPath, layer, testChannels, maskLayer, m);
+  if (!jsonPath.empty())
+    outputs.Write(jsonPath, [&](const std::string& p) { WriteJson(p, testPath, refPath, layer, testChannels, maskLayer, m); });
   if (!sideBySide.empty()) {
     const int w = test.width, h = test.height;
     std::vector<uint8_t> rgb(size_t(2 * w) * size_t(h) * 3);
@@ -380,9 +363,9 @@ int RunCompare(const std::vector<std::string>& args) {
           for (int c = 0; c < 3; ++c)
             rgb[(size_t(y) * size_t(2 * w) + size_t(img * w + x)) * 3 + size_t(c)] =
                 uint8_t(std::lround(shown[img][c].at(x, y) * 255.0f));
-    CreateParentDirs(sideBySide);
-    WritePng(sideBySide, 2 * w, h, 3, rgb.data());
+    outputs.Write(sideBySide, [&](const std::string& p) { WritePng(p, 2 * w, h, 3, rgb.data()); });
   }
+  outputs.Commit();
 
   const uint64_t total = uint64_t(m.width) * uint64_t(m.height);
   std::printf("%-11s %s\n", "test", testPath.c_str());

@@ -13,6 +13,7 @@
 #include "apps/render_cmd.h"
 #include "core/error.h"
 #include "core/input_file.h"
+#include "core/output_file.h"
 
 namespace gloam {
 namespace {
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
     const std::string cmd = args[0];
     args.erase(args.begin());
     gloam::TakeInputPolicy(args);
+    gloam::InstallOutputCleanup();
     if (cmd == "render") return gloam::cli::RunRender(args);
     if (cmd == "reference") return gloam::cli::RunReference(args);
     if (cmd == "compare") return gloam::RunCompare(args);

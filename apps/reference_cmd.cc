@@ -13,6 +13,7 @@
 #include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
+#include "core/output_file.h"
 #include "io/io.h"
 #include "raster/raster.h"
 #include "reference/pathtrace.h"
@@ -74,11 +75,7 @@ void WriteReferenceOutput(const std::string& out, const std::vector<ExrLayer>& l
 }
 
 void WriteStats(const std::string& path, const nlohmann::json& j) {
-  const std::string text = j.dump() + "\n";
-  const std::string tmp = path + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f || std::fputs(text.c_str(), f) < 0 || std::fclose(f) != 0) throw InputError(path, "cannot write the stats file");
-  std::filesystem::rename(tmp, path);
+  WriteTextFile(path, j.dump() + "\n");
 }
 }  // namespace
 
@@ -137,6 +134,11 @@ int RunReference(const std::vector<std::string>& args) {
     throw InputError("--pass", "unknown pass '" + pass + "'; available: " + kPasses);
   if (!haveSpp) throw InputError("--spp", "is required");
   if (out.empty()) out = "out/reference-" + pass + ".exr";
+  // core/output_file.h: checked now, written together at the end.
+  OutputSet outputs;
+  if (!sceneSpec.empty() && std::filesystem::exists(sceneSpec)) outputs.AddInput(sceneSpec);
+  outputs.Plan(out, "--out");
+  if (!statsPath.empty()) outputs.Plan(statsPath, "--stats");
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
@@ -192,7 +194,7 @@ int RunReference(const std::vector<std::string>& args) {
         }
       }
     layers.push_back({"coverage", &coverage, nullptr});
-    WriteReferenceOutput(out, layers);
+    outputs.Write(out, [&](const std::string& p) { WriteReferenceOutput(p, layers); });
     const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
     const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
     const double meanStderr = covered ? sumErr / double(covered) : 0.0;
@@ -207,8 +209,9 @@ int RunReference(const std::vector<std::string>& args) {
                           {"build_ms", buildMs}, {"trace_ms", traceMs}, {"rays", double(ref.rays)},
                           {"mrays_per_s", double(ref.rays) / (traceMs * 1e3)}, {"mean_stderr", meanStderr},
                           {"mean_stderr_layer", main.name}};
-      WriteStats(statsPath, j);
+      outputs.Write(statsPath, [&](const std::string& p) { WriteStats(p, j); });
     }
+    outputs.Commit();
     if (!quiet) {
       std::printf("scene %s, camera '%s', %dx%d, %lld spp, lights:%s%s%s, max %d bounces\n", scene.name.c_str(),
                   camera.name.c_str(), width, height, spp, lights.sun ? " sun" : "", lights.sky ? " sky" : "",
@@ -265,8 +268,10 @@ int RunReference(const std::vector<std::string>& args) {
       if (img.coverage.at(x, y)) ++covered, sumErr += img.stderr.at(x, y);
     }
   const std::string layerName = pass == "sun-visibility" ? "sun_visibility" : "ao";
-  WriteReferenceOutput(out, {{layerName, &img.value, nullptr}, {layerName + ".stderr", &img.stderr, nullptr},
+  outputs.Write(out, [&](const std::string& p) {
+    WriteReferenceOutput(p, {{layerName, &img.value, nullptr}, {layerName + ".stderr", &img.stderr, nullptr},
                              {"coverage", &coverage, nullptr}});
+  });
   const double buildMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
   const double traceMs = std::chrono::duration<double, std::milli>(t2 - t1).count();
   const double rays = double(width) * height + double(covered) * double(spp);
@@ -277,8 +282,9 @@ int RunReference(const std::vector<std::string>& args) {
                         {"height", height}, {"spp", spp}, {"threads", threadsUsed}, {"falloff", def.falloff},
                         {"radius", def.radius}, {"build_ms", buildMs}, {"trace_ms", traceMs}, {"rays", rays},
                         {"mrays_per_s", rays / (traceMs * 1e3)}, {"mean_stderr", meanStderr}};
-    WriteStats(statsPath, j);
+    outputs.Write(statsPath, [&](const std::string& p) { WriteStats(p, j); });
   }
+  outputs.Commit();
   if (!quiet) {
     std::printf("scene %s, camera '%s', %dx%d, %lld spp, falloff %s\n", scene.name.c_str(), camera.name.c_str(), width,
                 height, spp, def.falloff ? ("radius " + std::to_string(def.radius) + " m").c_str() : "off");

@@ -22,6 +22,7 @@
 #include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
+#include "core/output_file.h"
 #include "core/hash.h"
 #include "core/trace.h"
 #include "frame/frame.h"
@@ -105,18 +106,7 @@ std::string SiblingPng(const std::string& png, const std::string& suffix) {
   return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
 }
 
-void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError(path, "cannot write the stats file");
-    out << j.dump(2) << "\n";
-    if (!out) throw InputError(path, "cannot write the stats file");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw InputError(path, "cannot write the stats file");
-}
+void WriteJsonFile(const std::string& path, const nlohmann::json& j) { WriteTextFile(path, j.dump(2) + "\n"); }
 
 // Two columns when there are two frames: the first (allocating) and the steady state.
 std::string TimesTable(const PassTimes& first, const PassTimes* steady) {
@@ -263,6 +253,23 @@ int RunRender(const std::vector<std::string>& args) {
     threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 
+  // Every output checked before any work (core/output_file.h): not an input, not another
+  // output, in a folder that can be written. They are renamed into place together at the end.
+  OutputSet outputs;
+  if (!sceneSpec.empty() && std::filesystem::exists(sceneSpec)) {
+    outputs.AddInput(sceneSpec);
+    outputs.AddInput((std::filesystem::path(sceneSpec).parent_path() / "cameras.json").string());
+  }
+  if (!fs.giDirectory.empty()) outputs.AddInput(fs.giDirectory);
+  if (!noOutput) {
+    outputs.Plan(outExr, "--out");
+    outputs.Plan(outPng, "--png");
+    if (!fs.depthOnly)
+      for (const char* suffix : {"-albedo", "-depth", "-normal", "-ao", "-gi"}) outputs.Plan(SiblingPng(outPng, suffix), "--png");
+  }
+  if (!statsPath.empty()) outputs.Plan(statsPath, "--stats");
+  if (!tracePath.empty()) outputs.Plan(tracePath, "--trace");
+
   PassTimes loadTimes;
   Scene scene;
   {
@@ -308,35 +315,31 @@ int RunRender(const std::vector<std::string>& args) {
   const GBuffer* gbuffer = out.gbuffer;  // null with --depth-only: the "depth" plane alone
   PassTimes writeTimes;
   if (!noOutput) {
-    for (const std::string& p : {outExr, outPng}) {
-      const auto dir = std::filesystem::path(p).parent_path();
-      std::error_code ec;
-      if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-    }
     ScopedPassTimer t(&writeTimes, "write images");
     std::vector<ExrLayer> extra;
     for (const FramePlane& p : out.planes) extra.push_back({p.name, p.plane, nullptr});
     if (fs.depthOnly) {
-      WriteExr(outExr, extra);
-      WriteDepthPng(outPng, *out.Find("depth"));
+      outputs.Write(outExr, [&](const std::string& p) { WriteExr(p, extra); });
+      outputs.Write(outPng, [&](const std::string& p) { WriteDepthPng(p, *out.Find("depth")); });
     } else {
-      WriteGBufferExr(outExr, *gbuffer, extra);
-      WritePng(outPng, fs.width, fs.height, 3, out.display.data());
-      WriteAlbedoPng(SiblingPng(outPng, "-albedo"), *gbuffer);
-      WriteDepthPng(SiblingPng(outPng, "-depth"), *gbuffer);
-      WriteNormalPng(SiblingPng(outPng, "-normal"), *gbuffer);
-      if (const Plane<float>* ao = out.Find("ao")) WriteUnitPlanePng(SiblingPng(outPng, "-ao"), *ao);
+      outputs.Write(outExr, [&](const std::string& p) { WriteGBufferExr(p, *gbuffer, extra); });
+      outputs.Write(outPng, [&](const std::string& p) { WritePng(p, fs.width, fs.height, 3, out.display.data()); });
+      outputs.Write(SiblingPng(outPng, "-albedo"), [&](const std::string& p) { WriteAlbedoPng(p, *gbuffer); });
+      outputs.Write(SiblingPng(outPng, "-depth"), [&](const std::string& p) { WriteDepthPng(p, *gbuffer); });
+      outputs.Write(SiblingPng(outPng, "-normal"), [&](const std::string& p) { WriteNormalPng(p, *gbuffer); });
+      if (const Plane<float>* ao = out.Find("ao"))
+        outputs.Write(SiblingPng(outPng, "-ao"), [&](const std::string& p) { WriteUnitPlanePng(p, *ao); });
       if (out.Find("gi.R")) {
         const Plane<float>* gp[3] = {out.Find("gi.R"), out.Find("gi.G"), out.Find("gi.B")};
         Plane<float> g[3];
         for (int k = 0; k < 3; ++k) gp[k]->CopyTo(g[k]);
         std::vector<uint8_t> rgb8;
         ToneMapToSrgb(g, ExposureScale(AutoExposureEv(g, &gbuffer->coverage)), DisplayMode::ToneMapped, &rgb8);
-        WritePng(SiblingPng(outPng, "-gi"), fs.width, fs.height, 3, rgb8.data());
+        outputs.Write(SiblingPng(outPng, "-gi"), [&](const std::string& p) { WritePng(p, fs.width, fs.height, 3, rgb8.data()); });
       }
     }
   }
-  if (!tracePath.empty()) trace.WriteJson(tracePath);
+  if (!tracePath.empty()) outputs.Write(tracePath, [&](const std::string& p) { trace.WriteJson(p); });
   GBufferChecksums sums;
   if (gbuffer) {
     sums = ComputeChecksums(*gbuffer);
@@ -424,8 +427,9 @@ int RunRender(const std::vector<std::string>& args) {
     j["checksums"] = {{"covered", sums.covered}, {"sum_normal_z", sums.sumNormalZ}, {"sum_depth", sums.sumDepth},
                       {"final", hex}};
     j["notes"] = notes;
-    WriteJsonFile(statsPath, j);
+    outputs.Write(statsPath, [&](const std::string& p) { WriteJsonFile(p, j); });
   }
+  outputs.Commit();
   return 0;
 }
 

@@ -1,5 +1,7 @@
 #include "core/trace.h"
 
+#include "core/output_file.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -99,21 +101,7 @@ std::string TraceRecorder::Json() const {
 }
 
 void TraceRecorder::WriteJson(const std::string& path) const {
-  const std::string text = Json();
-  const std::string tmp = path + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) throw InputError(path, "cannot write the trace file");
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "cannot write the trace file");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "cannot write the trace file");
-  }
+  WriteTextFile(path, Json());
 }
 
 }  // namespace gloam

@@ -16,7 +16,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
-#include "io/atomic_write.h"
+#include "core/output_file.h"
 #include "io/io.h"
 
 namespace gloam {
@@ -116,9 +116,9 @@ void WriteExr(const std::string& path, const std::vector<ExrLayer>& layers) {
     }
   }
 
-  io_detail::WriteAtomically(path, [&](const std::string& temp) {
+  WriteAtomically(path, [&](const std::string& temp) {
     std::ofstream os(temp, std::ios::binary | std::ios::trunc);
-    if (!os) throw InputError(path, "cannot create " + temp + ": " + io_detail::ErrnoText(errno));
+    if (!os) throw InputError(path, "cannot create " + temp + ": " + ErrnoText(errno));
     {
       Imf::StdOFStream stream(os, temp.c_str());
       Imf::OutputFile file(stream, header);

@@ -8,7 +8,7 @@
 
 #include "core/color.h"
 #include "core/error.h"
-#include "io/atomic_write.h"
+#include "core/output_file.h"
 #include "io/io.h"
 
 namespace gloam {
@@ -52,7 +52,7 @@ void WritePng(const std::string& path, int width, int height, int channels, cons
   if (width <= 0 || height <= 0) throw InputError(path, "empty image");
   if (channels < 1 || channels > 4) throw InputError(path, "PNG needs 1 to 4 channels");
   if (!pixels) throw InputError(path, "no pixels");
-  io_detail::WriteAtomically(path, [&](const std::string& temp) {
+  WriteAtomically(path, [&](const std::string& temp) {
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("png");
     if (!out) throw InputError(path, "OpenImageIO has no PNG writer: " + OIIO::geterror());
     OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);

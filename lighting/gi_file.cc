@@ -11,7 +11,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
-#include "io/atomic_write.h"  // header-only; gloam_lighting does not link gloam_io
+#include "core/output_file.h"
 #include "lighting/half.h"
 
 static_assert(std::endian::native == std::endian::little, "the GI cell format is little-endian");
@@ -292,12 +292,12 @@ std::string ValidateCell(const uint8_t* data, size_t size) {
 }
 
 void WriteCellFile(const std::string& path, const CellBuffer& buffer) {
-  io_detail::WriteAtomically(path, [&](const std::string& temp) {
+  WriteAtomically(path, [&](const std::string& temp) {
     std::FILE* f = std::fopen(temp.c_str(), "wb");
-    if (!f) throw InputError(path, "cannot create " + temp + ": " + io_detail::ErrnoText(errno));
+    if (!f) throw InputError(path, "cannot create " + temp + ": " + ErrnoText(errno));
     const bool wrote = std::fwrite(buffer.data(), 1, buffer.size(), f) == buffer.size();
     const bool closed = std::fclose(f) == 0;
-    if (!wrote || !closed) throw InputError(path, "write failed: " + io_detail::ErrnoText(errno));
+    if (!wrote || !closed) throw InputError(path, "write failed: " + ErrnoText(errno));
   });
 }
 
@@ -308,7 +308,7 @@ CellBuffer ReadCellFile(const std::string& path) {
                                std::to_string(kGiMaxCellFileBytes >> 20) + " MiB; 65,536 data points take about 22 MB)");
   CheckAllocation(double(size), path, "the cell file");
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw InputError(path, "cannot open: " + io_detail::ErrnoText(errno));
+  if (!f) throw InputError(path, "cannot open: " + ErrnoText(errno));
   CellBuffer buf(size);
   const bool read = std::fread(buf.data(), 1, size, f) == size;
   std::fclose(f);

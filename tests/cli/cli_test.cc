@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <nlohmann/json.hpp>
@@ -214,6 +215,57 @@ TEST(Cli, DepthOnlyWritesDepthAlone) {
   std::ifstream j(dir / "d.json");
   const nlohmann::json stats = nlohmann::json::parse(j);
   EXPECT_GT(stats["checksums"]["covered"].get<double>(), 0.5);
+}
+
+// Outputs are all or nothing (core/output_file.h): an output that is an input or another output,
+// or a path that cannot be written, is refused before any work; a write that fails (a file-size
+// limit standing in for a full disk) fails the command and leaves no file, not even 0-byte ones.
+TEST(Cli, OutputsAreAllOrNothing) {
+  const fs::path dir = fs::path(GLOAM_BINARY_DIR) / "test-scratch" / "cli-outputs";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string tri = "v -1 -1 -2\nv 1 -1 -2\nv 0 1 -2\nf 1 2 3\n";
+  std::ofstream(dir / "tri.obj") << tri;
+  auto listing = [&] {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+    return names;
+  };
+  const std::string scene = (dir / "tri.obj").string(), x = (dir / "x").string();
+  const std::string base = "render " + scene + " --size 64x36 --no-gi --out " + x + ".exr --png " + x + ".png";
+  struct Case {
+    std::string args, mention;
+  } cases[] = {
+      {base + " --stats " + scene, "is an input"},
+      {base + " --stats " + x + ".exr", "also the output of --out"},
+      {base + " --stats " + (dir / "tri.obj" / "s.json").string(), "not a folder"},
+      {base + " --trace " + dir.string(), "is a folder"},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = Gloam(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mention), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(listing(), std::set<std::string>{"tri.obj"}) << c.args;
+  }
+  std::string kept;
+  std::getline(std::ifstream(scene), kept);
+  EXPECT_EQ(kept, "v -1 -1 -2");  // the input survived
+  // compare's --json naming one of its inputs.
+  ASSERT_EQ(Gloam(base).status, 0);
+  std::ifstream in(x + ".exr", std::ios::binary);
+  const std::string exrBefore((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const CliRun c = Gloam("compare " + x + ".exr " + x + ".exr --layer depth --json " + x + ".exr");
+  EXPECT_EQ(c.status, 2) << c.output;
+  std::ifstream again(x + ".exr", std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>()), exrBefore);
+  // A full disk: every file fails or none lands; the command fails.
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename() != "tri.obj") fs::remove(e.path());
+  const CliRun full = Shell("ulimit -f 64; GLOAM_CACHE=" + (dir / "cache").string() + " " + std::string(GLOAM_EXE) + " " + base +
+                            " --size 320x180 --stats " + x + ".json");
+  EXPECT_NE(full.status, 0) << full.output;
+  EXPECT_NE(full.output.find("x.exr: cannot write"), std::string::npos) << full.output;
+  EXPECT_EQ(listing(), std::set<std::string>{"tri.obj"});
 }
 
 TEST(Cli, HelpDocumentsEveryOption) {
