@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "apps/bake_cache.h"
 #include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
@@ -36,7 +37,9 @@ const char* kBakeUsage =
     "per unit illuminance, and the sky's transport (direct and bounced). Only the components\n"
     "the scene's lights need are stored.\n"
     "One file per cell, DIR/cell_X_Y_Z.gloamgi, written to a temporary file and renamed, so an\n"
-    "interrupted bake leaves no broken file. The files are the same bytes for any --threads.\n"
+    "interrupted bake leaves no broken file, and DIR/bake.manifest (what it was baked from, which\n"
+    "cells, complete or not). Run again, a bake keeps the cells that are current (the same scene,\n"
+    "lights and settings) and bakes the rest. The files are the same bytes for any --threads.\n"
     "\n"
     "options:\n"
     "  --out DIR           the output folder (created)\n"
@@ -49,6 +52,7 @@ const char* kBakeUsage =
     "  --no-clearance      store no Clearance (the leak test along the axes): the lookup then\n"
     "                      uses Quantum Break's geometry weights alone\n"
     "  --no-emissive-direct  emissive surfaces' light after >= 1 bounce only (not seen directly)\n"
+    "  --force             bake every cell again, even those that are current\n"
     "  --threads N         worker threads (default: all cores)\n"
     "  lights (default: the scene's sun, sky and emissive surfaces)\n"
     "%s"
@@ -106,7 +110,7 @@ std::string FormatSeconds(double s) {
 int RunBake(const std::vector<std::string>& args) {
   std::string sceneSpec, outDir, cellsText;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, force = false;
   BakeSettings settings;
   LightOptions lightOptions;
   for (ArgCursor cursor(args); cursor.Next();) {
@@ -121,6 +125,7 @@ int RunBake(const std::vector<std::string>& args) {
     else if (a == "--max-bounces") settings.path.maxBounces = ParseIntIn(a, cursor.Value(), 0, 1000);
     else if (a == "--no-clearance") settings.clearance = false;
     else if (a == "--no-emissive-direct") settings.emissiveDirect = false;
+    else if (a == "--force") force = true;
     else if (a == "--threads") threads = ParseThreads(a, cursor.Value());
     else if (a == "--quiet") quiet = true;
     else if (lightOptions.Parse(cursor)) continue;
@@ -146,19 +151,48 @@ int RunBake(const std::vector<std::string>& args) {
   if (!settings.sunKeyframes.empty() && !lights.sun)
     throw InputError("--sun-keyframes", "needs a sun: the scene has none (give --sun-direction and --sun-radiance)");
   const std::vector<ivec3> cells = cellsText.empty() ? std::vector<ivec3>() : ParseCells("--cells", cellsText);
-  BakeScene(scene, lights, settings, cells, outDir, quiet);
+  BakeScene(scene, lights, settings, cells, outDir, quiet, force);
   return 0;
 }
 
 void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings& settings, std::vector<ivec3> cells,
-               const std::string& outDir, bool quiet) {
+               const std::string& outDir, bool quiet, bool force) {
   const bool wholeScene = cells.empty();
   const std::vector<vec3> soup = SceneTriangleSoup(scene);
-  if (wholeScene) cells = SceneCells(soup);
+  const std::vector<ivec3> sceneCells = SceneCells(soup);
+  if (wholeScene) cells = sceneCells;
   if (cells.empty()) throw InputError(scene.name, "has no geometry to bake");
   std::error_code ec;
   std::filesystem::create_directories(outDir, ec);
   if (!std::filesystem::is_directory(outDir)) throw InputError(outDir, "cannot create the output folder");
+  const uint64_t bakeKey = BakeKey(scene, lights, settings);
+  auto cellPath = [&](ivec3 key) { return (std::filesystem::path(outDir) / GiCellFileName(key)).string(); };
+  // A file of this bake already: valid and stamped with its key.
+  auto current = [&](ivec3 key) {
+    if (!std::filesystem::exists(cellPath(key), ec)) return false;
+    try {
+      const CellBuffer b = ReadCellFile(cellPath(key));
+      return CellView(b).bakeKey() == bakeKey;
+    } catch (const InputError&) {
+      return false;  // broken or foreign: baked again
+    }
+  };
+  GiBakeManifest manifest;
+  manifest.key = bakeKey;
+  manifest.cells = sceneCells;
+  WriteGiManifest(outDir, manifest);  // incomplete until the end
+  size_t kept = 0;
+  if (!force) {
+    std::vector<ivec3> todo;
+    for (const ivec3& key : cells) {
+      if (current(key)) ++kept;
+      else todo.push_back(key);
+    }
+    cells = todo;
+  }
+  if (!quiet && kept)
+    std::fprintf(stderr, "bake %s: %zu cell(s) in %s are current (the same scene, lights and settings): kept (--force "
+                         "bakes them again)\n", scene.name.c_str(), kept, outDir.c_str());
 
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -188,8 +222,8 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
                    overall > 0.001 ? FormatSeconds(elapsed * (1.0 - overall) / overall).c_str() : "?");
     };
     BakeCellStats st;
-    const CellBuffer buffer = BakeCell(embree, soup, lights, key, settings, &st, progress);
-    const std::string path = (std::filesystem::path(outDir) / GiCellFileName(key)).string();
+    const CellBuffer buffer = BakeCell(embree, soup, lights, key, settings, &st, progress, bakeKey);
+    const std::string path = cellPath(key);
     // The bake's own output must pass the reader's validator before it replaces a file.
     if (const std::string problem = ValidateCell(buffer.data(), buffer.size()); !problem.empty())
       throw InputError(path, "the baked cell is invalid, not written: " + problem);
@@ -208,11 +242,12 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
                    key.x, key.y, key.z, st.nodes, st.leaves, st.moved, st.filled, st.treeMs, st.traceMs * 1e-3,
                    st.traceMs > 0 ? double(st.rays) / (st.traceMs * 1e3) : 0.0, double(st.bytes) / 1e6, path.c_str());
   }
-  // Cells of an earlier bake stay in the folder and the atlas would load them with these: say so
-  // (a whole-scene bake only; --cells bakes part of a volume on purpose).
+  // Cells of an earlier bake (of another scene extent) stay in the folder, and 'render --gi'
+  // refuses a folder whose cells are not all of its manifest's bake: say so now (a whole-scene
+  // bake only; --cells bakes part of a volume on purpose).
   if (wholeScene) {
     std::vector<std::string> written;
-    for (const ivec3& key : cells) written.push_back(GiCellFileName(key));
+    for (const ivec3& key : sceneCells) written.push_back(GiCellFileName(key));
     std::sort(written.begin(), written.end());
     size_t stale = 0;
     std::string example;
@@ -223,10 +258,17 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
       if (!stale++) example = name;
     }
     if (stale)
-      std::fprintf(stderr, "note: %s also holds %zu cell file(s) this bake did not write (e.g. %s), from an earlier "
-                           "bake; 'gloam render --gi' would load them too: remove them or bake into an empty folder\n",
+      std::fprintf(stderr, "note: %s also holds %zu cell file(s) not of this bake (e.g. %s), from an earlier one; "
+                           "'gloam render --gi' refuses a folder that mixes bakes: remove them or bake into an empty "
+                           "folder\n",
                    outDir.c_str(), stale, example.c_str());
   }
+  manifest.complete = true;
+  for (const ivec3& key : sceneCells) manifest.complete = manifest.complete && current(key);
+  WriteGiManifest(outDir, manifest);
+  if (!quiet && !manifest.complete)
+    std::fprintf(stderr, "note: %s holds part of the scene's volume (--cells): 'gloam render --gi' needs all %zu cells\n",
+                 outDir.c_str(), sceneCells.size());
   if (!quiet)
     std::fprintf(stderr, "baked %zu cell(s), %llu data points, %.1f s, %.2f Mrays/s, %.2f MB\n", cells.size(),
                  (unsigned long long)totalPoints, std::chrono::duration<double>(Clock::now() - start).count(),

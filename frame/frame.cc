@@ -105,6 +105,8 @@ struct FrameRenderer::Impl {
   // GI.
   std::unique_ptr<GiAtlas> atlas;
   std::string atlasDirectory;
+  GiBakeManifest manifest;  // the folder's, when it has one
+  bool hasManifest = false, volumeChecked = false;
   GiLighting litWith;
   bool atlasRelit = false, relitReference = false;
   uint32_t giComponents = 0;
@@ -266,10 +268,37 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       m.atlas = std::make_unique<GiAtlas>(s.giDirectory);
       m.atlasDirectory = s.giDirectory;
       m.atlasRelit = false;
+      // The bake's manifest (lighting/gi_atlas.h): a volume must be whole and of one bake.
+      m.hasManifest = ReadGiManifest(s.giDirectory, &m.manifest);
+      if (m.hasManifest && !m.manifest.complete)
+        throw InputError(s.giDirectory, "holds an incomplete bake (its bake.manifest says so: the bake was interrupted or "
+                                        "--cells baked part of it): run 'gloam bake' again, which keeps the finished cells");
+      m.volumeChecked = false;
     }
+    if (!m.hasManifest)
+      m.Note(out, "the GI folder " + s.giDirectory + " has no bake.manifest (an older bake?): its cells are not checked "
+                  "for completeness or for coming from one bake");
     {
       ScopedPassTimer t(&times, "gi.stream");
-      m.atlas->Update(CameraPosition(frame), float(s.giRadius));
+      const GiAtlas::UpdateResult changed = m.atlas->Update(CameraPosition(frame), float(s.giRadius));
+      if (m.hasManifest && (!m.volumeChecked || !changed.loaded.empty() || !changed.dropped.empty())) {
+        m.volumeChecked = true;
+        const vec3 camera = CameraPosition(frame);
+        std::error_code ec;
+        for (const ivec3& key : m.manifest.cells)
+          if (CellWithin(key, camera, float(s.giRadius)) &&
+              !std::filesystem::exists(std::filesystem::path(s.giDirectory) / GiCellFileName(key), ec))
+            throw InputError(s.giDirectory, "misses " + GiCellFileName(key) + ", a cell of its bake within " +
+                                                std::to_string(int(s.giRadius)) + " m of the camera: run 'gloam bake' again");
+        for (ivec3 key : m.atlas->ResidentKeys()) {
+          const bool listed = std::find(m.manifest.cells.begin(), m.manifest.cells.end(), key) != m.manifest.cells.end();
+          if (!listed || m.atlas->CellAt(key)->bakeKey() != m.manifest.key)
+            throw InputError(s.giDirectory, GiCellFileName(key) + (listed ? " was made by another bake (its key differs from "
+                                                                            "the manifest's)"
+                                                                          : " is not part of its bake (a cell of an earlier one)") +
+                                                ": the folder mixes bakes; bake into an empty folder, or run 'gloam bake --force'");
+        }
+      }
     }
     if (m.atlas->residentCount() == 0)
       throw InputError(s.giDirectory, "holds no GI cell within " + std::to_string(int(s.giRadius)) +

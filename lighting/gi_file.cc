@@ -147,6 +147,7 @@ CellBuffer LinearizeCell(const CellTree& tree, const CellPayload& payload) {
   h.planeStride = GiPlaneStride(numData);
   h.flags = (tree.droppedSubdivisions ? kGiFlagCoarsened : 0) | (tree.budgetMet ? 0 : kGiFlagOverBudget) |
             (payload.flags & kGiFlagAreaLightsApart);
+  h.bakeKey = payload.bakeKey;
   h.delta1 = tree.delta1;
   h.delta2 = tree.delta2;
   h.budget = tree.budget;

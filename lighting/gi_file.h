@@ -61,8 +61,10 @@ constexpr uint32_t kGiAllComponents = 0x1Fu;
 constexpr int kGiComponentCount = 5;
 constexpr int kGiClearanceBit = 4;
 constexpr int kGiMaxSunKeyframes = 8;
-// Version 2 added Clearance (and a fifth componentOffset in the header's reserved bytes).
-constexpr uint32_t kGiFormatVersion = 2;
+// Version 2 added Clearance (and a fifth componentOffset in the header's reserved bytes);
+// version 3 the bake key (what the cell was baked from), so a re-run bake keeps current cells and
+// the renderer sees cells of different bakes.
+constexpr uint32_t kGiFormatVersion = 3;
 constexpr char kGiMagic[8] = {'G', 'L', 'O', 'A', 'M', 'G', 'I', '\0'};
 
 // Planes of component bit index c (0..4) for K_tod sun keyframes.
@@ -97,7 +99,8 @@ struct GiCellHeader {
   float sunTimes[kGiMaxSunKeyframes];  // 136  keyframe times (increasing; unused entries 0)
   uint64_t nodesOffset;          // 168  256
   uint64_t componentOffset[kGiComponentCount];  // 176  by component bit index, 0 when absent
-  uint8_t reserved[40];          // 216  zero
+  uint64_t bakeKey;              // 216  hash of the scene, lights and bake settings (0: unknown)
+  uint8_t reserved[32];          // 224  zero
 };
 static_assert(sizeof(GiCellHeader) == 256);
 static_assert(offsetof(GiCellHeader, checksum) == 24);
@@ -106,7 +109,8 @@ static_assert(offsetof(GiCellHeader, topDims) == 84);
 static_assert(offsetof(GiCellHeader, sunTimes) == 136);
 static_assert(offsetof(GiCellHeader, nodesOffset) == 168);
 static_assert(offsetof(GiCellHeader, componentOffset) == 176);
-static_assert(offsetof(GiCellHeader, reserved) == 216);
+static_assert(offsetof(GiCellHeader, bakeKey) == 216);
+static_assert(offsetof(GiCellHeader, reserved) == 224);
 constexpr uint32_t kGiFlagCoarsened = 1u << 0;      // the budget removed refinements
 constexpr uint32_t kGiFlagOverBudget = 1u << 1;     // still over budget after coarsening
 // LocalIrr leaves out the direct light of the emitters scene/lights.h's IsAreaLight picks: the
@@ -152,6 +156,7 @@ struct CellPayload {
   int sunKeyframes = 0;     // K_tod in [1, 8] with SunTransport, else 0
   float sunTimes[kGiMaxSunKeyframes] = {};
   uint32_t flags = 0;  // kGiFlagAreaLightsApart or 0 (the build sets the others)
+  uint64_t bakeKey = 0;
   std::vector<uint16_t> sh[3];  // binary16 planes of LocalIrr, SunTransport, SkyTransport
   std::vector<uint8_t> probeVis;
   std::vector<uint16_t> clearance;  // binary16 planes of Clearance
@@ -200,6 +205,7 @@ class CellView {
   int LevelOf(uint32_t index) const { return index < numTop() ? 0 : index < numNodes() ? 1 : 2; }
   uint32_t components() const { return header_->componentMask; }
   uint32_t flags() const { return header_->flags; }
+  uint64_t bakeKey() const { return header_->bakeKey; }
   int sunKeyframes() const { return int(header_->sunKeyframes); }
   uint32_t planeStride() const { return header_->planeStride; }
   // Plane p of SH component c (bit index 0..2), or nullptr when the component is absent.

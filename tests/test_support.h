@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include <gtest/gtest.h>
+
 namespace gloam::test {
 
 // A deterministic 32-bit integer hash (for test data that differs at every pixel).
@@ -24,9 +26,14 @@ inline std::string SharedDir() {
   return std::filesystem::is_directory(d) ? d : "";
 }
 
-// A fresh, empty folder for files a test writes, below the build tree.
+// A fresh, empty folder for files a test writes, below the build tree. It lies inside a folder
+// named after the running test, so tests that ctest runs at the same time never share (or remove)
+// each other's folders even when they pass the same `name`.
 inline std::filesystem::path ScratchDir(const std::string& name) {
-  std::filesystem::path p = std::filesystem::path(GLOAM_BINARY_DIR) / "test-scratch" / name;
+  std::filesystem::path p = std::filesystem::path(GLOAM_BINARY_DIR) / "test-scratch";
+  if (const ::testing::TestInfo* t = ::testing::UnitTest::GetInstance()->current_test_info())
+    p /= std::string(t->test_suite_name()) + "." + t->name();
+  p /= name;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;

@@ -90,7 +90,8 @@ std::vector<ivec3> SceneCells(const std::vector<vec3>& soup) {
 }
 
 CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, const LightSetup& lights, ivec3 key,
-                    const BakeSettings& settings, BakeCellStats* stats, const std::function<void(double)>& progress) {
+                    const BakeSettings& settings, BakeCellStats* stats, const std::function<void(double)>& progress,
+                    uint64_t bakeKey) {
   using Clock = std::chrono::steady_clock;
   BakeCellStats st;
   st.key = key;
@@ -288,6 +289,7 @@ CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, con
   // The tracer routes the area lights' emission to areaDirect (LightSetup::areaLights), which
   // LocalIrr leaves out.
   if (!settings.emissiveDirect || !lights.emission || lights.areaLights) payload.flags = kGiFlagAreaLightsApart;
+  payload.bakeKey = bakeKey;
   const size_t perPoint = size_t(std::max(0, keyCount - 1)) * 12;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t di = uint32_t(i);

@@ -85,8 +85,9 @@ std::vector<ivec3> SceneCells(const std::vector<vec3>& soup);
 class EmbreeScene;
 
 // One cell's buffer. `progress` gets the fraction of the cell's data points traced.
+// bakeKey is stamped into the cell's header (GiCellHeader::bakeKey: what it was baked from).
 CellBuffer BakeCell(const EmbreeScene& scene, const std::vector<vec3>& soup, const LightSetup& lights, ivec3 key,
                     const BakeSettings& settings, BakeCellStats* stats,
-                    const std::function<void(double)>& progress = {});
+                    const std::function<void(double)>& progress = {}, uint64_t bakeKey = 0);
 
 }  // namespace gloam

@@ -407,12 +407,22 @@ TEST(Cli, BakeInfoAndRenderGi) {
   ASSERT_EQ(b.status, 0) << b.output;
   const std::string cell = (dir / "cells" / "cell_0_0_0.gloamgi").string();
   ASSERT_TRUE(fs::exists(cell));
-  // A cell of an earlier bake left in the folder is reported (the atlas would load it).
+  // A cell of an earlier bake left in the folder is reported, and render --gi refuses the folder.
   fs::copy_file(cell, dir / "cells" / "cell_7_0_0.gloamgi");
   const CliRun again = Gloam("bake room --out " + cells + " --directions 16 --max-bounces 2");
   ASSERT_EQ(again.status, 0) << again.output;
-  EXPECT_NE(again.output.find("1 cell file(s) this bake did not write (e.g. cell_7_0_0.gloamgi)"), std::string::npos)
+  EXPECT_NE(again.output.find("1 cell file(s) not of this bake (e.g. cell_7_0_0.gloamgi)"), std::string::npos)
       << again.output;
+  // The cells of the first run were current: kept, none baked again.
+  EXPECT_NE(again.output.find("are current (the same scene, lights and settings): kept"), std::string::npos)
+      << again.output;
+  EXPECT_NE(again.output.find("baked 0 cell(s)"), std::string::npos) << again.output;
+  const CliRun mixed = Gloam("render room --gi " + cells + " --gi-radius 2000 --size 16x9 --quiet --out " +
+                             (dir / "mixed.exr").string());
+  EXPECT_EQ(mixed.status, 2) << mixed.output;
+  EXPECT_NE(mixed.output.find("cell_7_0_0.gloamgi: holds cell (0,0,0), not the cell its name says"), std::string::npos)
+      << mixed.output;
+  EXPECT_FALSE(fs::exists(dir / "mixed.exr"));
   fs::remove(dir / "cells" / "cell_7_0_0.gloamgi");
   const CliRun info = Gloam("info " + cell);
   ASSERT_EQ(info.status, 0) << info.output;
@@ -526,6 +536,93 @@ TEST(Cli, BakeInfoAndRenderGi) {
   const CliRun tr = Gloam("render room --size 16x16 --quiet --no-output --gi " + cells);
   EXPECT_EQ(tr.status, 2) << tr.output;
   EXPECT_NE(tr.output.find("cell_0_0_0.gloamgi"), std::string::npos) << tr.output;
+}
+
+std::string FileBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A bake can be killed: its manifest says incomplete until the end, render --gi refuses such a
+// folder (and one missing a cell near the camera, or mixing bakes), a re-run bakes only what is
+// missing (the same bytes as a whole bake) and --force bakes everything again.
+TEST(Cli, AKilledBakeIsRefusedThenResumed) {
+  const fs::path dir = test::ScratchDir("cli-bake-resume");
+  const fs::path cells = dir / "cells";
+  const std::string bake = "bake room --out " + cells.string() + " --directions 16 --max-bounces 1";
+  const CliRun first = Gloam(bake + " --quiet");
+  ASSERT_EQ(first.status, 0) << first.output;
+  const std::string manifest = FileBytes(cells / "bake.manifest");
+  ASSERT_NE(manifest.find("complete 1\n"), std::string::npos) << manifest;
+  const fs::path cell = cells / "cell_0_0_0.gloamgi";
+  const std::string whole = FileBytes(cell);
+  ASSERT_FALSE(whole.empty());
+  auto render = [&](const std::string& name) {
+    return Gloam("render room --gi " + cells.string() + " --size 16x9 --quiet --out " + (dir / (name + ".exr")).string());
+  };
+  ASSERT_EQ(render("whole").status, 0);
+
+  // Killed halfway: a cell not written yet, the manifest as the bake wrote it when it started.
+  fs::remove(cell);
+  std::string incomplete = manifest;
+  incomplete.replace(incomplete.find("complete 1"), 10, "complete 0");
+  { std::ofstream(cells / "bake.manifest", std::ios::binary) << incomplete; }
+  const CliRun killed = render("killed");
+  EXPECT_EQ(killed.status, 2) << killed.output;
+  EXPECT_NE(killed.output.find("holds an incomplete bake"), std::string::npos) << killed.output;
+  EXPECT_FALSE(fs::exists(dir / "killed.exr"));
+
+  // The re-run keeps the finished cells and bakes the missing one, to the same bytes.
+  const CliRun resumed = Gloam(bake);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("cell(s) in " + cells.string() + " are current"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("baked 1 cell(s)"), std::string::npos) << resumed.output;
+  EXPECT_EQ(FileBytes(cell), whole);
+  EXPECT_EQ(FileBytes(cells / "bake.manifest"), manifest);
+  EXPECT_EQ(render("resumed").status, 0);
+
+  // A complete manifest but the camera's cell gone.
+  fs::remove(cell);
+  const CliRun missing = render("missing");
+  EXPECT_EQ(missing.status, 2) << missing.output;
+  EXPECT_NE(missing.output.find("misses cell_0_0_0.gloamgi, a cell of its bake"), std::string::npos) << missing.output;
+
+  // Another bake's cell (other settings, so another key) in its place.
+  const fs::path other = dir / "other";
+  const CliRun o = Gloam("bake room --out " + other.string() + " --directions 32 --max-bounces 1 --quiet --cells 0,0,0");
+  ASSERT_EQ(o.status, 0) << o.output;
+  fs::copy_file(other / "cell_0_0_0.gloamgi", cell);
+  const CliRun mixed = render("mixed");
+  EXPECT_EQ(mixed.status, 2) << mixed.output;
+  EXPECT_NE(mixed.output.find("cell_0_0_0.gloamgi was made by another bake"), std::string::npos) << mixed.output;
+  // A part bake (--cells) is incomplete by its manifest.
+  const CliRun part = Gloam("render room --gi " + other.string() + " --size 16x9 --quiet --no-output");
+  EXPECT_EQ(part.status, 2) << part.output;
+  EXPECT_NE(part.output.find("holds an incomplete bake"), std::string::npos) << part.output;
+
+  // The re-run replaces the foreign cell (not current) and keeps the rest; --force bakes all.
+  const CliRun fixed = Gloam(bake);
+  ASSERT_EQ(fixed.status, 0) << fixed.output;
+  EXPECT_NE(fixed.output.find("baked 1 cell(s)"), std::string::npos) << fixed.output;
+  EXPECT_EQ(FileBytes(cell), whole);
+  // A resident cell the manifest does not list (a cell of an earlier bake of a larger scene).
+  std::string unlisted = FileBytes(cells / "bake.manifest");
+  const size_t at = unlisted.find("\n0 0 0\n");
+  ASSERT_NE(at, std::string::npos) << unlisted;
+  unlisted.erase(at + 1, 6);
+  const size_t countAt = unlisted.find("cells ") + 6;
+  const int count = std::stoi(unlisted.substr(countAt));
+  unlisted.replace(countAt, std::to_string(count).size(), std::to_string(count - 1));
+  { std::ofstream(cells / "bake.manifest", std::ios::binary) << unlisted; }
+  const CliRun stray = render("stray");
+  EXPECT_EQ(stray.status, 2) << stray.output;
+  EXPECT_NE(stray.output.find("cell_0_0_0.gloamgi is not part of its bake"), std::string::npos) << stray.output;
+  const CliRun forced = Gloam(bake + " --force");
+  ASSERT_EQ(forced.status, 0) << forced.output;
+  EXPECT_EQ(forced.output.find("are current"), std::string::npos) << forced.output;
+  EXPECT_EQ(forced.output.find("baked 1 cell(s)"), std::string::npos) << forced.output;
+  EXPECT_EQ(FileBytes(cell), whole);
+  EXPECT_EQ(render("forced").status, 0);
 }
 
 }  // namespace

@@ -489,6 +489,7 @@ TEST(FrameAreaLights, TheVolumeDecidesWhoLightsThem) {
     cli::BakeScene(s, lights, bake, {}, dir.string(), true);
     int cells = 0;
     for (const auto& file : fs::directory_iterator(dir)) {
+      if (file.path().extension() != ".gloamgi") continue;  // the bake.manifest
       const CellBuffer cell = ReadCellFile(file.path().string());
       const CellView view(cell.data());
       EXPECT_EQ((view.flags() & kGiFlagAreaLightsApart) != 0, apart);

@@ -44,7 +44,8 @@ TEST(GiFile, HeaderFieldOffsets) {
   EXPECT_EQ(offsetof(GiCellHeader, sunTimes), 136u);
   EXPECT_EQ(offsetof(GiCellHeader, nodesOffset), 168u);
   EXPECT_EQ(offsetof(GiCellHeader, componentOffset), 176u);
-  EXPECT_EQ(offsetof(GiCellHeader, reserved), 216u);
+  EXPECT_EQ(offsetof(GiCellHeader, bakeKey), 216u);
+  EXPECT_EQ(offsetof(GiCellHeader, reserved), 224u);
 }
 
 TEST(GiFile, HashDetectsEverySingleBitFlipAndIsPinned) {
@@ -160,7 +161,7 @@ TEST(GiFile, ValidatorRejectsBrokenFilesWithClearMessages) {
   ExpectRejected(g, [](auto& b) { b[b.size() / 2] ^= 0x10; }, false, "checksum mismatch", "flipped_byte");
   ExpectRejected(g, [](auto& b) { b[40] ^= 1; }, false, "checksum mismatch", "flipped_header_byte");
   ExpectRejected(g, [](auto& b) { b[1] = 'X'; }, false, "bad magic", "magic");
-  ExpectRejected(g, [](auto& b) { Poke<uint32_t>(b, 8, 1); }, false, "format version 1, this reader reads version 2",
+  ExpectRejected(g, [](auto& b) { Poke<uint32_t>(b, 8, 1); }, false, "format version 1, this reader reads version 3",
                  "version");
   ExpectRejected(g, [&](auto& b) { Poke<uint64_t>(b, 176, h.totalBytes + 64); }, true,
                  "component LocalIrr offset", "offset_out_of_range");
