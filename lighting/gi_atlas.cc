@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
-#include <sstream>
 #include <tuple>
 #include <unordered_map>
 
@@ -14,15 +13,11 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
-#include "core/input_file.h"
-#include "core/output_file.h"
 #include "lighting/gi_interp.h"
 #include "lighting/gi_pass_kernels.h"
 
 namespace gloam {
 namespace {
-
-bool KeyLess(ivec3 a, ivec3 b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); }
 
 // Distance from p to the cube of cell `key`, double.
 double CellDistance(vec3 p, ivec3 key) {
@@ -45,45 +40,6 @@ struct GiAtlas::Resident {
 
 std::string GiCellFileName(ivec3 key) {
   return "cell_" + std::to_string(key.x) + "_" + std::to_string(key.y) + "_" + std::to_string(key.z) + ".gloamgi";
-}
-
-void WriteGiManifest(const std::string& directory, const GiBakeManifest& m) {
-  char key[17];
-  std::snprintf(key, sizeof key, "%016llx", (unsigned long long)m.key);
-  std::string text = "gloam-gi-bake 1\nkey " + std::string(key) + "\ncomplete " + (m.complete ? "1" : "0") + "\ncells " +
-                     std::to_string(m.cells.size()) + "\n";
-  for (const ivec3& c : m.cells) text += std::to_string(c.x) + " " + std::to_string(c.y) + " " + std::to_string(c.z) + "\n";
-  WriteTextFile((std::filesystem::path(directory) / kGiManifestName).string(), text);
-}
-
-bool ReadGiManifest(const std::string& directory, GiBakeManifest* m) {
-  const std::string path = (std::filesystem::path(directory) / kGiManifestName).string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return false;
-  const std::vector<unsigned char> bytes = ReadInputFile(path);
-  std::istringstream in(std::string(bytes.begin(), bytes.end()));
-  std::string magic, word, keyHex;
-  int version = 0, complete = -1;
-  long long count = -1;
-  in >> magic >> version;
-  if (magic != "gloam-gi-bake" || version != 1) throw InputError(path, "not a bake manifest of this version");
-  if (!(in >> word >> keyHex) || word != "key" || keyHex.size() != 16 ||
-      keyHex.find_first_not_of("0123456789abcdef") != std::string::npos)
-    throw InputError(path, "malformed: expected \"key\" and 16 hex digits");
-  if (!(in >> word >> complete) || word != "complete" || (complete != 0 && complete != 1))
-    throw InputError(path, "malformed: expected \"complete 0\" or \"complete 1\"");
-  if (!(in >> word >> count) || word != "cells" || count < 0 || count > 1 << 20)
-    throw InputError(path, "malformed: expected \"cells N\" with N from 0 to 2^20");
-  m->key = std::stoull(keyHex, nullptr, 16);
-  m->complete = complete == 1;
-  m->cells.clear();
-  for (long long i = 0; i < count; ++i) {
-    ivec3 k;
-    if (!(in >> k.x >> k.y >> k.z)) throw InputError(path, "malformed: cell " + std::to_string(i) + " of " + std::to_string(count));
-    m->cells.push_back(k);
-  }
-  std::sort(m->cells.begin(), m->cells.end(), KeyLess);
-  return true;
 }
 
 bool CellWithin(ivec3 key, vec3 camera, float radius) { return CellDistance(camera, key) <= double(radius); }
@@ -115,14 +71,14 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
       const ivec3 key(kx, ky, kz);
       if (GiCellFileName(key) == name) present.push_back(key);
     }
-    std::sort(present.begin(), present.end(), KeyLess);
+    std::sort(present.begin(), present.end(), CellKeyLess);
     // The kept cells' keys (the slot table still describes the cells before the drop, so CellAt
     // must not be asked until Rebuild).
     std::vector<ivec3> kept;
     for (const auto& c : cells_) kept.push_back(c->key);
-    std::sort(kept.begin(), kept.end(), KeyLess);
+    std::sort(kept.begin(), kept.end(), CellKeyLess);
     for (const ivec3& key : present) {
-      if (CellDistance(camera, key) > double(radius) || std::binary_search(kept.begin(), kept.end(), key, KeyLess)) continue;
+      if (CellDistance(camera, key) > double(radius) || std::binary_search(kept.begin(), kept.end(), key, CellKeyLess)) continue;
       const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
       if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
       auto res = std::make_unique<Resident>();
@@ -137,9 +93,9 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
       r.loaded.push_back(key);
     }
   }
-  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return KeyLess(a->key, b->key); });
-  std::sort(r.loaded.begin(), r.loaded.end(), KeyLess);
-  std::sort(r.dropped.begin(), r.dropped.end(), KeyLess);
+  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return CellKeyLess(a->key, b->key); });
+  std::sort(r.loaded.begin(), r.loaded.end(), CellKeyLess);
+  std::sort(r.dropped.begin(), r.dropped.end(), CellKeyLess);
   if (!r.loaded.empty() || !r.dropped.empty()) Rebuild();
   return r;
 }
@@ -153,7 +109,7 @@ void GiAtlas::AddCell(CellBuffer buffer, const std::string& where) {
   res->key = res->view.key();
   RemoveCell(res->key);
   cells_.push_back(std::move(res));
-  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return KeyLess(a->key, b->key); });
+  std::sort(cells_.begin(), cells_.end(), [](const auto& a, const auto& b) { return CellKeyLess(a->key, b->key); });
   Rebuild();
 }
 

@@ -47,32 +47,12 @@
 #include <vector>
 
 #include "lighting/gi_irradiance.h"
+#include "lighting/gi_manifest.h"
 
 namespace gloam {
 
 std::string GiCellFileName(ivec3 key);
 
-// The bake's manifest, DIR/bake.manifest: what `gloam bake` made the folder from and which cells
-// it is made of. Written (atomically) when a bake starts, with complete 0, and again when it
-// ends; text:
-//   gloam-gi-bake 1
-//   key <16 hex digits>      (every cell of the bake carries it: GiCellHeader::bakeKey)
-//   complete <0 or 1>
-//   cells <N>
-//   <x> <y> <z>              (N lines, sorted z, y, x)
-// Rule (the renderer's CheckGiVolume below): a folder with a manifest must be complete, every
-// listed cell within the radius must be there, and every resident cell must be listed and
-// carry the key; anything else is an error naming the folder and the cells. A folder without a
-// manifest (an older bake, or cells made by hand) is read as it is, with a note.
-struct GiBakeManifest {
-  uint64_t key = 0;
-  bool complete = false;
-  std::vector<ivec3> cells;  // sorted (z, y, x)
-};
-constexpr const char* kGiManifestName = "bake.manifest";
-void WriteGiManifest(const std::string& directory, const GiBakeManifest& manifest);
-// The folder's manifest, or none; throws InputError naming the file when it is malformed.
-bool ReadGiManifest(const std::string& directory, GiBakeManifest* manifest);
 // The cube of cell `key` lies within `radius` metres of `camera` (the atlas's residency test).
 bool CellWithin(ivec3 key, vec3 camera, float radius);
 

@@ -44,11 +44,16 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "lighting/voxel_tree.h"
 
 namespace gloam {
+
+// The order of cell keys wherever cells are listed (the atlas's slots, the bake manifest): z,
+// then y, then x.
+inline bool CellKeyLess(ivec3 a, ivec3 b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); }
 
 enum GiComponent : uint32_t {
   kGiLocalIrr = 1u << 0,      // L1 SH x RGB, 12 values

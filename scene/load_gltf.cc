@@ -162,6 +162,13 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
   int w = 0, h = 0, comp = 0;
   // Its size before decoding: stb's RGBA8, tinygltf's copy, the texture and its mips.
   if (stbi_info_from_memory(bytes, size, &w, &h, &comp) && w > 0 && h > 0) {
+    if (w > kMaxTextureSide || h > kMaxTextureSide) {
+      const std::string problem = label + ": " + std::to_string(w) + " x " + std::to_string(h) +
+                                  " texels, more than " + std::to_string(kMaxTextureSide) + " on a side";
+      *err += problem + "\n";
+      if (!files.problem) files.problem = InputError(files.path, problem);
+      return false;
+    }
     files.reserved += double(w) * double(h) * 4.0 * (2.0 + 4.0 / 3.0);
     const std::string problem = AllocationProblem(files.reserved, label + ", " + std::to_string(w) + " x " +
                                                                       std::to_string(h) + " texels (with the scene's earlier images)");
@@ -865,10 +872,10 @@ Scene LoadGltf(const std::string& path) {
   // A refused file is an error even where tinygltf only warns (a missing image).
   if (files.problem) throw *files.problem;
   if (!ok) throw InputError(path, "invalid glTF: " + (err.empty() ? std::string("unknown error") : err));
-  if (!warn.empty()) std::cerr << path << ": warning: " << warn << (warn.back() == '\n' ? "" : "\n");
-
   Scene scene = GltfLoader(model, path, files.reserved).Load();
   ValidateScene(scene, path);
+  // tinygltf's warnings once the scene has loaded: a file that fails gets only Gloam's one line.
+  if (!warn.empty()) std::cerr << path << ": warning: " << warn << (warn.back() == '\n' ? "" : "\n");
   return scene;
 }
 

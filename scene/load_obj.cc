@@ -22,6 +22,8 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -49,6 +51,28 @@ void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
     begin = end + 1;
     std::string keyword;
     if (!(in >> keyword) || keyword[0] == '#') continue;
+    if (!mtl && (keyword == "f" || keyword == "l" || keyword == "p")) {
+      // Indices as written: tinyobjloader wraps one beyond int32 (4294967299 becomes 3).
+      std::string token;
+      while (in >> token && token[0] != '#') {
+        size_t from = 0;
+        for (int part = 0; part < 3 && from <= token.size(); ++part) {
+          size_t to = token.find('/', from);
+          if (to == std::string::npos) to = token.size();
+          const std::string index = token.substr(from, to - from);
+          from = to + 1;
+          if (index.empty() && part > 0) continue;  // v//vn, v/vt/
+          char* stop = nullptr;
+          errno = 0;
+          const long long value = std::strtoll(index.c_str(), &stop, 10);
+          if (index.empty() || stop != index.c_str() + index.size() || errno == ERANGE || value == 0 ||
+              value > INT32_MAX || value < -INT32_MAX)
+            throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" index \"" + index +
+                                       "\" is not an index (a non-zero integer from -2147483647 to 2147483647)");
+        }
+      }
+      continue;
+    }
     int need = -1, most = 0;  // components
     if (!mtl) {
       if (keyword == "v") need = 3, most = 7;  // x y z [w] or x y z r g b
@@ -134,6 +158,9 @@ Texture LoadTextureFile(const std::string& path, const std::string& usedBy) {
   CheckRegularFile(path);
   int w = 0, h = 0, n = 0;
   // Its size before decoding: stb's RGBA8, the texture and its mips.
+  if (stbi_info(path.c_str(), &w, &h, &n) && w > 0 && h > 0 && (w > kMaxTextureSide || h > kMaxTextureSide))
+    throw InputError(path, "the texture (" + usedBy + ") has " + std::to_string(w) + " x " + std::to_string(h) +
+                               " texels, more than " + std::to_string(kMaxTextureSide) + " on a side");
   if (stbi_info(path.c_str(), &w, &h, &n) && w > 0 && h > 0)
     CheckAllocation(double(w) * double(h) * 4.0 * (1.0 + 4.0 / 3.0), path,
                     "the texture (" + std::to_string(w) + " x " + std::to_string(h) + " texels, " + usedBy + ")");
@@ -194,7 +221,9 @@ Scene LoadObj(const std::string& path) {
     throw InputError(path, "material library \"" + mtl.missing.front() + "\" not found");
   if (!ok || !err.empty())
     throw InputError(path, "OBJ parse error: " + (err.empty() ? std::string("unknown") : err));
-  if (!warn.empty()) std::cerr << path << ": warning: " << warn;
+  // The parser's warnings are printed once the scene has loaded: a file that fails gets only
+  // Gloam's one error line.
+  const std::string parserWarnings = warn;
 
   const size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3,
                nt = attrib.texcoords.size() / 2;
@@ -379,6 +408,7 @@ Scene LoadObj(const std::string& path) {
     }
   }
   ValidateScene(scene, path);
+  if (!parserWarnings.empty()) std::cerr << path << ": warning: " << parserWarnings;
   return scene;
 }
 

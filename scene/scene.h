@@ -34,6 +34,10 @@ struct TextureMip {
   std::vector<uint32_t> texels;  // RGBA8, R in the lowest byte, rows top to bottom, no padding
 };
 
+// The largest texture side Gloam loads (the largest a D3D12 or Vulkan GPU must sample): a file
+// that claims more is refused before it is decoded, however few bytes it has.
+constexpr int kMaxTextureSide = 16384;
+
 struct Texture {
   std::string name;  // the file or glTF image name, for error messages
   bool srgb = true;

@@ -194,6 +194,17 @@ TEST(InputRules, MemoryBudgetIsCheckedBeforeAllocating) {
   test::WriteText(dir / "bigtex.obj", "mtllib bigtex.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
   e = LoadError(dir / "bigtex.obj");
   EXPECT_TRUE(Contains(e, "zeros.png") && Contains(e, "16000 x 16000") && Contains(e, "memory budget")) << e;
+
+  // A thin texture well inside the budget but taller than any GPU samples (a fuzz finding: a
+  // 300-byte PNG that claimed 4 x 655364 texels took 4 s to decode).
+  test::WriteBytes(dir / "tall.png", ZeroPng(4, 20000));
+  test::WriteText(dir / "tall.gltf", TexturedDoc({{"uri", "tall.png"}}).GltfDataUri());
+  e = LoadError(dir / "tall.gltf");
+  EXPECT_TRUE(Contains(e, "tall.gltf") && Contains(e, "4 x 20000 texels, more than 16384 on a side")) << e;
+  test::WriteText(dir / "tall.mtl", "newmtl m\nKd 1 1 1\nmap_Kd tall.png\n");
+  test::WriteText(dir / "tall.obj", "mtllib tall.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+  e = LoadError(dir / "tall.obj");
+  EXPECT_TRUE(Contains(e, "tall.png") && Contains(e, "4 x 20000 texels, more than 16384 on a side")) << e;
 }
 
 TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
@@ -207,6 +218,13 @@ TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
       {"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2"},
       {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 inf\nf 1//1 2//1 3//1\n", "line 4"},
       {"v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n", "line 2"},
+      // Indices as written, never wrapped (tinyobjloader made 4294967299 index 3).
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4294967299\n", "line 4: \"f\" index \"4294967299\" is not an index"},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -2147483649\n", "index \"-2147483649\""},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n", "index \"99999999999999999999\""},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/x 3/1\n", "index \"x\""},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 0 3\n", "index \"0\""},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3.5\n", "index \"3.5\""},
   };
   int k = 0;
   for (const auto& c : cases) {
@@ -219,9 +237,16 @@ TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
   test::WriteText(dir / "mtl.obj", "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
   const std::string e = LoadError(dir / "mtl.obj");
   EXPECT_TRUE(Contains(e, "bad.mtl") && Contains(e, "line 2") && Contains(e, "Kd")) << e;
-  // Comments, w and vertex colours are fine.
-  test::WriteText(dir / "good.obj", "# c\nv 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 # end\nvt 0.5\nf 1 2 3\n");
+  // Comments, w, vertex colours, relative and slashed indices are fine.
+  test::WriteText(dir / "good.obj", "# c\nv 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 # end\nvt 0.5\nvn 0 0 1\n"
+                                    "f 1 2 3\nf -3 -2 -1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n");
   EXPECT_EQ(LoadScene((dir / "good.obj").string()).meshes.size(), 1u);
+  // A file that fails gets Gloam's one line, not the parser's warnings before it.
+  test::WriteText(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 5\n");
+  testing::internal::CaptureStderr();
+  const std::string range = LoadError(dir / "range.obj");
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_TRUE(Contains(range, "range.obj") && Contains(range, "vertex index")) << range;
 }
 
 TEST(StrictInput, NothingToDrawIsAnErrorUnlessAllowed) {
