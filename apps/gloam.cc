@@ -4,6 +4,7 @@
 // with status 2; no output file is written unless the frame rendered.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,26 @@ const char* kUsage =
     "  --max-memory MB        the memory budget a file may ask for (default: 3/4 of the\n"
     "                         machine's memory); larger requests are errors naming the field\n"
     "  --allow-empty          a scene file with nothing to draw loads (by default an error)\n";
+
+// An error message as one line a terminal shows whole: control characters (a newline in a
+// camera name) escaped, and at most 1,000 characters (a message quoting a 4 MB data URI).
+std::string OneLine(const std::string& message) {
+  std::string out;
+  for (unsigned char c : message) {
+    if (out.size() >= 1000) {
+      out += "... (" + std::to_string(message.size()) + " characters in all)";
+      break;
+    }
+    if (c < 0x20 || c == 0x7F) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    } else {
+      out += char(c);
+    }
+  }
+  return out;
+}
 
 // Takes the input-policy options (core/input_file.h) out of args, wherever they stand.
 void TakeInputPolicy(std::vector<std::string>& args) {
@@ -85,13 +106,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "gloam: error: unknown command '%s'\n\n%s", cmd.c_str(), gloam::kUsage);
     return 2;
   } catch (const gloam::InputError& e) {
-    std::fprintf(stderr, "gloam: error: %s\n", e.what());
+    std::fprintf(stderr, "gloam: error: %s\n", gloam::OneLine(e.what()).c_str());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the system refuses (longer than PATH_MAX, a component too long): bad input too.
+    std::fprintf(stderr, "gloam: error: %s: %s\n", gloam::OneLine(e.path1().string()).c_str(), e.code().message().c_str());
     return 2;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "gloam: error: out of memory\n");
     return 3;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "gloam: error: %s\n", e.what());
+    std::fprintf(stderr, "gloam: error: %s\n", gloam::OneLine(e.what()).c_str());
     return 3;
   }
 }

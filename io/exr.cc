@@ -8,6 +8,7 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStdIO.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
@@ -33,6 +34,122 @@ Imf::Slice SliceOf(Imf::PixelType type, const Plane<T>& plane, const Imath::Box2
   return Imf::Slice::Make(type, plane.data(), dataWindow, sizeof(T), sizeof(T) * size_t(plane.rowStride()));
 }
 
+// The file's structure, checked before OpenEXR reads it: OpenEXR 3.1 trusts an attribute's
+// byte size (a 1 KB file claiming a 2 GB string made it allocate and fill 2 GB, seconds per file)
+// and sizes its chunk offset table from the data window and tiles before anything else is
+// checked. Layout (OpenEXR's "file layout"): magic, version word (low byte 2; flags 0x200 tiled,
+// 0x400 long names, 0x800 deep, 0x1000 multi-part), then per part a header of attributes
+// (name\0 type\0 int32 size, value), ended by an empty name; a multi-part list ends with an empty
+// header. Every attribute must fit in the file, and each part's chunk offset table (8 bytes a
+// chunk, at least as many chunks as its data window needs) must fit in what follows the headers.
+void CheckExrStructure(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open: " + ErrnoText(errno));
+  in.seekg(0, std::ios::end);
+  const int64_t fileSize = int64_t(in.tellg());
+  in.seekg(0);
+  auto fail = [&](const std::string& what) { throw InputError(path, "not a readable EXR: " + what); };
+  auto readBytes = [&](void* out, size_t n) {
+    if (!in.read(static_cast<char*>(out), std::streamsize(n))) fail("truncated header");
+  };
+  uint32_t magic = 0, version = 0;
+  readBytes(&magic, 4);
+  if (magic != 20000630u) fail("bad magic number");
+  readBytes(&version, 4);
+  if ((version & 0xFF) != 2) fail("file format version " + std::to_string(version & 0xFF) + ", not 2");
+  const bool tiledFile = version & 0x200, longNames = version & 0x400, multiPart = version & 0x1000;
+  if (version & 0x800) fail("deep data is not supported");
+  const size_t maxName = longNames ? 255 : 31;
+  auto readName = [&](std::string* name) {
+    name->clear();
+    for (char c; ;) {
+      readBytes(&c, 1);
+      if (c == '\0') return;
+      if (name->size() == maxName) fail("an attribute name or type longer than " + std::to_string(maxName) + " bytes");
+      name->push_back(c);
+    }
+  };
+  struct Part {
+    bool hasWindow = false, tiled = false;
+    int64_t width = 0, height = 0, tileX = 0, tileY = 0, chunkCount = -1;
+    int compression = 0;
+  };
+  std::vector<Part> parts;
+  for (;;) {
+    Part part;
+    part.tiled = tiledFile;
+    int attributes = 0;
+    std::string name, type;
+    for (;; ++attributes) {
+      readName(&name);
+      if (name.empty()) break;
+      if (attributes == 100000) fail("more than 100000 attributes in a header");
+      readName(&type);
+      int32_t size = 0;
+      readBytes(&size, 4);
+      const int64_t at = int64_t(in.tellg());
+      if (size < 0 || size > fileSize - at)
+        fail("attribute \"" + name + "\" claims " + std::to_string(size) + " bytes, the file has " +
+             std::to_string(fileSize - at) + " left");
+      if (name == "dataWindow" && type == "box2i" && size == 16) {
+        int32_t box[4];
+        readBytes(box, 16);
+        part.hasWindow = true;
+        part.width = int64_t(box[2]) - box[0] + 1;
+        part.height = int64_t(box[3]) - box[1] + 1;
+      } else if (name == "tiles" && type == "tiledesc" && size == 9) {
+        uint32_t tile[2];
+        readBytes(tile, 8);
+        part.tileX = tile[0];
+        part.tileY = tile[1];
+        in.seekg(1, std::ios::cur);
+      } else if (name == "compression" && type == "compression" && size == 1) {
+        unsigned char c = 0;
+        readBytes(&c, 1);
+        part.compression = c;
+      } else if (name == "chunkCount" && type == "int" && size == 4) {
+        int32_t n = 0;
+        readBytes(&n, 4);
+        part.chunkCount = n;
+      } else if (name == "type" && type == "string") {
+        std::string t(size_t(size), '\0');  // size checked against the file above
+        readBytes(t.data(), t.size());
+        if (t == "tiledimage") part.tiled = true;
+        if (t == "deepscanline" || t == "deeptile") fail("deep data is not supported");
+      } else {
+        in.seekg(size, std::ios::cur);
+      }
+    }
+    if (!part.hasWindow) fail("a header without a dataWindow");
+    if (part.width <= 0 || part.height <= 0 || part.width > kMaxReadSide || part.height > kMaxReadSide)
+      throw InputError(path, "unsupported data window " + std::to_string(part.width) + " x " + std::to_string(part.height));
+    parts.push_back(part);
+    if (!multiPart) break;
+    if (in.peek() == 0) break;  // the empty header ending the list
+    if (parts.size() == 1024) fail("more than 1024 parts");
+  }
+  int64_t chunks = 0;
+  for (const Part& p : parts) {
+    // Scan lines per chunk of each compression (OpenEXR's table): none, RLE, ZIPS 1; ZIP, PXR24
+    // 16; PIZ, B44, B44A, DWAA 32; DWAB 256.
+    static const int kLinesPerChunk[10] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
+    int64_t need = 0;
+    if (p.tiled) {
+      if (p.tileX <= 0 || p.tileY <= 0) fail("tiles of size " + std::to_string(p.tileX) + " x " + std::to_string(p.tileY));
+      need = ((p.width + p.tileX - 1) / p.tileX) * ((p.height + p.tileY - 1) / p.tileY);  // level 0 alone
+    } else {
+      const int lines = p.compression >= 0 && p.compression < 10 ? kLinesPerChunk[p.compression] : 1;
+      need = (p.height + lines - 1) / lines;
+    }
+    if (p.chunkCount >= 0) need = std::max<int64_t>(need, p.chunkCount);
+    chunks += need;
+  }
+  const int64_t rest = fileSize - int64_t(in.tellg());
+  if (chunks > rest / 8)
+    fail(std::to_string(chunks) + " chunks need an offset table of " + std::to_string(chunks * 8) + " bytes, the file has " +
+         std::to_string(rest) + " after its headers");
+}
+
 // Opens `path` for reading and checks what every reader needs: it exists, it is an image we can
 // hold, every channel is full resolution.
 struct OpenedExr {
@@ -43,6 +160,7 @@ struct OpenedExr {
 
 OpenedExr OpenExr(const std::string& path) {
   CheckRegularFile(path);  // core/input_file.h: exists, regular (a FIFO would block)
+  CheckExrStructure(path);
   OpenedExr r;
   r.file = std::make_unique<Imf::InputFile>(path.c_str());
   r.dw = r.file->header().dataWindow();
@@ -164,14 +282,12 @@ ExrImage ReadExr(const std::string& path) {
     image.width = exr.width;
     image.height = exr.height;
     const Imf::ChannelList& channels = exr.file->header().channels();
-    for (auto it = channels.begin(); it != channels.end(); ++it) {
-      image.names.emplace_back(it.name());
-      image.planes.emplace_back(exr.width, exr.height);
-    }
+    for (auto it = channels.begin(); it != channels.end(); ++it) image.names.emplace_back(it.name());
     if (image.names.empty()) throw InputError(path, "no channels");
     CheckAllocation(double(exr.width) * double(exr.height) * 4.0 * double(image.names.size()), path,
                     std::to_string(image.names.size()) + " channels of " + std::to_string(exr.width) + " x " +
                         std::to_string(exr.height));
+    for (size_t i = 0; i < image.names.size(); ++i) image.planes.emplace_back(exr.width, exr.height);
     // Slices are inserted after all planes exist: the vector must not reallocate under them.
     // OpenEXR converts HALF and UINT channels to the FLOAT slices.
     Imf::FrameBuffer fb;
@@ -188,6 +304,8 @@ Plane<uint32_t> ReadExrUint(const std::string& path, const std::string& channel)
     const Imf::Channel* c = exr.file->header().channels().findChannel(channel);
     if (!c) throw InputError(path, "no channel " + channel);
     if (c->type != Imf::UINT) throw InputError(path, "channel " + channel + " is not UINT");
+    CheckAllocation(double(exr.width) * double(exr.height) * 4.0, path,
+                    "channel " + channel + " of " + std::to_string(exr.width) + " x " + std::to_string(exr.height));
     Plane<uint32_t> plane(exr.width, exr.height);
     Imf::FrameBuffer fb;
     fb.insert(channel, SliceOf(Imf::UINT, plane, exr.dw));

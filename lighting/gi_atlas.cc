@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "lighting/gi_interp.h"
 #include "lighting/gi_pass_kernels.h"
 
@@ -79,8 +80,9 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
     std::sort(kept.begin(), kept.end(), CellKeyLess);
     for (const ivec3& key : present) {
       if (CellDistance(camera, key) > double(radius) || std::binary_search(kept.begin(), kept.end(), key, CellKeyLess)) continue;
-      const std::string path = (std::filesystem::path(directory_) / GiCellFileName(key)).string();
-      if (!std::filesystem::is_regular_file(path, ec)) continue;  // absent cell
+      // The listing found the name: a folder, FIFO or link out of the folder in its place is an
+      // error (core/input_file.h's rules), not an absent cell.
+      const std::string path = ResolveInside(directory_, GiCellFileName(key), directory_, "a GI cell");
       auto res = std::make_unique<Resident>();
       res->key = key;
       res->buffer = ReadCellFile(path);

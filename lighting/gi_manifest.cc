@@ -50,6 +50,10 @@ bool ReadGiManifest(const std::string& directory, GiBakeManifest* m) {
   }
   if (in >> word) throw InputError(path, "malformed: more than the " + std::to_string(count) + " cells it announces");
   std::sort(m->cells.begin(), m->cells.end(), CellKeyLess);
+  for (size_t i = 1; i < m->cells.size(); ++i)
+    if (m->cells[i] == m->cells[i - 1])
+      throw InputError(path, "malformed: cell " + std::to_string(m->cells[i].x) + " " + std::to_string(m->cells[i].y) +
+                                 " " + std::to_string(m->cells[i].z) + " is listed twice");
   return true;
 }
 

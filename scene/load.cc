@@ -28,13 +28,26 @@ Scene LoadScene(const std::string& path) {
   scene.name = path;
 
   const fs::path cameras = p.parent_path() / "cameras.json";
-  if (fs::exists(cameras, ec)) LoadCamerasJson(cameras.string(), scene);  // a FIFO or folder is an error
+  if (fs::exists(cameras, ec) || fs::is_symlink(cameras, ec)) {
+    // Inside the scene's folder like every file it names (a link out of it is refused).
+    const std::string folder = p.parent_path().empty() ? "." : p.parent_path().string();
+    LoadCamerasJson(ResolveInside(folder, "cameras.json", path, "the cameras.json beside it"), scene);  // a FIFO or folder is an error
+  }
 
   ValidateScene(scene, path);
   // Nothing to draw is an error, not an empty frame: random bytes or a UTF-16 file read as OBJ
   // parse to nothing, and an exported scene whose meshes went missing renders black.
-  uint64_t triangles = 0;
-  for (const Instance& in : scene.instances) triangles += scene.meshes[in.mesh].triangleCount();
+  uint64_t triangles = 0, vertices = 0;
+  for (const Instance& in : scene.instances) {
+    triangles += scene.meshes[in.mesh].triangleCount();
+    vertices += scene.meshes[in.mesh].vertexCount();
+  }
+  // Instancing multiplies what a frame holds: the rasterizer transforms every instance's vertices
+  // into per-frame arrays (raster/setup.h FrameVertices, 20 bytes a vertex), so a few MB of glTF
+  // with 20,000 instances of a large mesh would need tens of GB.
+  CheckAllocation(double(vertices) * 20.0, path,
+                  std::to_string(vertices) + " instanced vertices (" + std::to_string(triangles) +
+                      " instanced triangles) transformed per frame");
   if (triangles == 0 && !GlobalInputPolicy().allowEmptyScene)
     throw InputError(path, "has nothing to draw (no triangle in any instance); --allow-empty renders it anyway");
   return scene;

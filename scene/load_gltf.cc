@@ -50,10 +50,13 @@ struct GltfFiles {
 };
 bool GltfFileExists(const std::string& file, void* user) {
   GltfFiles& f = *static_cast<GltfFiles*>(user);
+  // tinygltf looks for a file in the scene's folder, then in the current directory ("."): only
+  // the first is the scene's file; the second would make the result depend on where gloam runs.
+  const bool inFolder = file.size() > f.folder.size() + 1 && file.compare(0, f.folder.size(), f.folder) == 0 &&
+                        file[f.folder.size()] == '/';
+  if (!inFolder) return false;
   try {
-    const std::string uri = file.size() > f.folder.size() + 1 && file.compare(0, f.folder.size(), f.folder) == 0
-                                ? file.substr(f.folder.size() + 1)
-                                : file;
+    const std::string uri = file.substr(f.folder.size() + 1);
     ResolveInside(f.folder, uri, f.path, "a file it names");
   } catch (const InputError& e) {
     if (!f.problem) f.problem = e;
@@ -94,8 +97,10 @@ uint32_t ReadU32(const unsigned char* p) {
 }
 
 // Checks the .glb container (header and chunk table) so that tinygltf only ever sees chunks
-// that lie inside the file. Returns the byte count tinygltf should read.
-size_t CheckGlbContainer(const std::vector<unsigned char>& b, const std::string& path) {
+// that lie inside the file, and drops chunks of unknown types, which the glTF spec says a loader
+// must ignore (tinygltf 2.7 takes the chunk after JSON as BIN whatever its type): `b` is then
+// rewritten as header, JSON, first BIN. Returns the byte count tinygltf should read.
+size_t CheckGlbContainer(std::vector<unsigned char>& b, const std::string& path) {
   if (b.size() < 12)
     throw InputError(path, "truncated .glb: " + std::to_string(b.size()) +
                                " bytes, shorter than the 12-byte header");
@@ -109,6 +114,8 @@ size_t CheckGlbContainer(const std::vector<unsigned char>& b, const std::string&
                                " bytes, file has " + std::to_string(b.size()));
   size_t offset = 12;
   int chunk = 0;
+  size_t jsonAt = 0, binAt = 0;  // chunk offsets (0: none)
+  bool unknown = false;
   while (offset < length) {
     if (length - offset < 8)
       throw InputError(path, "truncated .glb: chunk " + std::to_string(chunk) +
@@ -120,11 +127,23 @@ size_t CheckGlbContainer(const std::vector<unsigned char>& b, const std::string&
                                  std::to_string(length - offset - 8) + " remain");
     if (chunk == 0 && chunkType != 0x4E4F534Au)  // "JSON"
       throw InputError(path, "invalid .glb: the first chunk is not JSON");
+    if (chunk == 0) jsonAt = offset;
+    else if (chunkType == 0x004E4942u && binAt == 0) binAt = offset;  // "BIN\0"
+    else unknown = true;  // an unknown type, or a second BIN (the spec allows one)
     offset += 8 + size_t(chunkLength);
     ++chunk;
   }
   if (chunk == 0) throw InputError(path, "truncated .glb: no JSON chunk");
-  return length;
+  if (!unknown) return length;
+  std::vector<unsigned char> kept(b.begin(), b.begin() + 12);
+  for (const size_t at : {jsonAt, binAt}) {
+    if (at == 0) continue;
+    kept.insert(kept.end(), b.begin() + long(at), b.begin() + long(at + 8 + ReadU32(&b[at])));
+  }
+  const uint32_t keptLength = uint32_t(kept.size());
+  std::memcpy(&kept[8], &keptLength, 4);
+  b = std::move(kept);
+  return keptLength;
 }
 
 // tinygltf image callback: decodes to RGBA8, after checking that an embedded image's buffer
@@ -134,8 +153,9 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
                  void* userData) {
   GltfFiles& files = *static_cast<GltfFiles*>(userData);
   const tinygltf::Model* model = files.model;
+  const std::string& named = image->uri.empty() ? image->name : image->uri;
   const std::string label = "image " + std::to_string(imageIndex) + " (\"" +
-                            (image->uri.empty() ? image->name : image->uri) + "\")";
+                            (named.rfind("data:", 0) == 0 ? std::string("a data URI") : named.substr(0, 200)) + "\")";
   if (image->bufferView >= 0) {
     if (size_t(image->bufferView) >= model->bufferViews.size()) {
       *err += label + ": buffer view " + std::to_string(image->bufferView) + " does not exist\n";
@@ -157,6 +177,12 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
   }
   if (size <= 0 || bytes == nullptr) {
     *err += label + ": no image data\n";
+    return false;
+  }
+  const ImageSignature format = SniffImage(bytes, size_t(size));  // scene/scene.h
+  if (format != ImageSignature::Png && format != ImageSignature::Jpeg) {
+    *err += label + ": not a PNG or JPEG image (glTF's image formats)\n";
+    if (!files.problem) files.problem = InputError(files.path, label + ": not a PNG or JPEG image (glTF's image formats)");
     return false;
   }
   int w = 0, h = 0, comp = 0;
@@ -826,7 +852,7 @@ class GltfLoader {
 }  // namespace
 
 Scene LoadGltf(const std::string& path) {
-  const std::vector<unsigned char> bytes = ReadInputFile(path);
+  std::vector<unsigned char> bytes = ReadInputFile(path);
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
   std::string ext = fs::path(path).extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));

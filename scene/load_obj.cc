@@ -22,9 +22,11 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -42,7 +44,16 @@ namespace {
 namespace fs = std::filesystem;
 
 // The strict number check above, over the whole text of an OBJ (mtl = false) or MTL file.
-void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
+// What an OBJ holds, counted by CheckNumbers: the memory estimate before tinyobjloader parses.
+struct ObjCounts {
+  uint64_t vertices = 0, normals = 0, texcoords = 0, corners = 0, faces = 0;
+};
+
+ObjCounts CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
+  ObjCounts counts;
+  if (const size_t nul = text.find('\0'); nul != std::string::npos)
+    throw InputError(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + long(nul), '\n')) +
+                               ": a NUL byte: binary data, not a text " + (mtl ? "MTL" : "OBJ") + " file");
   size_t begin = 0;
   for (int line = 1; begin < text.size(); ++line) {
     size_t end = text.find('\n', begin);
@@ -54,7 +65,9 @@ void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
     if (!mtl && (keyword == "f" || keyword == "l" || keyword == "p")) {
       // Indices as written: tinyobjloader wraps one beyond int32 (4294967299 becomes 3).
       std::string token;
+      ++counts.faces;
       while (in >> token && token[0] != '#') {
+        ++counts.corners;
         size_t from = 0;
         for (int part = 0; part < 3 && from <= token.size(); ++part) {
           size_t to = token.find('/', from);
@@ -83,6 +96,7 @@ void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
       else if (keyword == "Ns" || keyword == "Ni" || keyword == "d" || keyword == "Tr") need = 1, most = 1;
     }
     if (need < 0) continue;
+    if (!mtl) (keyword == "v" ? counts.vertices : keyword == "vn" ? counts.normals : counts.texcoords) += 1;
     std::string token;
     int count = 0;
     while (in >> token) {
@@ -91,7 +105,9 @@ void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
       if (mtl && count == 0 && token == "xyz") continue;     // CIE XYZ components follow
       char* stop = nullptr;
       const double x = std::strtod(token.c_str(), &stop);
-      if (stop == token.c_str() || *stop != '\0' || !std::isfinite(x) || std::abs(x) > 3.4e38)
+      // Decimal only: strtod also reads hex ("0x2"), which tinyobjloader reads as 0.
+      const bool decimal = token.find_first_not_of("0123456789+-.eE") == std::string::npos;
+      if (!decimal || stop == token.c_str() || *stop != '\0' || !std::isfinite(x) || std::abs(x) > 3.4e38)
         throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" component \"" + token +
                                    "\" is not a finite number");
       ++count;
@@ -101,6 +117,7 @@ void CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
                                  " components, expected " +
                                  (need == most ? std::to_string(need) : std::to_string(need) + " to " + std::to_string(most)));
   }
+  return counts;
 }
 
 // Resolves mtllib names against the OBJ's folder and remembers which MTL each material came
@@ -156,6 +173,17 @@ Texture LoadTextureFile(const std::string& path, const std::string& usedBy) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path, "texture file not found (" + usedBy + ")");
   CheckRegularFile(path);
+  {
+    // PNG, JPEG, BMP or TGA (by name: it has no signature); scene/scene.h's SniffImage.
+    unsigned char head[8] = {};
+    std::ifstream in(path, std::ios::binary);
+    in.read(reinterpret_cast<char*>(head), 8);
+    const size_t got = size_t(in.gcount());
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (SniffImage(head, got) == ImageSignature::Unknown && ext != ".tga")
+      throw InputError(path, "not a PNG, JPEG, BMP or TGA image (" + usedBy + ")");
+  }
   int w = 0, h = 0, n = 0;
   // Its size before decoding: stb's RGBA8, the texture and its mips.
   if (stbi_info(path.c_str(), &w, &h, &n) && w > 0 && h > 0 && (w > kMaxTextureSide || h > kMaxTextureSide))
@@ -195,11 +223,19 @@ float RoughnessFromShininess(float ns) {
 }  // namespace
 
 Scene LoadObj(const std::string& path) {
-  // tinyobjloader keeps every vertex in memory: about 3 times the file's bytes at most.
-  CheckAllocation(3.0 * double(CheckRegularFile(path)), path, "parsing the file");
+  CheckRegularFile(path);
   const std::vector<unsigned char> bytes = ReadInputFile(path);
   const std::string text(bytes.begin(), bytes.end());
-  CheckNumbers(text, path, false);
+  const ObjCounts counts = CheckNumbers(text, path, false);
+  // What parsing and converting it hold at once, from the counts (measured: 52 MB of "f 1 2 3"
+  // took 2.5 GB): tinyobjloader's attributes (12, 12 and 8 bytes), its per-corner index (12)
+  // and per-face records (9), and Gloam's mesh: per corner up to one vertex (48 bytes with its
+  // dedup entry) and its index (4).
+  CheckAllocation(double(counts.vertices) * 12 + double(counts.normals) * 12 + double(counts.texcoords) * 8 +
+                      double(counts.corners) * (12 + 48 + 4) + double(counts.faces) * 9 + double(bytes.size()),
+                  path,
+                  std::to_string(counts.vertices) + " vertices and " + std::to_string(counts.corners) +
+                      " face corners (parsed and converted)");
   std::istringstream in(text);
   const fs::path objPath(path);
 

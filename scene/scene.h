@@ -16,6 +16,8 @@
 //   values are sRGB-encoded (glTF base colour textures are); the sampler decodes them to linear.
 // Thread safety: immutable after loading; any number of threads may read it.
 #pragma once
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -37,6 +39,18 @@ struct TextureMip {
 // The largest texture side Gloam loads (the largest a D3D12 or Vulkan GPU must sample): a file
 // that claims more is refused before it is decoded, however few bytes it has.
 constexpr int kMaxTextureSide = 16384;
+
+// An image file's format by its signature (the first bytes): glTF's images must be PNG or JPEG,
+// an OBJ's textures PNG, JPEG, BMP or TGA (which has none). stb_image would also decode PNM and
+// PSD, and a truncated PNM (19 bytes claiming 16384 x 16384) from nothing.
+enum class ImageSignature { Unknown, Png, Jpeg, Bmp };
+inline ImageSignature SniffImage(const unsigned char* bytes, size_t size) {
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (size >= 8 && std::equal(kPng, kPng + 8, bytes)) return ImageSignature::Png;
+  if (size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) return ImageSignature::Jpeg;
+  if (size >= 2 && bytes[0] == 'B' && bytes[1] == 'M') return ImageSignature::Bmp;
+  return ImageSignature::Unknown;
+}
 
 struct Texture {
   std::string name;  // the file or glTF image name, for error messages

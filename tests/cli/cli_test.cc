@@ -3,6 +3,7 @@
 // output file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -144,6 +145,7 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
     std::string args, mention;
   } cases[] = {
       {"render --threads 0", "--threads"},
+      {"render --frames 0", "--frames: expected an integer from 1 to 10000"},  // said "a thread count"
       {"render --threads lots", "--threads"},
       {"render --size 0x100", "--size"},
       {"render --size 100000x10", "--size"},
@@ -672,6 +674,65 @@ TEST(Cli, HarnessWritesTheSpeedAgainstErrorTable) {
     EXPECT_TRUE(fs::exists(dir / (c.base + ".json")));
     EXPECT_FALSE(fs::is_empty(dir / "cache"));
   }
+}
+
+// Cases of the hostile-input probe of 2026-12-18 that the command line shows.
+TEST(Cli, ProbeFindingsExitWithOneErrorLine) {
+  const fs::path dir = test::ScratchDir("cli-probe");
+  // A buffer the glTF names, present in the current directory but not in the scene's folder:
+  // tinygltf used to fall back to "./secret.bin" and render it.
+  fs::create_directories(dir / "scene");
+  const std::vector<float> tri = {0, 0, -2, 1, 0, -2, 0, 1, -2};
+  {
+    std::ofstream(dir / "secret.bin", std::ios::binary).write(reinterpret_cast<const char*>(tri.data()), 36);
+    std::ofstream(dir / "scene" / "b.gltf")
+        << R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"secret.bin"}],)"
+        << R"("bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,)"
+        << R"("count":3,"type":"VEC3","min":[0,0,-2],"max":[1,1,-2]}],"meshes":[{"primitives":[{"attributes":)"
+        << R"({"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]})";
+  }
+  const CliRun cwd = Shell("cd " + dir.string() + " && " + std::string(GLOAM_EXE) +
+                           " render scene/b.gltf --no-gi --size 16x9 --quiet --no-output");
+  EXPECT_EQ(cwd.status, 2) << cwd.output;
+  EXPECT_NE(cwd.output.find("secret.bin"), std::string::npos) << cwd.output;
+  // A path longer than PATH_MAX: exit 2 and the system's reason (was exit 3 and a
+  // std::filesystem exception's text).
+  std::string deep = dir.string();
+  while (deep.size() < 5000) deep += "/" + std::string(200, 'd');
+  const CliRun longPath = Gloam("render " + deep + "/s.gltf --no-gi --quiet --no-output");
+  EXPECT_EQ(longPath.status, 2) << longPath.output.substr(0, 300);
+  EXPECT_NE(longPath.output.find("File name too long"), std::string::npos) << longPath.output.substr(0, 300);
+  // One line, at most about 1,000 characters, whatever the message quotes.
+  const CliRun named = Gloam("render '" + dir.string() + "/" + std::string(250, 'n') + "\n" + std::string(900, 'm') +
+                             ".gltf' --quiet --no-output");
+  EXPECT_EQ(named.status, 2);
+  EXPECT_EQ(std::count(named.output.begin(), named.output.end(), '\n'), 1) << named.output;
+  EXPECT_LT(named.output.size(), 1100u);
+  EXPECT_NE(named.output.find("\\x0a"), std::string::npos) << named.output;
+
+  // A GI folder whose listed cell is a folder, or whose manifest lists a cell twice.
+  const fs::path gi = dir / "gi";
+  ASSERT_EQ(Gloam("bake room --out " + gi.string() + " --directions 16 --max-bounces 1 --quiet").status, 0);
+  auto render = [&] { return Gloam("render room --gi " + gi.string() + " --size 16x9 --quiet --no-output"); };
+  fs::rename(gi / "cell_0_0_0.gloamgi", dir / "cell.keep");
+  fs::create_directory(gi / "cell_0_0_0.gloamgi");
+  CliRun r = render();
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("cell_0_0_0.gloamgi: is a folder, not a file"), std::string::npos) << r.output;
+  fs::remove(gi / "cell_0_0_0.gloamgi");
+  fs::rename(dir / "cell.keep", gi / "cell_0_0_0.gloamgi");
+  ASSERT_EQ(render().status, 0);
+  std::string manifest;
+  {
+    std::ifstream in(gi / "bake.manifest");
+    manifest.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const size_t first = manifest.find('\n', manifest.find("cells ")) + 1, second = manifest.find('\n', first) + 1;
+  manifest.replace(second, manifest.find('\n', second) + 1 - second, manifest.substr(first, second - first));
+  { std::ofstream(gi / "bake.manifest") << manifest; }
+  r = render();
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("is listed twice"), std::string::npos) << r.output;
 }
 
 }  // namespace

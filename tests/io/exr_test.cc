@@ -13,6 +13,7 @@
 #include <bit>
 #include <cmath>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -299,6 +300,38 @@ TEST(Exr, ReadErrorsNameTheFile) {
   const std::string missing = (dir / "missing.exr").string();
   EXPECT_EQ(ErrorOf([&] { ReadExr(missing); }), missing + ": file not found");
   EXPECT_EQ(ErrorOf([&] { ReadExr(dir.string()); }), dir.string() + ": is a folder, not a file");
+}
+
+// A header's sizes are checked before OpenEXR trusts them: an attribute claiming more bytes than
+// the file has (OpenEXR allocated and filled them: a fuzz finding, seconds per 1 KB file), a data
+// window beyond the reader's limit, and one whose chunk offset table cannot be in the file.
+TEST(Exr, HeaderSizesAreCheckedBeforeOpenExrReadsThem) {
+  const fs::path dir = test::ScratchDir("exr_header_sizes");
+  const GBuffer g = MakeTestGBuffer(16, 8);
+  const std::string good = (dir / "good.exr").string();
+  WriteGBufferExr(good, g);
+  std::ifstream in(good, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto edited = [&](const std::string& name, const std::string& attribute, size_t offset, int32_t value) {
+    std::string b = bytes;
+    const size_t at = b.find(attribute);
+    EXPECT_NE(at, std::string::npos) << attribute;
+    std::memcpy(&b[at + attribute.size() + offset], &value, 4);
+    const std::string p = (dir / name).string();
+    std::ofstream(p, std::ios::binary) << b;
+    return p;
+  };
+  const std::string compressionKey("compression\0compression\0", 24), windowKey("dataWindow\0box2i\0", 17);
+  const std::string huge = edited("huge-attribute.exr", compressionKey, 0, 0x70000000);
+  std::string e = ErrorOf([&] { ReadExr(huge); });
+  EXPECT_EQ(e.rfind(huge + ": not a readable EXR: attribute \"compression\" claims 1879048192 bytes", 0), 0u) << e;
+  const std::string tall = edited("tall.exr", windowKey, 4 + 12, 1 << 30);  // max.y
+  e = ErrorOf([&] { ReadExrUint(tall, "materialId"); });
+  EXPECT_EQ(e, tall + ": unsupported data window 16 x 1073741825") << e;
+  const std::string table = edited("table.exr", windowKey, 4 + 12, 60000);
+  e = ErrorOf([&] { ReadExr(table); });
+  EXPECT_NE(e.find("chunks need an offset table of"), std::string::npos) << e;
+  EXPECT_EQ(ReadExr(good).width, 16);
 }
 
 }  // namespace

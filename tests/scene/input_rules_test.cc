@@ -5,6 +5,8 @@
 // small PNG of 16000 x 16000 texels); and no silent wrong output: OBJ and MTL numbers read
 // strictly, a scene with nothing to draw, a field of view that cannot render.
 #include <gtest/gtest.h>
+
+#include <cstring>
 #include <sys/stat.h>
 #include <zlib.h>
 
@@ -88,6 +90,12 @@ TEST(InputRules, OnlyRegularFilesAreRead) {
   test::WriteText(dir / "folder.gltf", TexturedDoc({{"uri", "folder.png"}}).GltfDataUri());
   e = LoadError(dir / "folder.gltf");
   EXPECT_TRUE(Contains(e, "folder.png") && Contains(e, "folder")) << e;
+
+  // An OBJ's map_Kd naming a folder (it gave "std::bad_alloc").
+  test::WriteText(dir / "folder.mtl", "newmtl m\nKd 1 1 1\nmap_Kd folder.png\n");
+  test::WriteText(dir / "folder.obj", "mtllib folder.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+  e = LoadError(dir / "folder.obj");
+  EXPECT_TRUE(Contains(e, "folder.png: is a folder, not a file")) << e;
 
   ASSERT_EQ(mkfifo((dir / "scene.gltf").c_str(), 0600), 0);
   e = LoadError(dir / "scene.gltf");
@@ -267,9 +275,14 @@ TEST(StrictInput, NothingToDrawIsAnErrorUnlessAllowed) {
   b.doc["nodes"].push_back({{"name", "nothing"}});
   b.doc["scenes"] = json::array({{{"nodes", {0}}}});
   test::WriteText(dir / "nodes.gltf", b.GltfDataUri());
-  for (const char* name : {"noise.obj", "empty.obj", "utf16.obj", "nodes.gltf"}) {
+  for (const char* name : {"empty.obj", "nodes.gltf"}) {
     const std::string e = LoadError(dir / name);
     EXPECT_TRUE(Contains(e, name) && Contains(e, "nothing to draw")) << name << ": " << e;
+  }
+  // Binary bytes are not a text OBJ at all (a NUL byte), whatever --allow-empty says.
+  for (const char* name : {"noise.obj", "utf16.obj"}) {
+    const std::string e = LoadError(dir / name);
+    EXPECT_TRUE(Contains(e, name) && Contains(e, "a NUL byte: binary data, not a text OBJ file")) << name << ": " << e;
   }
   InputPolicy p;
   p.allowEmptyScene = true;
@@ -312,6 +325,86 @@ TEST(StrictInput, GltfIntegerFieldsTinygltfDrops) {
                 Contains(e, "non-negative integer"))
         << c.field << ": " << e;
   }
+}
+
+// Cases of the hostile-input probe of 2026-12-18 (each loaded silently wrong or without bound).
+TEST(InputRules, ProbeFindingsAreErrors) {
+  const fs::path dir = test::ScratchDir("rules-probe");
+  // Instancing: 1,000 nodes of a 100,000-vertex mesh need 2 GB of per-frame vertices.
+  {
+    PolicyScope budget({false, uint64_t(1) << 30});
+    GltfBuilder b;
+    std::vector<float> pos(3 * 100000);
+    for (size_t i = 0; i < pos.size(); ++i) pos[i] = float(i % 977) * 0.001f;
+    std::vector<uint32_t> idx(3 * 33333);
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
+    const int p = b.AddFloats(pos, "VEC3", 100000), ix = b.AddIndices32(idx);
+    b.doc["meshes"].push_back({{"primitives", json::array({{{"attributes", {{"POSITION", p}}}, {"indices", ix}}})}});
+    json roots = json::array();
+    for (int i = 0; i < 1000; ++i) {
+      b.doc["nodes"].push_back({{"mesh", 0}, {"translation", {float(i), 0.0f, 0.0f}}});
+      roots.push_back(i);
+    }
+    b.doc["scenes"] = json::array({{{"nodes", roots}}});
+    test::WriteText(dir / "instances.gltf", b.GltfWithBin(dir / "instances.bin"));
+    const std::string e = LoadError(dir / "instances.gltf");
+    EXPECT_TRUE(Contains(e, "instances.gltf") && Contains(e, "100000000 instanced vertices") &&
+                Contains(e, "memory budget")) << e;
+  }
+  // OBJ: hexadecimal numbers (tinyobjloader read them as 0) and NUL bytes (it dropped the rest
+  // of the line).
+  test::WriteText(dir / "hex.obj", "v 0 0x2 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  std::string e = LoadError(dir / "hex.obj");
+  EXPECT_TRUE(Contains(e, "hex.obj") && Contains(e, "line 1") && Contains(e, "\"0x2\" is not a finite number")) << e;
+  test::WriteBytes(dir / "nul.obj", std::vector<uint8_t>{'v', ' ', '0', ' ', '2', 0, ' ', '5', '\n'});
+  e = LoadError(dir / "nul.obj");
+  EXPECT_TRUE(Contains(e, "nul.obj: line 1: a NUL byte")) << e;
+  // A 19-byte PNM named .png (stb_image decoded 16384 x 16384 texels from nothing).
+  test::WriteText(dir / "pnm.png", "P6\n16384 16384\n255\n");
+  test::WriteText(dir / "pnm.gltf", TexturedDoc({{"uri", "pnm.png"}}).GltfDataUri());
+  e = LoadError(dir / "pnm.gltf");
+  EXPECT_TRUE(Contains(e, "pnm.gltf") && Contains(e, "not a PNG or JPEG image")) << e;
+  test::WriteText(dir / "pnm.mtl", "newmtl m\nKd 1 1 1\nmap_Kd pnm.png\n");
+  test::WriteText(dir / "pnm.obj", "mtllib pnm.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+  e = LoadError(dir / "pnm.obj");
+  EXPECT_TRUE(Contains(e, "pnm.png: not a PNG, JPEG, BMP or TGA image")) << e;
+  // A cameras.json that links out of the scene's folder.
+  fs::create_directories(dir / "linked");
+  test::WriteText(dir / "outside-cameras.json", "{\"cameras\": []}");
+  {
+    GltfBuilder t;
+    const int p = t.AddFloats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
+    t.doc["meshes"].push_back({{"primitives", json::array({{{"attributes", {{"POSITION", p}}}}})}});
+    t.doc["nodes"].push_back({{"mesh", 0}});
+    t.doc["scenes"] = json::array({{{"nodes", {0}}}});
+    test::WriteText(dir / "linked" / "quad.gltf", t.GltfDataUri());
+  }
+  fs::create_symlink(fs::absolute(dir / "outside-cameras.json"), dir / "linked" / "cameras.json");
+  e = LoadError(dir / "linked" / "quad.gltf");
+  EXPECT_TRUE(Contains(e, "cameras.json") && Contains(e, "outside the scene's folder")) << e;
+}
+
+// The glTF spec: a loader ignores chunks of unknown types (tinygltf took the chunk after JSON as
+// BIN whatever its type, so a valid file failed).
+TEST(InputRules, GlbChunksOfUnknownTypesAreIgnored) {
+  const fs::path dir = test::ScratchDir("rules-glb-chunks");
+  GltfBuilder b;
+  const int p = b.AddFloats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
+  b.doc["meshes"].push_back({{"primitives", json::array({{{"attributes", {{"POSITION", p}}}}})}});
+  b.doc["nodes"].push_back({{"mesh", 0}});
+  b.doc["scenes"] = json::array({{{"nodes", {0}}}});
+  std::vector<uint8_t> glb = b.Glb();
+  uint32_t jsonLength;
+  std::memcpy(&jsonLength, &glb[12], 4);
+  const size_t binAt = 20 + jsonLength;
+  const std::vector<uint8_t> extra = {8, 0, 0, 0, 'X', 'T', 'R', 'A', 1, 2, 3, 4, 5, 6, 7, 8};
+  glb.insert(glb.begin() + long(binAt), extra.begin(), extra.end());
+  const uint32_t total = uint32_t(glb.size());
+  std::memcpy(&glb[8], &total, 4);
+  test::WriteBytes(dir / "extra.glb", glb);
+  const Scene scene = LoadScene((dir / "extra.glb").string());
+  ASSERT_EQ(scene.meshes.size(), 1u);
+  EXPECT_EQ(scene.meshes[0].px[1], 1.0f);
 }
 
 }  // namespace
