@@ -225,8 +225,19 @@ float RoughnessFromShininess(float ns) {
 Scene LoadObj(const std::string& path) {
   CheckRegularFile(path);
   const std::vector<unsigned char> bytes = ReadInputFile(path);
-  const std::string text(bytes.begin(), bytes.end());
+  std::string text(bytes.begin(), bytes.end());
   const ObjCounts counts = CheckNumbers(text, path, false);
+  // tinyobjloader's "vw" (skin weights, not part of OBJ; Gloam draws no skins) casts its floats
+  // to int unchecked (undefined behaviour for 1e380: a fuzz finding): such lines become comments.
+  for (size_t at = 0; at < text.size();) {
+    const size_t start = text.find_first_not_of(" \t", at);
+    if (start != std::string::npos && text.compare(start, 2, "vw") == 0 &&
+        (start + 2 == text.size() || std::isspace(static_cast<unsigned char>(text[start + 2]))))
+      text[start] = '#';
+    const size_t end = text.find('\n', at);
+    if (end == std::string::npos) break;
+    at = end + 1;
+  }
   // What parsing and converting it hold at once, from the counts (measured: 52 MB of "f 1 2 3"
   // took 2.5 GB): tinyobjloader's attributes (12, 12 and 8 bytes), its per-corner index (12)
   // and per-face records (9), and Gloam's mesh: per corner up to one vertex (48 bytes with its

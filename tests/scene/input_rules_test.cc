@@ -247,7 +247,8 @@ TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
   EXPECT_TRUE(Contains(e, "bad.mtl") && Contains(e, "line 2") && Contains(e, "Kd")) << e;
   // Comments, w, vertex colours, relative and slashed indices are fine.
   test::WriteText(dir / "good.obj", "# c\nv 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 # end\nvt 0.5\nvn 0 0 1\n"
-                                    "f 1 2 3\nf -3 -2 -1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n");
+                                    "f 1 2 3\nf -3 -2 -1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n"
+                                    "vw 1 1e380 0.5\n");  // skin weights: ignored (tinyobjloader's cast was UB)
   EXPECT_EQ(LoadScene((dir / "good.obj").string()).meshes.size(), 1u);
   // A file that fails gets Gloam's one line, not the parser's warnings before it.
   test::WriteText(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 5\n");
