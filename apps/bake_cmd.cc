@@ -159,7 +159,7 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
                const std::string& outDir, bool quiet, bool force) {
   const bool wholeScene = cells.empty();
   const std::vector<vec3> soup = SceneTriangleSoup(scene);
-  const std::vector<ivec3> sceneCells = SceneCells(soup);
+  const std::vector<ivec3> sceneCells = SceneCells(soup, scene.name);
   if (wholeScene) cells = sceneCells;
   if (cells.empty()) throw InputError(scene.name, "has no geometry to bake");
   std::error_code ec;

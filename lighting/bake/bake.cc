@@ -11,6 +11,7 @@
 #include <mutex>
 #include <tuple>
 
+#include "core/error.h"
 #include "core/hash.h"
 #include "lighting/gi_lookup.h"
 #include "reference/reference.h"
@@ -70,9 +71,24 @@ std::vector<vec3> SceneTriangleSoup(const Scene& scene) {
   return soup;
 }
 
-std::vector<ivec3> SceneCells(const std::vector<vec3>& soup) {
+std::vector<ivec3> SceneCells(const std::vector<vec3>& soup, const std::string& sceneName) {
   // The keys within 2.25 m of each triangle's bounds (not the scene's bounding box: a sparse
   // scene would bake every empty cell between its parts).
+  // The boxes' cells are counted before any is listed: one triangle 14,000 km wide (inside the
+  // 1e7 m coordinate limit) spans 1e10 cells, which took 11 GB and never finished.
+  double boxCells = 0;
+  for (size_t t = 0; t + 2 < soup.size(); t += 3) {
+    const vec3 lo = glm::min(glm::min(soup[t], soup[t + 1]), soup[t + 2]) - 2.25f;
+    const vec3 hi = glm::max(glm::max(soup[t], soup[t + 1]), soup[t + 2]) + 2.25f;
+    const ivec3 a = CellKeyOf(lo), b = CellKeyOf(hi);
+    boxCells += double(b.x - a.x + 1) * double(b.y - a.y + 1) * double(b.z - a.z + 1);
+    if (boxCells > double(kMaxBakeCells))
+      throw InputError(sceneName, "spans more than " + std::to_string(kMaxBakeCells) + " GI cells of " +
+                                      std::to_string(int(kGiCellSize)) + " m (triangle " + std::to_string(t / 3) +
+                                      " alone reaches from (" + std::to_string(lo.x) + ", " + std::to_string(lo.y) + ", " +
+                                      std::to_string(lo.z) + ") to (" + std::to_string(hi.x) + ", " + std::to_string(hi.y) +
+                                      ", " + std::to_string(hi.z) + ")): too large a volume to bake");
+  }
   std::vector<ivec3> keys;
   for (size_t t = 0; t + 2 < soup.size(); t += 3) {
     const vec3 lo = glm::min(glm::min(soup[t], soup[t + 1]), soup[t + 2]) - 2.25f;

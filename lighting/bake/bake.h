@@ -80,7 +80,10 @@ struct BakeCellStats {
 std::vector<vec3> SceneTriangleSoup(const Scene& scene);
 // The keys of every cell within 2.25 m of a triangle (the cells whose trees can hold refined
 // data points), in z, y, x order.
-std::vector<ivec3> SceneCells(const std::vector<vec3>& soup);
+// At most kMaxBakeCells cells: a scene whose triangles' boxes span more is an InputError naming
+// `sceneName` and the triangle (100,000 cells of 128 m cover a 40 km x 40 km world 1 cell deep).
+constexpr int kMaxBakeCells = 100000;
+std::vector<ivec3> SceneCells(const std::vector<vec3>& soup, const std::string& sceneName = "the scene");
 
 class EmbreeScene;
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/error.h"
 #include "lighting/bake/bake.h"
 #include "lighting/gi_atlas.h"
 #include "lighting/gi_relight.h"
@@ -385,6 +386,21 @@ TEST(GiBake, ThinWallLeakIsBounded) {
       EXPECT_LE(ratio, c.bound + 1e-6) << c.distance << " m from the wall" << (clearance ? "" : ", no clearance");
     }
   }
+}
+
+// A triangle 14,000 km wide (inside the 1e7 m coordinate limit) spans 1e10 cells: refused
+// before any is listed (it took 11 GB and never finished), naming the scene and the triangle.
+TEST(GiBake, AVolumeTooLargeToBakeIsRefusedBeforeListingItsCells) {
+  const std::vector<vec3> soup = {vec3(0, 0, 0), vec3(1, 0, 0), vec3(0, 1, 0),
+                                  vec3(-7e6f, 0, -7e6f), vec3(7e6f, 0, -7e6f), vec3(0, 0, 7e6f)};
+  try {
+    SceneCells(soup, "big.obj");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("big.obj: spans more than 100000 GI cells of 128 m (triangle 1 alone", 0), 0u) << m;
+  }
+  EXPECT_EQ(SceneCells({vec3(64, 64, 64), vec3(65, 64, 64), vec3(64, 65, 64)}).size(), 1u);
 }
 
 }  // namespace
