@@ -44,6 +44,14 @@ namespace {
 namespace fs = std::filesystem;
 
 // The strict number check above, over the whole text of an OBJ (mtl = false) or MTL file.
+// tinyobjloader ends a line at "\n", "\r\n" or a lone "\r"; Gloam's own line checks split at
+// "\n". A lone "\r" becomes "\n", so both see the same lines (a "vw" line after a lone "\r"
+// slipped past the check below: a fuzz finding).
+void NormalizeLineEnds(std::string& text) {
+  for (size_t i = 0; i < text.size(); ++i)
+    if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) text[i] = '\n';
+}
+
 // What an OBJ holds, counted by CheckNumbers: the memory estimate before tinyobjloader parses.
 struct ObjCounts {
   uint64_t vertices = 0, normals = 0, texcoords = 0, corners = 0, faces = 0;
@@ -137,7 +145,8 @@ class MtlReader : public tinyobj::MaterialReader {
       return false;
     }
     const std::vector<unsigned char> bytes = ReadInputFile(mtlPath.string());
-    const std::string text(bytes.begin(), bytes.end());
+    std::string text(bytes.begin(), bytes.end());
+    NormalizeLineEnds(text);
     CheckNumbers(text, mtlPath.string(), true);
     std::istringstream in(text);
     tinyobj::MaterialStreamReader stream(in);
@@ -226,6 +235,7 @@ Scene LoadObj(const std::string& path) {
   CheckRegularFile(path);
   const std::vector<unsigned char> bytes = ReadInputFile(path);
   std::string text(bytes.begin(), bytes.end());
+  NormalizeLineEnds(text);
   const ObjCounts counts = CheckNumbers(text, path, false);
   // tinyobjloader's "vw" (skin weights, not part of OBJ; Gloam draws no skins) casts its floats
   // to int unchecked (undefined behaviour for 1e380: a fuzz finding): such lines become comments.

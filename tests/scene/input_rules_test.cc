@@ -233,6 +233,8 @@ TEST(StrictInput, ObjAndMtlNumbersAreReadStrictly) {
       {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/x 3/1\n", "index \"x\""},
       {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 0 3\n", "index \"0\""},
       {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3.5\n", "index \"3.5\""},
+      // Lone carriage returns end lines, for tinyobjloader and for these checks alike.
+      {"v 0 0 0\rv nan 0 0\rv 0 1 0\rf 1 2 3\r", "line 2: \"v\" component \"nan\""},
   };
   int k = 0;
   for (const auto& c : cases) {
