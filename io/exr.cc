@@ -135,7 +135,12 @@ void CheckExrStructure(const std::string& path) {
     static const int kLinesPerChunk[10] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
     int64_t need = 0;
     if (p.tiled) {
-      if (p.tileX <= 0 || p.tileY <= 0) fail("tiles of size " + std::to_string(p.tileX) + " x " + std::to_string(p.tileY));
+      // OpenEXR allocates a whole tile per read: an 8 x 8 image with 8388672 x 64 tiles took
+      // 2 GB (a fuzz finding). A tile larger than the image's own power-of-two size is pointless.
+      const int64_t most = 2 * std::max(p.width, p.height);
+      if (p.tileX <= 0 || p.tileY <= 0 || p.tileX > std::max<int64_t>(most, 64) || p.tileY > std::max<int64_t>(most, 64))
+        fail("tiles of " + std::to_string(p.tileX) + " x " + std::to_string(p.tileY) + " for an image of " +
+             std::to_string(p.width) + " x " + std::to_string(p.height));
       need = ((p.width + p.tileX - 1) / p.tileX) * ((p.height + p.tileY - 1) / p.tileY);  // level 0 alone
     } else {
       const int lines = p.compression >= 0 && p.compression < 10 ? kLinesPerChunk[p.compression] : 1;

@@ -332,6 +332,33 @@ TEST(Exr, HeaderSizesAreCheckedBeforeOpenExrReadsThem) {
   e = ErrorOf([&] { ReadExr(table); });
   EXPECT_NE(e.find("chunks need an offset table of"), std::string::npos) << e;
   EXPECT_EQ(ReadExr(good).width, 16);
+
+  // Tiles far larger than the image (OpenEXR allocated 8388672 x 64 texels per tile read for an
+  // 8 x 8 image: 2 GB and 5 s, a fuzz finding).
+  const std::string tiled = (dir / "tiled.exr").string();
+  {
+    Imf::Header header(8, 8);
+    header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+    header.setTileDescription(Imf::TileDescription(4, 4, Imf::ONE_LEVEL));
+    std::vector<float> y(64, 0.5f);
+    Imf::TiledOutputFile out(tiled.c_str(), header);
+    Imf::FrameBuffer fb;
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(y.data()), 4, 32));
+    out.setFrameBuffer(fb);
+    out.writeTiles(0, out.numXTiles() - 1, 0, out.numYTiles() - 1);
+  }
+  ASSERT_EQ(ReadExr(tiled).width, 8);
+  std::ifstream tin(tiled, std::ios::binary);
+  std::string tbytes((std::istreambuf_iterator<char>(tin)), std::istreambuf_iterator<char>());
+  const std::string tilesKey("tiles\0tiledesc\0", 15);
+  const size_t at = tbytes.find(tilesKey);
+  ASSERT_NE(at, std::string::npos);
+  const uint32_t wide = 8388672;
+  std::memcpy(&tbytes[at + tilesKey.size() + 4], &wide, 4);
+  const std::string wideTiles = (dir / "wide-tiles.exr").string();
+  std::ofstream(wideTiles, std::ios::binary) << tbytes;
+  e = ErrorOf([&] { ReadExr(wideTiles); });
+  EXPECT_EQ(e, wideTiles + ": not a readable EXR: tiles of 8388672 x 4 for an image of 8 x 8") << e;
 }
 
 }  // namespace
