@@ -179,6 +179,7 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
   };
   GiBakeManifest manifest;
   manifest.key = bakeKey;
+  manifest.sceneKey = SceneGeometryKey(scene);
   manifest.cells = sceneCells;
   WriteGiManifest(outDir, manifest);  // incomplete until the end
   size_t kept = 0;

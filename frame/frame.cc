@@ -273,6 +273,9 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       if (m.hasManifest && !m.manifest.complete)
         throw InputError(s.giDirectory, "holds an incomplete bake (its bake.manifest says so: the bake was interrupted or "
                                         "--cells baked part of it): run 'gloam bake' again, which keeps the finished cells");
+      if (m.hasManifest && m.manifest.sceneKey != 0 && m.manifest.sceneKey != SceneGeometryKey(scene_))
+        throw InputError(s.giDirectory, "was baked from another scene (its geometry differs from " + scene_.name +
+                                            "'s): bake this scene into a folder of its own");
       m.volumeChecked = false;
     }
     if (!m.hasManifest)

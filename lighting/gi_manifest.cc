@@ -14,10 +14,11 @@
 namespace gloam {
 
 void WriteGiManifest(const std::string& directory, const GiBakeManifest& m) {
-  char key[17];
+  char key[17], scene[17];
   std::snprintf(key, sizeof key, "%016llx", (unsigned long long)m.key);
-  std::string text = "gloam-gi-bake 1\nkey " + std::string(key) + "\ncomplete " + (m.complete ? "1" : "0") + "\ncells " +
-                     std::to_string(m.cells.size()) + "\n";
+  std::snprintf(scene, sizeof scene, "%016llx", (unsigned long long)m.sceneKey);
+  std::string text = "gloam-gi-bake 2\nkey " + std::string(key) + "\nscene " + scene + "\ncomplete " +
+                     (m.complete ? "1" : "0") + "\ncells " + std::to_string(m.cells.size()) + "\n";
   for (const ivec3& c : m.cells) text += std::to_string(c.x) + " " + std::to_string(c.y) + " " + std::to_string(c.z) + "\n";
   WriteTextFile((std::filesystem::path(directory) / kGiManifestName).string(), text);
 }
@@ -32,10 +33,18 @@ bool ReadGiManifest(const std::string& directory, GiBakeManifest* m) {
   int version = 0, complete = -1;
   long long count = -1;
   in >> magic >> version;
-  if (magic != "gloam-gi-bake" || version != 1) throw InputError(path, "not a bake manifest of this version");
-  if (!(in >> word >> keyHex) || word != "key" || keyHex.size() != 16 ||
-      keyHex.find_first_not_of("0123456789abcdef") != std::string::npos)
+  if (magic != "gloam-gi-bake" || (version != 1 && version != 2))
+    throw InputError(path, "not a bake manifest of version 1 or 2");
+  auto hex = [](const std::string& t) { return t.size() == 16 && t.find_first_not_of("0123456789abcdef") == std::string::npos; };
+  if (!(in >> word >> keyHex) || word != "key" || !hex(keyHex))
     throw InputError(path, "malformed: expected \"key\" and 16 hex digits");
+  m->sceneKey = 0;
+  if (version == 2) {
+    std::string sceneHex;
+    if (!(in >> word >> sceneHex) || word != "scene" || !hex(sceneHex))
+      throw InputError(path, "malformed: expected \"scene\" and 16 hex digits");
+    m->sceneKey = std::stoull(sceneHex, nullptr, 16);
+  }
   if (!(in >> word >> complete) || word != "complete" || (complete != 0 && complete != 1))
     throw InputError(path, "malformed: expected \"complete 0\" or \"complete 1\"");
   if (!(in >> word >> count) || word != "cells" || count < 0 || count > 1 << 20)

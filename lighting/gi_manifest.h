@@ -17,17 +17,20 @@ namespace gloam {
 // The bake's manifest, DIR/bake.manifest: what `gloam bake` made the folder from and which cells
 // it is made of. Written (atomically) when a bake starts, with complete 0, and again when it
 // ends; text:
-//   gloam-gi-bake 1
+//   gloam-gi-bake 2
 //   key <16 hex digits>      (every cell of the bake carries it: GiCellHeader::bakeKey)
+//   scene <16 hex digits>    (SceneGeometryKey of the scene baked; version 1 has no such line)
 //   complete <0 or 1>
 //   cells <N>
 //   <x> <y> <z>              (N lines, sorted z, y, x)
 // Rule (FrameRenderer, frame/frame.cc): a folder with a manifest must be complete, every
 // listed cell within the radius must be there, and every resident cell must be listed and
-// carry the key; anything else is an error naming the folder and the cells. A folder without a
+// carry the key, and the scene's geometry must be the one baked (scene key); anything else is an
+// error naming the folder and the cells. A folder without a
 // manifest (an older bake, or cells made by hand) is read as it is, with a note.
 struct GiBakeManifest {
   uint64_t key = 0;
+  uint64_t sceneKey = 0;  // 0: not recorded (a version 1 manifest)
   bool complete = false;
   std::vector<ivec3> cells;  // sorted (z, y, x)
 };

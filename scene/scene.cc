@@ -14,6 +14,7 @@
 
 #include "core/color.h"
 #include "core/error.h"
+#include "core/hash.h"
 
 namespace gloam {
 
@@ -437,6 +438,22 @@ void BuildMipChain(Texture& texture) {
     w = nw;
     h = nh;
   }
+}
+
+uint64_t SceneGeometryKey(const Scene& scene) {
+  Hasher k;
+  k.String("gloam scene geometry 1");
+  k.Value(uint64_t(scene.meshes.size()));
+  for (const Mesh& m : scene.meshes) {
+    for (const auto* v : {&m.px, &m.py, &m.pz}) k.Vector(*v);
+    k.Vector(m.indices);
+  }
+  k.Value(uint64_t(scene.instances.size()));
+  for (const Instance& in : scene.instances) {
+    k.Value(in.mesh);
+    k.Value(in.worldFromObject);
+  }
+  return k.h;
 }
 
 }  // namespace gloam

@@ -134,6 +134,11 @@ bool IsCutOutEverywhere(const Scene& scene, const Mesh& mesh);
 void GenerateMissingNormals(Mesh& mesh);
 // Recomputes Mesh::bounds from the positions.
 void ComputeBounds(Mesh& mesh);
+// The content key of what the scene's instances draw: every mesh's positions and indices and
+// every instance's mesh and transform (core/hash.h's Hasher). The bake manifest records it, so
+// `render --gi` can tell a volume baked from another scene (lighting/gi_manifest.h). Materials
+// and lights are not in it: the volume is relit for other lights.
+uint64_t SceneGeometryKey(const Scene& scene);
 // Builds mips[1..] from mips[0] with a 2x2 box filter in linear space (sRGB decoded and
 // re-encoded when srgb); odd sizes round down, to 1x1.
 void BuildMipChain(Texture& texture);

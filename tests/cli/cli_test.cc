@@ -722,6 +722,10 @@ TEST(Cli, ProbeFindingsExitWithOneErrorLine) {
   fs::remove(gi / "cell_0_0_0.gloamgi");
   fs::rename(dir / "cell.keep", gi / "cell_0_0_0.gloamgi");
   ASSERT_EQ(render().status, 0);
+  // The room's volume under another scene (was exit 0, only notes about the sun and sky).
+  r = Gloam("render sphere-on-plane --gi " + gi.string() + " --size 16x9 --quiet --no-output");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("was baked from another scene"), std::string::npos) << r.output;
   std::string manifest;
   {
     std::ifstream in(gi / "bake.manifest");
