@@ -22,6 +22,7 @@
 #include "apps/light_options.h"
 #include "apps/options.h"
 #include "core/error.h"
+#include "core/input_file.h"
 #include "core/output_file.h"
 #include "core/hash.h"
 #include "core/trace.h"
@@ -252,6 +253,19 @@ int RunRender(const std::vector<std::string>& args) {
   if (threads > 0)
     threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+
+  // The frame's own memory against the budget (core/input_file.h), before anything is read:
+  // measured about 160 bytes a pixel (G-buffer, pass planes, outputs) and 4 bytes a texel of
+  // every sun cascade and local map (the room: 530 MB more at 2560x1440 than at 640x360).
+  {
+    const double pixels = double(fs.width) * double(fs.height);
+    const double texels = double(fs.shadow.resolution) * fs.shadow.resolution * fs.shadow.cascades +
+                          double(fs.shadow.localResolution) * fs.shadow.localResolution * 6.0 * fs.shadow.localShadows;
+    CheckAllocation(160.0 * pixels + 4.0 * texels, "--size",
+                    "the frame (" + std::to_string(fs.width) + " x " + std::to_string(fs.height) + " pixels, " +
+                        std::to_string(fs.shadow.cascades) + " cascades of " + std::to_string(fs.shadow.resolution) +
+                        "^2 texels, " + std::to_string(fs.shadow.localShadows) + " local shadow maps)");
+  }
 
   // Every output checked before any work (core/output_file.h): not an input, not another
   // output, in a folder that can be written. They are renamed into place together at the end.

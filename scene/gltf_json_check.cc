@@ -27,6 +27,41 @@ void CheckGltfIntegerFields(const char* text, size_t size, const std::string& pa
   fields("bufferViews", {"buffer", "byteOffset", "byteLength", "byteStride"});
   fields("accessors", {"bufferView", "byteOffset", "count"});
   fields("images", {"bufferView"});
+  // Indices into the document: tinygltf drops a fractional or negative one, or reads a wrong
+  // type as absent (a node, camera or texture silently lost; the probe of 2026-12-18).
+  if (const auto scene = doc.find("scene"); scene != doc.end()) check(*scene, "scene");
+  fields("nodes", {"camera", "mesh", "skin"});
+  fields("textures", {"source", "sampler"});
+  auto elements = [&](const char* array, const char* name) {
+    const auto it = doc.find(array);
+    if (it == doc.end() || !it->is_array()) return;
+    for (size_t i = 0; i < it->size(); ++i) {
+      const nlohmann::json& o = (*it)[i];
+      const auto f = o.is_object() ? o.find(name) : o.end();
+      if (!o.is_object() || f == o.end()) continue;
+      const std::string where = std::string(array) + "[" + std::to_string(i) + "]." + name;
+      if (!f->is_array()) throw InputError(path, where + " is " + f->dump().substr(0, 100) + ": it must be an array");
+      for (size_t k = 0; k < f->size(); ++k) check((*f)[k], where + "[" + std::to_string(k) + "]");
+    }
+  };
+  elements("nodes", "children");
+  elements("scenes", "nodes");
+  if (const auto materials = doc.find("materials"); materials != doc.end() && materials->is_array())
+    for (size_t m = 0; m < materials->size(); ++m) {
+      const nlohmann::json& mat = (*materials)[m];
+      if (!mat.is_object()) continue;
+      auto textureInfo = [&](const nlohmann::json& parent, const char* name, const std::string& where) {
+        const auto t = parent.find(name);
+        if (t == parent.end() || !t->is_object()) return;
+        for (const char* field : {"index", "texCoord"})
+          if (const auto f = t->find(field); f != t->end()) check(*f, where + name + "." + field);
+      };
+      const std::string where = "materials[" + std::to_string(m) + "].";
+      for (const char* name : {"normalTexture", "occlusionTexture", "emissiveTexture"}) textureInfo(mat, name, where);
+      if (const auto pbr = mat.find("pbrMetallicRoughness"); pbr != mat.end() && pbr->is_object())
+        for (const char* name : {"baseColorTexture", "metallicRoughnessTexture"})
+          textureInfo(*pbr, name, where + "pbrMetallicRoughness.");
+    }
   if (const auto meshes = doc.find("meshes"); meshes != doc.end() && meshes->is_array())
     for (size_t m = 0; m < meshes->size(); ++m) {
       const nlohmann::json& mesh = (*meshes)[m];

@@ -146,6 +146,9 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
   } cases[] = {
       {"render --threads 0", "--threads"},
       {"render --frames 0", "--frames: expected an integer from 1 to 10000"},  // said "a thread count"
+      // The frame's memory is budgeted like a file's (it took 7.6 GB past a 50 MB budget).
+      {"render --size 8192x8192 --max-memory 50", "--size: the frame (8192 x 8192 pixels"},
+      {"render --shadow-size 8192 --cascades 8 --max-memory 100", "memory budget"},
       {"render --threads lots", "--threads"},
       {"render --size 0x100", "--size"},
       {"render --size 100000x10", "--size"},

@@ -11,6 +11,7 @@
 #include <zlib.h>
 
 #include <filesystem>
+#include <functional>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -327,6 +328,28 @@ TEST(StrictInput, GltfIntegerFieldsTinygltfDrops) {
     EXPECT_TRUE(Contains(e, "bad.gltf") && Contains(e, std::string(c.array) + "[0]." + c.field) &&
                 Contains(e, "non-negative integer"))
         << c.field << ": " << e;
+  }
+  // Indices into the document (the probe: a node, camera or texture was silently dropped).
+  const struct {
+    std::function<void(json&)> edit;
+    const char* mention;
+  } indices[] = {
+      {[](json& d) { d["scenes"][0]["nodes"] = {0, 1.5}; }, "scenes[0].nodes[1]"},
+      {[](json& d) { d["nodes"][0]["mesh"] = 0.5; }, "nodes[0].mesh"},
+      {[](json& d) { d["nodes"][0]["children"] = {-1}; }, "nodes[0].children[0]"},
+      {[](json& d) { d["scene"] = -2; }, "scene is -2"},
+      {[](json& d) { d["scene"] = 1e23; }, "scene is"},
+      {[](json& d) { d["textures"][0]["source"] = 0.5; }, "textures[0].source"},
+      {[](json& d) { d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 0.5; },
+       "materials[0].pbrMetallicRoughness.baseColorTexture.index"},
+  };
+  for (const auto& c : indices) {
+    json doc = json::parse(TexturedDoc({{"uri", "tex.png"}}).GltfDataUri());
+    c.edit(doc);
+    test::WriteText(dir / "index.gltf", doc.dump());
+    const std::string e = LoadError(dir / "index.gltf");
+    EXPECT_TRUE(Contains(e, "index.gltf") && Contains(e, c.mention) && Contains(e, "non-negative integer"))
+        << c.mention << ": " << e;
   }
 }
 
