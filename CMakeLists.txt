@@ -41,6 +41,11 @@ add_subdirectory(apps)
 if(GLOAM_BUILD_PEER)
   add_subdirectory(perf/peer)
 endif()
+# libFuzzer targets (fuzz/README.md): only in the clang `fuzz` preset, which sets GLOAM_FUZZ.
+option(GLOAM_FUZZ "Build the libFuzzer targets in fuzz/ (clang; cmake --preset fuzz)" OFF)
+if(GLOAM_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(GLOAM_BUILD_TESTS)
   enable_testing()

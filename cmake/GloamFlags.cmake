@@ -6,7 +6,11 @@
 # portable fallback are: EMU128, or HWY_SCALAR where Highway 1.0.3 deems EMU128 broken, GCC < 12.3).
 add_library(gloam_determinism INTERFACE)
 target_compile_options(gloam_determinism INTERFACE -ffp-contract=off -fno-fast-math -fno-finite-math-only)
-target_compile_definitions(gloam_determinism INTERFACE HWY_DISABLED_TARGETS=HWY_SSSE3)
+# The sanitizer preset compiles two of them (AVX2 and the fallback): a kernel's memory accesses
+# differ by vector width, not by instruction set, and each target more costs minutes of
+# instrumented compilation on CI's 2 cores.
+set(GLOAM_HWY_DISABLED_TARGETS "HWY_SSSE3" CACHE STRING "Highway targets not compiled (HWY_DISABLED_TARGETS)")
+target_compile_definitions(gloam_determinism INTERFACE HWY_DISABLED_TARGETS=${GLOAM_HWY_DISABLED_TARGETS})
 
 add_library(gloam_warnings INTERFACE)
 target_compile_options(gloam_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
