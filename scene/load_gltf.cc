@@ -180,9 +180,12 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
     return false;
   }
   const ImageSignature format = SniffImage(bytes, size_t(size));  // scene/scene.h
-  if (format != ImageSignature::Png && format != ImageSignature::Jpeg) {
-    *err += label + ": not a PNG or JPEG image (glTF's image formats)\n";
-    if (!files.problem) files.problem = InputError(files.path, label + ": not a PNG or JPEG image (glTF's image formats)");
+  std::string problem = format != ImageSignature::Png && format != ImageSignature::Jpeg
+                            ? std::string("not a PNG or JPEG image (glTF's image formats)")
+                            : ImageStructureProblem(bytes, size_t(size));
+  if (!problem.empty()) {
+    *err += label + ": " + problem + "\n";
+    if (!files.problem) files.problem = InputError(files.path, label + ": " + problem);
     return false;
   }
   int w = 0, h = 0, comp = 0;

@@ -440,6 +440,21 @@ void BuildMipChain(Texture& texture) {
   }
 }
 
+std::string ImageStructureProblem(const unsigned char* bytes, size_t size) {
+  if (SniffImage(bytes, size) != ImageSignature::Png) return "";
+  size_t at = 8;
+  for (int chunk = 0;; ++chunk) {
+    if (size - at < 12) return "PNG chunk " + std::to_string(chunk) + " is cut off (no IEND)";
+    const uint32_t length = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 | uint32_t(bytes[at + 2]) << 8 |
+                            uint32_t(bytes[at + 3]);
+    if (length > size - at - 12)
+      return "PNG chunk " + std::to_string(chunk) + " claims " + std::to_string(length) + " bytes, the file has " +
+             std::to_string(size - at - 12) + " left";
+    if (std::equal(bytes + at + 4, bytes + at + 8, "IEND")) return "";
+    at += 12 + size_t(length);
+  }
+}
+
 uint64_t SceneGeometryKey(const Scene& scene) {
   Hasher k;
   k.String("gloam scene geometry 1");

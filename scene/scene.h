@@ -51,6 +51,11 @@ inline ImageSignature SniffImage(const unsigned char* bytes, size_t size) {
   if (size >= 2 && bytes[0] == 'B' && bytes[1] == 'M') return ImageSignature::Bmp;
   return ImageSignature::Unknown;
 }
+// "" when a PNG's chunk table lies inside its bytes (every chunk's length within what is left,
+// up to IEND), else what is wrong. stb_image sizes its buffer from a chunk's length before it
+// reads: a 142-byte file claiming a 1.6 GB IDAT made it allocate 1.6 GB (a fuzz finding).
+// Other formats: "".
+std::string ImageStructureProblem(const unsigned char* bytes, size_t size);
 
 struct Texture {
   std::string name;  // the file or glTF image name, for error messages

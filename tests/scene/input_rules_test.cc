@@ -394,6 +394,22 @@ TEST(InputRules, ProbeFindingsAreErrors) {
   test::WriteText(dir / "pnm.obj", "mtllib pnm.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
   e = LoadError(dir / "pnm.obj");
   EXPECT_TRUE(Contains(e, "pnm.png: not a PNG, JPEG, BMP or TGA image")) << e;
+  // A PNG chunk claiming 1.6 GB in a tiny file (stb_image allocated it before reading: a fuzz
+  // finding, 6 s under ASan).
+  {
+    std::vector<uint8_t> png = test::EncodePng(4, 4, test::Checker4x4());
+    const uint32_t claim = 1651318811u;
+    const uint8_t be[4] = {uint8_t(claim >> 24), uint8_t(claim >> 16), uint8_t(claim >> 8), uint8_t(claim)};
+    std::copy(be, be + 4, png.begin() + 33);  // the chunk after IHDR (8 + 25 bytes)
+    test::WriteBytes(dir / "claims.png", png);
+    test::WriteText(dir / "claims.gltf", TexturedDoc({{"uri", "claims.png"}}).GltfDataUri());
+    e = LoadError(dir / "claims.gltf");
+    EXPECT_TRUE(Contains(e, "claims.gltf") && Contains(e, "PNG chunk 1 claims 1651318811 bytes")) << e;
+    test::WriteText(dir / "claims.mtl", "newmtl m\nKd 1 1 1\nmap_Kd claims.png\n");
+    test::WriteText(dir / "claims.obj", "mtllib claims.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+    e = LoadError(dir / "claims.obj");
+    EXPECT_TRUE(Contains(e, "claims.png: PNG chunk 1 claims 1651318811 bytes")) << e;
+  }
   // A cameras.json that links out of the scene's folder.
   fs::create_directories(dir / "linked");
   test::WriteText(dir / "outside-cameras.json", "{\"cameras\": []}");
