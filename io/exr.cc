@@ -14,6 +14,7 @@
 #include <fstream>
 #include <memory>
 #include <set>
+#include <utility>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -91,6 +92,34 @@ void CheckExrStructure(const std::string& path) {
       if (size < 0 || size > fileSize - at)
         fail("attribute \"" + name + "\" claims " + std::to_string(size) + " bytes, the file has " +
              std::to_string(fileSize - at) + " left");
+      // OpenEXR reads a value of a known type by the type's own size, whatever the attribute
+      // says, and a channel list up to its empty name: a size that disagrees makes it read the
+      // next attributes from inside this one (a 257-byte lineOrder led to a 1.7 GB "string": a
+      // fuzz finding). Both must agree with the declared size.
+      static const std::pair<const char*, int> kFixed[] = {
+          {"box2i", 16}, {"box2f", 16}, {"int", 4},      {"float", 4},   {"double", 8},     {"v2i", 8},
+          {"v2f", 8},    {"v2d", 16},   {"v3i", 12},     {"v3f", 12},    {"v3d", 24},       {"m33f", 36},
+          {"m33d", 72},  {"m44f", 64},  {"m44d", 128},   {"compression", 1}, {"lineOrder", 1}, {"envmap", 1},
+          {"deepImageState", 1}, {"tiledesc", 9}, {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8},
+          {"rational", 8}};
+      for (const auto& [fixedType, fixedSize] : kFixed)
+        if (type == fixedType && size != fixedSize)
+          fail("attribute \"" + name + "\" of type " + type + " has " + std::to_string(size) + " bytes, not " +
+               std::to_string(fixedSize));
+      if (type == "chlist") {
+        std::string list(size_t(size), '\0');  // size checked against the file above
+        readBytes(list.data(), list.size());
+        size_t pos = 0;
+        while (pos < list.size() && list[pos] != '\0') {
+          const size_t end = list.find('\0', pos);
+          if (end == std::string::npos || end - pos > 255 || end + 1 + 16 > list.size())
+            fail("attribute \"" + name + "\": a channel list entry runs past its " + std::to_string(size) + " bytes");
+          pos = end + 1 + 16;  // name, then pixel type, linear flag, reserved, x and y sampling
+        }
+        if (pos + 1 != list.size())
+          fail("attribute \"" + name + "\": a channel list of " + std::to_string(size) + " bytes does not end where it says");
+        continue;
+      }
       if (name == "dataWindow" && type == "box2i" && size == 16) {
         int32_t box[4];
         readBytes(box, 16);

@@ -325,6 +325,12 @@ TEST(Exr, HeaderSizesAreCheckedBeforeOpenExrReadsThem) {
   const std::string huge = edited("huge-attribute.exr", compressionKey, 0, 0x70000000);
   std::string e = ErrorOf([&] { ReadExr(huge); });
   EXPECT_EQ(e.rfind(huge + ": not a readable EXR: attribute \"compression\" claims 1879048192 bytes", 0), 0u) << e;
+  // A known type's value whose declared size is not the type's (OpenEXR read the next
+  // attributes from inside it: a 1.7 GB "string", a fuzz finding).
+  const std::string lineOrderKey("lineOrder\0lineOrder\0", 20);
+  const std::string sized = edited("sized.exr", lineOrderKey, 0, 257);
+  e = ErrorOf([&] { ReadExr(sized); });
+  EXPECT_EQ(e, sized + ": not a readable EXR: attribute \"lineOrder\" of type lineOrder has 257 bytes, not 1") << e;
   const std::string tall = edited("tall.exr", windowKey, 4 + 12, 1 << 30);  // max.y
   e = ErrorOf([&] { ReadExrUint(tall, "materialId"); });
   EXPECT_EQ(e, tall + ": unsupported data window 16 x 1073741825") << e;
