@@ -75,8 +75,10 @@ for t in "${targets[@]}"; do
     -artifact_prefix="$findings/" "$@" "$corpus" "fuzz/corpus/$t" "fuzz/regressions/$t" "$(shared_seeds "$t")" 2>&1 | tee "$log" |
     grep -v -E '^#[0-9]+\s+(NEW|REDUCE|pulse)'
   rc=${PIPESTATUS[0]}  # the fuzzer's (no "|| true" here: it would reset PIPESTATUS; no set -e)
-  execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' | tail -1)
-  [ -n "$execs" ] || execs=$(grep -oE '^#[0-9]+' "$log" | tr -d '#' | tail -1)
+  # The larger of libFuzzer's final count and its last progress line: with -fork=N the final
+  # stats are one job's, the progress lines the whole run's.
+  execs=$( { grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$'
+             grep -oE '^#[0-9]+' "$log" | tr -d '#'; } | sort -n | tail -1)
   after=$(find "$findings" -type f | wc -l)
   line="fuzz $t: ${execs:-?} executions, corpus $(find "$corpus" -type f | wc -l) new files, exit $rc, $((after - before)) new findings in $findings/"
   summary+=("$line")
