@@ -92,6 +92,9 @@ $O --pattern checker 8x8 4 -d half --tile 4 4 --compression zip -o "$C/exr/oiio-
 $O --pattern checker 8x8 1 -d half -otex:fileformatname=openexr "$C/exr/oiio-mipmap.exr"
 $O --pattern checker 4x4 1 -d half --pattern checker 4x4 1 -d half --siappend -o "$C/exr/oiio-multipart.exr"
 
+# The tests write absolute paths of this machine into some files: a generic one instead.
+grep -rl "$PWD" "$C" | while read -r f; do sed -i "s#$PWD/[^\"[:space:]]*/\([^/\"[:space:]]*\)#/etc/gloam/\1#g" "$f"; done
+
 chmod -R u+w "$C"
 for t in "$C"/*; do
   echo "$(basename "$t"): $(find "$t" -type f | wc -l) files, $(cat "$t"/* | wc -c) bytes"
