@@ -57,7 +57,10 @@ struct ObjCounts {
   uint64_t vertices = 0, normals = 0, texcoords = 0, corners = 0, faces = 0;
 };
 
-ObjCounts CheckNumbers(const std::string& text, const std::string& path, bool mtl) {
+// In an OBJ it also turns "vw" lines into comments: tinyobjloader's skin weights (not part of
+// OBJ; Gloam draws no skins) cast their floats to int unchecked (undefined behaviour for 1e380:
+// a fuzz finding).
+ObjCounts CheckNumbers(std::string& text, const std::string& path, bool mtl) {
   ObjCounts counts;
   if (const size_t nul = text.find('\0'); nul != std::string::npos)
     throw InputError(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + long(nul), '\n')) +
@@ -67,9 +70,14 @@ ObjCounts CheckNumbers(const std::string& text, const std::string& path, bool mt
     size_t end = text.find('\n', begin);
     if (end == std::string::npos) end = text.size();
     std::istringstream in(text.substr(begin, end - begin));
+    const size_t lineBegin = begin;
     begin = end + 1;
     std::string keyword;
     if (!(in >> keyword) || keyword[0] == '#') continue;
+    if (!mtl && keyword == "vw") {
+      text[text.find_first_not_of(" \t\v\f", lineBegin)] = '#';
+      continue;
+    }
     if (!mtl && (keyword == "f" || keyword == "l" || keyword == "p")) {
       // Indices as written: tinyobjloader wraps one beyond int32 (4294967299 becomes 3).
       std::string token;
@@ -238,17 +246,6 @@ Scene LoadObj(const std::string& path) {
   std::string text(bytes.begin(), bytes.end());
   NormalizeLineEnds(text);
   const ObjCounts counts = CheckNumbers(text, path, false);
-  // tinyobjloader's "vw" (skin weights, not part of OBJ; Gloam draws no skins) casts its floats
-  // to int unchecked (undefined behaviour for 1e380: a fuzz finding): such lines become comments.
-  for (size_t at = 0; at < text.size();) {
-    const size_t start = text.find_first_not_of(" \t", at);
-    if (start != std::string::npos && text.compare(start, 2, "vw") == 0 &&
-        (start + 2 == text.size() || std::isspace(static_cast<unsigned char>(text[start + 2]))))
-      text[start] = '#';
-    const size_t end = text.find('\n', at);
-    if (end == std::string::npos) break;
-    at = end + 1;
-  }
   // What parsing and converting it hold at once, from the counts (measured: 52 MB of "f 1 2 3"
   // took 2.5 GB): tinyobjloader's attributes (12, 12 and 8 bytes), its per-corner index (12)
   // and per-face records (9), and Gloam's mesh: per corner up to one vertex (48 bytes with its
