@@ -183,6 +183,7 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
   manifest.cells = sceneCells;
   WriteGiManifest(outDir, manifest);  // incomplete until the end
   size_t kept = 0;
+  std::vector<ivec3> done = cells;  // current at the end: kept now or baked below
   if (!force) {
     std::vector<ivec3> todo;
     for (const ivec3& key : cells) {
@@ -191,6 +192,7 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
     }
     cells = todo;
   }
+  std::sort(done.begin(), done.end(), CellKeyLess);
   if (!quiet && kept)
     std::fprintf(stderr, "bake %s: %zu cell(s) in %s are current (the same scene, lights and settings): kept (--force "
                          "bakes them again)\n", scene.name.c_str(), kept, outDir.c_str());
@@ -265,7 +267,9 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
                    outDir.c_str(), stale, example.c_str());
   }
   manifest.complete = true;
-  for (const ivec3& key : sceneCells) manifest.complete = manifest.complete && current(key);
+  // Only cells this run neither kept nor baked (outside --cells) are read again.
+  for (const ivec3& key : sceneCells)
+    manifest.complete = manifest.complete && (std::binary_search(done.begin(), done.end(), key, CellKeyLess) || current(key));
   WriteGiManifest(outDir, manifest);
   if (!quiet && !manifest.complete)
     std::fprintf(stderr, "note: %s holds part of the scene's volume (--cells): 'gloam render --gi' needs all %zu cells\n",
