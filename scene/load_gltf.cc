@@ -179,33 +179,18 @@ bool DecodeImage(tinygltf::Image* image, const int imageIndex, std::string* err,
     *err += label + ": no image data\n";
     return false;
   }
-  const ImageSignature format = SniffImage(bytes, size_t(size));  // scene/scene.h
-  std::string problem = format != ImageSignature::Png && format != ImageSignature::Jpeg
-                            ? std::string("not a PNG or JPEG image (glTF's image formats)")
-                            : ImageStructureProblem(bytes, size_t(size));
+  int w = 0, h = 0, comp = 0;
+  std::string problem = ImageFileProblem(bytes, size_t(size), false, false, &w, &h);  // scene/scene.h
+  // Its size before decoding: stb's RGBA8, tinygltf's copy, the texture and its mips.
+  if (problem.empty() && w > 0) {
+    files.reserved += double(w) * double(h) * 4.0 * (2.0 + 4.0 / 3.0);
+    problem = AllocationProblem(files.reserved, std::to_string(w) + " x " + std::to_string(h) +
+                                                    " texels (with the scene's earlier images)");
+  }
   if (!problem.empty()) {
     *err += label + ": " + problem + "\n";
     if (!files.problem) files.problem = InputError(files.path, label + ": " + problem);
     return false;
-  }
-  int w = 0, h = 0, comp = 0;
-  // Its size before decoding: stb's RGBA8, tinygltf's copy, the texture and its mips.
-  if (stbi_info_from_memory(bytes, size, &w, &h, &comp) && w > 0 && h > 0) {
-    if (w > kMaxTextureSide || h > kMaxTextureSide) {
-      const std::string problem = label + ": " + std::to_string(w) + " x " + std::to_string(h) +
-                                  " texels, more than " + std::to_string(kMaxTextureSide) + " on a side";
-      *err += problem + "\n";
-      if (!files.problem) files.problem = InputError(files.path, problem);
-      return false;
-    }
-    files.reserved += double(w) * double(h) * 4.0 * (2.0 + 4.0 / 3.0);
-    const std::string problem = AllocationProblem(files.reserved, label + ", " + std::to_string(w) + " x " +
-                                                                      std::to_string(h) + " texels (with the scene's earlier images)");
-    if (!problem.empty()) {
-      *err += problem + "\n";
-      if (!files.problem) files.problem = InputError(files.path, problem);
-      return false;
-    }
   }
   unsigned char* data = stbi_load_from_memory(bytes, size, &w, &h, &comp, 4);
   if (!data) {

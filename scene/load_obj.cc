@@ -194,22 +194,16 @@ Texture LoadTextureFile(const std::string& path, const std::string& usedBy) {
   const std::vector<unsigned char> bytes = ReadInputFile(path);
   std::string ext = fs::path(path).extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  // PNG, JPEG, BMP or TGA (by name: it has no signature); scene/scene.h's SniffImage.
-  if (SniffImage(bytes.data(), bytes.size()) == ImageSignature::Unknown && ext != ".tga")
-    throw InputError(path, "not a PNG, JPEG, BMP or TGA image (" + usedBy + ")");
-  if (const std::string problem = ImageStructureProblem(bytes.data(), bytes.size()); !problem.empty())
-    throw InputError(path, problem + " (" + usedBy + ")");
-  if (bytes.size() > size_t(INT32_MAX)) throw InputError(path, "larger than 2 GiB (" + usedBy + ")");
-  const int length = int(bytes.size());
   int w = 0, h = 0, n = 0;
+  // PNG, JPEG, BMP or TGA (by name: it has no signature), its chunks and size (scene/scene.h).
+  if (const std::string problem = ImageFileProblem(bytes.data(), bytes.size(), true, ext == ".tga", &w, &h);
+      !problem.empty())
+    throw InputError(path, problem + " (" + usedBy + ")");
   // Its size before decoding: stb's RGBA8, the texture and its mips.
-  const bool known = stbi_info_from_memory(bytes.data(), length, &w, &h, &n) && w > 0 && h > 0;
-  if (known && (w > kMaxTextureSide || h > kMaxTextureSide))
-    throw InputError(path, "the texture (" + usedBy + ") has " + std::to_string(w) + " x " + std::to_string(h) +
-                               " texels, more than " + std::to_string(kMaxTextureSide) + " on a side");
-  if (known)
+  if (w > 0)
     CheckAllocation(double(w) * double(h) * 4.0 * (1.0 + 4.0 / 3.0), path,
                     "the texture (" + std::to_string(w) + " x " + std::to_string(h) + " texels, " + usedBy + ")");
+  const int length = int(bytes.size());  // within 2 GiB: ImageFileProblem
   unsigned char* data = stbi_load_from_memory(bytes.data(), length, &w, &h, &n, 4);
   if (!data) {
     const char* why = stbi_failure_reason();

@@ -7,7 +7,10 @@
 // is the same bits on every machine.
 #include "scene/scene.h"
 
+#include <stb/stb_image.h>
+
 #include <algorithm>
+#include <climits>
 #include <atomic>
 #include <cmath>
 #include <string>
@@ -453,6 +456,25 @@ std::string ImageStructureProblem(const unsigned char* bytes, size_t size) {
     if (std::equal(bytes + at + 4, bytes + at + 8, "IEND")) return "";
     at += 12 + size_t(length);
   }
+}
+
+std::string ImageFileProblem(const unsigned char* bytes, size_t size, bool objFormats, bool tgaByName, int* width,
+                             int* height) {
+  *width = *height = 0;
+  const ImageSignature format = SniffImage(bytes, size);
+  if (!objFormats && format != ImageSignature::Png && format != ImageSignature::Jpeg)
+    return "not a PNG or JPEG image (glTF's image formats)";
+  if (objFormats && format == ImageSignature::Unknown && !tgaByName) return "not a PNG, JPEG, BMP or TGA image";
+  if (std::string problem = ImageStructureProblem(bytes, size); !problem.empty()) return problem;
+  if (size > size_t(INT32_MAX)) return "larger than 2 GiB";
+  int w = 0, h = 0, channels = 0;
+  if (!stbi_info_from_memory(bytes, int(size), &w, &h, &channels) || w <= 0 || h <= 0) return "";
+  if (w > kMaxTextureSide || h > kMaxTextureSide)
+    return std::to_string(w) + " x " + std::to_string(h) + " texels, more than " + std::to_string(kMaxTextureSide) +
+           " on a side";
+  *width = w;
+  *height = h;
+  return "";
 }
 
 uint64_t SceneGeometryKey(const Scene& scene) {

@@ -56,6 +56,12 @@ inline ImageSignature SniffImage(const unsigned char* bytes, size_t size) {
 // reads: a 142-byte file claiming a 1.6 GB IDAT made it allocate 1.6 GB (a fuzz finding).
 // Other formats: "".
 std::string ImageStructureProblem(const unsigned char* bytes, size_t size);
+// Every check of an image file before it is decoded, for both loaders: its signature (PNG or
+// JPEG; with `objFormats` also BMP, and anything when `tgaByName`), its PNG chunk table, and its
+// size (set in *width, *height; 0 when stb_image cannot tell) at most kMaxTextureSide a side.
+// "" when it may be decoded, else what is wrong.
+std::string ImageFileProblem(const unsigned char* bytes, size_t size, bool objFormats, bool tgaByName, int* width,
+                             int* height);
 
 struct Texture {
   std::string name;  // the file or glTF image name, for error messages
