@@ -1,7 +1,9 @@
 #include "apps/bake_cache.h"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -101,6 +103,22 @@ uint64_t BakeKey(const Scene& scene, const LightSetup& lights, const BakeSetting
   return k.h;
 }
 
+void RemoveAbandonedPartials(const std::string& giRoot) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(giRoot, ec)) {
+    const std::string name = entry.path().filename().string();
+    const size_t at = name.rfind(".partial-");
+    if (at == std::string::npos) continue;
+    const std::string digits = name.substr(at + 9);
+    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::strtol(digits.c_str(), nullptr, 10);
+    if (pid <= 0 || pid == long(::getpid())) continue;
+    if (::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to ask
+    std::error_code rec;
+    std::filesystem::remove_all(entry.path(), rec);
+  }
+}
+
 std::string CachedBake(const Scene& scene, const LightSetup& lights, const BakeSettings& settings,
                        const std::string& cacheRoot, bool quiet, bool* baked) {
   char hex[17];
@@ -111,6 +129,7 @@ std::string CachedBake(const Scene& scene, const LightSetup& lights, const BakeS
   // Baked into a folder of this process's own, then renamed into place: a render killed midway
   // leaves no half volume under the key, and two renders baking at once both end with one.
   std::error_code ec;
+  RemoveAbandonedPartials(dir.parent_path().string());
   const std::filesystem::path partial = dir.string() + ".partial-" + std::to_string(::getpid());
   std::filesystem::remove_all(partial, ec);
   std::filesystem::create_directories(partial, ec);

@@ -94,10 +94,8 @@ std::vector<std::string> Resolve(const ExrImage& img, const std::string& name) {
 std::string SizeText(const ExrImage& img) { return std::to_string(img.width) + "x" + std::to_string(img.height); }
 
 double ParsePositive(const std::string& option, const std::string& text) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v) || !(v > 0))
+  double v = 0;
+  if (!cli::ParseDecimal(text, &v) || !(v > 0))
     throw InputError(option, "'" + text + "' is not a positive finite number");
   return v;
 }
@@ -182,16 +180,14 @@ int RunCompare(const std::vector<std::string>& args) {
       if (refLayer.empty()) throw InputError(a, "empty layer name");
     } else if (a == "--tonemap") {
       const std::string v = value();
-      char* end = nullptr;
-      const double ev = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
+      double ev = 0;
+      if (!cli::ParseDecimal(v, &ev) || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
         throw InputError(a, "expected an exposure from -40 to 40 EV, got '" + v + "'");
       toneMapEv = ev;
     } else if (a == "--exposure") {
       const std::string v = value();
-      char* end = nullptr;
-      const double ev = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
+      double ev = 0;
+      if (!cli::ParseDecimal(v, &ev) || !(ev >= kMinExposureEv && ev <= kMaxExposureEv))
         throw InputError(a, "expected an exposure from -40 to 40 EV, got '" + v + "'");
       exposureEv = ev;
     } else if (a == "--ignore-non-finite") {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/args.h"
 #include "apps/bake_cmd.h"
 #include "apps/compare.h"
 #include "apps/reference_cmd.h"
@@ -72,9 +73,8 @@ void TakeInputPolicy(std::vector<std::string>& args) {
       args.erase(args.begin() + long(i));
     } else if (args[i] == "--max-memory") {
       if (i + 1 >= args.size()) throw InputError("--max-memory", "expects a value in megabytes");
-      char* end = nullptr;
-      const double mb = std::strtod(args[i + 1].c_str(), &end);
-      if (end == args[i + 1].c_str() || *end != '\0' || !(mb >= 16 && mb <= 1e9))
+      double mb = 0;
+      if (!cli::ParseDecimal(args[i + 1], &mb) || !(mb >= 16 && mb <= 1e9))
         throw InputError("--max-memory", "expects megabytes from 16 to 1e9, got \"" + args[i + 1] + "\"");
       policy.maxMemoryBytes = uint64_t(mb * 1e6);
       args.erase(args.begin() + long(i), args.begin() + long(i) + 2);

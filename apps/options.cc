@@ -51,9 +51,8 @@ std::vector<double> ParseNumbers(const std::string& option, const std::string& t
   while (start <= text.size()) {
     const size_t comma = std::min(text.find(',', start), text.size());
     const std::string word = text.substr(start, comma - start);
-    char* end = nullptr;
-    const double x = std::strtod(word.c_str(), &end);
-    if (word.empty() || *end || !std::isfinite(x)) throw InputError(option, "expected numbers separated by commas, got '" + text + "'");
+    double x = 0;
+    if (!ParseDecimal(word, &x)) throw InputError(option, "expected numbers separated by commas, got '" + text + "'");
     v.push_back(x);
     start = comma + 1;
   }
@@ -92,8 +91,18 @@ Camera PickCamera(const Scene& scene, const std::string& option, const std::stri
     return Camera::LookAt("auto", centre + dvec3(0, 0.3 * radius, dist), centre, {0, 1, 0}, fov,
                           std::max(1e-4, dist * 1e-3));
   }
-  for (const Camera& c : scene.cameras)
-    if (c.name == text) return c;
+  // A name two cameras share picks neither: exporters number unnamed cameras alike, and the
+  // first one may not be the view the user means.
+  std::vector<size_t> named;
+  for (size_t i = 0; i < scene.cameras.size(); ++i)
+    if (scene.cameras[i].name == text) named.push_back(i);
+  if (named.size() == 1) return scene.cameras[named[0]];
+  if (named.size() > 1) {
+    std::string list;
+    for (size_t i : named) list += (list.empty() ? "" : ", ") + std::to_string(i);
+    throw InputError(option, std::to_string(named.size()) + " cameras of " + scene.name + " are named '" + text +
+                                 "' (indices " + list + "): pick one by its index");
+  }
   long long idx = -1;
   if (ParseInt(text, &idx) && idx >= 0 && idx < (long long)scene.cameras.size()) return scene.cameras[size_t(idx)];
   std::string names;

@@ -20,7 +20,7 @@ int ParseIntIn(const std::string& option, const std::string& text, int lo, int h
 std::vector<double> ParseNumbers(const std::string& option, const std::string& text, std::initializer_list<size_t> counts);
 Isa ParseIsaOption(const std::string& option, const std::string& text);
 // A camera by name or index into scene.cameras; "" picks the first (or a default view of the
-// scene's bounds when it has none).
+// scene's bounds when it has none). A name that several cameras share is an error.
 Camera PickCamera(const Scene& scene, const std::string& option, const std::string& text);
 
 }  // namespace gloam::cli

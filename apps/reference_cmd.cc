@@ -101,15 +101,15 @@ int RunReference(const std::vector<std::string>& args) {
       spp = std::strtoll(v.c_str(), &end, 10);
       if (v.empty() || *end || spp < 1 || spp > 1000000) throw InputError(a, "expected 1..1000000 samples, got '" + v + "'");
       haveSpp = true;
-    } else if (a == "--camera") cameraName = value();
-    else if (a == "--size") ParseSize(a, value(), &width, &height);
+    } else if (a == "--camera") {
+      cameraName = value();
+      if (cameraName.empty()) throw InputError(a, "expected a camera name or index, got ''");
+    } else if (a == "--size") ParseSize(a, value(), &width, &height);
     else if (a == "--threads") threads = ParseThreads(a, value());
     else if (a == "--out") out = value();
     else if (a == "--radius") {
       const std::string v = value();
-      char* end = nullptr;
-      def.radius = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
+      if (!ParseDecimal(v, &def.radius) || !(def.radius > 0) || def.radius > 1e6) throw InputError(a, "expected a radius in (0, 1e6] m, got '" + v + "'");
     } else if (a == "--no-falloff") def.falloff = false;
     else if (lightOptions.Parse(cursor)) continue;
     else if (a == "--lambert") pathDef.lambert = true;

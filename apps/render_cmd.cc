@@ -157,8 +157,10 @@ int RunRender(const std::vector<std::string>& args) {
     if (a == "--help" || a == "-h") {
       std::printf(kRenderUsage, kLightOptionsHelp);
       return 0;
-    } else if (a == "--camera") cameraName = value();
-    else if (a == "--size") ParseSize(a, value(), &fs.width, &fs.height);
+    } else if (a == "--camera") {
+      cameraName = value();
+      if (cameraName.empty()) throw InputError(a, "expected a camera name or index, got ''");
+    } else if (a == "--size") ParseSize(a, value(), &fs.width, &fs.height);
     else if (a == "--threads") threads = ParseThreads(a, value());
     else if (a == "--isa") isa = ParseIsaOption(a, value());
     else if (a == "--out") outExr = value();

@@ -2,6 +2,7 @@
 // InputError naming the file or option and what is wrong; apps catch it at the boundary, print
 // the message and exit non-zero. Kernels never throw.
 #pragma once
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -13,5 +14,13 @@ class InputError : public std::runtime_error {
   InputError(const std::string& where, const std::string& what)
       : std::runtime_error(where + ": " + what) {}
 };
+
+// A number for a message, in 6 significant digits ("-0.5", "3e+38", "1e-300"): std::to_string
+// prints 3e38 with 39 digits and 1e-300 as 0.000000.
+inline std::string MessageNumber(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", x);
+  return text;
+}
 
 }  // namespace gloam

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <climits>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -43,6 +44,30 @@ std::string GiCellFileName(ivec3 key) {
   return "cell_" + std::to_string(key.x) + "_" + std::to_string(key.y) + "_" + std::to_string(key.z) + ".gloamgi";
 }
 
+CellFileName ParseGiCellFileName(const std::string& name, ivec3* key) {
+  static const std::string kPrefix = "cell_", kSuffix = ".gloamgi";
+  if (name.size() < kPrefix.size() + kSuffix.size() || name.compare(0, kPrefix.size(), kPrefix) != 0 ||
+      name.compare(name.size() - kSuffix.size(), kSuffix.size(), kSuffix) != 0)
+    return CellFileName::NotACell;
+  const std::string middle = name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+  long long c[3];
+  size_t at = 0;
+  for (int k = 0; k < 3; ++k) {
+    const size_t end = k < 2 ? middle.find('_', at) : middle.size();
+    if (end == std::string::npos) return CellFileName::Malformed;
+    const std::string word = middle.substr(at, end - at);
+    // At most 11 characters (-2147483648): longer is out of int's range, and strtoll's own
+    // overflow is not needed.
+    if (word.empty() || word.size() > 11 || word.find_first_not_of("-0123456789") != std::string::npos)
+      return CellFileName::Malformed;
+    c[k] = std::strtoll(word.c_str(), nullptr, 10);
+    if (c[k] < INT32_MIN || c[k] > INT32_MAX) return CellFileName::Malformed;
+    at = end + 1;
+  }
+  *key = ivec3(int(c[0]), int(c[1]), int(c[2]));
+  return GiCellFileName(*key) == name ? CellFileName::Cell : CellFileName::Malformed;
+}
+
 bool CellWithin(ivec3 key, vec3 camera, float radius) { return CellDistance(camera, key) <= double(radius); }
 
 GiAtlas::GiAtlas() { Rebuild(); }
@@ -66,11 +91,12 @@ GiAtlas::UpdateResult GiAtlas::Update(vec3 camera, float radius) {
     std::error_code ec;
     for (const auto& entry : std::filesystem::directory_iterator(directory_, ec)) {
       const std::string name = entry.path().filename().string();
-      int kx, ky, kz;
-      char tail;
-      if (std::sscanf(name.c_str(), "cell_%d_%d_%d.gloamg%c", &kx, &ky, &kz, &tail) != 4) continue;
-      const ivec3 key(kx, ky, kz);
-      if (GiCellFileName(key) == name) present.push_back(key);
+      ivec3 key;
+      const CellFileName kind = ParseGiCellFileName(name, &key);
+      if (kind == CellFileName::Malformed)
+        throw InputError((std::filesystem::path(directory_) / name).string(),
+                         "is named like a GI cell and is not one (cell_<x>_<y>_<z>.gloamgi, 32-bit decimal integers)");
+      if (kind == CellFileName::Cell) present.push_back(key);
     }
     std::sort(present.begin(), present.end(), CellKeyLess);
     // The kept cells' keys (the slot table still describes the cells before the drop, so CellAt

@@ -5,7 +5,7 @@
 // - Files: one per world cell, named GiCellFileName(key) = "cell_<x>_<y>_<z>.gloamgi" with the
 //   cell key's integers in decimal, a leading '-' for negative ones (e.g. cell_-1_0_2.gloamgi),
 //   directly in the atlas directory. The bake writes exactly this scheme. A file's header key
-//   must equal the key of its name.
+//   must equal the key of its name; a name like a cell's that is not one is an error.
 // - Residency: Update(camera, radius) wants every cell whose 128 m cube lies within `radius`
 //   metres of the camera (Euclidean distance from the camera to the cube's nearest point, in
 //   double, <= radius). It loads wanted cells that are not resident and whose file exists (a
@@ -52,6 +52,12 @@
 namespace gloam {
 
 std::string GiCellFileName(ivec3 key);
+// What a file name in an atlas directory is: not a cell's (anything not of the form
+// cell_*.gloamgi: the manifest, temporary files), a cell's (GiCellFileName(*key) == name), or
+// one that looks like a cell's and is not (cell_4294967296_0_0.gloamgi, cell_01_2_3.gloamgi):
+// the atlas refuses those rather than ignore a cell the folder seems to hold.
+enum class CellFileName { NotACell, Cell, Malformed };
+CellFileName ParseGiCellFileName(const std::string& name, ivec3* key);
 
 // The cube of cell `key` lies within `radius` metres of `camera` (the atlas's residency test).
 bool CellWithin(ivec3 key, vec3 camera, float radius);

@@ -48,8 +48,14 @@ Scene LoadScene(const std::string& path) {
   CheckAllocation(double(vertices) * 20.0, path,
                   std::to_string(vertices) + " instanced vertices (" + std::to_string(triangles) +
                       " instanced triangles) transformed per frame");
-  if (triangles == 0 && !GlobalInputPolicy().allowEmptyScene)
-    throw InputError(path, "has nothing to draw (no triangle in any instance); --allow-empty renders it anyway");
+  if (!GlobalInputPolicy().allowEmptyScene) {
+    if (triangles == 0)
+      throw InputError(path, "has nothing to draw (no triangle in any instance); --allow-empty renders it anyway");
+    // Triangles that all collapse (a zero scale, positions without data) draw nothing either.
+    if (!HasDrawableTriangle(scene))
+      throw InputError(path, "has nothing to draw: all " + std::to_string(triangles) +
+                                 " instanced triangles have zero area in world space; --allow-empty renders it anyway");
+  }
   return scene;
 }
 

@@ -311,6 +311,10 @@ class GltfLoader {
   }
 
   Scene Load() {
+    // glTF 1.0 files parse as JSON too, into a model with nothing Gloam can read right.
+    const std::string& version = model_.asset.version;
+    if (version.size() < 2 || version[0] != '2' || version[1] != '.')
+      Fail("asset.version is \"" + version + "\"; Gloam reads glTF 2.x");
     for (const std::string& ext : model_.extensionsRequired)
       if (ext != "KHR_materials_emissive_strength" && ext != "KHR_mesh_quantization" && ext != "KHR_lights_punctual")
         Fail("requires extension " + ext + ", which is not supported");
@@ -415,6 +419,9 @@ class GltfLoader {
     }
     if (!(gl.intensity >= 0.0) || !(gl.intensity < 1e30)) Fail(label + ": intensity must be finite and >= 0");
     if (!(gl.range >= 0.0) || !(gl.range < 1e30)) Fail(label + ": range must be finite and > 0");
+    // 0 is "no range" (infinite) in the light's float: a given range must not round to it.
+    if (gl.range > 0.0 && !(gl.range >= 1e-6)) Fail(label + ": range " + MessageNumber(gl.range) + " m is below 1e-6 m");
+    if (!(gl.intensity <= kMaxLightValue)) Fail(label + ": intensity " + MessageNumber(gl.intensity) + " is above 1e12");
     // Position and direction from the node's world transform; its axes must not collapse.
     for (int c = 0; c < 3; ++c) {
       const double len = glm::length(dvec3(world[c]));
@@ -558,6 +565,8 @@ class GltfLoader {
     const std::string label = "mesh " + std::to_string(gmi) + " (\"" + gm.name +
                               "\") primitive " + std::to_string(pi);
     const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode > TINYGLTF_MODE_TRIANGLE_FAN)
+      Fail(label + ": mode " + std::to_string(mode) + " is not a glTF primitive mode (0 to 6)");
     if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
         mode != TINYGLTF_MODE_TRIANGLE_FAN) {
       std::cerr << path_ << ": warning: " << label << " has mode " << mode
@@ -742,13 +751,24 @@ class GltfLoader {
                              float(pbr.baseColorFactor[2]), float(pbr.baseColorFactor[3]));
     m.metallic = float(pbr.metallicFactor);
     m.roughness = float(pbr.roughnessFactor);
+    // The spec's ranges, named by their glTF fields (ValidateScene checks the result again).
+    auto unit = [&](const char* field, double x) {
+      if (!(x >= 0.0 && x <= 1.0)) Fail(label + ": " + field + " " + MessageNumber(x) + " is outside [0, 1]");
+    };
+    for (int k = 0; k < 4; ++k) unit("pbrMetallicRoughness.baseColorFactor", pbr.baseColorFactor[size_t(k)]);
+    unit("pbrMetallicRoughness.metallicFactor", pbr.metallicFactor);
+    unit("pbrMetallicRoughness.roughnessFactor", pbr.roughnessFactor);
+    if (!(gm.alphaCutoff >= 0.0)) Fail(label + ": alphaCutoff " + MessageNumber(gm.alphaCutoff) + " must be >= 0");
     if (gm.emissiveFactor.size() != 3) Fail(label + ": emissiveFactor needs 3 numbers");
+    for (int k = 0; k < 3; ++k) unit("emissiveFactor", gm.emissiveFactor[size_t(k)]);
     m.emissive = vec3(float(gm.emissiveFactor[0]), float(gm.emissiveFactor[1]),
                       float(gm.emissiveFactor[2]));
     if (const auto e = gm.extensions.find("KHR_materials_emissive_strength");
         e != gm.extensions.end() && e->second.Has("emissiveStrength")) {
       const tinygltf::Value& s = e->second.Get("emissiveStrength");
       if (!s.IsNumber()) Fail(label + ": emissiveStrength is not a number");
+      if (!(s.GetNumberAsDouble() >= 0.0) || !(s.GetNumberAsDouble() <= kMaxLightValue))
+        Fail(label + ": emissiveStrength " + MessageNumber(s.GetNumberAsDouble()) + " is outside [0, 1e12]");
       // Material::emissive is the emitted radiance, so the strength is folded in.
       m.emissive *= float(s.GetNumberAsDouble());
     }

@@ -15,8 +15,8 @@
 //   transparency is too loosely defined to map onto alphaMode, so everything is opaque.
 // - Numbers are read strictly before tinyobjloader sees the text (it turns "nan" or "x" into 0):
 //   every component of v, vn and vt, and of the MTL's Kd, Ka, Ks, Ke, Tf, Ns, Ni, d and Tr, must
-//   be a finite number, with at least the components the statement needs; anything else is an
-//   error naming the file and the line.
+//   be a finite number, with at least the components the statement needs, Kd in [0, 1] and Ke in
+//   [0, 1e12]; anything else is an error naming the file and the line.
 // - Like every loader, the result is validated (ValidateScene) before it is returned.
 #include <stb/stb_image.h>
 #include <tiny_obj_loader.h>
@@ -126,6 +126,14 @@ ObjCounts CheckNumbers(std::string& text, const std::string& path, bool mtl) {
       if (!decimal || stop == token.c_str() || *stop != '\0' || !std::isfinite(x) || std::abs(x) > 3.4e38)
         throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" component \"" + token +
                                    "\" is not a finite number");
+      // The ranges of what Gloam reads (the glTF material's): a reflectance in [0, 1], an
+      // emission in [0, kMaxLightValue].
+      if (mtl && keyword == "Kd" && !(x >= 0.0 && x <= 1.0))
+        throw InputError(path, "line " + std::to_string(line) + ": \"Kd\" component " + token +
+                                   " is outside [0, 1] (a diffuse reflectance)");
+      if (mtl && keyword == "Ke" && !(x >= 0.0 && x <= kMaxLightValue))
+        throw InputError(path, "line " + std::to_string(line) + ": \"Ke\" component " + token +
+                                   " is outside [0, 1e12] (an emitted radiance)");
       ++count;
     }
     if (count < need || count > most)

@@ -52,6 +52,11 @@ bool Finite(const dmat4& m) {
   return true;
 }
 
+bool Affine(const dmat4& m) {
+  return std::fabs(m[0][3]) <= 1e-9 && std::fabs(m[1][3]) <= 1e-9 && std::fabs(m[2][3]) <= 1e-9 &&
+         std::fabs(m[3][3] - 1.0) <= 1e-9;
+}
+
 std::string MeshLabel(const Scene& scene, size_t i) {
   std::string s = "mesh " + std::to_string(i);
   if (!scene.meshes[i].name.empty()) s += " (\"" + scene.meshes[i].name + "\")";
@@ -96,10 +101,13 @@ void ValidateMesh(const Scene& scene, size_t mi, const std::string& where) {
   for (size_t i = 0; i < m.u.size(); ++i)
     if (!std::isfinite(m.u[i]) || !std::isfinite(m.v[i]))
       throw InputError(where, label + ": vertex " + std::to_string(i) + " has a non-finite uv");
+  // A colour multiplies the albedo: outside [0, 1] a surface reflects more than it receives (or
+  // negative light), which the GI bake's bounces amplify.
   for (size_t i = 0; i < m.cr.size(); ++i)
-    if (!std::isfinite(m.cr[i]) || !std::isfinite(m.cg[i]) || !std::isfinite(m.cb[i]))
-      throw InputError(where, label + ": vertex " + std::to_string(i) +
-                                  " has a non-finite colour");
+    for (const float c : {m.cr[i], m.cg[i], m.cb[i]})
+      if (!(c >= -kFactorTolerance && c <= 1.0 + kFactorTolerance))
+        throw InputError(where, label + ": vertex " + std::to_string(i) + " has the colour component " +
+                                    MessageNumber(c) + ", outside [0, 1]");
   if (m.material >= scene.materials.size())
     throw InputError(where, label + ": material " + std::to_string(m.material) +
                                 " does not exist (" + std::to_string(scene.materials.size()) +
@@ -195,13 +203,26 @@ void ValidateScene(const Scene& scene, const std::string& where) {
                                   " does not exist");
     if (mat.baseColorTexture < -1)
       throw InputError(where, "material " + std::to_string(i) + ": negative texture index");
+    const std::string label = "material " + std::to_string(i) + " (\"" + mat.name + "\")";
     const float f[] = {mat.baseColorFactor.x, mat.baseColorFactor.y, mat.baseColorFactor.z,
                        mat.baseColorFactor.w, mat.metallic, mat.roughness, mat.emissive.x,
                        mat.emissive.y, mat.emissive.z, mat.alphaCutoff};
     for (float x : f)
-      if (!std::isfinite(x))
-        throw InputError(where, "material " + std::to_string(i) + " (\"" + mat.name +
-                                    "\"): non-finite factor");
+      if (!std::isfinite(x)) throw InputError(where, label + ": non-finite factor");
+    // glTF's ranges, for every loader: a base colour above 1 or a negative one is more (or less)
+    // light out than in; metallic 5 or roughness -3 leave the BRDF's domain.
+    const std::pair<const char*, float> unit[] = {
+        {"base colour red", mat.baseColorFactor.x}, {"base colour green", mat.baseColorFactor.y},
+        {"base colour blue", mat.baseColorFactor.z}, {"base colour alpha", mat.baseColorFactor.w},
+        {"metallic", mat.metallic}, {"roughness", mat.roughness}};
+    for (const auto& [name, x] : unit)
+      if (!(x >= -kFactorTolerance && x <= 1.0 + kFactorTolerance))
+        throw InputError(where, label + ": " + name + " " + MessageNumber(x) + " is outside [0, 1]");
+    for (int k = 0; k < 3; ++k)
+      if (!(mat.emissive[k] >= 0.0f) || !(mat.emissive[k] <= kMaxLightValue))
+        throw InputError(where, label + ": emitted radiance " + MessageNumber(mat.emissive[k]) +
+                                    " is outside [0, 1e12]");
+    if (!(mat.alphaCutoff >= 0.0f)) throw InputError(where, label + ": alphaCutoff must be >= 0");
   }
   for (size_t i = 0; i < scene.textures.size(); ++i) ValidateTexture(scene.textures[i], i, where);
   std::vector<BoxD> boxes(scene.meshes.size());
@@ -214,12 +235,34 @@ void ValidateScene(const Scene& scene, const std::string& where) {
     if (!Finite(inst.worldFromObject))
       throw InputError(where, "instance " + std::to_string(i) + " (\"" + inst.name +
                                   "\"): non-finite transform");
+    // Every consumer transforms points as affine (no divide by w): a projective matrix would be
+    // drawn as something else than it says. glTF requires TRS-decomposable matrices.
+    if (!Affine(inst.worldFromObject))
+      throw InputError(where, "instance " + std::to_string(i) + " (\"" + inst.name +
+                                  "\"): transform is not affine (its bottom row must be 0 0 0 1)");
     ValidateInstanceExtent(scene, i, boxes[inst.mesh], where);
   }
   for (const Camera& cam : scene.cameras) {
     const std::string label = "camera \"" + cam.name + "\"";
     if (!Finite(cam.worldFromView) || !Finite(cam.clipFromWorldGiven))
       throw InputError(where, label + ": non-finite matrix");
+    if (!Affine(cam.worldFromView) || !(std::fabs(glm::determinant(dmat3(cam.worldFromView))) > 1e-12))
+      throw InputError(where, label + ": its pose is not an invertible affine transform");
+    const dvec3 position(cam.worldFromView[3]);
+    if (!(glm::length(position) <= kMaxWorldDistance))
+      throw InputError(where, label + ": position " + MessageNumber(glm::length(position)) +
+                                  " m from the origin (limit 1e7 m)");
+    if (cam.projection == Camera::Projection::Perspective &&
+        !(cam.zNear >= kMinCameraNear && cam.zNear <= kMaxCameraNear))
+      throw InputError(where, label + ": zNear " + MessageNumber(cam.zNear) + " m is outside [1e-6, 1e3] m");
+    if (cam.projection == Camera::Projection::Orthographic) {
+      for (const double e : {cam.xmag, cam.ymag})
+        if (!(e >= kMinOrthoExtent && e <= kMaxOrthoExtent))
+          throw InputError(where, label + ": orthographic extent " + MessageNumber(e) + " m is outside [1e-6, 2e7] m");
+      if (!(cam.zFar - cam.zNear >= kMinOrthoExtent && cam.zFar <= kMaxOrthoExtent))
+        throw InputError(where, label + ": orthographic depth range [" + MessageNumber(cam.zNear) + ", " +
+                                    MessageNumber(cam.zFar) + "] m must be at least 1e-6 m deep and end within 2e7 m");
+    }
     // A field of view that renders: below 0.01 degrees the projection's scale (1 / tan) leaves
     // float's range for the frame's matrices; at 180 the tangent is infinite.
     if (cam.projection == Camera::Projection::Perspective &&
@@ -245,21 +288,36 @@ void ValidateScene(const Scene& scene, const std::string& where) {
     const float len = glm::length(s.directionToSun);
     if (!(std::fabs(len - 1.0f) <= kUnitNormalTolerance))
       throw InputError(where, "sun: direction is not a unit vector");
-    if (!std::isfinite(s.radiance.x) || !std::isfinite(s.radiance.y) ||
-        !std::isfinite(s.radiance.z) || !(s.radiance.x >= 0) || !(s.radiance.y >= 0) ||
-        !(s.radiance.z >= 0))
-      throw InputError(where, "sun: radiance must be finite and >= 0");
+    for (int k = 0; k < 3; ++k)
+      if (!(s.radiance[k] >= 0) || !(s.radiance[k] <= kMaxLightValue))
+        throw InputError(where, "sun: radiance " + MessageNumber(s.radiance[k]) + " is outside [0, 1e12]");
     if (!(s.angularDiameterRadians > 0.0f) || !(s.angularDiameterRadians < 3.14159265f))
       throw InputError(where, "sun: angular diameter out of (0, pi)");
   }
   if (scene.sky) {
     for (const vec3& c : {scene.sky->zenith, scene.sky->horizon, scene.sky->ground})
       for (int k = 0; k < 3; ++k)
-        if (!std::isfinite(c[k]) || !(c[k] >= 0.0f)) throw InputError(where, "sky: radiance must be finite and >= 0");
+        if (!(c[k] >= 0.0f) || !(c[k] <= kMaxLightValue)) throw InputError(where, "sky: radiance must be in [0, 1e12]");
   }
   for (size_t i = 0; i < scene.lights.size(); ++i)
     if (const std::string e = ValidatePunctualLight(scene.lights[i]); !e.empty())
       throw InputError(where, "light " + std::to_string(i) + " (\"" + scene.lights[i].name + "\"): " + e);
+}
+
+bool HasDrawableTriangle(const Scene& scene) {
+  for (const Instance& in : scene.instances) {
+    const Mesh& mesh = scene.meshes[in.mesh];
+    if (mesh.triangleCount() == 0 || glm::determinant(dmat3(in.worldFromObject)) == 0.0) continue;
+    for (uint32_t t = 0; t < mesh.triangleCount(); ++t) {
+      dvec3 p[3];
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t v = mesh.indices[3 * t + uint32_t(c)];
+        p[c] = dvec3(in.worldFromObject * glm::dvec4(mesh.px[v], mesh.py[v], mesh.pz[v], 1.0));
+      }
+      if (0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])) > 1e-20) return true;
+    }
+  }
+  return false;
 }
 
 bool IsAreaLight(const Scene& scene, uint32_t instance) {
@@ -319,7 +377,7 @@ std::string ValidatePunctualLight(const PunctualLight& l) {
   for (int k = 0; k < 3; ++k)
     if (!(std::fabs(double(l.position[k])) <= kMaxWorldDistance)) return "position must be finite and within 1e7 m";
   for (int k = 0; k < 3; ++k)
-    if (!(l.intensity[k] >= 0.0f) || !std::isfinite(l.intensity[k])) return "intensity must be finite and >= 0";
+    if (!(l.intensity[k] >= 0.0f) || !(l.intensity[k] <= kMaxLightValue)) return "intensity must be in [0, 1e12]";
   if (!(l.range >= 0.0f) || !std::isfinite(l.range)) return "range must be finite and >= 0 (0: infinite)";
   if (l.type == PunctualType::Spot) {
     const float len = glm::length(l.direction);

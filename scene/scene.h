@@ -40,6 +40,20 @@ struct TextureMip {
 // that claims more is refused before it is decoded, however few bytes it has.
 constexpr int kMaxTextureSide = 16384;
 
+// The largest light magnitude Gloam accepts, for emitted radiance (emissive x strength), the sun's
+// and the sky's radiance and a punctual light's intensity (candela). Products the passes form
+// (radiance x solid angle x texel count, squared errors) must stay inside float's range: a 3e38
+// emitter made NaN pixels. The sun's disc is about 1.6e9 in the same units, so no real scene
+// comes near.
+constexpr double kMaxLightValue = 1e12;
+// Material factors within their ranges by this much (exporters round): glTF's [0, 1].
+constexpr double kFactorTolerance = 1e-4;
+// Camera limits: a perspective near plane from 1 micrometre to 1 km (below, float depth = zNear /
+// distance underflows; above, nothing nearer than a kilometre is drawn), orthographic extents and
+// depth ranges from 1 micrometre to the world's 2e7 m.
+constexpr double kMinCameraNear = 1e-6, kMaxCameraNear = 1e3;
+constexpr double kMinOrthoExtent = 1e-6, kMaxOrthoExtent = 2e7;
+
 // An image file's format by its signature (the first bytes): glTF's images must be PNG or JPEG,
 // an OBJ's textures PNG, JPEG, BMP or TGA (which has none). stb_image would also decode PNM and
 // PSD, and a truncated PNM (19 bytes claiming 16384 x 16384) from nothing.
@@ -129,9 +143,16 @@ struct Scene {
 };
 
 // Checks what every consumer relies on: indices in range, finite positions no farther than 1e7 m
-// from the origin in world space, unit normals, material and texture indices in range, instances
-// referring to existing meshes. Throws InputError(where, ...) on the first problem.
+// from the origin in world space, unit normals, material and texture indices in range, material
+// factors in glTF's ranges (colours, metallic and roughness in [0, 1], vertex colours too;
+// emission in [0, kMaxLightValue]), affine instance transforms, cameras inside the world with
+// near planes and extents inside the limits above, light values within kMaxLightValue. Throws
+// InputError(where, ...) on the first problem.
 void ValidateScene(const Scene& scene, const std::string& where);
+
+// Whether any instance has a triangle of world-space area above 1e-20 m^2 (a zero scale, a zero
+// determinant or positions that all coincide leave none). Returns at the first one it finds.
+bool HasDrawableTriangle(const Scene& scene);
 
 // Whether a mesh's base colour texture is sampled: its material names a loaded texture and the
 // mesh has uvs. The rasterizer and the ray-traced reference decide alike with this.

@@ -174,6 +174,9 @@ TEST(Cli, BadOptionsFailCleanlyWithoutOutput) {
       {"render --max-memory 5", "--max-memory"},
       {"render --max-memory lots", "--max-memory"},
       {"render --max-memory", "--max-memory"},
+      {"render --exposure 0x10", "--exposure"},  // strtod read hex: 16
+      {"render --max-memory 0x100", "--max-memory"},
+      {"render --camera ''", "--camera: expected a camera name or index"},  // was the first camera
   };
   for (const auto& c : cases) {
     const CliRun r = Gloam(c.args + out);
@@ -734,12 +737,36 @@ TEST(Cli, ProbeFindingsExitWithOneErrorLine) {
     std::ifstream in(gi / "bake.manifest");
     manifest.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
+  const std::string manifestText = manifest;
   const size_t first = manifest.find('\n', manifest.find("cells ")) + 1, second = manifest.find('\n', first) + 1;
   manifest.replace(second, manifest.find('\n', second) + 1 - second, manifest.substr(first, second - first));
   { std::ofstream(gi / "bake.manifest") << manifest; }
   r = render();
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("is listed twice"), std::string::npos) << r.output;
+  { std::ofstream(gi / "bake.manifest") << manifestText; }
+  ASSERT_EQ(render().status, 0);
+  // A file named like a cell that no key makes (its x overflows 32 bits): was ignored.
+  { std::ofstream(gi / "cell_4294967296_0_0.gloamgi") << "x"; }
+  r = render();
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("cell_4294967296_0_0.gloamgi: is named like a GI cell and is not one"), std::string::npos)
+      << r.output;
+
+  // Two cameras of one name: --camera NAME picked the first silently.
+  std::ofstream(dir / "scene" / "cams.gltf")
+      << R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"tri.bin"}],)"
+      << R"("bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,)"
+      << R"("count":3,"type":"VEC3","min":[0,0,-2],"max":[1,1,-2]}],"meshes":[{"primitives":[{"attributes":)"
+      << R"({"POSITION":0}}]}],"cameras":[{"name":"cam","type":"perspective","perspective":{"yfov":0.8,"znear":0.1}},)"
+      << R"({"name":"cam","type":"perspective","perspective":{"yfov":0.5,"znear":0.1}}],)"
+      << R"("nodes":[{"mesh":0},{"camera":0},{"camera":1,"translation":[0,0,1]}],"scenes":[{"nodes":[0,1,2]}]})";
+  std::ofstream(dir / "scene" / "tri.bin", std::ios::binary).write(reinterpret_cast<const char*>(tri.data()), 36);
+  const std::string cams = (dir / "scene" / "cams.gltf").string();
+  r = Gloam("render " + cams + " --camera cam --no-gi --size 16x9 --quiet --no-output");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("2 cameras of " + cams + " are named 'cam' (indices 0, 1)"), std::string::npos) << r.output;
+  EXPECT_EQ(Gloam("render " + cams + " --camera 1 --no-gi --size 16x9 --quiet --no-output").status, 0);
 }
 
 }  // namespace

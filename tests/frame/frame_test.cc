@@ -2,6 +2,8 @@
 // hard cases, bit-identical output for any thread count, SIMD target and the scalar twins, and a
 // golden image of the built-in room.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <hwy/targets.h>
 #include <tbb/task_arena.h>
 
@@ -10,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <memory>
 
@@ -562,6 +565,56 @@ std::string DiffPlanes(const FrameOutputs& a, const FrameOutputs& b) {
   }
   if (a.display != b.display) return "display differs";
   return "";
+}
+
+// Light values at the loaders' limit (kMaxLightValue, scene/scene.h) stay finite through every
+// pass and the display: a 3e38 emitter made NaN pixels, so the limit must leave float headroom.
+TEST(FrameLimits, LightsAtTheLoadersLimitStayFinite) {
+  Scene s = FloorScene();
+  Material glow = Matte(vec3(1.0f));
+  glow.emissive = vec3(float(kMaxLightValue));
+  s.materials.push_back(glow);
+  AddBox(s, vec3(-0.5f, 0.0f, -0.5f), vec3(0.5f, 1.0f, 0.5f), 1, "glow");   // an area light of 12 triangles
+  AddBox(s, vec3(2.0f, 0.0f, -0.5f), vec3(3.0f, 0.01f, 0.5f), 0, "slab");  // a shadow caster beside it
+  s.sun = SunAt(30, 40);
+  s.sun->radiance = vec3(float(kMaxLightValue));
+  s.sky = Sky{vec3(float(kMaxLightValue)), vec3(float(kMaxLightValue)), vec3(float(kMaxLightValue))};
+  PunctualLight point;
+  point.name = "point";
+  point.position = vec3(1.5f, 0.001f, 0.0f);  // 1 mm above the floor
+  point.intensity = vec3(float(kMaxLightValue));
+  s.lights.push_back(point);
+  ValidateScene(s, "limits");  // the limit itself is valid
+  FrameSettings f = DirectOnly(s, Camera::LookAt("cam", {0, 3, 6}, {0.5, 0, 0}, {0, 1, 0}, 60), 96, 64);
+  f.ao = true;
+  const Rendered r = RenderOnce(s, f);
+  ASSERT_FALSE(r.out.planes.empty());
+  for (const auto& p : r.out.planes)
+    for (int y = 0; y < p.plane->height(); ++y)
+      for (int x = 0; x < p.plane->width(); ++x)
+        ASSERT_TRUE(std::isfinite(p.plane->at(x, y))) << p.name << " at " << x << "," << y << ": " << p.plane->at(x, y);
+  EXPECT_GT(r.out.Find("final.R")->at(48, 32), 0.0f);
+}
+
+// A bake killed by a signal (or SIGKILL) leaves its KEY.partial-PID folder; the next cache bake
+// removes it, and leaves a running process's alone.
+TEST(FrameCache, AbandonedPartialBakesAreRemoved) {
+  const fs::path root = test::ScratchDir("cache-partials") / "gi";
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);  // its PID now names no process
+  const fs::path dead = root / ("0123456789abcdef.partial-" + std::to_string(child));
+  const fs::path live = root / ("0123456789abcdef.partial-" + std::to_string(::getppid()));
+  const fs::path other = root / "0123456789abcdef";
+  for (const fs::path& d : {dead, live, other}) {
+    fs::create_directories(d);
+    std::ofstream(d / "cell_0_0_0.gloamgi") << "x";
+  }
+  cli::RemoveAbandonedPartials(root.string());
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live / "cell_0_0_0.gloamgi"));
+  EXPECT_TRUE(fs::exists(other / "cell_0_0_0.gloamgi"));
 }
 
 // Every plane and the display image: the same bits for 1, 2 and 3 threads, on every SIMD target,

@@ -367,5 +367,74 @@ TEST(Exr, HeaderSizesAreCheckedBeforeOpenExrReadsThem) {
   EXPECT_EQ(e, wideTiles + ": not a readable EXR: tiles of 8388672 x 4 for an image of 8 x 8") << e;
 }
 
+// A chunk offset table or chunk header that lies: OpenEXR either rebuilds the table from the
+// chunks themselves (its reader does when an offset is out of order, outside the file or not at
+// a chunk) and reads the true pixels, or fails; compare never sees other pixels than the file's.
+TEST(Exr, LyingChunkTablesGiveTheTruePixelsOrAnError) {
+  const fs::path dir = test::ScratchDir("exr_chunk_lies");
+  const GBuffer g = MakeTestGBuffer(40, 100);  // ZIP: 16 lines a chunk, 7 chunks
+  const std::string good = (dir / "good.exr").string();
+  WriteGBufferExr(good, g);
+  const ExrImage truth = ReadExr(good);
+  std::ifstream in(good, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // The offset table follows the header's terminating NUL (the byte after the last attribute).
+  size_t p = 8;
+  while (bytes[p] != 0) {
+    p = bytes.find('\0', p) + 1;  // name
+    p = bytes.find('\0', p) + 1;  // type
+    int32_t size;
+    std::memcpy(&size, &bytes[p], 4);
+    p += 4 + size_t(size);
+  }
+  const size_t table = p + 1;
+  constexpr int kChunks = 7;
+  uint64_t offsets[kChunks];
+  std::memcpy(offsets, &bytes[table], sizeof offsets);
+  ASSERT_LT(offsets[kChunks - 1], bytes.size());
+  auto setOffset = [&](std::string& b, int i, uint64_t v) { std::memcpy(&b[table + 8 * size_t(i)], &v, 8); };
+  auto setWord = [&](std::string& b, size_t at, int32_t v) { std::memcpy(&b[at], &v, 4); };
+  int32_t chunkBytes;
+  std::memcpy(&chunkBytes, &bytes[offsets[1] + 4], 4);
+  const struct {
+    const char* name;
+    std::function<void(std::string&)> lie;
+  } lies[] = {
+      {"swapped", [&](std::string& b) { setOffset(b, 1, offsets[2]), setOffset(b, 2, offsets[1]); }},
+      {"all-first", [&](std::string& b) { for (int i = 0; i < kChunks; ++i) setOffset(b, i, offsets[0]); }},
+      {"beyond", [&](std::string& b) { setOffset(b, 3, bytes.size() + 100); }},
+      {"zero", [&](std::string& b) { setOffset(b, 3, 0); }},
+      {"mid-chunk", [&](std::string& b) { setOffset(b, 1, offsets[1] + 17); }},
+      {"larger-size", [&](std::string& b) { setWord(b, offsets[1] + 4, chunkBytes + 1000); }},
+      {"smaller-size", [&](std::string& b) { setWord(b, offsets[1] + 4, chunkBytes / 2); }},
+      {"negative-size", [&](std::string& b) { setWord(b, offsets[1] + 4, -5); }},
+      {"other-y", [&](std::string& b) { setWord(b, offsets[1], 0); }},
+  };
+  int read = 0, refused = 0;
+  for (const auto& l : lies) {
+    std::string b = bytes;
+    l.lie(b);
+    const std::string path = (dir / (std::string(l.name) + ".exr")).string();
+    std::ofstream(path, std::ios::binary) << b;
+    ExrImage img;
+    const std::string e = ErrorOf([&] { img = ReadExr(path); });
+    if (e != "NO ERROR") {
+      EXPECT_EQ(e.rfind(path + ": ", 0), 0u) << l.name << ": " << e;
+      ++refused;
+      continue;
+    }
+    ++read;
+    ASSERT_EQ(img.names, truth.names) << l.name;
+    for (size_t c = 0; c < truth.planes.size(); ++c)
+      for (int y = 0; y < truth.height; ++y)
+        for (int x = 0; x < truth.width; ++x)
+          ASSERT_TRUE(SameBits(img.planes[c].at(x, y), truth.planes[c].at(x, y)))
+              << l.name << ": " << truth.names[c] << " at " << x << "," << y;
+  }
+  // Both kinds happen (measured: the table lies are rebuilt, the chunk header lies refused).
+  EXPECT_GT(read, 0);
+  EXPECT_GT(refused, 0);
+}
+
 }  // namespace
 }  // namespace gloam

@@ -426,6 +426,112 @@ TEST(InputRules, ProbeFindingsAreErrors) {
   EXPECT_TRUE(Contains(e, "cameras.json") && Contains(e, "outside the scene's folder")) << e;
 }
 
+// Values that loaded and rendered wrong (the probe of 2026-12-18): material factors outside
+// glTF's ranges, light values that overflow float in the passes (a 3e38 emitter gave NaN pixels),
+// cameras that render nothing (a near plane of 1e-300 m, a position 1e30 m away, orthographic
+// extents of 1e-30 m), projective node matrices, triangles that all collapse, a glTF 1.0 file,
+// an unknown primitive mode and a light range that rounds to "infinite".
+TEST(StrictInput, ValuesOutsideTheirRangesAreErrors) {
+  const fs::path dir = test::ScratchDir("strict-ranges");
+  test::WriteBytes(dir / "tex.png", test::EncodePng(4, 4, test::Checker4x4()));
+  const struct {
+    const char* name;
+    std::function<void(json&)> edit;
+    const char* mention;
+  } cases[] = {
+      {"base", [](json& d) { d["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = {-0.5, 1, 1, 1}; },
+       "baseColorFactor -0.5"},
+      {"metallic", [](json& d) { d["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = 5; }, "metallicFactor 5"},
+      {"rough", [](json& d) { d["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = -3; }, "roughnessFactor -3"},
+      {"cutoff", [](json& d) { d["materials"][0]["alphaCutoff"] = -1; }, "alphaCutoff -1"},
+      {"emissive", [](json& d) { d["materials"][0]["emissiveFactor"] = {3e38, 0, 0}; }, "emissiveFactor"},
+      {"strength",
+       [](json& d) {
+         d["materials"][0]["emissiveFactor"] = {1, 1, 1};
+         d["materials"][0]["extensions"] = {{"KHR_materials_emissive_strength", {{"emissiveStrength", 3e38}}}};
+       },
+       "emissiveStrength"},
+      {"znear-tiny",
+       [](json& d) {
+         d["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 1e-300}}}}});
+         d["nodes"].push_back({{"camera", 0}});
+         d["scenes"][0]["nodes"].push_back(1);
+       },
+       "zNear"},
+      {"znear-huge",
+       [](json& d) {
+         d["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 1e300}}}}});
+         d["nodes"].push_back({{"camera", 0}});
+         d["scenes"][0]["nodes"].push_back(1);
+       },
+       "zNear"},
+      {"far-camera",
+       [](json& d) {
+         d["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}}}}});
+         d["nodes"].push_back({{"camera", 0}, {"translation", {1e30, 0, 0}}});
+         d["scenes"][0]["nodes"].push_back(1);
+       },
+       "limit 1e7 m"},
+      {"ortho",
+       [](json& d) {
+         d["cameras"] = json::array(
+             {{{"type", "orthographic"}, {"orthographic", {{"xmag", 1e-30}, {"ymag", 1}, {"znear", 0}, {"zfar", 10}}}}});
+         d["nodes"].push_back({{"camera", 0}});
+         d["scenes"][0]["nodes"].push_back(1);
+       },
+       "orthographic extent"},
+      {"projective", [](json& d) { d["nodes"][0]["matrix"] = {1, 0, 0, 0.5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; },
+       "not affine"},
+      {"zero-scale", [](json& d) { d["nodes"][0]["scale"] = {0, 1, 1}; }, "nothing to draw: all 2 instanced triangles have zero area"},
+      {"no-data",
+       [](json& d) {
+         d["accessors"][0].erase("bufferView");
+       },
+       "nothing to draw"},
+      {"version", [](json& d) { d["asset"]["version"] = "1.0"; }, "asset.version is \"1.0\""},
+      {"mode", [](json& d) { d["meshes"][0]["primitives"][0]["mode"] = 99; }, "mode 99 is not a glTF primitive mode"},
+      {"range",
+       [](json& d) {
+         d["extensionsUsed"] = {"KHR_lights_punctual"};
+         d["extensions"] = {{"KHR_lights_punctual", {{"lights", json::array({{{"type", "point"}, {"range", 1e-50}}})}}}};
+         d["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+         d["scenes"][0]["nodes"].push_back(1);
+       },
+       "is below 1e-6 m"},
+  };
+  for (const auto& c : cases) {
+    json doc = json::parse(TexturedDoc({{"uri", "tex.png"}}).GltfDataUri());
+    c.edit(doc);
+    const std::string file = std::string(c.name) + ".gltf";
+    test::WriteText(dir / file, doc.dump());
+    const std::string e = LoadError(dir / file);
+    EXPECT_TRUE(Contains(e, file) && Contains(e, c.mention)) << c.name << ": " << e;
+  }
+  // The limits themselves load.
+  {
+    json doc = json::parse(TexturedDoc({{"uri", "tex.png"}}).GltfDataUri());
+    doc["materials"][0]["emissiveFactor"] = {1, 1, 1};
+    doc["materials"][0]["extensions"] = {{"KHR_materials_emissive_strength", {{"emissiveStrength", 1e12}}}};
+    test::WriteText(dir / "limit.gltf", doc.dump());
+    EXPECT_EQ(LoadError(dir / "limit.gltf"), "(loaded)");
+  }
+  // OBJ and MTL: the same ranges, naming the line.
+  test::WriteText(dir / "kd.mtl", "newmtl m\nKd -1 0.5 0.5\n");
+  test::WriteText(dir / "kd.obj", "mtllib kd.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
+  std::string e = LoadError(dir / "kd.obj");
+  EXPECT_TRUE(Contains(e, "kd.mtl: line 2: \"Kd\" component -1 is outside [0, 1]")) << e;
+  test::WriteText(dir / "ke.mtl", "newmtl m\nKd 1 1 1\nKe 3e38 0 0\n");
+  test::WriteText(dir / "ke.obj", "mtllib ke.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
+  e = LoadError(dir / "ke.obj");
+  EXPECT_TRUE(Contains(e, "ke.mtl: line 3: \"Ke\" component 3e38 is outside [0, 1e12]")) << e;
+  test::WriteText(dir / "colour.obj", "v 0 0 0 -5 0 0\nv 1 0 0 1 1 1\nv 0 1 0 1 1 1\nf 1 2 3\n");
+  e = LoadError(dir / "colour.obj");
+  EXPECT_TRUE(Contains(e, "colour.obj") && Contains(e, "vertex 0 has the colour component -5")) << e;
+  test::WriteText(dir / "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+  e = LoadError(dir / "flat.obj");
+  EXPECT_TRUE(Contains(e, "flat.obj: has nothing to draw: all 1 instanced triangles have zero area")) << e;
+}
+
 // The glTF spec: a loader ignores chunks of unknown types (tinygltf took the chunk after JSON as
 // BIN whatever its type, so a valid file failed).
 TEST(InputRules, GlbChunksOfUnknownTypesAreIgnored) {
