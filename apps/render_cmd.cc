@@ -60,12 +60,18 @@ const char* kRenderUsage =
     "  --frames N           render N frames (default 2: the first allocates, the last is the\n"
     "                       steady state; both are reported)\n"
     "  --view VIEW          what the PNG shows: final (default), direct, indirect-diffuse,\n"
-    "                       indirect-specular, emission, gi, ao, shadow, albedo, normal\n"
+    "                       ss-diffuse, indirect-specular, emission, gi, ao, shadow, albedo, normal\n"
     "  --components         also the terms as EXR layers: direct, sun_direct, local_direct,\n"
     "                       indirect_diffuse, indirect_specular, emission\n"
     "  --exposure EV        scale by 2^EV before tone mapping, -40..40 (default: automatic, the\n"
     "                       median luminance of the covered pixels to 0.18)\n"
     "  --no-ao, --no-gi, --no-direct, --no-shadows, --no-specular   leave that part out\n"
+    "  --no-ss-diffuse      no screen-space diffuse (light from LSAO's occluders; on by\n"
+    "                       default, the EXR layer ss_diffuse)\n"
+    "  --ss-reference N     the screen-space diffuse by brute force over N slices, every pixel\n"
+    "                       (its ground truth; slow)\n"
+    "  --ss-facing          weigh each occluder's light by how it faces the receiver (measured:\n"
+    "                       better on the room, worse on the Cornell box; off by default)\n"
     "  --depth-only         rasterize depth only (shadow-map mode); nothing else runs\n"
     "shadows:\n"
     "  --cascades N         sun cascades, 1..8 (default 4)\n"
@@ -173,13 +179,16 @@ int RunRender(const std::vector<std::string>& args) {
     else if (a == "--view") {
       const std::string v = value();
       if (!ParseFrameView(v, &fs.view))
-        throw InputError(a, "expected final, direct, indirect-diffuse, indirect-specular, emission, gi, ao, shadow, albedo or normal, got '" + v + "'");
+        throw InputError(a, "expected final, direct, indirect-diffuse, ss-diffuse, indirect-specular, emission, gi, ao, shadow, albedo or normal, got '" + v + "'");
     } else if (a == "--components") fs.components = true;
     else if (a == "--exposure") {
       const double ev = ParseNumbers(a, value(), {1})[0];
       if (!(ev >= kMinExposureEv && ev <= kMaxExposureEv)) throw InputError(a, "expected an exposure from -40 to 40 EV");
       fs.exposureEv = float(ev);
     } else if (a == "--no-ao") fs.ao = false;
+    else if (a == "--no-ss-diffuse") fs.ssDiffuse = false;
+    else if (a == "--ss-reference") fs.ssDiffuseSlices = ParseIntIn(a, value(), 1, 256);
+    else if (a == "--ss-facing") fs.lsao.diffuseFacing = true;
     else if (a == "--no-gi") fs.gi = false;
     else if (a == "--no-direct") fs.direct = false;
     else if (a == "--no-shadows") fs.shadows = false;

@@ -2,8 +2,10 @@
 #include "frame/frame.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -28,6 +30,7 @@ constexpr ViewName kViews[] = {
     {FrameView::Final, "final"},
     {FrameView::Direct, "direct"},
     {FrameView::IndirectDiffuse, "indirect-diffuse"},
+    {FrameView::SsDiffuse, "ss-diffuse"},
     {FrameView::IndirectSpecular, "indirect-specular"},
     {FrameView::Emission, "emission"},
     {FrameView::Gi, "gi"},
@@ -77,6 +80,7 @@ std::string FrameSettings::Validate() const {
     return "the exposure must be from -40 to 40 EV";
   if (gi && !(giRadius > 0 && giRadius <= 16384)) return "the GI radius must be in (0, 16384] m";
   if (!std::isfinite(giTime)) return "the GI time must be finite";
+  if (ssDiffuseSlices < 0 || ssDiffuseSlices > 256) return "the screen-space diffuse reference takes 1 to 256 slices";
   return "";
 }
 
@@ -102,6 +106,7 @@ struct FrameRenderer::Impl {
   // AO.
   Lsao lsao;
   Plane<float> ao;
+  Plane<float> litDiffuse[3], diffuseWeight[3], ssDiffuse[3];  // the screen-space diffuse's
   // GI.
   std::unique_ptr<GiAtlas> atlas;
   std::string atlasDirectory;
@@ -424,16 +429,21 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     out->planes.push_back({"sun_visibility", &m.sunVisibility});
   }
 
-  // AO.
+  // AO, and with it the screen-space diffuse's occluders.
+  const bool ssOn = s.ao && s.ssDiffuse && s.horizonSlices == 0 && s.lsao.interleave && s.lsao.directions == 36;
+  if (s.ao && s.ssDiffuse && !ssOn)
+    m.Note(out, "the screen-space diffuse needs LSAO with its 3x3 interleave of 36 directions: it is off");
   if (s.ao) {
     if (s.horizonSlices > 0) {
       ScopedPassTimer t(&times, "ao.horizon");
       RenderHorizonAo(gb, frame, s.lsao, s.horizonSlices, s.horizonSteps, &m.ao, s.reference);
     } else {
       LsaoStats st;
+      LsaoSettings ls = s.lsao;
+      ls.diffuse = ssOn;
       {
         TraceSpan span("pass", "lsao");
-        m.lsao.Run(gb, frame, s.lsao, &m.ao, &st, s.reference);
+        m.lsao.Run(gb, frame, ls, &m.ao, &st, s.reference);
       }
       times.Add("lsao.setup", st.setupMs);
       times.Add("lsao.sweep", st.sweepMs);
@@ -518,7 +528,7 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
 
   // Shading and compose.
   const bool components = s.components || (s.view != FrameView::Final && s.view != FrameView::Gi && s.view != FrameView::Ao &&
-                                            s.view != FrameView::SunVisibility && s.view != FrameView::Albedo &&
+                                            s.view != FrameView::SunVisibility && s.view != FrameView::Albedo && s.view != FrameView::SsDiffuse &&
                                             s.view != FrameView::Normal);
   {
     ScopedPassTimer t(&times, "shade");
@@ -554,10 +564,44 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       in.indirectSpecular[k] = &m.comps[4][k];
       in.emitted[k] = &m.comps[5][k];
     }
+    if (ssOn)
+      for (int k = 0; k < 3; ++k) in.litDiffuse[k] = &m.litDiffuse[k], in.diffuseWeight[k] = &m.diffuseWeight[k];
     ShadeStats st;
     RenderShade(in, &st, s.reference);
     counter("shade.pixels", double(st.shaded));
     counter("shade.light_samples", double(st.lightSamples));
+  }
+  if (ssOn) {
+    // E_ss from this frame's lit buffer, composed as the volume's light is: L += w_d E_ss.
+    LsaoStats st;
+    {
+      TraceSpan span("pass", "lsao.diffuse");
+      const Plane<float>* lit[3] = {&m.litDiffuse[0], &m.litDiffuse[1], &m.litDiffuse[2]};
+      Plane<float>* ss[3] = {&m.ssDiffuse[0], &m.ssDiffuse[1], &m.ssDiffuse[2]};
+      if (s.ssDiffuseSlices > 0) {
+        const auto t0 = std::chrono::steady_clock::now();
+        RenderScreenSpaceDiffuseReference(gb, frame, s.lsao, s.ssDiffuseSlices, lit, ss);
+        st.diffuseMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      } else {
+        m.lsao.ResolveDiffuse(lit, ss, &st, s.reference);
+      }
+    }
+    times.Add(s.ssDiffuseSlices > 0 ? "ss_diffuse.reference" : "lsao.diffuse", st.diffuseMs);
+    ScopedPassTimer t(&times, "compose.ss");
+    for (int k = 0; k < 3; ++k) {
+      const Plane<float>& e = m.ssDiffuse[k];
+      const Plane<float>& wd = m.diffuseWeight[k];
+      Plane<float>& fin = m.finalRgb[k];
+      Plane<float>* ind = components ? &m.comps[3][k] : nullptr;
+      tbb::parallel_for(0, h, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+          const float add = wd.at(x, y) * e.at(x, y);
+          fin.at(x, y) = fin.at(x, y) + add;
+          if (ind) ind->at(x, y) = ind->at(x, y) + add;
+        }
+      });
+    }
+    for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("ss_diffuse.") + "RGB"[k], &m.ssDiffuse[k]});
   }
   for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("final.") + "RGB"[k], &m.finalRgb[k]});
   if (components) {
@@ -572,7 +616,8 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
           m.split[0][k].at(x, y) = m.comps[1][k].at(x, y) + m.comps[2][k].at(x, y);
-          m.split[1][k].at(x, y) = gi ? (s.ao ? m.ao.at(x, y) : 1.0f) * m.gi[k].at(x, y) : 0.0f;
+          m.split[1][k].at(x, y) = (gi ? (s.ao ? m.ao.at(x, y) : 1.0f) * m.gi[k].at(x, y) : 0.0f) +
+                                   (ssOn ? m.ssDiffuse[k].at(x, y) : 0.0f);
         }
     }
     for (int k = 0; k < 3; ++k) out->planes.push_back({std::string("frame_direct.") + "RGB"[k], &m.split[0][k]});
@@ -596,6 +641,10 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       case FrameView::Final: break;
       case FrameView::Direct: shown = m.comps[0]; break;
       case FrameView::IndirectDiffuse: shown = m.comps[3]; break;
+      case FrameView::SsDiffuse:
+        if (ssOn) shown = m.ssDiffuse;
+        else linearView([](int, int, int) { return 0.0f; });
+        break;
       case FrameView::IndirectSpecular: shown = m.comps[4]; break;
       case FrameView::Emission: shown = m.comps[5]; break;
       case FrameView::Gi:

@@ -11,7 +11,9 @@
 //   gi.*         the GI volume's irradiance and its radiance towards R (lighting/gi_pass.h),
 //                relit when the lighting changes (gi.relight), its cells loaded on the first
 //                frame (gi.load)
-//   shade        direct light and the compose (lighting/shade.h)
+//   shade        direct light and the compose (lighting/shade.h), and the lit diffuse buffer
+//   lsao.diffuse the screen-space diffuse from LSAO's occluders, read from that buffer and added
+//                to the compose (E_ss, the plane ss_diffuse)
 //   tonemap      exposure, PBR Neutral and sRGB into the display image (lighting/tonemap.h)
 // Passes run only where needed: no sun, no cascades; no light facing a pixel, no BSDF there; a
 // switched-off pass leaves its term out (its debug view then shows 0).
@@ -46,7 +48,8 @@ namespace gloam {
 enum class FrameView {
   Final,             // everything, tone-mapped
   Direct,            // direct light (sun and punctual lights), tone-mapped
-  IndirectDiffuse,   // AO x the volume's light on the diffuse lobe
+  IndirectDiffuse,   // AO x the volume's light plus the screen-space diffuse, on the diffuse lobe
+  SsDiffuse,         // the screen-space diffuse irradiance E_ss, tone-mapped
   IndirectSpecular,  // the volume's light on the specular lobe
   Emission,          // emitted radiance
   Gi,                // the volume's irradiance E_vol, tone-mapped
@@ -55,7 +58,7 @@ enum class FrameView {
   Albedo,            // base colour, linear
   Normal,            // world normal, n / 2 + 1/2
 };
-// Parses final|direct|indirect-diffuse|indirect-specular|emission|gi|ao|shadow|albedo|normal.
+// Parses final|direct|indirect-diffuse|ss-diffuse|indirect-specular|emission|gi|ao|shadow|albedo|normal.
 bool ParseFrameView(const std::string& text, FrameView* view);
 const char* FrameViewName(FrameView view);
 
@@ -71,7 +74,13 @@ struct FrameSettings {
   bool depthOnly = false;
 
   bool ao = true;
-  LsaoSettings lsao;
+  LsaoSettings lsao;  // its `diffuse` is set by the frame (ssDiffuse)
+  // The screen-space diffuse (technique.md §2.6): light from LSAO's winning occluders, read from
+  // this frame's lit diffuse buffer (lighting/shade.h litDiffuse), added to the indirect diffuse:
+  // E = E_direct + AO E_vol + E_ss. Needs LSAO with its 3x3 interleave of 36 directions (not the
+  // horizon baseline); otherwise the frame notes that it is off.
+  bool ssDiffuse = true;
+  int ssDiffuseSlices = 0;  // > 0: E_ss by the brute-force reference over this many slices (slow)
   int horizonSlices = 0, horizonSteps = 0;  // > 0: the horizon-marching baseline instead of LSAO
 
   // The GI volume baked into giDirectory (gloam bake); empty: no GI.

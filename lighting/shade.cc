@@ -157,7 +157,7 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
     const size_t i = size_t(y) * size_t(c.strideF) + size_t(x);
     const float ndcX = PixelNdcX(x, c.width);
     float out[3] = {0, 0, 0}, direct[3] = {0, 0, 0}, eSun[3] = {0, 0, 0}, eLoc[3] = {0, 0, 0};
-    float indD[3] = {0, 0, 0}, indS[3] = {0, 0, 0}, em[3] = {0, 0, 0};
+    float indD[3] = {0, 0, 0}, indS[3] = {0, 0, 0}, em[3] = {0, 0, 0}, lit[3] = {0, 0, 0}, dw[3] = {0, 0, 0};
     if (!c.coverage[size_t(y) * size_t(c.strideB) + size_t(x)]) {
       if (c.sky || c.sun) {
         const vec3 pn = PixelWorld(c.worldFromClip, ndcX, ndcY, 1.0f);
@@ -273,8 +273,14 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
         if (c.giSpec[0]) indS[k] = (((mr.f0[k] * t.a) + t.b) * ao) * c.giSpec[k][i];
         if (c.emission && mat < c.materials) em[k] = c.emission[3 * size_t(mat) + size_t(k)];
         out[k] = ((direct[k] + indD[k]) + indS[k]) + em[k];
+        if (c.litDiffuse[0]) {
+          lit[k] = kd * ((eSun[k] + eLoc[k]) + (c.gi[0] ? ao * c.gi[k][i] : 0.0f));
+          dw[k] = kd * ((1.0f - mr.f0[k]) * t.fd);
+        }
       }
     }
+    if (c.litDiffuse[0])
+      for (int k = 0; k < 3; ++k) c.litDiffuse[k][i] = lit[k], c.diffuseWeight[k][i] = dw[k];
     for (int k = 0; k < 3; ++k) c.out[k][i] = out[k];
     if (c.direct[0])
       for (int k = 0; k < 3; ++k) {
@@ -383,6 +389,15 @@ void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
       c.indDiffuse[k] = in.indirectDiffuse[k]->data();
       c.indSpecular[k] = in.indirectSpecular[k]->data();
       c.emitted[k] = in.emitted[k]->data();
+    }
+  }
+  if (in.litDiffuse[0]) {
+    alloc(in.litDiffuse);
+    alloc(in.diffuseWeight);
+    for (int k = 0; k < 3; ++k) {
+      GLOAM_CHECK(in.litDiffuse[k]->rowStride() == c.strideF && in.diffuseWeight[k]->rowStride() == c.strideF);
+      c.litDiffuse[k] = in.litDiffuse[k]->data();
+      c.diffuseWeight[k] = in.diffuseWeight[k]->data();
     }
   }
   const int bands = (h + shade_detail::kShadeBandRows - 1) / shade_detail::kShadeBandRows;

@@ -118,6 +118,13 @@ struct ShadeInputs {
   Plane<float>* indirectDiffuse[3] = {};
   Plane<float>* indirectSpecular[3] = {};
   Plane<float>* emitted[3] = {};
+  // For the screen-space diffuse (screenspace/lsao.h ResolveDiffuse), when set: the lit diffuse
+  // radiance a neighbour sees, diffuse / pi (E_sun + E_local + AO E_vol) (Lambert: irradiance
+  // from the direct lights, their shadows included, and the volume's light with AO), and the
+  // weight the compose gives an irradiance, (diffuse / pi) (1 - F0) Fd(nv), so that the frame
+  // adds E_ss as it adds AO E_vol. 0 where no geometry is.
+  Plane<float>* litDiffuse[3] = {};
+  Plane<float>* diffuseWeight[3] = {};
 };
 
 struct ShadeStats {

@@ -252,6 +252,7 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
     const VF ndcX = px::PixelNdcXLanes(d, hn::ConvertTo(d, xi), c.width);
     VF out[3] = {zero, zero, zero}, direct[3] = {zero, zero, zero}, eSun[3] = {zero, zero, zero};
     VF eLoc[3] = {zero, zero, zero}, indD[3] = {zero, zero, zero}, indS[3] = {zero, zero, zero}, em[3] = {zero, zero, zero};
+    VF lit[3] = {zero, zero, zero}, dw[3] = {zero, zero, zero};
     // The background: every lane, kept where not covered.
     if (!hn::AllTrue(d, covered) && (c.sky || c.sun)) {
       VF pn[3], pf[3], s[3], dir[3];
@@ -416,7 +417,19 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
         const VF lit = hn::Add(hn::Add(hn::Add(direct[k], indD[k]), indS[k]), em[k]);
         out[k] = hn::IfThenElse(covered, lit, out[k]);
       }
+      if (c.litDiffuse[0])
+        for (int k = 0; k < 3; ++k) {
+          const VF kd = hn::Mul(lobe.diffuse[k], hn::Set(d, bsdf::kInvPi));
+          const VF vol = c.gi[0] ? hn::Mul(ao, hn::LoadU(d, c.gi[k] + i)) : zero;
+          lit[k] = hn::IfThenElseZero(covered, hn::Mul(kd, hn::Add(hn::Add(eSun[k], eLoc[k]), vol)));
+          dw[k] = hn::IfThenElseZero(covered, hn::Mul(kd, hn::Mul(hn::Sub(one, lobe.f0[k]), fd)));
+        }
     }
+    if (c.litDiffuse[0])
+      for (int k = 0; k < 3; ++k) {
+        hn::StoreU(lit[k], d, c.litDiffuse[k] + i);
+        hn::StoreU(dw[k], d, c.diffuseWeight[k] + i);
+      }
     for (int k = 0; k < 3; ++k) hn::StoreU(out[k], d, c.out[k] + i);
     if (c.direct[0])
       for (int k = 0; k < 3; ++k) {

@@ -45,6 +45,9 @@ struct ShadeContext {
   float* indDiffuse[3] = {nullptr, nullptr, nullptr};
   float* indSpecular[3] = {nullptr, nullptr, nullptr};
   float* emitted[3] = {nullptr, nullptr, nullptr};
+  // For the screen-space diffuse (both null, or both set; ShadeInputs).
+  float* litDiffuse[3] = {nullptr, nullptr, nullptr};
+  float* diffuseWeight[3] = {nullptr, nullptr, nullptr};
 };
 
 constexpr int kShadeBandRows = 4;

@@ -15,7 +15,7 @@ With --no-area-lights, the small emitters light the frame through the GI volume 
 bake and the irradiance split all take the option), to compare against their analytic default.
 
 Usage: perf/frame_accuracy.py BUILD_DIR [--out DIR] [--scenes room,cornell,san-miguel,staircase]
-       [--shared ../shared] [--no-area-lights]
+       [--shared ../shared] [--no-area-lights] [--render-args "--no-ss-diffuse"]
 Python 3 standard library. Prints a Markdown table; exit status 1 when a run failed.
 """
 import argparse
@@ -62,6 +62,7 @@ def main():
     ap.add_argument("--scenes", default="room,cornell,san-miguel,staircase")
     ap.add_argument("--shared", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared"))
     ap.add_argument("--no-area-lights", action="store_true")
+    ap.add_argument("--render-args", default="", help="more 'gloam render' options, e.g. --no-ss-diffuse")
     args = ap.parse_args()
     area = ["--no-area-lights"] if args.no_area_lights else []
     gloam = os.path.join(args.build_dir, "apps", "gloam")
@@ -92,7 +93,7 @@ def main():
             refs[ref_pass] = path
         exr = os.path.join(args.out, "%s.exr" % name)
         stats = os.path.join(args.out, "%s.json" % name)
-        run([gloam, "render"] + common + area + ["--components", "--frames", "1", "--quiet", "--out", exr, "--png",
+        run([gloam, "render"] + common + area + args.render_args.split() + ["--components", "--frames", "1", "--quiet", "--out", exr, "--png",
                                           os.path.join(args.out, "%s.png" % name), "--stats", stats])
         with open(stats) as f:
             ev = json.load(f)["exposure_ev"]

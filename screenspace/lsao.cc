@@ -27,6 +27,7 @@ std::string LsaoSettings::Validate() const {
   if (!(tangentBias >= 0 && tangentBias <= 1)) return "tangent bias must be in [0, 1]";
   if (stackSize != 4 && stackSize != 8 && stackSize != 16 && stackSize != 32 && stackSize != 64)
     return "stack size must be 4, 8, 16, 32 or 64";
+  if (diffuse && (!interleave || directions != 36)) return "the screen-space diffuse needs the 3x3 interleave of 36 directions";
   return "";
 }
 
@@ -101,6 +102,34 @@ bool PixelAt(const lsao::GatherContext& c, int x, int y, Vec3f* out) {
   return z < 0.0f;
 }
 
+// `slices` evenly spaced slices of screen angle pi (k + 1/2) / slices, both sides (direction 2k
+// along +, 2k + 1 along -): unit screen directions and the view-space steps towards their
+// occluders (the horizon baseline's and the brute-force references').
+struct EvenSlices {
+  std::vector<Vec3f> towards;
+  std::vector<float> dirX, dirY;
+  float span = 0;
+  Vec3f txy{0, 0, 0};  // the cross product of the view-space steps of one pixel along x and y
+};
+EvenSlices MakeEvenSlices(const dmat4& viewFromClip, int w, int h, int slices) {
+  EvenSlices es;
+  es.towards.resize(size_t(2 * slices));
+  es.dirX.resize(size_t(2 * slices));
+  es.dirY.resize(size_t(2 * slices));
+  es.span = float(3.14159265358979323846 / slices);
+  es.txy = lsao::Cross(ScreenStepInView(viewFromClip, w, h, 1, 0), ScreenStepInView(viewFromClip, w, h, 0, 1));
+  for (int k = 0; k < slices; ++k) {
+    const double theta = 3.14159265358979323846 * (k + 0.5) / slices;
+    for (int side = 0; side < 2; ++side) {
+      const double dx = side ? -std::cos(theta) : std::cos(theta), dy = side ? -std::sin(theta) : std::sin(theta);
+      es.dirX[size_t(2 * k + side)] = float(dx);
+      es.dirY[size_t(2 * k + side)] = float(dy);
+      es.towards[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -dx, -dy);
+    }
+  }
+  return es;
+}
+
 Vec3f ViewDirection(const lsao::FrameSetup& fs, Vec3f p) {
   if (!fs.perspective) return fs.orthoView;
   const float l2 = lsao::Dot(p, p);
@@ -118,20 +147,11 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
   if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
   const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
   const lsao::FrameSetup fs = setup.frameSetup_;
-  std::vector<Vec3f> towards(size_t(2 * slices));
-  std::vector<float> dirX(size_t(2 * slices)), dirY(size_t(2 * slices));
-  const Vec3f tx = ScreenStepInView(viewFromClip, w, h, 1, 0), ty = ScreenStepInView(viewFromClip, w, h, 0, 1);
-  const Vec3f txy = lsao::Cross(tx, ty);
-  const float span = float(3.14159265358979323846 / slices);
-  for (int k = 0; k < slices; ++k) {
-    const double theta = 3.14159265358979323846 * (k + 0.5) / slices;
-    for (int side = 0; side < 2; ++side) {
-      const double dx = side ? -std::cos(theta) : std::cos(theta), dy = side ? -std::sin(theta) : std::sin(theta);
-      dirX[size_t(2 * k + side)] = float(dx);
-      dirY[size_t(2 * k + side)] = float(dy);
-      towards[size_t(2 * k + side)] = ScreenStepInView(viewFromClip, w, h, -dx, -dy);
-    }
-  }
+  const EvenSlices es = MakeEvenSlices(viewFromClip, w, h, slices);
+  const Vec3f txy = es.txy;
+  const float span = es.span;
+  const std::vector<Vec3f>& towards = es.towards;
+  const std::vector<float>&dirX = es.dirX, &dirY = es.dirY;
   // Pixels per metre at unit distance (perspective) or per metre (orthographic): the march
   // covers 4 radii, or (steps = 0) every pixel to the screen edge or 8 radii (f < 1/65).
   const double pxPerMetre = 0.5 * h * std::abs(frame.clipFromView[1][1]);
@@ -163,6 +183,64 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
   hc.ao = ao->data();
   tbb::parallel_for(0, h, [&](int y) {
     steps > 0 && !reference ? lsao::HorizonRow(hc, y) : lsao::HorizonRowScalar(hc, y);
+  });
+}
+
+void RenderScreenSpaceDiffuseReference(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings,
+                                       int slices, const Plane<float>* const lit[3], Plane<float>* out[3]) {
+  Lsao setup;
+  setup.Setup(gb, frame, settings, true);
+  const int w = frame.width, h = frame.height;
+  const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
+  const lsao::FrameSetup fs = setup.frameSetup_;
+  const size_t stride = size_t(setup.posX_.rowStride());
+  for (int k = 0; k < 3; ++k) {
+    if (lit[k]->width() != w || lit[k]->height() != h || size_t(lit[k]->rowStride()) != stride)
+      throw std::invalid_argument("screen-space diffuse reference: the lit buffer's layout differs");
+    if (out[k]->width() != w || out[k]->height() != h) out[k]->Allocate(w, h);
+  }
+  const EvenSlices es = MakeEvenSlices(viewFromClip, w, h, slices);
+  const double pxPerMetre = 0.5 * h * std::abs(frame.clipFromView[1][1]);
+  const float radiusPx = float(settings.radius * pxPerMetre);
+  const float* depth = setup.depth_.data();
+  tbb::parallel_for(0, h, [&](int y) {
+    const size_t row = size_t(y) * stride;
+    for (int x = 0; x < w; ++x) {
+      const size_t i = row + size_t(x);
+      const Vec3f p = {setup.posX_.data()[i], setup.posY_.data()[i], setup.posZ_.data()[i]};
+      for (int k = 0; k < 3; ++k) out[k]->data()[i] = 0.0f;
+      if (!(p.z < 0.0f)) continue;
+      const Vec3f n = {setup.nrmX_.data()[i], setup.nrmY_.data()[i], setup.nrmZ_.data()[i]};
+      const Vec3f v = ViewDirection(fs, p);
+      float maxSteps = float(w + h);
+      if (settings.falloff) maxSteps = std::min(maxSteps, 8.0f * radiusPx / (fs.perspective ? -p.z : 1.0f));
+      const int count = int(maxSteps) + 1;
+      float open = 0.0f, e[3] = {0.0f, 0.0f, 0.0f};
+      for (int di = 0; di < 2 * slices; ++di) {
+        const int k = di / 2;
+        const float weight = lsao::SliceWeight(v, es.towards[size_t(2 * k)], es.txy, es.span);
+        lsao::SideFrame front;
+        if (!lsao::MakeSide(v, es.towards[size_t(2 * k)], n, &front)) continue;
+        const lsao::SideFrame f = di % 2 ? lsao::OtherSide(front) : front;
+        if (di % 2 == 0) open += weight * lsao::UnoccludedSlice(front);
+        float horizon = -f.sg, visible = lsao::SideVisibility(f, horizon);
+        for (int t = 1; t <= count; ++t) {
+          const float ox = float(x) - float(t) * es.dirX[size_t(di)], oy = float(y) - float(t) * es.dirY[size_t(di)];
+          if (!(ox >= 0.0f && oy >= 0.0f && ox <= float(w - 1) && oy <= float(h - 1))) break;
+          Vec3f o;
+          if (!PointAt(depth, int(stride), w, h, setup.viewFromClip_, ox, oy, &o)) continue;
+          float raw, fall;
+          if (!lsao::CandidateRaw(f, p, o, fs.invRadius2, &raw, &fall) || !(raw > horizon)) continue;
+          const float below = lsao::SideVisibility(f, raw);
+          const float band = std::max(0.0f, visible - below) * fall * weight;
+          const size_t at = size_t(int(std::floor(oy + 0.5f))) * stride + size_t(int(std::floor(ox + 0.5f)));
+          for (int c = 0; c < 3; ++c) e[c] += band * lit[c]->data()[at];
+          horizon = raw;
+          visible = below;
+        }
+      }
+      for (int c = 0; c < 3; ++c) out[c]->data()[i] = open > 0.0f ? 3.14159265f * (e[c] / open) : 0.0f;
+    }
   });
 }
 
@@ -221,6 +299,10 @@ void lsao::GatherRowScalar(const GatherContext& c, int y, int x0, int x1) {
   const Vec3f txy = c.txy;
     for (int x = x0; x < x1; ++x) {
       const Vec3f p = {c.posX[row + x], c.posY[row + x], c.posZ[row + x]};
+      int32_t* winner = c.winner ? c.winner + (row + size_t(x)) * kWinnerSlots : nullptr;
+      float* winnerWeight = c.winner ? c.winnerWeight + (row + size_t(x)) * kWinnerSlots : nullptr;
+      if (winner)
+        for (int s = 0; s < kWinnerSlots; ++s) winner[s] = -1, winnerWeight[s] = 0.0f;
       if (!(p.z < 0.0f)) {
         c.partial[row + x] = c.unoccluded[row + x] = 1.0f;
         continue;
@@ -242,10 +324,11 @@ void lsao::GatherRowScalar(const GatherContext& c, int y, int x0, int x1) {
           const lsao::SideFrame f = side ? lsao::OtherSide(front) : front;
           const float unocc = c.falloffLerp ? 0.0f : lsao::SideVisibility(f, -f.sg);
           lsao::SideAccum acc = lsao::StartSide(f);
+          int32_t best = -1;  // the winner's pixel
           auto consider = [&](int ox, int oy) {
             Vec3f o;
             if (!PixelAt(c, ox, oy, &o)) return;
-            lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
+            if (lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc)) best = oy * c.stride + ox;
           };
           // The nearest line of d and this pixel's parameter along it.
           const float major = float(d.majorX ? x : y), minor = float(d.majorX ? y : x);
@@ -277,11 +360,18 @@ void lsao::GatherRowScalar(const GatherContext& c, int y, int x0, int x1) {
           // off the slice by up to 14 degrees, and a tilted plane would occlude itself).
           if (c.nearField > 0) {
             Vec3f o;
-            if (PointAt(c.depth, c.stride, w, c.height, c.viewFromClip, float(x) - c.nearField * d.dirX,
-                        float(y) - c.nearField * d.dirY, &o))
-              lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc);
+            const float fx = float(x) - c.nearField * d.dirX, fy = float(y) - c.nearField * d.dirY;
+            // Its light: the nearest pixel's.
+            if (PointAt(c.depth, c.stride, w, c.height, c.viewFromClip, fx, fy, &o) &&
+                lsao::AddCandidate(f, p, o, c.invRadius2, c.falloffLerp, unocc, &acc))
+              best = int(std::floor(fy + 0.5f)) * c.stride + int(std::floor(fx + 0.5f));
           }
-          sum += weight * lsao::FinishSide(f, c.falloffLerp, unocc, acc);
+          const float vis = lsao::FinishSide(f, c.falloffLerp, unocc, acc);
+          sum += weight * vis;
+          if (winner && g < 2 && best >= 0) {
+            winner[2 * g + side] = best;
+            winnerWeight[2 * g + side] = weight * lsao::OccludedPart(f, c.falloffLerp, acc, vis);
+          }
         }
       }
       c.partial[row + x] = sum;
@@ -375,12 +465,10 @@ float lsao::FilterPixel(const GatherContext& c, int x, int y) {
         const int qx = x + dx, qy = y + dy;
         if (qx < 0 || qy < 0 || qx >= c.width || qy >= c.height) continue;
         const size_t j = size_t(qy) * size_t(c.stride) + size_t(qx);
-        const Vec3f q = {c.posX[j], c.posY[j], c.posZ[j]};
-        if (!(q.z < 0.0f)) continue;
-        const bool centre = dx == 0 && dy == 0;
-        if (!(std::abs(lsao::Dot(n, lsao::Sub(q, p))) < tau) && !centre) continue;
-        const float cn = std::max(0.0f, lsao::Dot(n, Vec3f{c.nrmX[j], c.nrmY[j], c.nrmZ[j]}));
-        const float c2 = cn * cn, wgt = centre ? 1.0f : c2 * c2;
+        float wgt;
+        if (!lsao::FilterTap(p, n, Vec3f{c.posX[j], c.posY[j], c.posZ[j]}, Vec3f{c.nrmX[j], c.nrmY[j], c.nrmZ[j]}, tau,
+                             dx == 0 && dy == 0, &wgt))
+          continue;
         sumU += wgt * c.unoccluded[j];
         sumV += wgt * c.partial[j];
       }
@@ -573,6 +661,15 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   gc.span = span.data();
   gc.partial = &partial_.at(0, 0);
   gc.unoccluded = &unoccluded_.at(0, 0);
+  diffuseReady_ = s.diffuse;
+  facing_ = s.diffuseFacing;
+  filtered_ = s.filter;
+  if (s.diffuse) {
+    winner_.resize(size_t(gc.stride) * size_t(h) * lsao::kWinnerSlots);
+    winnerWeight_.resize(winner_.size());
+    gc.winner = winner_.data();
+    gc.winnerWeight = winnerWeight_.data();
+  }
   // Sweep: tasks of 64 lines of one direction; the SIMD kernel walks a gang of lines in lock step
   // (the CPU analogue of one GPU thread per line).
   std::vector<std::pair<int, int>> tasks;  // (direction, first line)
@@ -614,6 +711,103 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   st.filterMs = Ms(t3, t4);
   st.lineSamples = total;
   if (stats) *stats = st;
+}
+
+void lsao::DiffuseRawRowScalar(const DiffuseContext& c, int y) {
+  const size_t row = size_t(y) * size_t(c.stride);
+  for (int x = 0; x < c.width; ++x) {
+    const size_t i = row + size_t(x);
+    float sum[3] = {0.0f, 0.0f, 0.0f};
+    for (int s = 0; s < kWinnerSlots; ++s) {
+      const int32_t o = c.winner[i * kWinnerSlots + size_t(s)];
+      if (o < 0) continue;
+      float wgt = c.winnerWeight[i * kWinnerSlots + size_t(s)];
+      if (c.facing) {
+        const Vec3f w = {c.posX[o] - c.posX[i], c.posY[o] - c.posY[i], c.posZ[o] - c.posZ[i]};
+        const float len2 = lsao::Dot(w, w);
+        const float cosO = -lsao::Dot(w, Vec3f{c.nrmX[o], c.nrmY[o], c.nrmZ[o]}) / std::sqrt(std::max(len2, 1e-20f));
+        wgt = wgt * std::max(0.0f, cosO);
+      }
+      for (int k = 0; k < 3; ++k) sum[k] += wgt * c.lit[k][o];
+    }
+    for (int k = 0; k < 3; ++k) c.raw[k][i] = sum[k];
+  }
+}
+
+void lsao::DiffuseFilterPixel(const DiffuseContext& c, int x, int y, bool second) {
+  constexpr float kPi = 3.14159265f;
+  const size_t i = size_t(y) * size_t(c.stride) + size_t(x);
+  const Vec3f p = {c.posX[i], c.posY[i], c.posZ[i]};
+  const int step = second ? 3 : 1;
+  const float* in[4] = {second ? c.sum[0] : c.raw[0], second ? c.sum[1] : c.raw[1], second ? c.sum[2] : c.raw[2],
+                        second ? c.sum[3] : c.unoccluded};
+  float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  if (p.z < 0.0f) {
+    const Vec3f n = {c.nrmX[i], c.nrmY[i], c.nrmZ[i]};
+    const float tau = (0.02f * -p.z) * float(step);
+    const int reach = c.filter ? 1 : 0;
+    for (int dy = -reach; dy <= reach; ++dy)
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const int qx = x + dx * step, qy = y + dy * step;
+        if (qx < 0 || qy < 0 || qx >= c.width || qy >= c.height) continue;
+        const size_t j = size_t(qy) * size_t(c.stride) + size_t(qx);
+        float wgt;
+        if (!lsao::FilterTap(p, n, Vec3f{c.posX[j], c.posY[j], c.posZ[j]}, Vec3f{c.nrmX[j], c.nrmY[j], c.nrmZ[j]}, tau,
+                             dx == 0 && dy == 0, &wgt))
+          continue;
+        for (int k = 0; k < 4; ++k) acc[k] += wgt * in[k][j];
+      }
+  }
+  if (!second) {
+    for (int k = 0; k < 4; ++k) c.sum[k][i] = acc[k];
+  } else {
+    for (int k = 0; k < 3; ++k) c.out[k][i] = acc[3] > 0.0f ? kPi * (acc[k] / acc[3]) : 0.0f;
+  }
+}
+
+void lsao::DiffuseFilterRowScalar(const DiffuseContext& c, int y, bool second) {
+  for (int x = 0; x < c.width; ++x) DiffuseFilterPixel(c, x, y, second);
+}
+
+void Lsao::ResolveDiffuse(const Plane<float>* const lit[3], Plane<float>* ss[3], LsaoStats* stats, bool reference) {
+  if (!diffuseReady_) throw std::invalid_argument("LSAO: ResolveDiffuse needs a Run with settings.diffuse");
+  const auto t0 = Clock::now();
+  const int w = posX_.width(), h = posX_.height();
+  lsao::DiffuseContext dc;
+  dc.width = w;
+  dc.height = h;
+  dc.stride = posX_.rowStride();
+  for (int k = 0; k < 3; ++k) {
+    if (lit[k]->width() != w || lit[k]->height() != h || lit[k]->rowStride() != dc.stride)
+      throw std::invalid_argument("LSAO: the lit buffer's layout differs from the frame's");
+    if (ssRaw_[k].width() != w || ssRaw_[k].height() != h) ssRaw_[k].Allocate(w, h);
+    if (ssSum_[k].width() != w || ssSum_[k].height() != h) ssSum_[k].Allocate(w, h);
+    if (ss[k]->width() != w || ss[k]->height() != h) ss[k]->Allocate(w, h);
+    if (ss[k]->rowStride() != dc.stride) throw std::invalid_argument("LSAO: the output plane's layout differs");
+    dc.lit[k] = lit[k]->data();
+    dc.raw[k] = ssRaw_[k].data();
+    dc.sum[k] = ssSum_[k].data();
+    dc.out[k] = ss[k]->data();
+  }
+  dc.posX = posX_.data(), dc.posY = posY_.data(), dc.posZ = posZ_.data();
+  dc.nrmX = nrmX_.data(), dc.nrmY = nrmY_.data(), dc.nrmZ = nrmZ_.data();
+  dc.unoccluded = unoccluded_.data();
+  if (ssSum_[3].width() != w || ssSum_[3].height() != h) ssSum_[3].Allocate(w, h);
+  dc.sum[3] = ssSum_[3].data();
+  dc.winner = winner_.data();
+  dc.winnerWeight = winnerWeight_.data();
+  dc.filter = filtered_;
+  dc.facing = facing_;
+  tbb::parallel_for(0, h, [&](int y) {
+    TraceTask task("lsao.diffuse");
+    reference ? lsao::DiffuseRawRowScalar(dc, y) : lsao::DiffuseRawRow(dc, y);
+  });
+  for (const bool second : {false, true})
+    tbb::parallel_for(0, h, [&](int y) {
+      TraceTask task("lsao.diffuse_filter");
+      reference ? lsao::DiffuseFilterRowScalar(dc, y, second) : lsao::DiffuseFilterRow(dc, y, second);
+    });
+  if (stats) stats->diffuseMs = Ms(t0, Clock::now());
 }
 
 }  // namespace gloam

@@ -63,12 +63,18 @@ struct LsaoSettings {
   // loses occluders: San Miguel's RMSE against the 3D reference is 1.28x the brute force's with
   // 16 entries, 1.10x with 32, for 1-2 ms more sweep (README).
   int stackSize = 32;
+  // Keep each gathered side's winning occluder for the screen-space diffuse (ResolveDiffuse);
+  // needs the interleave (4 sides a pixel: 32 bytes a pixel).
+  bool diffuse = false;
+  // The screen-space diffuse weighs each winner's light by how its surface faces the receiver,
+  // max(0, -n_o . normalize(o - p)) (technique.md §2.6's optional weight).
+  bool diffuseFacing = false;
   // "" when valid, else what is wrong (names the setting).
   std::string Validate() const;
 };
 
 struct LsaoStats {
-  double setupMs = 0, sweepMs = 0, gatherMs = 0, filterMs = 0;
+  double setupMs = 0, sweepMs = 0, gatherMs = 0, filterMs = 0, diffuseMs = 0;
   uint64_t lines = 0, lineSamples = 0;
 };
 
@@ -79,6 +85,21 @@ class Lsao {
   // bits).
   void Run(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, Plane<float>* ao,
            LsaoStats* stats = nullptr, bool reference = false);
+
+  // The screen-space diffuse irradiance E_ss (technique.md §2.6) of the last Run (which must
+  // have had settings.diffuse): for each pixel's gathered sides, the winning occluder's radiance
+  // in `lit` (3 planes, the frame's size: the lit diffuse radiance the receiver sees, e.g. albedo
+  // / pi x (E_direct + AO E_vol)), weighed by the part of the side it occludes, then AO's
+  // depth- and normal-aware 3x3 filter twice, the second time with taps 3 pixels apart
+  // (lsao_kernels.h DiffuseContext): E_ss = pi Sum w Sum_sides weight L / Sum w unoccluded. With
+  // one radiance L at every occluder it is pi L times the occluded part over the same 9 x 9
+  // footprint. 0 where there is no geometry. `ss` (3 planes) is allocated to the frame's size.
+  // `reference`: the scalar twins.
+  void ResolveDiffuse(const Plane<float>* const lit[3], Plane<float>* ss[3], LsaoStats* stats = nullptr,
+                      bool reference = false);
+  // The winners of the last Run with settings.diffuse (lsao_kernels.h GatherContext::winner).
+  const std::vector<int32_t>& winners() const { return winner_; }
+  const std::vector<float>& winnerWeights() const { return winnerWeight_; }
 
   // For tests and the diffuse pass: the directions of the last Run and their occluders: for
   // direction d, line l, sample j, occluders()[dir.offset + j * dir.lines + l] is the
@@ -103,6 +124,10 @@ class Lsao {
   std::vector<lsao::GatherDirection> directions_;
   std::vector<uint16_t> occluders_;
   std::vector<int32_t> lineStart_;  // per direction, per line: its first sample's pixel (major, minor)
+  std::vector<int32_t> winner_;       // kWinnerSlots a pixel (settings.diffuse)
+  std::vector<float> winnerWeight_;
+  Plane<float> ssRaw_[3], ssSum_[4];  // ResolveDiffuse's unfiltered sums and its filter's first pass
+  bool filtered_ = true, diffuseReady_ = false, facing_ = false;
   // Per pixel, from its gathered slices: the estimated visibility and what it would be with no
   // occluder; the output is their ratio (filtered: the ratio of their weighted sums), so any
   // subset of slices (interleave, image borders, rejected neighbours) leaves a plane at 1.
@@ -112,6 +137,8 @@ class Lsao {
   Plane<float> depth_;  // the G-buffer's depth, 0 where there is no geometry
   lsao::FrameSetup frameSetup_;
   friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*, bool);
+  friend void RenderScreenSpaceDiffuseReference(const GBuffer&, const FrameContext&, const LsaoSettings&, int,
+                                                const Plane<float>* const[3], Plane<float>*[3]);
 };
 
 // Plain per-pixel horizon marching (GTAO-like) with LSAO's math: `slices` evenly spaced slices
@@ -123,6 +150,19 @@ class Lsao {
 // runs its scalar twin (same bits). The every-pixel brute force is scalar.
 void RenderHorizonAo(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings, int slices,
                      int steps, Plane<float>* ao, bool reference = false);
+// The brute-force screen-space reference of the screen-space diffuse (the quantity E_ss
+// estimates): the irradiance at each pixel from the surfaces the depth buffer holds, lit by `lit`
+// (as ResolveDiffuse's), seen over `slices` evenly spaced slices (both sides) by marching every
+// pixel to the screen edge or 8 radii: each sample that raises a side's horizon (cosine c_i above
+// every earlier one, from the normal's tangent) adds the band it uncovers, lit by its nearest
+// pixel and weighted by the falloff of its distance:
+//   E = pi Sum_slices weight Sum_sides Sum_i f(d_i) (V(c_(i-1)) - V(c_i)) L_i / Sum weight U,
+// V and U as RenderHorizonAo's (lsao_scalar.h). With one occluder per side it is LSAO's
+// E_ss; with every sample, the light of the whole height field. Scalar, for the harness and
+// tests. `out` (3 planes) is allocated to the frame's size; 0 where there is no geometry.
+void RenderScreenSpaceDiffuseReference(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings,
+                                       int slices, const Plane<float>* const lit[3], Plane<float>* out[3]);
+
 inline void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame,
                                          const LsaoSettings& settings, int slices, Plane<float>* ao) {
   RenderHorizonAo(gbuffer, frame, settings, slices, 0, ao);

@@ -192,7 +192,8 @@ struct Accum {
   VF cosMax, occlusion;
 };
 
-HWY_INLINE void AddCandidate(DF d, const GatherContext& c, const Side& f, V3 p, V3 o, MF take, VF unocc, Accum* a) {
+// AddCandidate's twin; returns the lanes where o is now the winner.
+HWY_INLINE MF AddCandidate(DF d, const GatherContext& c, const Side& f, V3 p, V3 o, MF take, VF unocc, Accum* a) {
   const V3 w = Sub(o, p);
   const VF d2 = Dot(w, w);
   const MF okD = hn::And(take, hn::Gt(d2, hn::Set(d, 1e-20f)));
@@ -200,13 +201,17 @@ HWY_INLINE void AddCandidate(DF d, const GatherContext& c, const Side& f, V3 p, 
   const VF weight = hn::Div(hn::Set(d, 1.0f), hn::Add(hn::Set(d, 1.0f), hn::Mul(d2, hn::Set(d, c.invRadius2))));
   const VF low = hn::Neg(f.sg);
   if (c.falloffLerp) {
-    a->cosMax = hn::IfThenElse(okD, hn::Max(a->cosMax, hn::Add(low, hn::Mul(weight, hn::Sub(raw, low)))), a->cosMax);
-  } else {
-    const MF above = hn::And(okD, hn::Gt(raw, low));
-    if (hn::AllFalse(d, above)) return;  // below every lane's tangent: nothing to add
-    const VF occ = hn::Mul(weight, hn::Sub(unocc, SideVisibility(d, f, raw)));
-    a->occlusion = hn::IfThenElse(above, hn::Max(a->occlusion, occ), a->occlusion);
+    const VF cl = hn::Add(low, hn::Mul(weight, hn::Sub(raw, low)));
+    const MF wins = hn::And(okD, hn::Gt(cl, a->cosMax));
+    a->cosMax = hn::IfThenElse(okD, hn::Max(a->cosMax, cl), a->cosMax);
+    return wins;
   }
+  const MF above = hn::And(okD, hn::Gt(raw, low));
+  if (hn::AllFalse(d, above)) return above;  // below every lane's tangent: nothing to add
+  const VF occ = hn::Mul(weight, hn::Sub(unocc, SideVisibility(d, f, raw)));
+  const MF wins = hn::And(above, hn::Gt(occ, a->occlusion));
+  a->occlusion = hn::IfThenElse(above, hn::Max(a->occlusion, occ), a->occlusion);
+  return wins;
 }
 
 // The uint16 occluder entries at `index` (lanes `active`; others read entry 0).
@@ -266,7 +271,8 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
   const size_t row = size_t(y) * size_t(c.stride);
   const VF yf = hn::Set(d, float(y));
   const VI iota3 = hn::Mul(hn::Iota(di, 0), hn::Set(di, 3));
-  HWY_ALIGN float outPartial[64], outOpen[64];
+  HWY_ALIGN float outPartial[64], outOpen[64], outWeight[kWinnerSlots][64];
+  HWY_ALIGN int32_t outWinner[kWinnerSlots][64];
   const V3 txy = Splat(d, c.txy);
   const VF one = hn::Set(d, 1.0f), zero = hn::Zero(d);
   for (int r = 0; r < 3 && x0 + r < x1; ++r) {
@@ -280,6 +286,9 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
       const MF valid = rc.valid;
       const VF xf = hn::ConvertTo(d, xc);
       VF sum = zero, open = zero;
+      const VI noneI = hn::Set(di, -1);
+      VI winnerV[kWinnerSlots] = {noneI, noneI, noneI, noneI};
+      VF winnerW[kWinnerSlots] = {zero, zero, zero, zero};
       // Two slices (4 sides) at a time, in stages, so that each stage's gathers are independent
       // of each other and overlap: line starts, then occluder entries, then candidate points,
       // then the arithmetic. (One side after the other waited on three dependent gathers.)
@@ -315,6 +324,8 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
           minor0[sd] = hn::GatherIndex(di, c.lineStart + 1, startAt);
         }
         MF in0[4];
+        VI oIdx[4][3];
+        const VI strideI = hn::Set(di, c.stride);
         for (int sd = 0; sd < sides; ++sd) {
           const GatherDirection& gd = c.dirs[2 * sliceList[g0 + sd / 2] + sd % 2];
           const VF major = gd.majorX ? xf : yf;
@@ -341,18 +352,27 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
                                             hn::Ge(hn::Sub(t[sd], hn::ConvertTo(d, occ1[sd])), minAhead)));
           SamplePixelV(gd, major0[sd], minor0[sd], occ1[sd], &ox, &oy);
           o[sd][0] = PixelAtV(d, c, ox, oy, c1[sd], &okO[sd][0]);
+          oIdx[sd][0] = hn::Add(hn::Mul(oy, strideI), ox);
           // The previous sample's occluder.
           const MF beyond = hn::RebindMask(d, GeI(j1[sd], spl));
           c3[sd] = hn::And(in0[sd], hn::And(hn::RebindMask(d, hn::Ne(occ0[sd], none)),
                                              hn::Or(beyond, hn::RebindMask(d, hn::Ne(occ0[sd], occ1[sd])))));
           SamplePixelV(gd, major0[sd], minor0[sd], occ0[sd], &ox, &oy);
           o[sd][1] = PixelAtV(d, c, ox, oy, c3[sd], &okO[sd][1]);
-          // The near-field sample, off the pixel grid (bilinear depth; see GatherRowScalar).
+          oIdx[sd][1] = hn::Add(hn::Mul(oy, strideI), ox);
+          // The near-field sample, off the pixel grid (bilinear depth; see GatherRowScalar); its
+          // light is the nearest pixel's.
           okO[sd][2] = hn::FirstN(d, 0);
+          oIdx[sd][2] = noneI;
           if (c.nearField > 0) {
             const VF nx = hn::Sub(xf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirX)));
             const VF ny = hn::Sub(yf, hn::Mul(hn::Set(d, c.nearField), hn::Set(d, gd.dirY)));
             o[sd][2] = PointAtEvery3(d, c, nx, ny, okSide[sd], &okO[sd][2]);
+            if (c.winner) {
+              const VF half = hn::Set(d, 0.5f);
+              const VI rx = hn::ConvertTo(di, hn::Floor(hn::Add(nx, half))), ry = hn::ConvertTo(di, hn::Floor(hn::Add(ny, half)));
+              oIdx[sd][2] = hn::Add(hn::Mul(ry, strideI), rx);
+            }
           } else {
             o[sd][2] = p;
           }
@@ -360,18 +380,41 @@ void GatherRowImpl(const GatherContext& c, int y, int x0, int x1) {
         for (int sd = 0; sd < sides; ++sd) {
           unocc[sd] = c.falloffLerp ? zero : SideVisibility(d, f[sd], hn::Neg(f[sd].sg));
           Accum acc{hn::Neg(f[sd].sg), zero};
-          for (int cand = 0; cand < 3; ++cand) AddCandidate(d, c, f[sd], p, o[sd][cand], okO[sd][cand], unocc[sd], &acc);
+          VI best = noneI;
+          for (int cand = 0; cand < 3; ++cand) {
+            const MF wins = AddCandidate(d, c, f[sd], p, o[sd][cand], okO[sd][cand], unocc[sd], &acc);
+            if (c.winner) best = hn::IfThenElse(hn::RebindMask(di, wins), oIdx[sd][cand], best);
+          }
           const VF vis = c.falloffLerp ? SideVisibility(d, f[sd], acc.cosMax) : hn::Sub(unocc[sd], acc.occlusion);
           sum = hn::IfThenElse(okSide[sd], hn::Add(sum, hn::Mul(weight[sd / 2], vis)), sum);
+          // OccludedPart's twin, kept where the scalar code keeps it (a winner on a valid side).
+          if (c.winner && g0 + sd / 2 < 2) {
+            const VF part =
+                c.falloffLerp ? hn::Max(zero, hn::Sub(SideVisibility(d, f[sd], hn::Neg(f[sd].sg)), vis)) : acc.occlusion;
+            const MF keep = hn::And(okSide[sd], hn::RebindMask(d, GeI(best, hn::Zero(di))));
+            const int slot = 2 * (g0 + sd / 2) + sd % 2;
+            winnerV[slot] = hn::IfThenElse(hn::RebindMask(di, keep), best, noneI);
+            winnerW[slot] = hn::IfThenElseZero(keep, hn::Mul(weight[sd / 2], part));
+          }
         }
       }
       hn::Store(hn::IfThenElse(valid, sum, one), d, outPartial);
       hn::Store(hn::IfThenElse(valid, open, one), d, outOpen);
+      if (c.winner)
+        for (int sl = 0; sl < kWinnerSlots; ++sl) {
+          hn::Store(hn::IfThenElse(hn::RebindMask(di, valid), winnerV[sl], noneI), di, outWinner[sl]);
+          hn::Store(hn::IfThenElseZero(valid, winnerW[sl]), d, outWeight[sl]);
+        }
       for (size_t k = 0; k < N; ++k) {
         const int x = x0 + r + 3 * (i0 + int(k));
         if (x >= x1) break;
         c.partial[row + size_t(x)] = outPartial[k];
         c.unoccluded[row + size_t(x)] = outOpen[k];
+        if (c.winner)
+          for (int sl = 0; sl < kWinnerSlots; ++sl) {
+            c.winner[(row + size_t(x)) * kWinnerSlots + size_t(sl)] = outWinner[sl][k];
+            c.winnerWeight[(row + size_t(x)) * kWinnerSlots + size_t(sl)] = outWeight[sl][k];
+          }
       }
     }
   }
@@ -629,6 +672,89 @@ void FilterRowImpl(const GatherContext& c, int y) {
   for (; x < c.width; ++x) c.ao[row + size_t(x)] = FilterPixel(c, x, y);
 }
 
+// Lanes are consecutive pixels; a pixel's 4 slots are adjacent (LoadInterleaved4).
+void DiffuseRawRowImpl(const DiffuseContext& c, int y) {
+  const DF d;
+  const DI di;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.stride);
+  const VI iota = hn::Iota(di, 0);
+  for (int x = 0; x < c.width; x += N) {  // rows are padded to whole vectors
+    const size_t i = row + size_t(x);
+    const hn::Mask<DI> lane = hn::Lt(hn::Add(hn::Set(di, x), iota), hn::Set(di, c.width));
+    VI win[kWinnerSlots];
+    VF wgt[kWinnerSlots];
+    hn::LoadInterleaved4(di, c.winner + i * kWinnerSlots, win[0], win[1], win[2], win[3]);
+    hn::LoadInterleaved4(d, c.winnerWeight + i * kWinnerSlots, wgt[0], wgt[1], wgt[2], wgt[3]);
+    VF sum[3] = {hn::Zero(d), hn::Zero(d), hn::Zero(d)};
+    for (int s = 0; s < kWinnerSlots; ++s) {
+      const hn::Mask<DI> has = hn::And(lane, GeI(win[s], hn::Zero(di)));
+      if (hn::AllFalse(di, has)) continue;
+      const VI at = hn::IfThenElseZero(has, win[s]);
+      const MF hasF = hn::RebindMask(d, has);
+      if (c.facing) {
+        const V3 p{hn::LoadU(d, c.posX + i), hn::LoadU(d, c.posY + i), hn::LoadU(d, c.posZ + i)};
+        const V3 o{hn::GatherIndex(d, c.posX, at), hn::GatherIndex(d, c.posY, at), hn::GatherIndex(d, c.posZ, at)};
+        const V3 no{hn::GatherIndex(d, c.nrmX, at), hn::GatherIndex(d, c.nrmY, at), hn::GatherIndex(d, c.nrmZ, at)};
+        const V3 w = Sub(o, p);
+        const VF cosO = hn::Div(hn::Neg(Dot(w, no)), hn::Sqrt(hn::Max(Dot(w, w), hn::Set(d, 1e-20f))));
+        wgt[s] = hn::Mul(wgt[s], hn::Max(hn::Zero(d), cosO));
+      }
+      for (int k = 0; k < 3; ++k)
+        sum[k] = hn::IfThenElse(hasF, hn::Add(sum[k], hn::Mul(wgt[s], hn::GatherIndex(d, c.lit[k], at))), sum[k]);
+    }
+    for (int k = 0; k < 3; ++k) hn::Store(sum[k], d, c.raw[k] + i);
+  }
+}
+
+// DiffuseFilterPixel's twin on interior vectors: x - step >= 0 and x + N - 1 + step <= width - 1,
+// so every tap's load lies in its row.
+void DiffuseFilterRowImpl(const DiffuseContext& c, int y, bool second) {
+  const DF d;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.stride);
+  const int step = second ? 3 : 1;
+  const int reach = c.filter ? 1 : 0;
+  const float* in[4] = {second ? c.sum[0] : c.raw[0], second ? c.sum[1] : c.raw[1], second ? c.sum[2] : c.raw[2],
+                        second ? c.sum[3] : c.unoccluded};
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), pi = hn::Set(d, 3.14159265f);
+  int x = 0;
+  for (; x < std::min(step, c.width); ++x) DiffuseFilterPixel(c, x, y, second);
+  for (; x + N - 1 + step <= c.width - 1; x += N) {
+    const size_t i = row + size_t(x);
+    const V3 p{hn::LoadU(d, c.posX + i), hn::LoadU(d, c.posY + i), hn::LoadU(d, c.posZ + i)};
+    const MF valid = hn::Lt(p.z, zero);
+    const V3 n{hn::LoadU(d, c.nrmX + i), hn::LoadU(d, c.nrmY + i), hn::LoadU(d, c.nrmZ + i)};
+    const VF tau = hn::Mul(hn::Mul(hn::Set(d, 0.02f), hn::Neg(p.z)), hn::Set(d, float(step)));
+    VF acc[4] = {zero, zero, zero, zero};
+    for (int dy = -reach; dy <= reach; ++dy) {
+      const int qy = y + dy * step;
+      if (qy < 0 || qy >= c.height) continue;
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const size_t j = size_t(int64_t(i) + int64_t(dy * step) * c.stride + dx * step);
+        const V3 q{hn::LoadU(d, c.posX + j), hn::LoadU(d, c.posY + j), hn::LoadU(d, c.posZ + j)};
+        const bool centre = dx == 0 && dy == 0;
+        MF take = hn::And(valid, hn::Lt(q.z, zero));
+        if (!centre) take = hn::And(take, hn::Lt(hn::Abs(Dot(n, Sub(q, p))), tau));
+        const V3 nq{hn::LoadU(d, c.nrmX + j), hn::LoadU(d, c.nrmY + j), hn::LoadU(d, c.nrmZ + j)};
+        const VF cn = hn::Max(zero, Dot(n, nq));
+        const VF c2 = hn::Mul(cn, cn);
+        const VF wgt = centre ? one : hn::Mul(c2, c2);
+        for (int k = 0; k < 4; ++k)
+          acc[k] = hn::IfThenElse(take, hn::Add(acc[k], hn::Mul(wgt, hn::LoadU(d, in[k] + j))), acc[k]);
+      }
+    }
+    if (!second) {
+      for (int k = 0; k < 4; ++k) hn::StoreU(acc[k], d, c.sum[k] + i);
+    } else {
+      const MF pos = hn::Gt(acc[3], zero);
+      const VF safe = hn::IfThenElse(pos, acc[3], one);
+      for (int k = 0; k < 3; ++k) hn::StoreU(hn::IfThenElseZero(pos, hn::Mul(pi, hn::Div(acc[k], safe))), d, c.out[k] + i);
+    }
+  }
+  for (; x < c.width; ++x) DiffuseFilterPixel(c, x, y, second);
+}
+
 }  // namespace gloam::lsao::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -644,5 +770,9 @@ void HorizonRow(const HorizonContext& c, int y) { HWY_DYNAMIC_DISPATCH(HorizonRo
 void SetupRow(const SetupContext& c, int y) { HWY_DYNAMIC_DISPATCH(SetupRowImpl)(c, y); }
 void GatherRow(const GatherContext& c, int y, int x0, int x1) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y, x0, x1); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
+HWY_EXPORT(DiffuseRawRowImpl);
+HWY_EXPORT(DiffuseFilterRowImpl);
+void DiffuseRawRow(const DiffuseContext& c, int y) { HWY_DYNAMIC_DISPATCH(DiffuseRawRowImpl)(c, y); }
+void DiffuseFilterRow(const DiffuseContext& c, int y, bool second) { HWY_DYNAMIC_DISPATCH(DiffuseFilterRowImpl)(c, y, second); }
 }  // namespace gloam::lsao
 #endif

@@ -85,9 +85,17 @@ struct GatherContext {
   const Vec3f* towards = nullptr;        // per direction: the view-space step towards its occluders
   const float* span = nullptr;           // per slice
   float *partial = nullptr, *unoccluded = nullptr;
+  // The screen-space diffuse's occluders (null: not wanted; interleave only): per pixel i = y
+  // stride + x, kWinnerSlots entries from i kWinnerSlots, one per gathered side (slot 2 g + side
+  // for the g-th gathered slice): the winning occluder's pixel (y stride + x; -1: none) and the
+  // side's slice weight times the part of the side it occludes (OccludedPart).
+  int32_t* winner = nullptr;
+  float* winnerWeight = nullptr;
   bool filter = true;
   float* ao = nullptr;  // the filter's output, same layout
 };
+
+constexpr int kWinnerSlots = 4;  // 2 slices x 2 sides: the 3x3 interleave of 18 slices
 
 // The sweep of lines [l0, l1) of direction di: each line sample's occluder (lsao.h).
 void SweepLinesScalar(const GatherContext& c, int di, int l0, int l1);
@@ -117,5 +125,33 @@ void GatherRow(const GatherContext& c, int y, int x0, int x1);
 float FilterPixel(const GatherContext& c, int x, int y);
 void FilterRowScalar(const GatherContext& c, int y);
 void FilterRow(const GatherContext& c, int y);
+
+// The screen-space diffuse resolve (Lsao::ResolveDiffuse): the raw sums per pixel, then two
+// passes of a depth- and normal-aware 3x3 filter with AO's weights, the second with taps 3 pixels
+// apart (a trous): it averages 9 of the interleave's 3x3 blocks, 9 independent sets of the 36
+// directions, over a 9 x 9 footprint. Planes share `stride` (floats); winners as GatherContext's.
+//   pass 1 (step 1): sum[k] = Sum w raw[k] (k < 3), sum[3] = Sum w unoccluded
+//   pass 2 (step 3): out[k] = pi Sum w sum[k] / Sum w sum[3] (0 when that is not > 0)
+// w = 1 at the centre, else [valid] [|n . (q - p)| < 0.02 |z_p| step] max(0, n . n_q)^4; without
+// the filter, pass 1 keeps the centre alone and pass 2 is skipped (its ratio at the centre).
+struct DiffuseContext {
+  int width = 0, height = 0, stride = 0;
+  const float *posX = nullptr, *posY = nullptr, *posZ = nullptr;
+  const float *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
+  const float* unoccluded = nullptr;
+  const int32_t* winner = nullptr;
+  const float* winnerWeight = nullptr;
+  const float* lit[3] = {};
+  float* raw[3] = {};
+  float* sum[4] = {};  // pass 1's output
+  bool filter = true, facing = false;
+  float* out[3] = {};
+};
+void DiffuseRawRowScalar(const DiffuseContext& c, int y);
+void DiffuseRawRow(const DiffuseContext& c, int y);
+// Pass 1 (`second` false) or 2 of pixel (x, y) / of row y.
+void DiffuseFilterPixel(const DiffuseContext& c, int x, int y, bool second);
+void DiffuseFilterRowScalar(const DiffuseContext& c, int y, bool second);
+void DiffuseFilterRow(const DiffuseContext& c, int y, bool second);
 
 }  // namespace gloam::lsao

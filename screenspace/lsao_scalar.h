@@ -45,6 +45,19 @@ inline float SliceWeight(Vec3f v, Vec3f t, Vec3f detTxTy, float span) {
   return span * std::abs(Dot(detTxTy, v)) / tp2 * 0.318309886f;
 }
 
+// A tap of the depth- and normal-aware filters (AO's 3x3 box, the screen-space diffuse's a trous
+// passes) at neighbour q (normal nq) of centre p (normal n): false when q has no geometry or lies
+// off p's plane by tau or more (the centre always counts); else its weight, 1 at the centre and
+// max(0, n . nq)^4 elsewhere.
+inline bool FilterTap(Vec3f p, Vec3f n, Vec3f q, Vec3f nq, float tau, bool centre, float* weight) {
+  if (!(q.z < 0.0f)) return false;
+  if (!(std::abs(Dot(n, Sub(q, p))) < tau) && !centre) return false;
+  const float cn = std::max(0.0f, Dot(n, nq));
+  const float c2 = cn * cn;
+  *weight = centre ? 1.0f : c2 * c2;
+  return true;
+}
+
 // f(d) = 1 / (1 + d^2 / r^2) (invRadius2 = 1 / r^2), or 1 without falloff (invRadius2 = 0).
 inline float Falloff(float dist2, float invRadius2) { return 1.0f / (1.0f + dist2 * invRadius2); }
 
@@ -147,20 +160,36 @@ inline float SideVisibility(const SideFrame& f, float c) {
 namespace gloam::lsao {
 inline SideAccum StartSide(const SideFrame& f) { return SideAccum{-f.sg, 0.0f}; }
 
-// Adds candidate o to a side (see SideAccum); `unoccluded` is SideVisibility(f, -f.sg).
-inline void AddCandidate(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2, bool lerp, float unoccluded,
+// Adds candidate o to a side (see SideAccum); `unoccluded` is SideVisibility(f, -f.sg). Returns
+// whether o is now the side's winner (it raised the value strictly): the occluder whose light
+// the screen-space diffuse takes (technique.md §2.6).
+inline bool AddCandidate(const SideFrame& f, Vec3f p, Vec3f o, float invRadius2, bool lerp, float unoccluded,
                          SideAccum* a) {
   float raw, weight;
-  if (!CandidateRaw(f, p, o, invRadius2, &raw, &weight)) return;
+  if (!CandidateRaw(f, p, o, invRadius2, &raw, &weight)) return false;
   const float low = -f.sg;
   if (lerp) {
-    a->cosMax = std::max(a->cosMax, low + weight * (raw - low));
-  } else if (raw > low) {
-    a->occlusion = std::max(a->occlusion, weight * (unoccluded - SideVisibility(f, raw)));
+    const float c = low + weight * (raw - low);
+    const bool wins = c > a->cosMax;
+    a->cosMax = std::max(a->cosMax, c);
+    return wins;
   }
+  if (!(raw > low)) return false;
+  const float occ = weight * (unoccluded - SideVisibility(f, raw));
+  const bool wins = occ > a->occlusion;
+  a->occlusion = std::max(a->occlusion, occ);
+  return wins;
 }
 
 inline float FinishSide(const SideFrame& f, bool lerp, float unoccluded, const SideAccum& a) {
   return lerp ? SideVisibility(f, a.cosMax) : unoccluded - a.occlusion;
+}
+
+// The part of the side that its winner occludes, as the screen-space diffuse weighs the winner's
+// light: the falloff-weighted occlusion, or (lerp) the side's visibility lost below the lerped
+// horizon, at least 0 (rounding can leave a lerped horizon's difference just below). `vis` is
+// FinishSide's value.
+inline float OccludedPart(const SideFrame& f, bool lerp, const SideAccum& a, float vis) {
+  return lerp ? std::max(0.0f, SideVisibility(f, -f.sg) - vis) : a.occlusion;
 }
 }  // namespace gloam::lsao

@@ -596,6 +596,113 @@ TEST(FrameLimits, LightsAtTheLoadersLimitStayFinite) {
   EXPECT_GT(r.out.Find("final.R")->at(48, 32), 0.0f);
 }
 
+// The screen-space diffuse's analytic case (technique.md §2.6, issue 14's hard case): a white
+// wall lit by the sun meets a black floor at 90 degrees. The lit buffer is L = E_sun cos / pi on
+// the wall and 0 on the floor; a floor pixel's occluders all lie on the wall, so there, without
+// the filters, E_ss = pi L (1 - AO) where AO is not clamped (the same sides' occluders). E_ss appears on the floor near
+// the wall (there, without falloff, the wall's form factor from the floor is 1/2 (1 - a /
+// sqrt(a^2 + H^2)) at distance a, H the wall's height the screen shows: E = pi L F), and
+// nowhere else: not on the wall (its occluder, the floor, is black), not far out on the floor
+// with the falloff on, never on the sky.
+TEST(FrameSsDiffuse, LitWallOverABlackFloorGivesPiLTimesTheOccludedPart) {
+  Scene s;
+  s.name = "wall-floor";
+  s.materials.push_back(Matte(vec3(0.0f)));  // the floor
+  s.materials.push_back(Matte(vec3(1.0f)));  // the wall
+  s.meshes.push_back(MakeGridMesh(4, 0));
+  s.instances.push_back(Instance{0, glm::rotate(dmat4(1.0), -kPi / 2, dvec3(1, 0, 0)) * glm::scale(dmat4(1.0), dvec3(20, 20, 1)), "floor"});
+  s.meshes.push_back(MakeGridMesh(4, 1));  // facing +z, at z = -2, 0 <= y <= 20
+  s.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0, 10, -2)) * glm::scale(dmat4(1.0), dvec3(20, 10, 1)), "wall"});
+  s.sun = SunAt(40, 90);  // from +z, 40 degrees up: the wall's face is lit, nothing shadows it
+  const Camera cam = Camera::LookAt("cam", {0, 1.2, 3}, {0, 0.4, -2}, {0, 1, 0}, 60);
+  for (const bool falloff : {false, true})
+  for (const bool filter : {false, true}) {
+    FrameSettings f = DirectOnly(s, cam, 128, 96);
+    f.ao = true;
+    f.lsao.falloff = falloff;
+    f.lsao.filter = filter;
+    f.shadows = false;  // the wall's foot exactly as lit as the rest (no shadow-map bias there)
+    const Rendered r = RenderOnce(s, f);
+    const Plane<float>* ss = r.out.Find("ss_diffuse.R");
+    ASSERT_NE(ss, nullptr);
+    const Plane<float>& ao = *r.out.Find("ao");
+    const Plane<float>& sunE = *r.out.Find("sun_direct.R");
+    const FrameContext frame = FrameContext::Make(cam, f.width, f.height);
+    float m[16];
+    WorldFromClipFloat(frame, m);
+    const GBuffer& gb = *r.out.gbuffer;
+    // The wall's lit radiance (albedo 1): its irradiance / pi.
+    const float L = sunE.at(64, 10) / float(kPi);
+    ASSERT_GT(L, 1e-3f);
+    // The wall height the top row shows.
+    const vec3 top = PixelWorld(m, PixelNdcX(64, f.width), PixelNdcY(0, f.height), gb.depth.at(64, 0));
+    ASSERT_NEAR(top.z, -2.0f, 1e-3f);
+    const double H = top.y;
+    int nearWall = 0, onWall = 0, farFloor = 0;
+    double worstForm = 0, farMax = 0, nearMin = 1, ratioMin = 2, ratioSum = 0;
+    int ratioCount = 0;
+    int worstX = 0, worstY = 0;
+    double worstE = 0, worstF = 0;
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 8; x < f.width - 8; ++x) {
+        ASSERT_TRUE(gb.coverage.at(x, y));
+        const vec3 p = PixelWorld(m, PixelNdcX(x, f.width), PixelNdcY(y, f.height), gb.depth.at(x, y));
+        const float e = ss->at(x, y), a = ao.at(x, y);
+        if (p.z > -1.99f && p.y < 0.01f) {  // the floor: its occluders are the wall's pixels
+          // Unfiltered: the same pixel's sides (16 pixels from the screen's sides, where lines end).
+          if (!filter && a > 0.031f && a < 0.95f && x >= 16 && x < f.width - 16) {
+            // Never more light than the occluded part can carry; less where a floor pixel's line
+            // sample off its slice rises above its tangent (LSAO's own bias, AO counts it too) or
+            // a near-field sample at the corner takes the floor's light.
+            const double ratio = double(e) / (kPi * double(L) * (1.0 - double(a)));
+            EXPECT_LT(ratio, 1.0 + 1e-4) << x << "," << y << (falloff ? " falloff" : "");
+            ratioMin = std::min(ratioMin, ratio);
+            ratioSum += ratio;
+            ++ratioCount;
+          }
+          const double dist = -2.0 - double(p.z);
+          if (!falloff && -dist > 0.2 && -dist < 0.6 && std::abs(p.x) < 1.0f) {
+            const double form = 0.5 * (1.0 + dist / std::sqrt(dist * dist + H * H));  // dist < 0: a = -dist
+            const double err = std::abs(double(e) / (kPi * L) - form) / form;
+            if (err > worstForm) worstForm = err, worstX = x, worstY = y, worstE = double(e) / (kPi * L), worstF = form;
+            ++nearWall;
+          }
+          if (falloff && -dist > 3.5) {
+            farMax = std::max(farMax, double(e) / (kPi * L));
+            ++farFloor;
+          }
+          if (falloff && -dist < 0.5) nearMin = std::min(nearMin, double(e) / (kPi * L));
+        } else if (p.y > 0.3f) {  // the wall, away from the corner
+          // Off-slice line samples: the wall shades itself a little (measured: 2e-3 unfiltered).
+          EXPECT_LT(e, 5e-3f * float(kPi) * L) << x << "," << y;
+          ++onWall;
+        }
+      }
+    if (!falloff) {
+      // Measured: 0.06 unfiltered (the screen's top row bounds H only roughly off the centre
+      // column); 0.154 filtered, where the a trous filter's second pass averages the floor's
+      // first rows with rows farther out only (the wall's pixels are another plane).
+      EXPECT_GT(nearWall, 50);
+      EXPECT_LT(worstForm, filter ? 0.2 : 0.1) << "E_ss / (pi L) against the wall's form factor at " << worstX << ","
+                                               << worstY << ": " << worstE << " for " << worstF;
+    }
+    if (!filter) {
+      // Measured: at least 0.94 (mean 0.999) without the falloff, 0.49 (mean 0.987) with it.
+      ASSERT_GT(ratioCount, 500);
+      EXPECT_GT(ratioSum / ratioCount, 0.98);
+      EXPECT_GT(ratioMin, falloff ? 0.4 : 0.9);
+      continue;
+    }
+    if (falloff) {
+      // With the falloff (2 m), measured: at most 0.015 pi L beyond 3.5 m, at least 0.169 within 0.5 m.
+      EXPECT_GT(farFloor, 50);
+      EXPECT_LT(farMax, 0.03);
+      EXPECT_GT(nearMin, 0.12);
+    }
+    EXPECT_GT(onWall, 1000);
+  }
+}
+
 // A bake killed by a signal (or SIGKILL) leaves its KEY.partial-PID folder; the next cache bake
 // removes it, and leaves a running process's alone.
 TEST(FrameCache, AbandonedPartialBakesAreRemoved) {
@@ -679,7 +786,7 @@ TEST(FrameDepthOnly, DepthAloneWithTheGBuffersBits) {
   }
 }
 
-// The final image's terms add up to it, the first frame is marked, the second reuses memory.
+// The final image's terms add up to it (to rounding), the first frame is marked, the second reuses memory.
 TEST(FrameOutputsTest, TermsAddUpAndTheFirstFrameIsMarked) {
   const LitRoom& room = Room();
   FrameRenderer r(room.scene);
@@ -696,7 +803,9 @@ TEST(FrameOutputsTest, TermsAddUpAndTheFirstFrameIsMarked) {
       for (const char* c : {"R", "G", "B"}) {
         auto v = [&](const std::string& n) { return out.Find(n + "." + c)->at(x, y); };
         const float sum = ((v("direct") + v("indirect_diffuse")) + v("indirect_specular")) + v("emission");
-        ASSERT_EQ(sum, v("final")) << x << "," << y;
+        // The screen-space diffuse is added to both the final image and indirect_diffuse after
+        // the shading pass's sum, so the two orders round apart by a few ulps.
+        ASSERT_NEAR(sum, v("final"), 1e-6f * std::abs(v("final")) + 1e-12f) << x << "," << y;
       }
       ++checked;
     }

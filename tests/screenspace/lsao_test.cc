@@ -338,31 +338,35 @@ namespace {
 // their scalar twins on every compiled target: the
 // room, the sphere, and hostile random G-buffers; with and without the interleave and the
 // filter, lerp and weighted falloff, the near-field sample on and off.
-TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
+// The kernels' test inputs: the room and the sphere on its plane at 157 x 91 (odd sizes: partial
+// vectors), and a random 41 x 29 G-buffer (holes, sky pixels, normals in the view plane).
+std::vector<std::pair<GBuffer, FrameContext>> KernelInputs(uint64_t state) {
   std::vector<std::pair<GBuffer, FrameContext>> inputs;
   for (Scene (*make)() : {MakeBuiltinRoom, MakeSphereOnPlane}) {
     const Scene s = make();
     const FrameContext frame = FrameContext::Make(s.cameras[0], 157, 91);
     inputs.emplace_back(Rasterize(s, frame), frame);
   }
-  {
-    const FrameContext frame = FrameContext::Make(Camera::LookAt("c", {0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 60), 41, 29);
-    GBuffer gb;
-    gb.Allocate(41, 29);
-    uint64_t state = 7;
-    for (int y = 0; y < 29; ++y)
-      for (int x = 0; x < 41; ++x) {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        const uint32_t r = uint32_t(state >> 32);
-        gb.depth.at(x, y) = (r % 5) ? float(r % 1000 + 1) / 1001.0f : 0.0f;
-        gb.coverage.at(x, y) = (r >> 5) % 3 != 0;
-        const float a = float(r >> 12) * 1e-6f;
-        gb.normalX.at(x, y) = std::cos(a);
-        gb.normalY.at(x, y) = std::sin(a);
-        gb.normalZ.at(x, y) = 0;
-      }
-    inputs.emplace_back(std::move(gb), frame);
-  }
+  const FrameContext frame = FrameContext::Make(Camera::LookAt("c", {0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 60), 41, 29);
+  GBuffer gb;
+  gb.Allocate(41, 29);
+  for (int y = 0; y < 29; ++y)
+    for (int x = 0; x < 41; ++x) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      const uint32_t r = uint32_t(state >> 32);
+      gb.depth.at(x, y) = (r % 5) ? float(r % 1000 + 1) / 1001.0f : 0.0f;
+      gb.coverage.at(x, y) = (r >> 5) % 3 != 0;
+      const float a = float(r >> 12) * 1e-6f;
+      gb.normalX.at(x, y) = std::cos(a);
+      gb.normalY.at(x, y) = std::sin(a);
+      gb.normalZ.at(x, y) = 0;
+    }
+  inputs.emplace_back(std::move(gb), frame);
+  return inputs;
+}
+
+TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
+  const std::vector<std::pair<GBuffer, FrameContext>> inputs = KernelInputs(7);
   LsaoSettings variants[5];
   variants[4].stackSize = 4;  // a stack that overflows often: the ring's wrap-around
   variants[2].stackSize = 32;
@@ -404,5 +408,69 @@ TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
       hwy::SetSupportedTargetsForTest(0);
     }
 }
+// The screen-space diffuse's winners and E_ss: the Highway kernels give the scalar twins' bits on
+// every target, for the interleaved variants (weighted and lerped falloff, no near field with
+// the facing weight, a small stack), on rasterized scenes and a random G-buffer with a random lit buffer; every value
+// is finite and >= 0, and 0 where there is no geometry.
+TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
+  const std::vector<std::pair<GBuffer, FrameContext>> inputs = KernelInputs(11);
+  uint64_t state = 12;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return uint32_t(state >> 32);
+  };
+  LsaoSettings variants[4];
+  variants[1].falloffLerp = true;
+  variants[2].nearFieldPixels = 0;
+  variants[2].falloff = false;
+  variants[2].diffuseFacing = true;
+  variants[3].stackSize = 4;
+  variants[3].filter = false;
+  for (LsaoSettings& v : variants) v.diffuse = true;
+  int winners = 0;
+  for (const auto& [gb, frame] : inputs) {
+    Plane<float> lit[3];
+    for (Plane<float>& p : lit) {
+      p.Allocate(frame.width, frame.height);
+      for (int y = 0; y < frame.height; ++y)
+        for (int x = 0; x < frame.width; ++x) p.at(x, y) = (next() % 4) ? float(next() % 10000) * 1e-3f : 0.0f;
+    }
+    const Plane<float>* litP[3] = {&lit[0], &lit[1], &lit[2]};
+    for (const LsaoSettings& settings : variants) {
+      Plane<float> ao, ref[3];
+      Plane<float>* refP[3] = {&ref[0], &ref[1], &ref[2]};
+      Lsao scalar;
+      scalar.Run(gb, frame, settings, &ao, nullptr, true);
+      scalar.ResolveDiffuse(litP, refP, nullptr, true);
+      for (int32_t w : scalar.winners()) winners += w >= 0;
+      for (int k = 0; k < 3; ++k)
+        for (int y = 0; y < frame.height; ++y)
+          for (int x = 0; x < frame.width; ++x) {
+            const float e = ref[k].at(x, y);
+            ASSERT_TRUE(std::isfinite(e) && e >= 0.0f) << x << "," << y << ": " << e;
+            if (!gb.coverage.at(x, y) || !(gb.depth.at(x, y) > 0)) {
+              ASSERT_EQ(e, 0.0f);
+            }
+          }
+      for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+        hwy::SetSupportedTargetsForTest(target);
+        Plane<float> aoS, ss[3];
+        Plane<float>* ssP[3] = {&ss[0], &ss[1], &ss[2]};
+        Lsao simd;
+        simd.Run(gb, frame, settings, &aoS);
+        simd.ResolveDiffuse(litP, ssP);
+        ASSERT_EQ(simd.winners(), scalar.winners()) << hwy::TargetName(target);
+        ASSERT_EQ(simd.winnerWeights(), scalar.winnerWeights()) << hwy::TargetName(target);
+        for (int k = 0; k < 3; ++k)
+          for (int y = 0; y < frame.height; ++y)
+            ASSERT_EQ(std::memcmp(&ss[k].at(0, y), &ref[k].at(0, y), size_t(frame.width) * sizeof(float)), 0)
+                << hwy::TargetName(target) << " channel " << k << " row " << y;
+      }
+      hwy::SetSupportedTargetsForTest(0);
+    }
+  }
+  EXPECT_GT(winners, 10000);  // the rasterized scenes have occluders
+}
+
 }  // namespace
 }  // namespace gloam
