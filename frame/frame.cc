@@ -106,7 +106,8 @@ struct FrameRenderer::Impl {
   // AO.
   Lsao lsao;
   Plane<float> ao;
-  Plane<float> litDiffuse[3], diffuseWeight[3], ssDiffuse[3];  // the screen-space diffuse's
+  Plane<uint32_t> litDiffuse;  // the screen-space diffuse's lit buffer (RGBE), compose weight, E_ss
+  Plane<float> diffuseWeight[3], ssDiffuse[3];
   // GI.
   std::unique_ptr<GiAtlas> atlas;
   std::string atlasDirectory;
@@ -565,7 +566,10 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
       in.emitted[k] = &m.comps[5][k];
     }
     if (ssOn)
-      for (int k = 0; k < 3; ++k) in.litDiffuse[k] = &m.litDiffuse[k], in.diffuseWeight[k] = &m.diffuseWeight[k];
+    {
+      in.litDiffuse = &m.litDiffuse;
+      for (int k = 0; k < 3; ++k) in.diffuseWeight[k] = &m.diffuseWeight[k];
+    }
     ShadeStats st;
     RenderShade(in, &st, s.reference);
     counter("shade.pixels", double(st.shaded));
@@ -576,14 +580,13 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     LsaoStats st;
     {
       TraceSpan span("pass", "lsao.diffuse");
-      const Plane<float>* lit[3] = {&m.litDiffuse[0], &m.litDiffuse[1], &m.litDiffuse[2]};
       Plane<float>* ss[3] = {&m.ssDiffuse[0], &m.ssDiffuse[1], &m.ssDiffuse[2]};
       if (s.ssDiffuseSlices > 0) {
         const auto t0 = std::chrono::steady_clock::now();
-        RenderScreenSpaceDiffuseReference(gb, frame, s.lsao, s.ssDiffuseSlices, lit, ss);
+        RenderScreenSpaceDiffuseReference(gb, frame, s.lsao, s.ssDiffuseSlices, m.litDiffuse, ss);
         st.diffuseMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       } else {
-        m.lsao.ResolveDiffuse(lit, ss, &st, s.reference);
+        m.lsao.ResolveDiffuse(m.litDiffuse, ss, &st, s.reference);
       }
     }
     times.Add(s.ssDiffuseSlices > 0 ? "ss_diffuse.reference" : "lsao.diffuse", st.diffuseMs);

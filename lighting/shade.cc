@@ -273,14 +273,16 @@ long ShadeRowScalar(const ShadeContext& c, int y, uint64_t* samples) {
         if (c.giSpec[0]) indS[k] = (((mr.f0[k] * t.a) + t.b) * ao) * c.giSpec[k][i];
         if (c.emission && mat < c.materials) em[k] = c.emission[3 * size_t(mat) + size_t(k)];
         out[k] = ((direct[k] + indD[k]) + indS[k]) + em[k];
-        if (c.litDiffuse[0]) {
+        if (c.litDiffuse) {
           lit[k] = kd * ((eSun[k] + eLoc[k]) + (c.gi[0] ? ao * c.gi[k][i] : 0.0f));
           dw[k] = kd * ((1.0f - mr.f0[k]) * t.fd);
         }
       }
     }
-    if (c.litDiffuse[0])
-      for (int k = 0; k < 3; ++k) c.litDiffuse[k][i] = lit[k], c.diffuseWeight[k][i] = dw[k];
+    if (c.litDiffuse) {
+      c.litDiffuse[size_t(y) * size_t(c.strideU) + size_t(x)] = scalar::EncodeRgbe(lit[0], lit[1], lit[2]);
+      for (int k = 0; k < 3; ++k) c.diffuseWeight[k][i] = dw[k];
+    }
     for (int k = 0; k < 3; ++k) c.out[k][i] = out[k];
     if (c.direct[0])
       for (int k = 0; k < 3; ++k) {
@@ -391,12 +393,13 @@ void RenderShade(const ShadeInputs& in, ShadeStats* stats, bool reference) {
       c.emitted[k] = in.emitted[k]->data();
     }
   }
-  if (in.litDiffuse[0]) {
-    alloc(in.litDiffuse);
+  if (in.litDiffuse) {
     alloc(in.diffuseWeight);
+    if (in.litDiffuse->width() != w || in.litDiffuse->height() != h) in.litDiffuse->Allocate(w, h);
+    GLOAM_CHECK(in.litDiffuse->rowStride() == c.strideU);
+    c.litDiffuse = in.litDiffuse->data();
     for (int k = 0; k < 3; ++k) {
-      GLOAM_CHECK(in.litDiffuse[k]->rowStride() == c.strideF && in.diffuseWeight[k]->rowStride() == c.strideF);
-      c.litDiffuse[k] = in.litDiffuse[k]->data();
+      GLOAM_CHECK(in.diffuseWeight[k]->rowStride() == c.strideF);
       c.diffuseWeight[k] = in.diffuseWeight[k]->data();
     }
   }

@@ -119,11 +119,12 @@ struct ShadeInputs {
   Plane<float>* indirectSpecular[3] = {};
   Plane<float>* emitted[3] = {};
   // For the screen-space diffuse (screenspace/lsao.h ResolveDiffuse), when set: the lit diffuse
-  // radiance a neighbour sees, diffuse / pi (E_sun + E_local + AO E_vol) (Lambert: irradiance
+  // radiance a neighbour sees, diffuse / pi (E_sun + E_local + AO E_vol), one 32-bit RGBE word a
+  // pixel (the resolve gathers it: one read a colour) (Lambert: irradiance
   // from the direct lights, their shadows included, and the volume's light with AO), and the
   // weight the compose gives an irradiance, (diffuse / pi) (1 - F0) Fd(nv), so that the frame
   // adds E_ss as it adds AO E_vol. 0 where no geometry is.
-  Plane<float>* litDiffuse[3] = {};
+  Plane<uint32_t>* litDiffuse = nullptr;  // packed RGBE (simd/math_scalar.h EncodeRgbe)
   Plane<float>* diffuseWeight[3] = {};
 };
 

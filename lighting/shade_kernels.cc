@@ -417,7 +417,7 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
         const VF lit = hn::Add(hn::Add(hn::Add(direct[k], indD[k]), indS[k]), em[k]);
         out[k] = hn::IfThenElse(covered, lit, out[k]);
       }
-      if (c.litDiffuse[0])
+      if (c.litDiffuse)
         for (int k = 0; k < 3; ++k) {
           const VF kd = hn::Mul(lobe.diffuse[k], hn::Set(d, bsdf::kInvPi));
           const VF vol = c.gi[0] ? hn::Mul(ao, hn::LoadU(d, c.gi[k] + i)) : zero;
@@ -425,11 +425,10 @@ long ShadeRowImpl(const ShadeContext& c, int y, uint64_t* samples) {
           dw[k] = hn::IfThenElseZero(covered, hn::Mul(kd, hn::Mul(hn::Sub(one, lobe.f0[k]), fd)));
         }
     }
-    if (c.litDiffuse[0])
-      for (int k = 0; k < 3; ++k) {
-        hn::StoreU(lit[k], d, c.litDiffuse[k] + i);
-        hn::StoreU(dw[k], d, c.diffuseWeight[k] + i);
-      }
+    if (c.litDiffuse) {
+      hn::StoreU(gloam::HWY_NAMESPACE::EncodeRgbe(d, lit[0], lit[1], lit[2]), du, c.litDiffuse + rowU + size_t(x));
+      for (int k = 0; k < 3; ++k) hn::StoreU(dw[k], d, c.diffuseWeight[k] + i);
+    }
     for (int k = 0; k < 3; ++k) hn::StoreU(out[k], d, c.out[k] + i);
     if (c.direct[0])
       for (int k = 0; k < 3; ++k) {

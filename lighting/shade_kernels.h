@@ -46,7 +46,7 @@ struct ShadeContext {
   float* indSpecular[3] = {nullptr, nullptr, nullptr};
   float* emitted[3] = {nullptr, nullptr, nullptr};
   // For the screen-space diffuse (both null, or both set; ShadeInputs).
-  float* litDiffuse[3] = {nullptr, nullptr, nullptr};
+  uint32_t* litDiffuse = nullptr;  // RGBE (simd/math_scalar.h), strideU
   float* diffuseWeight[3] = {nullptr, nullptr, nullptr};
 };
 

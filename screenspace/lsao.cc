@@ -187,18 +187,16 @@ void RenderHorizonAo(const GBuffer& gb, const FrameContext& frame, const LsaoSet
 }
 
 void RenderScreenSpaceDiffuseReference(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& settings,
-                                       int slices, const Plane<float>* const lit[3], Plane<float>* out[3]) {
+                                       int slices, const Plane<uint32_t>& lit, Plane<float>* out[3]) {
   Lsao setup;
   setup.Setup(gb, frame, settings, true);
   const int w = frame.width, h = frame.height;
   const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
   const lsao::FrameSetup fs = setup.frameSetup_;
   const size_t stride = size_t(setup.posX_.rowStride());
-  for (int k = 0; k < 3; ++k) {
-    if (lit[k]->width() != w || lit[k]->height() != h || size_t(lit[k]->rowStride()) != stride)
-      throw std::invalid_argument("screen-space diffuse reference: the lit buffer's layout differs");
+  if (lit.width() != w || lit.height() != h) throw std::invalid_argument("screen-space diffuse reference: the lit buffer's size differs");
+  for (int k = 0; k < 3; ++k)
     if (out[k]->width() != w || out[k]->height() != h) out[k]->Allocate(w, h);
-  }
   const EvenSlices es = MakeEvenSlices(viewFromClip, w, h, slices);
   const double pxPerMetre = 0.5 * h * std::abs(frame.clipFromView[1][1]);
   const float radiusPx = float(settings.radius * pxPerMetre);
@@ -233,8 +231,9 @@ void RenderScreenSpaceDiffuseReference(const GBuffer& gb, const FrameContext& fr
           if (!lsao::CandidateRaw(f, p, o, fs.invRadius2, &raw, &fall) || !(raw > horizon)) continue;
           const float below = lsao::SideVisibility(f, raw);
           const float band = std::max(0.0f, visible - below) * fall * weight;
-          const size_t at = size_t(int(std::floor(oy + 0.5f))) * stride + size_t(int(std::floor(ox + 0.5f)));
-          for (int c = 0; c < 3; ++c) e[c] += band * lit[c]->data()[at];
+          float rgb[3];
+          scalar::DecodeRgbe(lit.at(int(std::floor(ox + 0.5f)), int(std::floor(oy + 0.5f))), rgb);
+          for (int c = 0; c < 3; ++c) e[c] += band * rgb[c];
           horizon = raw;
           visible = below;
         }
@@ -728,7 +727,9 @@ void lsao::DiffuseRawRowScalar(const DiffuseContext& c, int y) {
         const float cosO = -lsao::Dot(w, Vec3f{c.nrmX[o], c.nrmY[o], c.nrmZ[o]}) / std::sqrt(std::max(len2, 1e-20f));
         wgt = wgt * std::max(0.0f, cosO);
       }
-      for (int k = 0; k < 3; ++k) sum[k] += wgt * c.lit[k][o];
+      float rgb[3];
+      scalar::DecodeRgbe(c.lit[o], rgb);
+      for (int k = 0; k < 3; ++k) sum[k] += wgt * rgb[k];
     }
     for (int k = 0; k < 3; ++k) c.raw[k][i] = sum[k];
   }
@@ -769,7 +770,7 @@ void lsao::DiffuseFilterRowScalar(const DiffuseContext& c, int y, bool second) {
   for (int x = 0; x < c.width; ++x) DiffuseFilterPixel(c, x, y, second);
 }
 
-void Lsao::ResolveDiffuse(const Plane<float>* const lit[3], Plane<float>* ss[3], LsaoStats* stats, bool reference) {
+void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats, bool reference) {
   if (!diffuseReady_) throw std::invalid_argument("LSAO: ResolveDiffuse needs a Run with settings.diffuse");
   const auto t0 = Clock::now();
   const int w = posX_.width(), h = posX_.height();
@@ -777,14 +778,14 @@ void Lsao::ResolveDiffuse(const Plane<float>* const lit[3], Plane<float>* ss[3],
   dc.width = w;
   dc.height = h;
   dc.stride = posX_.rowStride();
+  if (lit.width() != w || lit.height() != h || lit.rowStride() != dc.stride)
+    throw std::invalid_argument("LSAO: the lit buffer's layout differs from the frame's");
+  dc.lit = lit.data();
   for (int k = 0; k < 3; ++k) {
-    if (lit[k]->width() != w || lit[k]->height() != h || lit[k]->rowStride() != dc.stride)
-      throw std::invalid_argument("LSAO: the lit buffer's layout differs from the frame's");
     if (ssRaw_[k].width() != w || ssRaw_[k].height() != h) ssRaw_[k].Allocate(w, h);
     if (ssSum_[k].width() != w || ssSum_[k].height() != h) ssSum_[k].Allocate(w, h);
     if (ss[k]->width() != w || ss[k]->height() != h) ss[k]->Allocate(w, h);
     if (ss[k]->rowStride() != dc.stride) throw std::invalid_argument("LSAO: the output plane's layout differs");
-    dc.lit[k] = lit[k]->data();
     dc.raw[k] = ssRaw_[k].data();
     dc.sum[k] = ssSum_[k].data();
     dc.out[k] = ss[k]->data();

@@ -88,14 +88,14 @@ class Lsao {
 
   // The screen-space diffuse irradiance E_ss (technique.md §2.6) of the last Run (which must
   // have had settings.diffuse): for each pixel's gathered sides, the winning occluder's radiance
-  // in `lit` (3 planes, the frame's size: the lit diffuse radiance the receiver sees, e.g. albedo
-  // / pi x (E_direct + AO E_vol)), weighed by the part of the side it occludes, then AO's
+  // in `lit` (the frame's size, RGBE words: simd/math_scalar.h EncodeRgbe; the lit diffuse
+  // radiance the receiver sees, e.g. albedo / pi x (E_direct + AO E_vol)), weighed by the part of the side it occludes, then AO's
   // depth- and normal-aware 3x3 filter twice, the second time with taps 3 pixels apart
   // (lsao_kernels.h DiffuseContext): E_ss = pi Sum w Sum_sides weight L / Sum w unoccluded. With
   // one radiance L at every occluder it is pi L times the occluded part over the same 9 x 9
   // footprint. 0 where there is no geometry. `ss` (3 planes) is allocated to the frame's size.
   // `reference`: the scalar twins.
-  void ResolveDiffuse(const Plane<float>* const lit[3], Plane<float>* ss[3], LsaoStats* stats = nullptr,
+  void ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats = nullptr,
                       bool reference = false);
   // The winners of the last Run with settings.diffuse (lsao_kernels.h GatherContext::winner).
   const std::vector<int32_t>& winners() const { return winner_; }
@@ -138,7 +138,7 @@ class Lsao {
   lsao::FrameSetup frameSetup_;
   friend void RenderHorizonAo(const GBuffer&, const FrameContext&, const LsaoSettings&, int, int, Plane<float>*, bool);
   friend void RenderScreenSpaceDiffuseReference(const GBuffer&, const FrameContext&, const LsaoSettings&, int,
-                                                const Plane<float>* const[3], Plane<float>*[3]);
+                                                const Plane<uint32_t>&, Plane<float>*[3]);
 };
 
 // Plain per-pixel horizon marching (GTAO-like) with LSAO's math: `slices` evenly spaced slices
@@ -161,7 +161,7 @@ void RenderHorizonAo(const GBuffer& gbuffer, const FrameContext& frame, const Ls
 // E_ss; with every sample, the light of the whole height field. Scalar, for the harness and
 // tests. `out` (3 planes) is allocated to the frame's size; 0 where there is no geometry.
 void RenderScreenSpaceDiffuseReference(const GBuffer& gbuffer, const FrameContext& frame, const LsaoSettings& settings,
-                                       int slices, const Plane<float>* const lit[3], Plane<float>* out[3]);
+                                       int slices, const Plane<uint32_t>& lit, Plane<float>* out[3]);
 
 inline void RenderScreenSpaceAoReference(const GBuffer& gbuffer, const FrameContext& frame,
                                          const LsaoSettings& settings, int slices, Plane<float>* ao) {

@@ -700,8 +700,9 @@ void DiffuseRawRowImpl(const DiffuseContext& c, int y) {
         const VF cosO = hn::Div(hn::Neg(Dot(w, no)), hn::Sqrt(hn::Max(Dot(w, w), hn::Set(d, 1e-20f))));
         wgt[s] = hn::Mul(wgt[s], hn::Max(hn::Zero(d), cosO));
       }
-      for (int k = 0; k < 3; ++k)
-        sum[k] = hn::IfThenElse(hasF, hn::Add(sum[k], hn::Mul(wgt[s], hn::GatherIndex(d, c.lit[k], at))), sum[k]);
+      VF rgb[3];
+      gloam::HWY_NAMESPACE::DecodeRgbe(d, hn::BitCast(hn::RebindToUnsigned<DI>(), hn::GatherIndex(di, reinterpret_cast<const int32_t*>(c.lit), at)), rgb);
+      for (int k = 0; k < 3; ++k) sum[k] = hn::IfThenElse(hasF, hn::Add(sum[k], hn::Mul(wgt[s], rgb[k])), sum[k]);
     }
     for (int k = 0; k < 3; ++k) hn::Store(sum[k], d, c.raw[k] + i);
   }

@@ -141,7 +141,7 @@ struct DiffuseContext {
   const float* unoccluded = nullptr;
   const int32_t* winner = nullptr;
   const float* winnerWeight = nullptr;
-  const float* lit[3] = {};
+  const uint32_t* lit = nullptr;  // RGBE words (simd/math_scalar.h), the same stride
   float* raw[3] = {};
   float* sum[4] = {};  // pass 1's output
   bool filter = true, facing = false;

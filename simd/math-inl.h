@@ -62,6 +62,45 @@ HWY_INLINE V UnitAngle(D d, V dot, V chord2) {
   return hn::IfThenElse(hn::Gt(dot, hn::Set(d, 0.9f)), hn::Mul(hn::Set(d, 2.0f), series), Acos(d, dot));
 }
 
+// See scalar::EncodeRgbe (lanes of float colours to lanes of uint32).
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE hn::Vec<hn::RebindToUnsigned<D>> EncodeRgbe(D d, V r, V g, V b) {
+  const hn::RebindToUnsigned<D> du;
+  const hn::RebindToSigned<D> di;
+  const V zero = hn::Zero(d);
+  r = hn::IfThenElseZero(hn::Gt(r, zero), r);
+  g = hn::IfThenElseZero(hn::Gt(g, zero), g);
+  b = hn::IfThenElseZero(hn::Gt(b, zero), b);
+  const V rg = hn::IfThenElse(hn::Gt(r, g), r, g);
+  const V m = hn::IfThenElse(hn::Gt(rg, b), rg, b);
+  const auto ok = hn::Ge(m, hn::Set(d, 7.88860905e-31f));
+  const auto e = hn::Sub(hn::BitCast(di, hn::And(hn::ShiftRight<23>(hn::BitCast(du, m)), hn::Set(du, 255u))), hn::Set(di, 126));
+  const auto eOk = hn::IfThenElseZero(hn::RebindMask(di, ok), e);
+  const V scale = hn::BitCast(d, hn::ShiftLeft<23>(hn::Sub(hn::Set(di, 135), eOk)));
+  auto q = [&](V c) {
+    const V v = hn::Floor(hn::Add(hn::Mul(c, scale), hn::Set(d, 0.5f)));
+    return hn::BitCast(du, hn::ConvertTo(di, hn::Min(v, hn::Set(d, 255.0f))));
+  };
+  const auto packed = hn::Or(hn::Or(q(r), hn::ShiftLeft<8>(q(g))),
+                             hn::Or(hn::ShiftLeft<16>(q(b)), hn::ShiftLeft<24>(hn::BitCast(du, hn::Add(eOk, hn::Set(di, 128))))));
+  return hn::IfThenElseZero(hn::RebindMask(du, ok), packed);
+}
+
+// See scalar::DecodeRgbe.
+template <class D, class VU>
+HWY_INLINE void DecodeRgbe(D d, VU v, hn::Vec<D>* rgb) {
+  const hn::RebindToUnsigned<D> du;
+  const auto x = hn::ShiftRight<24>(v);
+  const auto some = hn::Ne(x, hn::Zero(du));
+  const hn::Vec<D> scale = hn::BitCast(d, hn::ShiftLeft<23>(hn::Sub(hn::IfThenElse(some, x, hn::Set(du, 9u)), hn::Set(du, 9u))));
+  const hn::RebindToSigned<D> di;
+  const auto byte = hn::Set(du, 255u);
+  const hn::Vec<hn::RebindToUnsigned<D>> m[3] = {hn::And(v, byte), hn::And(hn::ShiftRight<8>(v), byte),
+                                                 hn::And(hn::ShiftRight<16>(v), byte)};
+  for (int k = 0; k < 3; ++k)
+    rgb[k] = hn::IfThenElseZero(hn::RebindMask(d, some), hn::Mul(hn::ConvertTo(d, hn::BitCast(di, m[k])), scale));
+}
+
 }  // namespace gloam::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

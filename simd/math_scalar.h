@@ -54,4 +54,40 @@ inline float UnitAngle(float dot, float chord2) {
   return dot > 0.9f ? 2.0f * series : Acos(dot);
 }
 
+// Shared-exponent RGB in 32 bits (Radiance's RGBE): 8-bit mantissas m_r, m_g, m_b in bytes 0,
+// 1, 2 and a biased exponent x in byte 3: c_k = m_k 2^(x - 136). Encoding rounds to nearest
+// (error <= 2^-8 of the largest channel: its mantissa is in [128, 256); the other channels keep
+// that absolute error).
+// Negative channels and NaN encode as 0; a largest channel below 2^-100 encodes the whole colour
+// as 0 (x = 0 means 0). For buffers a kernel gathers: one 32-bit read a colour.
+inline uint32_t EncodeRgbe(float r, float g, float b) {
+  r = r > 0.0f ? r : 0.0f;
+  g = g > 0.0f ? g : 0.0f;
+  b = b > 0.0f ? b : 0.0f;
+  const float m = r > g ? (r > b ? r : b) : (g > b ? g : b);
+  if (!(m >= 7.88860905e-31f)) return 0;  // 2^-100
+  uint32_t bits;
+  std::memcpy(&bits, &m, 4);
+  const int32_t e = int32_t((bits >> 23) & 255u) - 126;  // m in [2^(e-1), 2^e)
+  const uint32_t scaleBits = uint32_t(135 - e) << 23;    // 2^(8 - e)
+  float scale;
+  std::memcpy(&scale, &scaleBits, 4);
+  auto q = [&](float c) {
+    const float v = std::floor(c * scale + 0.5f);
+    return uint32_t(v < 255.0f ? v : 255.0f);
+  };
+  return q(r) | (q(g) << 8) | (q(b) << 16) | (uint32_t(e + 128) << 24);
+}
+inline void DecodeRgbe(uint32_t v, float* rgb) {
+  const uint32_t x = v >> 24;
+  if (x == 0) {
+    rgb[0] = rgb[1] = rgb[2] = 0.0f;
+    return;
+  }
+  const uint32_t scaleBits = (x - 9u) << 23;  // 2^(x - 136)
+  float scale;
+  std::memcpy(&scale, &scaleBits, 4);
+  for (int k = 0; k < 3; ++k) rgb[k] = float((v >> (8 * k)) & 255u) * scale;
+}
+
 }  // namespace gloam::scalar

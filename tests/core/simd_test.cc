@@ -24,6 +24,21 @@ void Log2Array(const float* in, float* out, size_t n) {
     hn::StoreU(gloam::HWY_NAMESPACE::Log2(d, hn::LoadU(d, in + i)), d, out + i);
 }
 
+// Packs rgb (3 floats a colour) into RGBE words and decodes them again; n is a multiple of 16.
+void RgbeArray(const float* rgb, uint32_t* packed, float* decoded, size_t n) {
+  const hn::ScalableTag<float> d;
+  const hn::RebindToUnsigned<decltype(d)> du;
+  for (size_t i = 0; i < n; i += hn::Lanes(d)) {
+    hn::Vec<decltype(d)> r, g, b;
+    hn::LoadInterleaved3(d, rgb + 3 * i, r, g, b);
+    const auto v = gloam::HWY_NAMESPACE::EncodeRgbe(d, r, g, b);
+    hn::StoreU(v, du, packed + i);
+    hn::Vec<decltype(d)> out[3];
+    gloam::HWY_NAMESPACE::DecodeRgbe(d, v, out);
+    hn::StoreInterleaved3(out[0], out[1], out[2], d, decoded + 3 * i);
+  }
+}
+
 }  // namespace gloam::test::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -33,6 +48,7 @@ HWY_AFTER_NAMESPACE();
 
 namespace gloam::test {
 HWY_EXPORT(Log2Array);
+HWY_EXPORT(RgbeArray);
 namespace {
 
 std::vector<float> Log2Inputs() {
@@ -71,6 +87,53 @@ TEST(SimdMath, Log2IsExactTwinOnEveryTargetWithinBound) {
   }
   hwy::SetSupportedTargetsForTest(0);
   EXPECT_GE(targets, 2) << "expected at least one SIMD target besides the fallback";
+}
+
+// The shared-exponent colour of the screen-space diffuse's lit buffer: every target packs the
+// scalar twin's words and decodes its floats; a round trip is within 2^-8 of the largest channel
+// (the format's rounding) from 2^-100 to 1e12 and beyond; zero, negatives, NaN and tiny colours
+// pack as 0.
+TEST(SimdMath, RgbeIsExactTwinOnEveryTargetWithinBound) {
+  std::vector<float> rgb;
+  uint32_t h = 1;
+  auto next = [&] { return (h = h * 1664525u + 1013904223u) >> 8; };
+  for (int e = -105; e <= 127; ++e)
+    for (int i = 0; i < 8; ++i) {
+      const float big = std::ldexp(1.0f + float(next() % 1000) / 1000.0f, e);
+      rgb.insert(rgb.end(), {big, big * float(next() % 1000) / 1000.0f, big * float(next() % 7) / 7.0f});
+      std::swap(rgb[rgb.size() - 3], rgb[rgb.size() - 1 - next() % 3]);
+    }
+  rgb.insert(rgb.end(), {0.0f, 0.0f, 0.0f, -1.0f, 2.0f, 0.5f, std::nanf(""), 1.0f, 1.0f, 1e-35f, 1e-36f, 0.0f,
+                         255.9f / 256.0f, 0.0f, 1.0f});
+  while (rgb.size() % 48) rgb.insert(rgb.end(), {0.25f, 0.5f, 1.0f});
+  const size_t n = rgb.size() / 3;
+  std::vector<uint32_t> ref(n);
+  std::vector<float> refDecoded(3 * n);
+  double worst = 0;
+  for (size_t i = 0; i < n; ++i) {
+    ref[i] = scalar::EncodeRgbe(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]);
+    scalar::DecodeRgbe(ref[i], &refDecoded[3 * i]);
+    float m = 0;
+    for (int k = 0; k < 3; ++k) m = std::max(m, std::isnan(rgb[3 * i + k]) ? 0.0f : rgb[3 * i + k]);
+    if (!(m >= 7.9e-31f)) {
+      EXPECT_EQ(ref[i], 0u) << i;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const float want = rgb[3 * i + k] > 0.0f ? rgb[3 * i + k] : 0.0f;
+      worst = std::max(worst, std::abs(double(refDecoded[3 * i + k]) - want) / m);
+    }
+  }
+  EXPECT_LE(worst, 1.0 / 256.0 + 1e-7);
+  for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    std::vector<uint32_t> packed(n);
+    std::vector<float> decoded(3 * n);
+    HWY_DYNAMIC_DISPATCH(RgbeArray)(rgb.data(), packed.data(), decoded.data(), n);
+    EXPECT_EQ(packed, ref) << hwy::TargetName(target);
+    EXPECT_EQ(std::memcmp(decoded.data(), refDecoded.data(), decoded.size() * 4), 0) << hwy::TargetName(target);
+  }
+  hwy::SetSupportedTargetsForTest(0);
 }
 
 TEST(SimdIsa, ParseAndSelect) {

@@ -655,7 +655,7 @@ TEST(FrameSsDiffuse, LitWallOverABlackFloorGivesPiLTimesTheOccludedPart) {
             // sample off its slice rises above its tangent (LSAO's own bias, AO counts it too) or
             // a near-field sample at the corner takes the floor's light.
             const double ratio = double(e) / (kPi * double(L) * (1.0 - double(a)));
-            EXPECT_LT(ratio, 1.0 + 1e-4) << x << "," << y << (falloff ? " falloff" : "");
+            EXPECT_LT(ratio, 1.0 + 4e-3) << x << "," << y << (falloff ? " falloff" : "");  // RGBE: 2^-8
             ratioMin = std::min(ratioMin, ratio);
             ratioSum += ratio;
             ++ratioCount;

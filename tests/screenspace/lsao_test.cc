@@ -429,13 +429,15 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
   for (LsaoSettings& v : variants) v.diffuse = true;
   int winners = 0;
   for (const auto& [gb, frame] : inputs) {
-    Plane<float> lit[3];
-    for (Plane<float>& p : lit) {
-      p.Allocate(frame.width, frame.height);
-      for (int y = 0; y < frame.height; ++y)
-        for (int x = 0; x < frame.width; ++x) p.at(x, y) = (next() % 4) ? float(next() % 10000) * 1e-3f : 0.0f;
-    }
-    const Plane<float>* litP[3] = {&lit[0], &lit[1], &lit[2]};
+    Plane<uint32_t> lit;
+    lit.Allocate(frame.width, frame.height);
+    for (int y = 0; y < frame.height; ++y)
+      for (int x = 0; x < frame.width; ++x) {
+        float rgb[3];
+        for (float& v : rgb) v = (next() % 4) ? float(next() % 10000) * 1e-3f : 0.0f;
+        lit.at(x, y) = scalar::EncodeRgbe(rgb[0], rgb[1], rgb[2]);
+      }
+    const Plane<uint32_t>& litP = lit;
     for (const LsaoSettings& settings : variants) {
       Plane<float> ao, ref[3];
       Plane<float>* refP[3] = {&ref[0], &ref[1], &ref[2]};
