@@ -74,34 +74,38 @@ std::vector<vec3> SceneTriangleSoup(const Scene& scene) {
 std::vector<ivec3> SceneCells(const std::vector<vec3>& soup, const std::string& sceneName) {
   // The keys within 2.25 m of each triangle's bounds (not the scene's bounding box: a sparse
   // scene would bake every empty cell between its parts).
-  // The boxes' cells are counted before any is listed: one triangle 14,000 km wide (inside the
-  // 1e7 m coordinate limit) spans 1e10 cells, which took 11 GB and never finished.
-  double boxCells = 0;
+  // A triangle's box is counted before its cells are listed: one triangle 14,000 km wide (inside
+  // the 1e7 m coordinate limit) spans 1e10 cells, which took 11 GB and never finished. The list
+  // is made unique whenever it grows past 2 kMaxBakeCells entries, so it never holds more than
+  // about 3 kMaxBakeCells (millions of small triangles share their cells).
+  auto zyx = [](const ivec3& u, const ivec3& v) { return std::tie(u.z, u.y, u.x) < std::tie(v.z, v.y, v.x); };
+  std::vector<ivec3> keys;
+  auto compact = [&](size_t t) {
+    std::sort(keys.begin(), keys.end(), zyx);
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    if (keys.size() > size_t(kMaxBakeCells))
+      throw InputError(sceneName, "spans more than " + std::to_string(kMaxBakeCells) + " GI cells of " +
+                                      std::to_string(int(kGiCellSize)) + " m (" + std::to_string(keys.size()) +
+                                      " by its first " + std::to_string(t) + " triangles): too large a volume to bake");
+  };
   for (size_t t = 0; t + 2 < soup.size(); t += 3) {
     const vec3 lo = glm::min(glm::min(soup[t], soup[t + 1]), soup[t + 2]) - 2.25f;
     const vec3 hi = glm::max(glm::max(soup[t], soup[t + 1]), soup[t + 2]) + 2.25f;
     const ivec3 a = CellKeyOf(lo), b = CellKeyOf(hi);
-    boxCells += double(b.x - a.x + 1) * double(b.y - a.y + 1) * double(b.z - a.z + 1);
+    const double boxCells = double(b.x - a.x + 1) * double(b.y - a.y + 1) * double(b.z - a.z + 1);
     if (boxCells > double(kMaxBakeCells))
       throw InputError(sceneName, "spans more than " + std::to_string(kMaxBakeCells) + " GI cells of " +
                                       std::to_string(int(kGiCellSize)) + " m (triangle " + std::to_string(t / 3) +
                                       " alone reaches from (" + std::to_string(lo.x) + ", " + std::to_string(lo.y) + ", " +
                                       std::to_string(lo.z) + ") to (" + std::to_string(hi.x) + ", " + std::to_string(hi.y) +
                                       ", " + std::to_string(hi.z) + ")): too large a volume to bake");
-  }
-  std::vector<ivec3> keys;
-  for (size_t t = 0; t + 2 < soup.size(); t += 3) {
-    const vec3 lo = glm::min(glm::min(soup[t], soup[t + 1]), soup[t + 2]) - 2.25f;
-    const vec3 hi = glm::max(glm::max(soup[t], soup[t + 1]), soup[t + 2]) + 2.25f;
-    const ivec3 a = CellKeyOf(lo), b = CellKeyOf(hi);
     for (int z = a.z; z <= b.z; ++z)
       for (int y = a.y; y <= b.y; ++y)
         for (int x = a.x; x <= b.x; ++x)
           if (keys.empty() || keys.back() != ivec3(x, y, z)) keys.push_back(ivec3(x, y, z));
+    if (keys.size() > 2 * size_t(kMaxBakeCells)) compact(t / 3 + 1);
   }
-  auto zyx = [](const ivec3& u, const ivec3& v) { return std::tie(u.z, u.y, u.x) < std::tie(v.z, v.y, v.x); };
-  std::sort(keys.begin(), keys.end(), zyx);
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  compact(soup.size() / 3);
   return keys;
 }
 

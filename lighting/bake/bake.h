@@ -80,8 +80,9 @@ struct BakeCellStats {
 std::vector<vec3> SceneTriangleSoup(const Scene& scene);
 // The keys of every cell within 2.25 m of a triangle (the cells whose trees can hold refined
 // data points), in z, y, x order.
-// At most kMaxBakeCells cells: a scene whose triangles' boxes span more is an InputError naming
-// `sceneName` and the triangle (100,000 cells of 128 m cover a 40 km x 40 km world 1 cell deep).
+// At most kMaxBakeCells distinct cells: a scene that spans more is an InputError naming
+// `sceneName` (and the triangle, when one alone does) (100,000 cells of 128 m cover a 40 km x
+// 40 km world 1 cell deep). Any number of triangles may share the cells.
 constexpr int kMaxBakeCells = 100000;
 std::vector<ivec3> SceneCells(const std::vector<vec3>& soup, const std::string& sceneName = "the scene");
 

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "core/error.h"
 #include "lighting/bake/bake.h"
@@ -15,6 +16,8 @@
 #include "lighting/half.h"
 #include "reference/reference.h"
 #include "scene/builtin.h"
+#include "scene/load.h"
+#include "tests/test_support.h"
 
 namespace gloam {
 namespace {
@@ -401,6 +404,42 @@ TEST(GiBake, AVolumeTooLargeToBakeIsRefusedBeforeListingItsCells) {
     EXPECT_EQ(m.rfind("big.obj: spans more than 100000 GI cells of 128 m (triangle 1 alone", 0), 0u) << m;
   }
   EXPECT_EQ(SceneCells({vec3(64, 64, 64), vec3(65, 64, 64), vec3(64, 65, 64)}).size(), 1u);
+  // Triangles share cells: 300,000 small ones in one cell are one cell (the count was summed per
+  // triangle, and San Miguel's 6.9 million triangles were refused).
+  std::vector<vec3> many;
+  for (int i = 0; i < 300000; ++i) {
+    const vec3 p(10.0f + float(i % 100) * 0.5f, 10.0f + float(i / 100 % 100) * 0.5f, 10.0f + float(i / 10000) * 0.5f);
+    many.insert(many.end(), {p, p + vec3(0.1f, 0, 0), p + vec3(0, 0.1f, 0)});
+  }
+  EXPECT_EQ(SceneCells(many, "many.obj").size(), 1u);
+  // Distinct cells past the limit, each triangle in its own: refused, naming the count.
+  std::vector<vec3> spread;
+  for (int i = 0; i < 100001; ++i) {
+    const vec3 p(float(i % 1000) * 256.0f + 64.0f, 64.0f, float(i / 1000) * 256.0f + 64.0f);
+    spread.insert(spread.end(), {p, p + vec3(1, 0, 0), p + vec3(0, 0, 1)});
+  }
+  try {
+    SceneCells(spread, "spread.obj");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("spread.obj: spans more than 100000 GI cells of 128 m (100001 by its first 100001 triangles)", 0), 0u) << m;
+  }
+}
+
+// San Miguel's 6.9 million instanced triangles share a few cells: the bake lists exactly the
+// cells its triangles' boxes touch (a per-triangle sum of box cells refused it as too large to
+// bake). Skipped when ../shared is absent.
+TEST(GiBake, SanMiguelsCellsAreListed) {
+  const std::string shared = test::SharedDir();
+  const std::string path = shared + "/scenes/san-miguel/san-miguel.glb";
+  if (shared.empty() || !std::filesystem::is_regular_file(path)) GTEST_SKIP() << "../shared not found";
+  const Scene scene = LoadScene(path);
+  const std::vector<vec3> soup = SceneTriangleSoup(scene);
+  ASSERT_GT(soup.size() / 3, 6000000u);
+  const std::vector<ivec3> cells = SceneCells(soup, path);
+  EXPECT_GE(cells.size(), 1u);
+  EXPECT_LE(cells.size(), 64u);
 }
 
 }  // namespace
