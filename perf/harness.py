@@ -11,7 +11,8 @@ $GLOAM_CACHE (default ~/.cache/gloam), keyed by scene, camera, size, pass and de
 reference's own remaining error is reported (its mean standard error), so a reader knows how far
 it is from converged.
 
-Passes: the Embree references themselves (`ao`, `ao-heightfield`, `ao-screenspace`,
+Passes: `ss-diffuse` (the screen-space diffuse's settings against its brute force, SS_SETTINGS);
+the Embree references themselves (`ao`, `ao-heightfield`, `ao-screenspace`,
 `sun-visibility`, `irradiance`, `reflection`, `full`), whose quality setting is the sample count;
 `ao-family`: LSAO's settings and plain horizon marching as two more curves beside the 3D AO
 reference's, all measured against the same cached high-spp 3D reference; `shadow`: the sun's
@@ -40,7 +41,7 @@ import time
 # The layer each pass is measured on by default.
 MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "ao-screenspace": "ao", "irradiance": "irradiance",
               "reflection": "reflection", "full": "color", "ao-family": "ao", "sun-visibility": "sun_visibility",
-              "shadow": "sun_visibility"}
+              "shadow": "sun_visibility", "ss-diffuse": "ss_diffuse"}
 # ao-family: the AO methods as curves against the same 3D reference. Each setting is a list of
 # 'gloam render' options; the time is the sum of the AO pass's stages (the last of 2 frames).
 LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-directions", "18", "--ao-step", "20"]),
@@ -55,6 +56,17 @@ HORIZON_SETTINGS = [("2x4", ["--ao-horizon", "2x4"]), ("4x8", ["--ao-horizon", "
 # fit, lookup) of the last of 2 frames.
 SHADOW_SETTINGS = [("%d texels, pcf %d" % (res, pcf), ["--shadow-size", str(res), "--pcf", str(pcf)])
                    for pcf in (1, 2, 3) for res in (512, 1024, 2048, 4096)]
+# ss-diffuse: the screen-space diffuse E_ss of LSAO's settings (the lit frame, its GI volume from
+# the render's cache), against the brute force of the same frame's lit buffer (gloam render
+# --ss-reference, cached), whose own curve over slices is the baseline. The time is the sum of
+# LSAO's stages, the resolve and its compose (the last of 2 frames).
+SS_SETTINGS = [("36 dirs, step 20", ["--ao-step", "20"]),
+               ("36 dirs, step 10 (QB, default)", []),
+               ("36 dirs, step 5", ["--ao-step", "5"]),
+               ("stack 16", ["--ao-stack", "16"]),
+               ("facing weight", ["--ss-facing"])]
+SS_REFERENCE_SLICES = [4, 8, 16, 32]
+
 # Bumped when a reference's definition changes (estimator, lights, materials), so cached
 # references made by an older binary are not reused.
 DEFINITION_VERSION = 2
@@ -135,6 +147,46 @@ def run_shadow(args, gloam, common, ref_exr, layer, rows):
                      "fraction_over_half": m.get("fraction_over_0.5")})
 
 
+def run_ss(args, gloam, common, rows):
+    """E_ss of LSAO's settings and the brute force's over slices, against the brute force's at
+    --reference-spp slices (capped at 256; more than SS_REFERENCE_SLICES' last), all of the same
+    lit frame."""
+    slices = min(args.reference_spp, 256)
+    render_common = [c for c in common if c != "--quiet"] + ["--quiet"]
+    key = hashlib.sha256(json.dumps({"pass": "ss-diffuse", "scene": os.path.abspath(args.scene) if os.path.exists(
+        args.scene) else args.scene, "camera": args.camera, "size": args.size, "slices": slices,
+        "definition": DEFINITION_VERSION}, sort_keys=True).encode()).hexdigest()[:16]
+    cache = os.environ.get("GLOAM_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "gloam"))
+    ref_exr = os.path.join(cache, "ss-reference-%s.exr" % key)
+    if not os.path.exists(ref_exr):
+        print("making the brute-force E_ss (%d slices), cached as %s" % (slices, ref_exr), file=sys.stderr)
+        run([gloam, "render", "--frames", "1", "--ss-reference", str(slices), "--out", ref_exr + ".tmp.exr"] + render_common)
+        os.replace(ref_exr + ".tmp.exr", ref_exr)
+    settings = [("LSAO", label, s) for label, s in SS_SETTINGS] + \
+               [("brute force (slices)", "%d slices" % n, ["--ss-reference", str(n)]) for n in SS_REFERENCE_SLICES]
+    for method, label, setting in settings:
+        name = "ss-" + ("-".join(x.lstrip("-") for x in setting) or "default")
+        exr = os.path.join(args.out, name + ".exr")
+        stats_json = os.path.join(args.out, name + ".stats.json")
+        times = []
+        for _ in range(args.repeat):
+            run([gloam, "render", "--frames", "2", "--out", exr, "--stats", stats_json] + render_common + setting)
+            with open(stats_json) as f:
+                st = json.load(f)
+            times.append(sum(v for k, v in st["passes_ms"].items()
+                             if k.startswith("lsao") or k in ("compose.ss", "ss_diffuse.reference")))
+        metrics_json = os.path.join(args.out, name + ".metrics.json")
+        run([gloam, "compare", exr, ref_exr, "--layer", "ss_diffuse", "--mask", "coverage", "--json", metrics_json])
+        with open(metrics_json) as f:
+            m = json.load(f)
+        rows.append({"pass": args.pass_name, "method": method, "layer": "ss_diffuse", "setting": label, "spp": 0,
+                     "threads": st["threads"], "median_ms": statistics.median(times), "min_ms": min(times),
+                     "max_ms": max(times), "runs": len(times), "rmse": m.get("rmse"), "mae": m.get("mae"),
+                     "relmse": m.get("rel_mse"), "psnr_db": m.get("psnr"), "ssim": m.get("ssim"),
+                     "max_error": m.get("max_error")})
+    return slices
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("build_dir")
@@ -172,6 +224,11 @@ def main():
     common += extra
     layer = args.layer or MAIN_LAYER[args.pass_name]
 
+    rows = []
+    if args.pass_name == "ss-diffuse":
+        slices = run_ss(args, gloam, common, rows)
+        return write_outputs(args, rows, layer, extra, {"mean_stderr": 0.0, "camera": args.camera or "default"},
+                             "brute-force E_ss, %d slices" % slices, "ss-diffuse")
     ref_pass = {"ao-family": "ao", "shadow": "sun-visibility"}.get(args.pass_name, args.pass_name)
     # The cached reference: keyed by everything that defines it (not by the thread count: the
     # output does not depend on it).
@@ -193,7 +250,6 @@ def main():
     with open(ref_json) as f:
         ref_stats = json.load(f)
 
-    rows = []
     if args.pass_name == "ao-family":
         run_family(args, gloam, common, ref_exr, layer, rows)
     if args.pass_name == "shadow":
@@ -218,6 +274,11 @@ def main():
                      "psnr_db": m.get("psnr"), "ssim": m.get("ssim"), "max_error": m.get("max_error"),
                      "fraction_over_half": m.get("fraction_over_0.5")})
 
+    return write_outputs(args, rows, layer, extra, ref_stats, "%d-spp reference" % args.reference_spp, ref_pass)
+
+
+def write_outputs(args, rows, layer, extra, ref_stats, ref_label, ref_pass):
+    """CSV, JSON, the table on stdout and the plot."""
     base = os.path.join(args.out, "%s-%s" % (args.pass_name, args.size))
     for r in rows:
         r.setdefault("fraction_over_half", None)
@@ -226,21 +287,21 @@ def main():
         w.writeheader()
         w.writerows(rows)
     summary = {"pass": args.pass_name, "layer": layer, "reference_args": extra, "scene": args.scene, "camera": args.camera or ref_stats["camera"],
-               "size": args.size, "threads": args.threads, "reference": {"spp": args.reference_spp, "file": ref_exr,
+               "size": args.size, "threads": args.threads, "reference": {"spp": args.reference_spp, "what": ref_label,
                "mean_stderr": ref_stats["mean_stderr"]}, "machine_note": "time is build + trace of gloam reference",
                "date": time.strftime("%Y-%m-%d"), "rows": rows}
     with open(base + ".json", "w") as f:
         json.dump(summary, f, indent=2)
 
-    print("%s (layer %s) on %s (camera %s), %s, %d threads; reference %d spp, its mean standard error %.5f" % (
-        args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, args.reference_spp,
+    print("%s (layer %s) on %s (camera %s), %s, %d threads; reference: %s, its mean standard error %.5f" % (
+        args.pass_name, layer, args.scene, summary["camera"], args.size, args.threads, ref_label,
         ref_stats["mean_stderr"]))
     print("%-18s %-24s %10s %10s %10s %10s %10s %8s %10s" % ("method", "setting", "median ms", "spread ms", "RMSE", "MAE",
                                                                "PSNR dB", "SSIM", "err > 0.5"))
     for r in rows:
         print("%-18s %-24s %10.2f %10.2f %10.5f %10.5f %10.2f %8.4f %10.5f" % (
-            r["method"], r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"], r["rmse"], r["mae"], r["psnr_db"],
-            r["ssim"], r.get("fraction_over_half") or 0.0))
+            r["method"], r["setting"], r["median_ms"], r["max_ms"] - r["min_ms"], r["rmse"], r["mae"],
+            r["psnr_db"] if r["psnr_db"] is not None else float("inf"), r["ssim"], r.get("fraction_over_half") or 0.0))
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -258,7 +319,7 @@ def main():
         ax.annotate(r["setting"], (r["median_ms"], r["rmse"]), textcoords="offset points", xytext=(4, 4), fontsize=6,
                     rotation=30)
     ax.set_xlabel("time per frame, ms (median of %d, %d threads)" % (args.repeat, args.threads))
-    ax.set_ylabel("RMSE against %d-spp reference" % args.reference_spp)
+    ax.set_ylabel("RMSE against the %s" % ref_label)
     ax.set_title("%s (%s): %s %s" % (args.pass_name, layer, os.path.basename(args.scene), args.size), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")

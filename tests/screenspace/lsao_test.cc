@@ -474,5 +474,62 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
   EXPECT_GT(winners, 10000);  // the rasterized scenes have occluders
 }
 
+// The screen-space diffuse's hard cases: no winner is ever a sky pixel (a sky pixel is not an
+// occluder), E_ss never exceeds pi times the brightest lit pixel (a thin bright object cannot
+// blow up: every winner's weight is a part of its side), and from 1 cm to 10 km (the sphere on
+// its plane scaled, camera, near plane and radius alike) it is finite and the same picture: the
+// scaled views' E_ss under one radiance L agree with the 1 m view's to 1e-3 pi L.
+TEST(LsaoDiffuse, SkyNeverOccludesAndEssIsBoundedAtEveryScale) {
+  std::vector<float> unitView;
+  for (double scale : {1.0, 0.01, 100.0, 10000.0}) {
+    Scene s = MakeSphereOnPlane();
+    for (Instance& in : s.instances) in.worldFromObject = glm::scale(dmat4(1.0), dvec3(scale)) * in.worldFromObject;
+    const Camera c0 = s.cameras[0];
+    Camera cam = c0;
+    cam.worldFromView[3] = glm::dvec4(dvec3(c0.worldFromView[3]) * scale, 1.0);
+    cam.zNear = c0.zNear * scale;
+    const FrameContext frame = FrameContext::Make(cam, 96, 64);
+    const GBuffer gb = Rasterize(s, frame);
+    LsaoSettings settings;
+    settings.diffuse = true;
+    settings.radius = 2.0 * scale;
+    Lsao lsao;
+    Plane<float> ao;
+    lsao.Run(gb, frame, settings, &ao);
+    Plane<uint32_t> lit;
+    lit.Allocate(96, 64);
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 96; ++x) lit.at(x, y) = scalar::EncodeRgbe(1.0f, 1.0f, 1.0f);
+    Plane<float> ss[3];
+    Plane<float>* ssP[3] = {&ss[0], &ss[1], &ss[2]};
+    lsao.ResolveDiffuse(lit, ssP);
+    int winners = 0, sky = 0;
+    for (size_t i = 0; i < lsao.winners().size(); ++i) {
+      const int32_t o = lsao.winners()[i];
+      if (o < 0) continue;
+      ++winners;
+      const int fx = o % ao.rowStride(), fy = o / ao.rowStride();  // y stride + x, the float planes' stride
+      ASSERT_TRUE(gb.coverage.at(fx, fy) && gb.depth.at(fx, fy) > 0.0f) << "a winner on the sky at " << fx << "," << fy;
+    }
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 96; ++x) {
+        sky += !gb.coverage.at(x, y);
+        const float e = ss[0].at(x, y);
+        ASSERT_TRUE(std::isfinite(e) && e >= 0.0f && e <= 3.1416f * 1.004f) << x << "," << y << " scale " << scale << ": " << e;
+      }
+    EXPECT_GT(winners, 1000) << scale;
+    EXPECT_GT(sky, 100) << scale;
+    if (scale == 1.0) {
+      for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) unitView.push_back(ss[0].at(x, y));
+    } else {
+      double worst = 0;
+      for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) worst = std::max(worst, double(std::abs(ss[0].at(x, y) - unitView[size_t(y * 96 + x)])));
+      EXPECT_LT(worst, 1e-3 * kPi) << "scale " << scale;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace gloam
