@@ -89,6 +89,9 @@ const char* kRenderUsage =
     "  --ao-radius R        falloff radius in metres, f = 1/(1+(d/R)^2) (default 2)\n"
     "  --ao-no-falloff, --ao-no-interleave, --ao-no-filter   turn that part off\n"
     "  --ao-stack N         entries of the sweep's ring stack: 4, 8, 16, 32 (default), 64\n"
+    "  --ao-full            run LSAO and the screen-space diffuse at the frame's resolution (by\n"
+    "                       default at half its width and height, even sizes, upsampled with\n"
+    "                       depth- and normal-aware weights)\n"
     "  --ao-falloff-lerp    GTAO's falloff (lerp the horizon cosine) instead of weighting each\n"
     "                       occluder's occlusion by f(d)\n"
     "  --ao-horizon SxM     instead of LSAO, plain per-pixel horizon marching: S slices, M\n"
@@ -221,6 +224,7 @@ int RunRender(const std::vector<std::string>& args) {
     else if (a == "--ao-no-filter") aoAsked = true, fs.lsao.filter = false;
     else if (a == "--ao-falloff-lerp") aoAsked = true, fs.lsao.falloffLerp = true;
     else if (a == "--ao-stack") aoAsked = true, fs.lsao.stackSize = ParseIntIn(a, value(), 4, 64);
+    else if (a == "--ao-full") aoAsked = true, fs.lsao.halfResolution = false;
     else if (a == "--ao-horizon") {
       aoAsked = true;
       const std::string v = value();

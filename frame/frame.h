@@ -74,7 +74,13 @@ struct FrameSettings {
   bool depthOnly = false;
 
   bool ao = true;
-  LsaoSettings lsao;  // its `diffuse` is set by the frame (ssDiffuse)
+  // Its `diffuse` is set by the frame (ssDiffuse). The frame runs LSAO at half resolution by
+  // default: at half the time it measures as close to the path tracer as at full (README).
+  LsaoSettings lsao = [] {
+    LsaoSettings l;
+    l.halfResolution = true;
+    return l;
+  }();
   // The screen-space diffuse (technique.md §2.6): light from LSAO's winning occluders, read from
   // this frame's lit diffuse buffer (lighting/shade.h litDiffuse), added to the indirect diffuse:
   // E = E_direct + AO E_vol + E_ss. Needs LSAO with its 3x3 interleave of 36 directions (not the

@@ -44,11 +44,13 @@ MAIN_LAYER = {"ao": "ao", "ao-heightfield": "ao", "ao-screenspace": "ao", "irrad
               "shadow": "sun_visibility", "ss-diffuse": "ss_diffuse"}
 # ao-family: the AO methods as curves against the same 3D reference. Each setting is a list of
 # 'gloam render' options; the time is the sum of the AO pass's stages (the last of 2 frames).
-LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-directions", "18", "--ao-step", "20"]),
-                 ("36 dirs, step 20", ["--ao-directions", "36", "--ao-step", "20"]),
-                 ("36 dirs, step 10 (QB)", ["--ao-directions", "36"]),
-                 ("72 dirs, step 10", ["--ao-directions", "72"]),
-                 ("72 dirs, step 5", ["--ao-directions", "72", "--ao-step", "5"])]
+LSAO_SETTINGS = [("18 dirs, step 20", ["--ao-full", "--ao-directions", "18", "--ao-step", "20"]),
+                 ("36 dirs, step 20", ["--ao-full", "--ao-directions", "36", "--ao-step", "20"]),
+                 ("36 dirs, step 10 (QB)", ["--ao-full", "--ao-directions", "36"]),
+                 ("72 dirs, step 10", ["--ao-full", "--ao-directions", "72"]),
+                 ("72 dirs, step 5", ["--ao-full", "--ao-directions", "72", "--ao-step", "5"]),
+                 ("36 dirs, half resolution (default)", []),
+                 ("36 dirs, half resolution, step 5", ["--ao-step", "5"])]
 HORIZON_SETTINGS = [("2x4", ["--ao-horizon", "2x4"]), ("4x8", ["--ao-horizon", "4x8"]),
                     ("8x16", ["--ao-horizon", "8x16"]), ("16x32", ["--ao-horizon", "16x32"])]
 # shadow: the sun's cascaded shadow maps (texels a side x bilinear taps a side) against the
@@ -60,11 +62,13 @@ SHADOW_SETTINGS = [("%d texels, pcf %d" % (res, pcf), ["--shadow-size", str(res)
 # the render's cache), against the brute force of the same frame's lit buffer (gloam render
 # --ss-reference, cached), whose own curve over slices is the baseline. The time is the sum of
 # LSAO's stages, the resolve and its compose (the last of 2 frames).
-SS_SETTINGS = [("36 dirs, step 20", ["--ao-step", "20"]),
-               ("36 dirs, step 10 (QB, default)", []),
-               ("36 dirs, step 5", ["--ao-step", "5"]),
-               ("stack 16", ["--ao-stack", "16"]),
-               ("facing weight", ["--ss-facing"])]
+SS_SETTINGS = [("half resolution (default)", []),
+               ("half resolution, step 5", ["--ao-step", "5"]),
+               ("full, step 20", ["--ao-full", "--ao-step", "20"]),
+               ("full, step 10 (QB)", ["--ao-full"]),
+               ("full, step 5", ["--ao-full", "--ao-step", "5"]),
+               ("full, stack 16", ["--ao-full", "--ao-stack", "16"]),
+               ("full, facing weight", ["--ao-full", "--ss-facing"])]
 SS_REFERENCE_SLICES = [4, 8, 16, 32]
 
 # Bumped when a reference's definition changes (estimator, lights, materials), so cached

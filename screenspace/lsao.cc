@@ -545,6 +545,63 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
   Setup(gb, frame, s, reference);
   const int w = frame.width, h = frame.height;
   if (ao->width() != w || ao->height() != h) ao->Allocate(w, h);
+  halfMode_ = s.halfResolution && w % 2 == 0 && h % 2 == 0 && w >= 4 && h >= 4;
+  if (halfMode_) {
+    // The half-size G-buffer: each 2x2 block's depth and normal averaged where its 4 pixels are
+    // on one plane (d00 + d11 = d01 + d10 to 1e-4 of the largest: reversed-Z depth is affine on a
+    // plane, so the mean is the depth at the block's centre, the half pixel's), else its nearest
+    // pixel's (largest reversed-Z depth); no geometry where none of the 4 has any.
+    const int hw = w / 2, hh = h / 2;
+    if (halfGb_.width != hw || halfGb_.height != hh) halfGb_.Allocate(hw, hh);
+    tbb::parallel_for(0, hh, [&](int Y) {
+      for (int X = 0; X < hw; ++X) {
+        float d[4], n[4][3];
+        bool valid[4];
+        int nearest = -1;
+        for (int k = 0; k < 4; ++k) {
+          const int x = 2 * X + (k & 1), y = 2 * Y + (k >> 1);
+          d[k] = gb.depth.at(x, y);
+          valid[k] = gb.coverage.at(x, y) != 0 && d[k] > 0.0f && d[k] <= 1.0f;
+          n[k][0] = gb.normalX.at(x, y), n[k][1] = gb.normalY.at(x, y), n[k][2] = gb.normalZ.at(x, y);
+          if (valid[k] && (nearest < 0 || d[k] > d[nearest])) nearest = k;
+        }
+        float depth = 0.0f, nx = 0.0f, ny = 0.0f, nz = 0.0f;
+        if (nearest >= 0) {
+          depth = d[nearest], nx = n[nearest][0], ny = n[nearest][1], nz = n[nearest][2];
+          const float skew = std::abs((d[0] + d[3]) - (d[1] + d[2]));
+          if (valid[0] && valid[1] && valid[2] && valid[3] && skew <= 1e-4f * d[nearest]) {
+            depth = ((d[0] + d[1]) + (d[2] + d[3])) * 0.25f;
+            const float sx = (n[0][0] + n[1][0]) + (n[2][0] + n[3][0]), sy = (n[0][1] + n[1][1]) + (n[2][1] + n[3][1]);
+            const float sz = (n[0][2] + n[1][2]) + (n[2][2] + n[3][2]);
+            const float l2 = (sx * sx + sy * sy) + sz * sz;
+            if (l2 > 1e-12f) {
+              const float il = 1.0f / std::sqrt(l2);
+              nx = sx * il, ny = sy * il, nz = sz * il;
+            }
+          }
+        }
+        halfGb_.depth.at(X, Y) = depth;
+        halfGb_.normalX.at(X, Y) = nx, halfGb_.normalY.at(X, Y) = ny, halfGb_.normalZ.at(X, Y) = nz;
+        halfGb_.coverage.at(X, Y) = nearest >= 0 ? 1 : 0;
+      }
+    });
+    const auto tDown = Clock::now();
+    halfFrame_ = FrameContext::Make(frame.camera, hw, hh, frame.frameIndex);
+    LsaoSettings hs = s;
+    hs.halfResolution = false;
+    if (!half_) half_ = std::make_unique<Lsao>();
+    LsaoStats hst;
+    half_->Run(halfGb_, halfFrame_, hs, &halfAo_, &hst, reference);
+    const auto t1 = Clock::now();
+    const Plane<float>* in[1] = {&halfAo_};
+    Plane<float>* out[1] = {ao};
+    Upsample(in, out, 1, 1.0f, reference);
+    hst.setupMs += Ms(t0, tDown);              // the full-size set-up and the downsample
+    hst.filterMs += Ms(t1, Clock::now());      // the upsample
+    diffuseReady_ = s.diffuse;
+    if (stats) *stats = hst;
+    return;
+  }
   const lsao::FrameSetup& fs = frameSetup_;
   const dmat4 viewFromClip = glm::inverse(frame.clipFromView);
   const float* m = viewFromClip_;
@@ -770,10 +827,97 @@ void lsao::DiffuseFilterRowScalar(const DiffuseContext& c, int y, bool second) {
   for (int x = 0; x < c.width; ++x) DiffuseFilterPixel(c, x, y, second);
 }
 
+void lsao::UpsamplePixel(const UpsampleContext& c, int x, int y) {
+  const size_t i = size_t(y) * size_t(c.stride) + size_t(x);
+  const Vec3f p = {c.posX[i], c.posY[i], c.posZ[i]};
+  float value[3] = {c.fallback, c.fallback, c.fallback};
+  if (p.z < 0.0f) {
+    const Vec3f n = {c.nrmX[i], c.nrmY[i], c.nrmZ[i]};
+    const float fx = float(x) * 0.5f - 0.25f, fy = float(y) * 0.5f - 0.25f;
+    const float x0f = std::floor(fx), y0f = std::floor(fy);
+    const float tx = fx - x0f, ty = fy - y0f;
+    const int x0 = int(x0f), y0 = int(y0f);
+    const float tau = 0.04f * -p.z;
+    float sumW = 0.0f, sum[3] = {0.0f, 0.0f, 0.0f}, bestDist = 3.4e38f;
+    int best = -1;
+    for (int k = 0; k < 4; ++k) {
+      const int qx = std::min(std::max(x0 + (k & 1), 0), c.halfWidth - 1);
+      const int qy = std::min(std::max(y0 + (k >> 1), 0), c.halfHeight - 1);
+      const size_t j = size_t(qy) * size_t(c.strideHalf) + size_t(qx);
+      const Vec3f q = {c.hPosX[j], c.hPosY[j], c.hPosZ[j]};
+      if (!(q.z < 0.0f)) continue;
+      const float dist = std::abs(lsao::Dot(n, lsao::Sub(q, p)));
+      if (dist < bestDist) bestDist = dist, best = int(j);
+      float wn;
+      if (!lsao::FilterTap(p, n, q, Vec3f{c.hNrmX[j], c.hNrmY[j], c.hNrmZ[j]}, tau, false, &wn)) continue;
+      const float b = ((k & 1) ? tx : 1.0f - tx) * ((k >> 1) ? ty : 1.0f - ty);
+      const float wgt = b * wn;
+      sumW += wgt;
+      for (int ch = 0; ch < c.channels; ++ch) sum[ch] += wgt * c.in[ch][j];
+    }
+    for (int ch = 0; ch < c.channels; ++ch)
+      value[ch] = sumW > 0.0f ? sum[ch] / sumW : best >= 0 ? c.in[ch][best] : c.fallback;
+  }
+  for (int ch = 0; ch < c.channels; ++ch) c.out[ch][i] = value[ch];
+}
+
+void lsao::UpsampleRowScalar(const UpsampleContext& c, int y) {
+  for (int x = 0; x < c.width; ++x) UpsamplePixel(c, x, y);
+}
+
+void Lsao::Upsample(const Plane<float>* const in[], Plane<float>* const out[], int channels, float fallback,
+                    bool reference) const {
+  lsao::UpsampleContext uc;
+  uc.width = posX_.width(), uc.height = posX_.height(), uc.stride = posX_.rowStride();
+  uc.halfWidth = half_->posX_.width(), uc.halfHeight = half_->posX_.height(), uc.strideHalf = half_->posX_.rowStride();
+  uc.posX = posX_.data(), uc.posY = posY_.data(), uc.posZ = posZ_.data();
+  uc.nrmX = nrmX_.data(), uc.nrmY = nrmY_.data(), uc.nrmZ = nrmZ_.data();
+  uc.hPosX = half_->posX_.data(), uc.hPosY = half_->posY_.data(), uc.hPosZ = half_->posZ_.data();
+  uc.hNrmX = half_->nrmX_.data(), uc.hNrmY = half_->nrmY_.data(), uc.hNrmZ = half_->nrmZ_.data();
+  uc.channels = channels;
+  uc.fallback = fallback;
+  for (int k = 0; k < channels; ++k) {
+    if (in[k]->rowStride() != uc.strideHalf || out[k]->rowStride() != uc.stride)
+      throw std::invalid_argument("LSAO: the upsample's plane layouts differ");
+    uc.in[k] = in[k]->data();
+    uc.out[k] = out[k]->data();
+  }
+  tbb::parallel_for(0, uc.height, [&](int y) {
+    TraceTask task("lsao.upsample");
+    reference ? lsao::UpsampleRowScalar(uc, y) : lsao::UpsampleRow(uc, y);
+  });
+}
+
 void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats, bool reference) {
   if (!diffuseReady_) throw std::invalid_argument("LSAO: ResolveDiffuse needs a Run with settings.diffuse");
   const auto t0 = Clock::now();
   const int w = posX_.width(), h = posX_.height();
+  if (halfMode_) {
+    // The half-size lit buffer: each 2x2 block's mean radiance (the blocks the half run's
+    // winners stand for), resolved there and upsampled.
+    const int hw = w / 2, hh = h / 2;
+    if (lit.width() != w || lit.height() != h) throw std::invalid_argument("LSAO: the lit buffer's size differs from the frame's");
+    if (halfLit_.width() != hw || halfLit_.height() != hh) halfLit_.Allocate(hw, hh);
+    tbb::parallel_for(0, hh, [&](int Y) {
+      for (int X = 0; X < hw; ++X) {
+        float sum[3] = {0.0f, 0.0f, 0.0f};
+        for (int k = 0; k < 4; ++k) {
+          float rgb[3];
+          scalar::DecodeRgbe(lit.at(2 * X + (k & 1), 2 * Y + (k >> 1)), rgb);
+          for (int c = 0; c < 3; ++c) sum[c] += rgb[c];
+        }
+        halfLit_.at(X, Y) = scalar::EncodeRgbe(sum[0] * 0.25f, sum[1] * 0.25f, sum[2] * 0.25f);
+      }
+    });
+    Plane<float>* hs[3] = {&halfSs_[0], &halfSs_[1], &halfSs_[2]};
+    half_->ResolveDiffuse(halfLit_, hs, nullptr, reference);
+    for (int k = 0; k < 3; ++k)
+      if (ss[k]->width() != w || ss[k]->height() != h) ss[k]->Allocate(w, h);
+    const Plane<float>* in[3] = {&halfSs_[0], &halfSs_[1], &halfSs_[2]};
+    Upsample(in, ss, 3, 0.0f, reference);
+    if (stats) stats->diffuseMs = Ms(t0, Clock::now());
+    return;
+  }
   lsao::DiffuseContext dc;
   dc.width = w;
   dc.height = h;

@@ -36,6 +36,7 @@
 //   oneTBB; its output does not depend on the thread count.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,12 @@ struct LsaoSettings {
   // The screen-space diffuse weighs each winner's light by how its surface faces the receiver,
   // max(0, -n_o . normalize(o - p)) (technique.md §2.6's optional weight).
   bool diffuseFacing = false;
+  // Run every stage at half the frame's width and height (both even; otherwise at full size):
+  // the G-buffer's 2x2 blocks averaged (exact on planes: reversed-Z depth is affine in screen
+  // space; a block across an edge takes its nearest pixel), AO and E_ss upsampled to the frame
+  // with bilinear, depth- and normal-aware weights (lsao_kernels.h UpsampleContext). Steps,
+  // spacing and the near field are in half-resolution pixels.
+  bool halfResolution = false;
   // "" when valid, else what is wrong (names the setting).
   std::string Validate() const;
 };
@@ -98,8 +105,9 @@ class Lsao {
   void ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats = nullptr,
                       bool reference = false);
   // The winners of the last Run with settings.diffuse (lsao_kernels.h GatherContext::winner).
-  const std::vector<int32_t>& winners() const { return winner_; }
-  const std::vector<float>& winnerWeights() const { return winnerWeight_; }
+  // (With settings.halfResolution, the half-size run's.)
+  const std::vector<int32_t>& winners() const { return halfMode_ ? half_->winner_ : winner_; }
+  const std::vector<float>& winnerWeights() const { return halfMode_ ? half_->winnerWeight_ : winnerWeight_; }
 
   // For tests and the diffuse pass: the directions of the last Run and their occluders: for
   // direction d, line l, sample j, occluders()[dir.offset + j * dir.lines + l] is the
@@ -107,7 +115,7 @@ class Lsao {
   // (lsao::SamplePixel gives a sample's pixel from lineStarts()).
   static constexpr uint16_t kNoOccluder = 0xFFFF;
   const std::vector<lsao::GatherDirection>& directions() const { return directions_; }
-  const std::vector<uint16_t>& occluders() const { return occluders_; }
+  const std::vector<uint16_t>& occluders() const { return halfMode_ ? half_->occluders_ : occluders_; }
   const std::vector<int32_t>& lineStarts() const { return lineStart_; }
   // The slices pixel (x, y) gathers (both directions of each): with the interleave, slices
   // p + 9 i (p = x mod 3 + 3 (y mod 3)), so each 3x3 block covers every slice once; without it,
@@ -125,6 +133,15 @@ class Lsao {
   std::vector<uint16_t> occluders_;
   std::vector<int32_t> lineStart_;  // per direction, per line: its first sample's pixel (major, minor)
   std::vector<int32_t> winner_;       // kWinnerSlots a pixel (settings.diffuse)
+  // settings.halfResolution: the half-size run, its inputs and outputs.
+  std::unique_ptr<Lsao> half_;
+  GBuffer halfGb_;
+  FrameContext halfFrame_;
+  Plane<float> halfAo_, halfSs_[3];
+  Plane<uint32_t> halfLit_;
+  bool halfMode_ = false;
+  void Upsample(const Plane<float>* const in[], Plane<float>* const out[], int channels, float fallback,
+                bool reference) const;
   std::vector<float> winnerWeight_;
   Plane<float> ssRaw_[3], ssSum_[4];  // ResolveDiffuse's unfiltered sums and its filter's first pass
   bool filtered_ = true, diffuseReady_ = false, facing_ = false;

@@ -756,6 +756,85 @@ void DiffuseFilterRowImpl(const DiffuseContext& c, int y, bool second) {
   for (; x < c.width; ++x) DiffuseFilterPixel(c, x, y, second);
 }
 
+// UpsamplePixel's twin: lanes are consecutive full-resolution pixels x .. x + N - 1 of row y (x
+// even). Lane i's left neighbour is half pixel x / 2 - 1 + ceil(i / 2), its right one the next:
+// inside the image, one load of N half pixels from x / 2 - 1 and a lane permute give either tap
+// row (the first and last vectors of a row take the gathers).
+void UpsampleRowImpl(const UpsampleContext& c, int y) {
+  const DF d;
+  const DI di;
+  const int N = int(hn::Lanes(d));
+  const size_t row = size_t(y) * size_t(c.stride);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  const float fy = float(y) * 0.5f - 0.25f;
+  const float y0f = std::floor(fy), ty = fy - y0f;
+  const int y0 = int(y0f);
+  const int qy[2] = {std::min(std::max(y0, 0), c.halfHeight - 1), std::min(std::max(y0 + 1, 0), c.halfHeight - 1)};
+  const VI iota = hn::Iota(di, 0);
+  HWY_ALIGN int32_t left[64], right[64];
+  for (int i = 0; i < N; ++i) left[i] = (i + 1) / 2, right[i] = std::min((i + 1) / 2 + 1, N - 1);
+  const auto pickLeft = hn::SetTableIndices(d, left), pickRight = hn::SetTableIndices(d, right);
+  const float* halfPlanes[7] = {c.hPosX, c.hPosY, c.hPosZ, c.hNrmX, c.hNrmY, c.hNrmZ, nullptr};
+  for (int x = 0; x < c.width; x += N) {  // rows are padded to whole vectors
+    const size_t i = row + size_t(x);
+    const VI xi = hn::Add(hn::Set(di, x), iota);
+    const MF lane = hn::RebindMask(d, hn::Lt(xi, hn::Set(di, c.width)));
+    const V3 p{hn::LoadU(d, c.posX + i), hn::LoadU(d, c.posY + i), hn::LoadU(d, c.posZ + i)};
+    const MF valid = hn::And(lane, hn::Lt(p.z, zero));
+    const V3 n{hn::LoadU(d, c.nrmX + i), hn::LoadU(d, c.nrmY + i), hn::LoadU(d, c.nrmZ + i)};
+    const VF fx = hn::Sub(hn::Mul(hn::ConvertTo(d, xi), hn::Set(d, 0.5f)), hn::Set(d, 0.25f));
+    const VF x0f = hn::Floor(fx), tx = hn::Sub(fx, x0f);
+    const VI x0 = hn::ConvertTo(di, x0f);
+    const VF tau = hn::Mul(hn::Set(d, 0.04f), hn::Neg(p.z));
+    // Interior: x / 2 - 1 >= 0 and x / 2 - 1 + N - 1 <= halfWidth - 1 (and every lane in the row).
+    const int base = x / 2 - 1;
+    const bool permute = N >= 4 && base >= 0 && base + N <= c.halfWidth && x + N <= c.width;  // x even
+    VF sumW = zero, sum[3] = {zero, zero, zero}, bestDist = hn::Set(d, 3.4e38f);
+    VI best = hn::Set(di, -1);
+    for (int k = 0; k < 4; ++k) {
+      const VI qx = hn::Min(hn::Max(hn::Add(x0, hn::Set(di, k & 1)), hn::Zero(di)), hn::Set(di, c.halfWidth - 1));
+      const VI j = hn::IfThenElseZero(hn::RebindMask(di, valid), hn::Add(hn::Set(di, qy[k >> 1] * c.strideHalf), qx));
+      VF tap[6 + 3];
+      if (permute) {
+        const size_t at = size_t(qy[k >> 1]) * size_t(c.strideHalf) + size_t(base);
+        for (int t = 0; t < 6 + c.channels; ++t) {
+          const float* plane = t < 6 ? halfPlanes[t] : c.in[t - 6];
+          tap[t] = hn::TableLookupLanes(hn::LoadU(d, plane + at), (k & 1) ? pickRight : pickLeft);
+        }
+      } else {
+        for (int t = 0; t < 6 + c.channels; ++t) tap[t] = hn::GatherIndex(d, t < 6 ? halfPlanes[t] : c.in[t - 6], j);
+      }
+      const V3 q{tap[0], tap[1], tap[2]};
+      const MF has = hn::And(valid, hn::Lt(q.z, zero));
+      const VF dist = hn::Abs(Dot(n, Sub(q, p)));
+      const MF closer = hn::And(has, hn::Lt(dist, bestDist));
+      bestDist = hn::IfThenElse(closer, dist, bestDist);
+      best = hn::IfThenElse(hn::RebindMask(di, closer), j, best);
+      const V3 nq{tap[3], tap[4], tap[5]};
+      const MF take = hn::And(has, hn::Lt(dist, tau));
+      const VF cn = hn::Max(zero, Dot(n, nq));
+      const VF c2 = hn::Mul(cn, cn);
+      const VF bx = (k & 1) ? tx : hn::Sub(one, tx);
+      const VF b = hn::Mul(bx, hn::Set(d, (k >> 1) ? ty : 1.0f - ty));
+      const VF wgt = hn::Mul(b, hn::Mul(c2, c2));
+      sumW = hn::IfThenElse(take, hn::Add(sumW, wgt), sumW);
+      for (int ch = 0; ch < c.channels; ++ch)
+        sum[ch] = hn::IfThenElse(take, hn::Add(sum[ch], hn::Mul(wgt, tap[6 + ch])), sum[ch]);
+    }
+    const MF pos = hn::Gt(sumW, zero);
+    const MF hasBest = hn::RebindMask(d, GeI(best, hn::Zero(di)));
+    const VI bestIdx = hn::IfThenElseZero(hn::RebindMask(di, hasBest), best);
+    const bool anyFallback = !hn::AllTrue(d, hn::Or(pos, hn::Not(valid)));
+    for (int ch = 0; ch < c.channels; ++ch) {
+      const VF ratio = hn::Div(sum[ch], hn::IfThenElse(pos, sumW, one));
+      const VF nearest = anyFallback ? hn::IfThenElse(hasBest, hn::GatherIndex(d, c.in[ch], bestIdx), hn::Set(d, c.fallback))
+                                     : hn::Set(d, c.fallback);
+      const VF v = hn::IfThenElse(valid, hn::IfThenElse(pos, ratio, nearest), hn::Set(d, c.fallback));
+      hn::StoreU(v, d, c.out[ch] + i);
+    }
+  }
+}
+
 }  // namespace gloam::lsao::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -772,6 +851,8 @@ void SetupRow(const SetupContext& c, int y) { HWY_DYNAMIC_DISPATCH(SetupRowImpl)
 void GatherRow(const GatherContext& c, int y, int x0, int x1) { HWY_DYNAMIC_DISPATCH(GatherRowImpl)(c, y, x0, x1); }
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
 HWY_EXPORT(DiffuseRawRowImpl);
+HWY_EXPORT(UpsampleRowImpl);
+void UpsampleRow(const UpsampleContext& c, int y) { HWY_DYNAMIC_DISPATCH(UpsampleRowImpl)(c, y); }
 HWY_EXPORT(DiffuseFilterRowImpl);
 void DiffuseRawRow(const DiffuseContext& c, int y) { HWY_DYNAMIC_DISPATCH(DiffuseRawRowImpl)(c, y); }
 void DiffuseFilterRow(const DiffuseContext& c, int y, bool second) { HWY_DYNAMIC_DISPATCH(DiffuseFilterRowImpl)(c, y, second); }

@@ -154,4 +154,24 @@ void DiffuseFilterPixel(const DiffuseContext& c, int x, int y, bool second);
 void DiffuseFilterRowScalar(const DiffuseContext& c, int y, bool second);
 void DiffuseFilterRow(const DiffuseContext& c, int y, bool second);
 
+// The half-resolution run's upsample (LsaoSettings::halfResolution): full-resolution pixel (x, y)
+// lies at half-resolution (x / 2 - 1/4, y / 2 - 1/4); its 4 bilinear neighbours (clamped to the
+// half image) weigh b_k [q_k has geometry] [|n . (q_k - p)| < 0.04 |z_p|] max(0, n . n_k)^4
+// (p, n the full pixel's view-space point and normal, q_k, n_k the neighbour's); out = Sum w v /
+// Sum w. Where every weight is 0, the neighbour with geometry nearest p's plane; where none has
+// geometry, or p has none, `fallback`. Planes: full ones share `stride`, half ones `strideHalf`.
+struct UpsampleContext {
+  int width = 0, height = 0, stride = 0;           // full resolution
+  int halfWidth = 0, halfHeight = 0, strideHalf = 0;
+  const float *posX = nullptr, *posY = nullptr, *posZ = nullptr, *nrmX = nullptr, *nrmY = nullptr, *nrmZ = nullptr;
+  const float *hPosX = nullptr, *hPosY = nullptr, *hPosZ = nullptr, *hNrmX = nullptr, *hNrmY = nullptr, *hNrmZ = nullptr;
+  int channels = 1;
+  const float* in[3] = {};
+  float* out[3] = {};
+  float fallback = 1.0f;
+};
+void UpsamplePixel(const UpsampleContext& c, int x, int y);
+void UpsampleRowScalar(const UpsampleContext& c, int y);
+void UpsampleRow(const UpsampleContext& c, int y);
+
 }  // namespace gloam::lsao

@@ -349,7 +349,7 @@ TEST(Cli, HarnessAoFamilyWritesEveryMethod) {
   std::map<std::string, int> rows;
   std::getline(csv, line);
   while (std::getline(csv, line)) ++rows[line.substr(line.find(',') + 1, line.find(',', line.find(',') + 1) - line.find(',') - 1)];
-  EXPECT_EQ(rows["LSAO"], 5) << out;
+  EXPECT_EQ(rows["LSAO"], 7) << out;
   EXPECT_EQ(rows["horizon marching"], 4) << out;
   EXPECT_EQ(rows["reference (Embree)"], 1) << out;
 }

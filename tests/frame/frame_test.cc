@@ -615,10 +615,14 @@ TEST(FrameSsDiffuse, LitWallOverABlackFloorGivesPiLTimesTheOccludedPart) {
   s.instances.push_back(Instance{1, glm::translate(dmat4(1.0), dvec3(0, 10, -2)) * glm::scale(dmat4(1.0), dvec3(20, 10, 1)), "wall"});
   s.sun = SunAt(40, 90);  // from +z, 40 degrees up: the wall's face is lit, nothing shadows it
   const Camera cam = Camera::LookAt("cam", {0, 1.2, 3}, {0, 0.4, -2}, {0, 1, 0}, 60);
+  // At full resolution (the estimator itself), and at the frame's default half resolution,
+  // whose 2x2 blocks and upsample blur the corner further (bounds measured at each).
+  for (const bool half : {false, true})
   for (const bool falloff : {false, true})
   for (const bool filter : {false, true}) {
     FrameSettings f = DirectOnly(s, cam, 128, 96);
     f.ao = true;
+    f.lsao.halfResolution = half;
     f.lsao.falloff = falloff;
     f.lsao.filter = filter;
     f.shadows = false;  // the wall's foot exactly as lit as the rest (no shadow-map bias there)
@@ -683,21 +687,22 @@ TEST(FrameSsDiffuse, LitWallOverABlackFloorGivesPiLTimesTheOccludedPart) {
       // column); 0.154 filtered, where the a trous filter's second pass averages the floor's
       // first rows with rows farther out only (the wall's pixels are another plane).
       EXPECT_GT(nearWall, 50);
-      EXPECT_LT(worstForm, filter ? 0.2 : 0.1) << "E_ss / (pi L) against the wall's form factor at " << worstX << ","
+      // Half resolution (measured): 0.31 filtered, at the floor's first rows.
+      EXPECT_LT(worstForm, half ? 0.4 : filter ? 0.2 : 0.1) << "E_ss / (pi L) against the wall's form factor at " << worstX << ","
                                                << worstY << ": " << worstE << " for " << worstF;
     }
     if (!filter) {
       // Measured: at least 0.94 (mean 0.999) without the falloff, 0.49 (mean 0.987) with it.
       ASSERT_GT(ratioCount, 500);
       EXPECT_GT(ratioSum / ratioCount, 0.98);
-      EXPECT_GT(ratioMin, falloff ? 0.4 : 0.9);
+      EXPECT_GT(ratioMin, falloff ? 0.4 : half ? 0.85 : 0.9);  // half: measured 0.89
       continue;
     }
     if (falloff) {
       // With the falloff (2 m), measured: at most 0.015 pi L beyond 3.5 m, at least 0.169 within 0.5 m.
       EXPECT_GT(farFloor, 50);
       EXPECT_LT(farMax, 0.03);
-      EXPECT_GT(nearMin, 0.12);
+      EXPECT_GT(nearMin, half ? 0.08 : 0.12);  // half: measured 0.100
     }
     EXPECT_GT(onWall, 1000);
   }

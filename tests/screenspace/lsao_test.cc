@@ -62,12 +62,16 @@ TEST(Lsao, OpenPlaneAtAnyAngleIsUnoccluded) {
     const Camera cam = Camera::LookAt("c", eye, {0, 0, 0}, deg == 0 ? dvec3(0, 0, -1) : dvec3(0, 1, 0), 50);
     const FrameContext frame = FrameContext::Make(cam, 96, 64);
     const GBuffer gb = Rasterize(s, frame);
-    Plane<float> ao;
-    Lsao().Run(gb, frame, LsaoSettings{}, &ao);
-    const Range r = CoveredRange(gb, ao);
-    ASSERT_GT(r.covered, 96 * 64 / 3) << deg;
-    EXPECT_GE(r.lo, 0.98f) << deg << " degrees";
-    EXPECT_LE(r.hi, 1.0f);
+    for (const bool half : {false, true}) {  // half: the 2x2 mean is exact on a plane
+      LsaoSettings settings;
+      settings.halfResolution = half;
+      Plane<float> ao;
+      Lsao().Run(gb, frame, settings, &ao);
+      const Range r = CoveredRange(gb, ao);
+      ASSERT_GT(r.covered, 96 * 64 / 3) << deg;
+      EXPECT_GE(r.lo, 0.98f) << deg << " degrees" << (half ? ", half resolution" : "");
+      EXPECT_LE(r.hi, 1.0f);
+    }
   }
 }
 
@@ -339,12 +343,18 @@ namespace {
 // room, the sphere, and hostile random G-buffers; with and without the interleave and the
 // filter, lerp and weighted falloff, the near-field sample on and off.
 // The kernels' test inputs: the room and the sphere on its plane at 157 x 91 (odd sizes: partial
-// vectors), and a random 41 x 29 G-buffer (holes, sky pixels, normals in the view plane).
+// vectors), the room at 158 x 90 (even: the half-resolution run takes it), and a random 41 x 29
+// G-buffer (holes, sky pixels, normals in the view plane).
 std::vector<std::pair<GBuffer, FrameContext>> KernelInputs(uint64_t state) {
   std::vector<std::pair<GBuffer, FrameContext>> inputs;
   for (Scene (*make)() : {MakeBuiltinRoom, MakeSphereOnPlane}) {
     const Scene s = make();
     const FrameContext frame = FrameContext::Make(s.cameras[0], 157, 91);
+    inputs.emplace_back(Rasterize(s, frame), frame);
+  }
+  {
+    const Scene s = MakeBuiltinRoom();
+    const FrameContext frame = FrameContext::Make(s.cameras[0], 158, 90);
     inputs.emplace_back(Rasterize(s, frame), frame);
   }
   const FrameContext frame = FrameContext::Make(Camera::LookAt("c", {0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 60), 41, 29);
@@ -367,8 +377,9 @@ std::vector<std::pair<GBuffer, FrameContext>> KernelInputs(uint64_t state) {
 
 TEST(Lsao, SimdMatchesScalarBitForBitOnEveryTarget) {
   const std::vector<std::pair<GBuffer, FrameContext>> inputs = KernelInputs(7);
-  LsaoSettings variants[5];
+  LsaoSettings variants[6];
   variants[4].stackSize = 4;  // a stack that overflows often: the ring's wrap-around
+  variants[5].halfResolution = true;  // its downsample, the half-size run and the upsample
   variants[2].stackSize = 32;
   variants[1].interleave = false;
   variants[1].filter = false;
@@ -419,7 +430,8 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
     return uint32_t(state >> 32);
   };
-  LsaoSettings variants[4];
+  LsaoSettings variants[5];
+  variants[4].halfResolution = true;
   variants[1].falloffLerp = true;
   variants[2].nearFieldPixels = 0;
   variants[2].falloff = false;
