@@ -270,13 +270,14 @@ int RunRender(const std::vector<std::string>& args) {
   const int threadsUsed = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 
   // The frame's own memory against the budget (core/input_file.h), before anything is read:
-  // measured about 160 bytes a pixel (G-buffer, pass planes, outputs) and 4 bytes a texel of
-  // every sun cascade and local map (the room: 530 MB more at 2560x1440 than at 640x360).
+  // measured 225 bytes a pixel with the half-resolution LSAO, 245 with --ao-full (G-buffer, pass
+  // planes, the screen-space diffuse's winners and buffers, outputs: the room's peak RSS at
+  // 2560x1440 against 1280x720), and 4 bytes a texel of every sun cascade and local map.
   {
     const double pixels = double(fs.width) * double(fs.height);
     const double texels = double(fs.shadow.resolution) * fs.shadow.resolution * fs.shadow.cascades +
                           double(fs.shadow.localResolution) * fs.shadow.localResolution * 6.0 * fs.shadow.localShadows;
-    CheckAllocation(160.0 * pixels + 4.0 * texels, "--size",
+    CheckAllocation(250.0 * pixels + 4.0 * texels, "--size",
                     "the frame (" + std::to_string(fs.width) + " x " + std::to_string(fs.height) + " pixels, " +
                         std::to_string(fs.shadow.cascades) + " cascades of " + std::to_string(fs.shadow.resolution) +
                         "^2 texels, " + std::to_string(fs.shadow.localShadows) + " local shadow maps)");
