@@ -538,6 +538,58 @@ void Lsao::Setup(const GBuffer& gb, const FrameContext& frame, const LsaoSetting
   });
 }
 
+void lsao::DownsamplePixel(const DownsampleContext& c, int X, int Y) {
+  float d[4], n[4][3];
+  bool valid[4];
+  int nearest = -1;
+  for (int k = 0; k < 4; ++k) {
+    const size_t i = size_t(2 * Y + (k >> 1)) * size_t(c.stride) + size_t(2 * X + (k & 1));
+    d[k] = c.depth[i];
+    valid[k] = c.coverage[size_t(2 * Y + (k >> 1)) * size_t(c.strideB) + size_t(2 * X + (k & 1))] != 0 && d[k] > 0.0f &&
+               d[k] <= 1.0f;
+    n[k][0] = c.nx[i], n[k][1] = c.ny[i], n[k][2] = c.nz[i];
+    if (valid[k] && (nearest < 0 || d[k] > d[nearest])) nearest = k;
+  }
+  float depth = 0.0f, nx = 0.0f, ny = 0.0f, nz = 0.0f;
+  if (nearest >= 0) {
+    depth = d[nearest], nx = n[nearest][0], ny = n[nearest][1], nz = n[nearest][2];
+    const float skew = std::abs((d[0] + d[3]) - (d[1] + d[2]));
+    if (valid[0] && valid[1] && valid[2] && valid[3] && skew <= 1e-4f * d[nearest]) {
+      depth = ((d[0] + d[1]) + (d[2] + d[3])) * 0.25f;
+      const float sx = (n[0][0] + n[1][0]) + (n[2][0] + n[3][0]), sy = (n[0][1] + n[1][1]) + (n[2][1] + n[3][1]);
+      const float sz = (n[0][2] + n[1][2]) + (n[2][2] + n[3][2]);
+      const float l2 = (sx * sx + sy * sy) + sz * sz;
+      if (l2 > 1e-12f) {
+        const float il = 1.0f / std::sqrt(l2);
+        nx = sx * il, ny = sy * il, nz = sz * il;
+      }
+    }
+  }
+  const size_t o = size_t(Y) * size_t(c.strideHalf) + size_t(X);
+  c.outDepth[o] = depth;
+  c.outNx[o] = nx, c.outNy[o] = ny, c.outNz[o] = nz;
+  c.outCoverage[size_t(Y) * size_t(c.strideHalfB) + size_t(X)] = nearest >= 0 ? 1 : 0;
+}
+
+void lsao::DownsampleRowScalar(const DownsampleContext& c, int Y) {
+  for (int X = 0; X < c.halfWidth; ++X) DownsamplePixel(c, X, Y);
+}
+
+uint32_t lsao::DownsampleLit(const uint32_t* r0, const uint32_t* r1, int X) {
+  float sum[3] = {0.0f, 0.0f, 0.0f};
+  const uint32_t v[4] = {r0[2 * X], r0[2 * X + 1], r1[2 * X], r1[2 * X + 1]};
+  for (int k = 0; k < 4; ++k) {
+    float rgb[3];
+    scalar::DecodeRgbe(v[k], rgb);
+    for (int c = 0; c < 3; ++c) sum[c] += rgb[c];
+  }
+  return scalar::EncodeRgbe(sum[0] * 0.25f, sum[1] * 0.25f, sum[2] * 0.25f);
+}
+
+void lsao::DownsampleLitRowScalar(const uint32_t* r0, const uint32_t* r1, uint32_t* out, int halfWidth) {
+  for (int X = 0; X < halfWidth; ++X) out[X] = DownsampleLit(r0, r1, X);
+}
+
 void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings& s, Plane<float>* ao, LsaoStats* stats,
                bool reference) {
   LsaoStats st;
@@ -553,37 +605,17 @@ void Lsao::Run(const GBuffer& gb, const FrameContext& frame, const LsaoSettings&
     // pixel's (largest reversed-Z depth); no geometry where none of the 4 has any.
     const int hw = w / 2, hh = h / 2;
     if (halfGb_.width != hw || halfGb_.height != hh) halfGb_.Allocate(hw, hh);
+    lsao::DownsampleContext dc;
+    dc.halfWidth = hw, dc.halfHeight = hh;
+    dc.stride = gb.depth.rowStride(), dc.strideB = gb.coverage.rowStride();
+    dc.strideHalf = halfGb_.depth.rowStride(), dc.strideHalfB = halfGb_.coverage.rowStride();
+    dc.depth = gb.depth.data(), dc.nx = gb.normalX.data(), dc.ny = gb.normalY.data(), dc.nz = gb.normalZ.data();
+    dc.coverage = gb.coverage.data();
+    dc.outDepth = halfGb_.depth.data(), dc.outNx = halfGb_.normalX.data(), dc.outNy = halfGb_.normalY.data();
+    dc.outNz = halfGb_.normalZ.data(), dc.outCoverage = halfGb_.coverage.data();
     tbb::parallel_for(0, hh, [&](int Y) {
-      for (int X = 0; X < hw; ++X) {
-        float d[4], n[4][3];
-        bool valid[4];
-        int nearest = -1;
-        for (int k = 0; k < 4; ++k) {
-          const int x = 2 * X + (k & 1), y = 2 * Y + (k >> 1);
-          d[k] = gb.depth.at(x, y);
-          valid[k] = gb.coverage.at(x, y) != 0 && d[k] > 0.0f && d[k] <= 1.0f;
-          n[k][0] = gb.normalX.at(x, y), n[k][1] = gb.normalY.at(x, y), n[k][2] = gb.normalZ.at(x, y);
-          if (valid[k] && (nearest < 0 || d[k] > d[nearest])) nearest = k;
-        }
-        float depth = 0.0f, nx = 0.0f, ny = 0.0f, nz = 0.0f;
-        if (nearest >= 0) {
-          depth = d[nearest], nx = n[nearest][0], ny = n[nearest][1], nz = n[nearest][2];
-          const float skew = std::abs((d[0] + d[3]) - (d[1] + d[2]));
-          if (valid[0] && valid[1] && valid[2] && valid[3] && skew <= 1e-4f * d[nearest]) {
-            depth = ((d[0] + d[1]) + (d[2] + d[3])) * 0.25f;
-            const float sx = (n[0][0] + n[1][0]) + (n[2][0] + n[3][0]), sy = (n[0][1] + n[1][1]) + (n[2][1] + n[3][1]);
-            const float sz = (n[0][2] + n[1][2]) + (n[2][2] + n[3][2]);
-            const float l2 = (sx * sx + sy * sy) + sz * sz;
-            if (l2 > 1e-12f) {
-              const float il = 1.0f / std::sqrt(l2);
-              nx = sx * il, ny = sy * il, nz = sz * il;
-            }
-          }
-        }
-        halfGb_.depth.at(X, Y) = depth;
-        halfGb_.normalX.at(X, Y) = nx, halfGb_.normalY.at(X, Y) = ny, halfGb_.normalZ.at(X, Y) = nz;
-        halfGb_.coverage.at(X, Y) = nearest >= 0 ? 1 : 0;
-      }
+      TraceTask task("lsao.downsample");
+      reference ? lsao::DownsampleRowScalar(dc, Y) : lsao::DownsampleRow(dc, Y);
     });
     const auto tDown = Clock::now();
     halfFrame_ = FrameContext::Make(frame.camera, hw, hh, frame.frameIndex);
@@ -899,15 +931,11 @@ void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoS
     if (lit.width() != w || lit.height() != h) throw std::invalid_argument("LSAO: the lit buffer's size differs from the frame's");
     if (halfLit_.width() != hw || halfLit_.height() != hh) halfLit_.Allocate(hw, hh);
     tbb::parallel_for(0, hh, [&](int Y) {
-      for (int X = 0; X < hw; ++X) {
-        float sum[3] = {0.0f, 0.0f, 0.0f};
-        for (int k = 0; k < 4; ++k) {
-          float rgb[3];
-          scalar::DecodeRgbe(lit.at(2 * X + (k & 1), 2 * Y + (k >> 1)), rgb);
-          for (int c = 0; c < 3; ++c) sum[c] += rgb[c];
-        }
-        halfLit_.at(X, Y) = scalar::EncodeRgbe(sum[0] * 0.25f, sum[1] * 0.25f, sum[2] * 0.25f);
-      }
+      TraceTask task("lsao.downsample");
+      const uint32_t* r0 = lit.data() + size_t(2 * Y) * size_t(lit.rowStride());
+      const uint32_t* r1 = r0 + lit.rowStride();
+      uint32_t* out = halfLit_.data() + size_t(Y) * size_t(halfLit_.rowStride());
+      reference ? lsao::DownsampleLitRowScalar(r0, r1, out, hw) : lsao::DownsampleLitRow(r0, r1, out, hw);
     });
     Plane<float>* hs[3] = {&halfSs_[0], &halfSs_[1], &halfSs_[2]};
     half_->ResolveDiffuse(halfLit_, hs, nullptr, reference);

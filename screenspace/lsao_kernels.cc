@@ -835,6 +835,92 @@ void UpsampleRowImpl(const UpsampleContext& c, int y) {
   }
 }
 
+// DownsamplePixel's twin: lanes are half pixels X .. X + N - 1; each full row's pixel pairs
+// split into even and odd lanes (LoadInterleaved2); the row's last vector is the scalar's.
+void DownsampleRowImpl(const DownsampleContext& c, int Y) {
+  const DF d;
+  const DI di;
+  const int N = int(hn::Lanes(d));
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  HWY_ALIGN int32_t cov[4][64];
+  HWY_ALIGN int32_t covOut[64];
+  int X = 0;
+  for (; X + N <= c.halfWidth; X += N) {
+    VF dk[4], n[4][3];
+    MF valid[4];
+    for (int r = 0; r < 2; ++r) {
+      const size_t at = size_t(2 * Y + r) * size_t(c.stride) + size_t(2 * X);
+      hn::LoadInterleaved2(d, c.depth + at, dk[2 * r], dk[2 * r + 1]);
+      hn::LoadInterleaved2(d, c.nx + at, n[2 * r][0], n[2 * r + 1][0]);
+      hn::LoadInterleaved2(d, c.ny + at, n[2 * r][1], n[2 * r + 1][1]);
+      hn::LoadInterleaved2(d, c.nz + at, n[2 * r][2], n[2 * r + 1][2]);
+      const uint8_t* cb = c.coverage + size_t(2 * Y + r) * size_t(c.strideB) + size_t(2 * X);
+      for (int i = 0; i < N; ++i) cov[2 * r][i] = cb[2 * i], cov[2 * r + 1][i] = cb[2 * i + 1];
+    }
+    VF best = zero;
+    VI nearest = hn::Set(di, -1);
+    for (int k = 0; k < 4; ++k) {
+      valid[k] = hn::And(hn::RebindMask(d, hn::Ne(hn::Load(di, cov[k]), hn::Zero(di))),
+                         hn::And(hn::Gt(dk[k], zero), hn::Le(dk[k], one)));
+      const MF none = hn::RebindMask(d, hn::Lt(nearest, hn::Zero(di)));
+      const MF take = hn::And(valid[k], hn::Or(none, hn::Gt(dk[k], best)));
+      best = hn::IfThenElse(take, dk[k], best);
+      nearest = hn::IfThenElse(hn::RebindMask(di, take), hn::Set(di, k), nearest);
+    }
+    const MF any = hn::RebindMask(d, GeI(nearest, hn::Zero(di)));
+    VF depth = zero, nx = zero, ny = zero, nz = zero;
+    for (int k = 0; k < 4; ++k) {
+      const MF is = hn::RebindMask(d, hn::Eq(nearest, hn::Set(di, k)));
+      depth = hn::IfThenElse(is, dk[k], depth);
+      nx = hn::IfThenElse(is, n[k][0], nx), ny = hn::IfThenElse(is, n[k][1], ny), nz = hn::IfThenElse(is, n[k][2], nz);
+    }
+    const VF skew = hn::Abs(hn::Sub(hn::Add(dk[0], dk[3]), hn::Add(dk[1], dk[2])));
+    const MF plane = hn::And(hn::And(hn::And(valid[0], valid[1]), hn::And(valid[2], valid[3])),
+                             hn::Le(skew, hn::Mul(hn::Set(d, 1e-4f), depth)));
+    const VF mean = hn::Mul(hn::Add(hn::Add(dk[0], dk[1]), hn::Add(dk[2], dk[3])), hn::Set(d, 0.25f));
+    VF sn[3];
+    for (int a = 0; a < 3; ++a) sn[a] = hn::Add(hn::Add(n[0][a], n[1][a]), hn::Add(n[2][a], n[3][a]));
+    const VF l2 = hn::Add(hn::Add(hn::Mul(sn[0], sn[0]), hn::Mul(sn[1], sn[1])), hn::Mul(sn[2], sn[2]));
+    const MF okN = hn::And(plane, hn::Gt(l2, hn::Set(d, 1e-12f)));
+    const VF il = hn::Div(one, hn::Sqrt(hn::IfThenElse(okN, l2, one)));
+    depth = hn::IfThenElse(plane, mean, depth);
+    nx = hn::IfThenElse(okN, hn::Mul(sn[0], il), nx);
+    ny = hn::IfThenElse(okN, hn::Mul(sn[1], il), ny);
+    nz = hn::IfThenElse(okN, hn::Mul(sn[2], il), nz);
+    const size_t o = size_t(Y) * size_t(c.strideHalf) + size_t(X);
+    hn::StoreU(hn::IfThenElseZero(any, depth), d, c.outDepth + o);
+    hn::StoreU(hn::IfThenElseZero(any, nx), d, c.outNx + o);
+    hn::StoreU(hn::IfThenElseZero(any, ny), d, c.outNy + o);
+    hn::StoreU(hn::IfThenElseZero(any, nz), d, c.outNz + o);
+    hn::Store(hn::IfThenElseZero(hn::RebindMask(di, any), hn::Set(di, 1)), di, covOut);
+    uint8_t* cbOut = c.outCoverage + size_t(Y) * size_t(c.strideHalfB) + size_t(X);
+    for (int i = 0; i < N; ++i) cbOut[i] = uint8_t(covOut[i]);
+  }
+  for (; X < c.halfWidth; ++X) DownsamplePixel(c, X, Y);
+}
+
+// DownsampleLit's twin: lanes are half pixels.
+void DownsampleLitRowImpl(const uint32_t* r0, const uint32_t* r1, uint32_t* out, int halfWidth) {
+  const DF d;
+  const hn::RebindToUnsigned<DF> du;
+  const int N = int(hn::Lanes(d));
+  int X = 0;
+  for (; X + N <= halfWidth; X += N) {
+    hn::Vec<decltype(du)> v[4];
+    hn::LoadInterleaved2(du, r0 + 2 * X, v[0], v[1]);
+    hn::LoadInterleaved2(du, r1 + 2 * X, v[2], v[3]);
+    VF sum[3] = {hn::Zero(d), hn::Zero(d), hn::Zero(d)};
+    for (int k = 0; k < 4; ++k) {
+      VF rgb[3];
+      gloam::HWY_NAMESPACE::DecodeRgbe(d, v[k], rgb);
+      for (int ch = 0; ch < 3; ++ch) sum[ch] = hn::Add(sum[ch], rgb[ch]);
+    }
+    const VF q = hn::Set(d, 0.25f);
+    hn::StoreU(gloam::HWY_NAMESPACE::EncodeRgbe(d, hn::Mul(sum[0], q), hn::Mul(sum[1], q), hn::Mul(sum[2], q)), du, out + X);
+  }
+  for (; X < halfWidth; ++X) out[X] = DownsampleLit(r0, r1, X);
+}
+
 }  // namespace gloam::lsao::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -852,6 +938,12 @@ void GatherRow(const GatherContext& c, int y, int x0, int x1) { HWY_DYNAMIC_DISP
 void FilterRow(const GatherContext& c, int y) { HWY_DYNAMIC_DISPATCH(FilterRowImpl)(c, y); }
 HWY_EXPORT(DiffuseRawRowImpl);
 HWY_EXPORT(UpsampleRowImpl);
+HWY_EXPORT(DownsampleRowImpl);
+HWY_EXPORT(DownsampleLitRowImpl);
+void DownsampleRow(const DownsampleContext& c, int Y) { HWY_DYNAMIC_DISPATCH(DownsampleRowImpl)(c, Y); }
+void DownsampleLitRow(const uint32_t* r0, const uint32_t* r1, uint32_t* out, int halfWidth) {
+  HWY_DYNAMIC_DISPATCH(DownsampleLitRowImpl)(r0, r1, out, halfWidth);
+}
 void UpsampleRow(const UpsampleContext& c, int y) { HWY_DYNAMIC_DISPATCH(UpsampleRowImpl)(c, y); }
 HWY_EXPORT(DiffuseFilterRowImpl);
 void DiffuseRawRow(const DiffuseContext& c, int y) { HWY_DYNAMIC_DISPATCH(DiffuseRawRowImpl)(c, y); }

@@ -174,4 +174,24 @@ void UpsamplePixel(const UpsampleContext& c, int x, int y);
 void UpsampleRowScalar(const UpsampleContext& c, int y);
 void UpsampleRow(const UpsampleContext& c, int y);
 
+// The half-resolution run's inputs (LsaoSettings::halfResolution): half pixel (X, Y) from the
+// full pixels 2X + (0, 1), 2Y + (0, 1): depth and normal averaged when all 4 have geometry and
+// d00 + d11 = d01 + d10 to 1e-4 of the nearest (a plane), else the nearest valid pixel's (the
+// largest reversed-Z depth; ties: the first in row order); coverage when any has geometry. The
+// lit buffer: the mean of the 4 decoded colours, encoded again (DownsampleLit).
+struct DownsampleContext {
+  int halfWidth = 0, halfHeight = 0;
+  int stride = 0, strideB = 0, strideHalf = 0, strideHalfB = 0;  // floats / bytes a row
+  const float *depth = nullptr, *nx = nullptr, *ny = nullptr, *nz = nullptr;
+  const uint8_t* coverage = nullptr;
+  float *outDepth = nullptr, *outNx = nullptr, *outNy = nullptr, *outNz = nullptr;
+  uint8_t* outCoverage = nullptr;
+};
+void DownsamplePixel(const DownsampleContext& c, int X, int Y);
+void DownsampleRowScalar(const DownsampleContext& c, int Y);
+void DownsampleRow(const DownsampleContext& c, int Y);
+uint32_t DownsampleLit(const uint32_t* row0, const uint32_t* row1, int X);
+void DownsampleLitRowScalar(const uint32_t* row0, const uint32_t* row1, uint32_t* out, int halfWidth);
+void DownsampleLitRow(const uint32_t* row0, const uint32_t* row1, uint32_t* out, int halfWidth);
+
 }  // namespace gloam::lsao
