@@ -2,8 +2,11 @@
 // a sweep along 36 screen directions finds each line sample's most contributing occluder with a
 // bounded hull stack; each pixel gathers 4 of the directions (3x3 interleave), re-evaluates the
 // occluders against its own normal (GTAO's horizon integral) and a near-field sample; a depth-
-// and normal-aware 3x3 box filter joins the interleave. Every stage is a Highway kernel with a
-// scalar twin (lsao_kernels.h) giving the same bits.
+// and normal-aware 3x3 box filter joins the interleave. The same gather keeps each side's winning
+// occluder, whose light the screen-space diffuse reads after shading (ResolveDiffuse, §2.6).
+// Optionally (the frame's default) all of it runs at half resolution and is upsampled
+// (LsaoSettings::halfResolution). Every stage is a Highway kernel with a scalar twin
+// (lsao_kernels.h) giving the same bits.
 //
 // Conventions
 // - Reads only the G-buffer (depth, normals, coverage) and the FrameContext. Works in view space
