@@ -70,6 +70,8 @@ const char* kRenderUsage =
     "                       default, the EXR layer ss_diffuse)\n"
     "  --ss-reference N     the screen-space diffuse by brute force over N slices, every pixel\n"
     "                       (its ground truth; slow)\n"
+    "  --ss-clamp K         the firefly clamp: each occluder's light at most K times the lit\n"
+    "                       buffer's median (default 8; 0: off)\n"
     "  --ss-facing          weigh each occluder's light by how it faces the receiver (measured:\n"
     "                       better on the room, worse on the Cornell box; off by default)\n"
     "  --depth-only         rasterize depth only (shadow-map mode); nothing else runs\n"
@@ -192,6 +194,7 @@ int RunRender(const std::vector<std::string>& args) {
     else if (a == "--no-ss-diffuse") fs.ssDiffuse = false;
     else if (a == "--ss-reference") fs.ssDiffuseSlices = ParseIntIn(a, value(), 1, 256);
     else if (a == "--ss-facing") fs.lsao.diffuseFacing = true;
+    else if (a == "--ss-clamp") fs.ssClamp = float(ParseNumbers(a, value(), {1})[0]);
     else if (a == "--no-gi") fs.gi = false;
     else if (a == "--no-direct") fs.direct = false;
     else if (a == "--no-shadows") fs.shadows = false;

@@ -17,6 +17,7 @@
 #include "lighting/gi_relight.h"
 #include "lighting/shade.h"
 #include "lighting/tonemap.h"
+#include "simd/math_scalar.h"
 #include "raster/fixed_point.h"
 
 namespace gloam {
@@ -81,6 +82,7 @@ std::string FrameSettings::Validate() const {
   if (gi && !(giRadius > 0 && giRadius <= 16384)) return "the GI radius must be in (0, 16384] m";
   if (!std::isfinite(giTime)) return "the GI time must be finite";
   if (ssDiffuseSlices < 0 || ssDiffuseSlices > 256) return "the screen-space diffuse reference takes 1 to 256 slices";
+  if (!(ssClamp >= 0.0f && ssClamp <= 1e6f)) return "the screen-space diffuse's clamp must be in [0, 1e6] medians";
   return "";
 }
 
@@ -586,7 +588,17 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
         RenderScreenSpaceDiffuseReference(gb, frame, s.lsao, s.ssDiffuseSlices, m.litDiffuse, ss);
         st.diffuseMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       } else {
-        m.lsao.ResolveDiffuse(m.litDiffuse, ss, &st, s.reference);
+        float maxLit = 0.0f;
+        if (s.ssClamp > 0.0f) {
+          const double median = MedianLog2(w, h, &gb.coverage, [&](int x, int y) {
+            float rgb[3];
+            scalar::DecodeRgbe(m.litDiffuse.at(x, y), rgb);
+            return std::max(std::max(rgb[0], rgb[1]), rgb[2]);
+          });
+          if (!std::isnan(median)) maxLit = float(double(s.ssClamp) * std::exp2(median));
+          counter("ss_diffuse.clamp", maxLit);
+        }
+        m.lsao.ResolveDiffuse(m.litDiffuse, ss, &st, s.reference, maxLit);
       }
     }
     times.Add(s.ssDiffuseSlices > 0 ? "ss_diffuse.reference" : "lsao.diffuse", st.diffuseMs);

@@ -87,6 +87,9 @@ struct FrameSettings {
   // horizon baseline); otherwise the frame notes that it is off.
   bool ssDiffuse = true;
   int ssDiffuseSlices = 0;  // > 0: E_ss by the brute-force reference over this many slices (slow)
+  // The firefly clamp: each occluder's light at most this many times the lit buffer's median
+  // (its largest channel, over the exposure's grid of covered pixels); 0: none.
+  float ssClamp = 8.0f;  // measured: equal or better than none on every scene (README)
   int horizonSlices = 0, horizonSteps = 0;  // > 0: the horizon-marching baseline instead of LSAO
 
   // The GI volume baked into giDirectory (gloam bake); empty: no GI.

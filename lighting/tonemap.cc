@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -81,10 +82,9 @@ uint8_t SrgbCode(float linear) {
   return uint8_t(c + (x >= t.mid[c] ? 1 : 0));
 }
 
-float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask) {
+double MedianLog2(int w, int h, const Plane<uint8_t>* mask, const std::function<float(int, int)>& value) {
   // Bins of 1/8 EV from 2^-40 to 2^40: index (exponent + 40) * 8 + top 3 mantissa bits.
   constexpr int kLo = -40, kHi = 40, kBins = (kHi - kLo) * 8;
-  const int w = rgb[0].width(), h = rgb[0].height();
   bool anyMasked = false;
   if (mask)
     for (int y = 0; y < h && !anyMasked; ++y)
@@ -98,16 +98,16 @@ float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask) {
   for (int y = step / 2; y < h; y += step)
     for (int x = step / 2; x < w; x += step) {
       if (anyMasked && !mask->at(x, y)) continue;
-      const float lum = 0.2126f * rgb[0].at(x, y) + 0.7152f * rgb[1].at(x, y) + 0.0722f * rgb[2].at(x, y);
-      if (!(lum >= 0x1p-40f) || !std::isfinite(lum)) continue;
+      const float v = value(x, y);
+      if (!(v >= 0x1p-40f) || !std::isfinite(v)) continue;
       uint32_t bits;
-      std::memcpy(&bits, &lum, 4);
+      std::memcpy(&bits, &v, 4);
       const int e = int(bits >> 23) - 127;
       const int bin = std::min((std::min(e, kHi - 1) - kLo) * 8 + int((bits >> 20) & 7u), kBins - 1);
       ++hist[size_t(bin)];
       ++total;
     }
-  if (total == 0) return 0.0f;
+  if (total == 0) return std::nan("");
   uint64_t seen = 0;
   int median = 0;
   for (int b = 0; b < kBins; ++b) {
@@ -118,8 +118,16 @@ float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask) {
     }
   }
   // The bin's centre in log2: kLo + (median + 0.5) / 8 (the mantissa bits split an octave
-  // linearly, close enough to log2 for a median); EV moves it to log2(0.18) in 1/8 steps.
-  const double centre = kLo + (median + 0.5) / 8.0;
+  // linearly, close enough to log2 for a median).
+  return kLo + (median + 0.5) / 8.0;
+}
+
+float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask) {
+  const double centre = MedianLog2(rgb[0].width(), rgb[0].height(), mask, [&](int x, int y) {
+    return 0.2126f * rgb[0].at(x, y) + 0.7152f * rgb[1].at(x, y) + 0.0722f * rgb[2].at(x, y);
+  });
+  if (std::isnan(centre)) return 0.0f;
+  // EV moves the median to log2(0.18) in 1/8 steps.
   const double ev = std::round((std::log2(0.18) - centre) * 8.0) / 8.0;
   return float(std::clamp(ev, double(kMinExposureEv), double(kMaxExposureEv)));
 }

@@ -23,6 +23,7 @@
 //   unit), clamped to [0, 1] first (NaN: 0).
 // Thread safety: pure functions; ToneMapToSrgb uses oneTBB.
 #pragma once
+#include <functional>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -40,6 +41,10 @@ void PbrNeutralRgb(float rgb[3]);
 // The automatic EV of linear RGB planes over the pixels where mask != 0 (all pixels when mask is
 // null or covers none). 0 when every such pixel is black.
 float AutoExposureEv(const Plane<float> rgb[3], const Plane<uint8_t>* mask);
+// The median of value(x, y) over the same grid of pixels (where `mask` is set, when it is set
+// anywhere), as log2 of its 1/8-EV bin's centre; values below 2^-40 and non-finite ones do not
+// count; NaN when none does. AutoExposureEv takes its median with it.
+double MedianLog2(int w, int h, const Plane<uint8_t>* mask, const std::function<float(int, int)>& value);
 // 2^ev, exact for multiples of 1/8 (a table for the fraction), std::exp2 otherwise.
 float ExposureScale(float ev);
 

@@ -818,6 +818,11 @@ void lsao::DiffuseRawRowScalar(const DiffuseContext& c, int y) {
       }
       float rgb[3];
       scalar::DecodeRgbe(c.lit[o], rgb);
+      if (c.maxLit > 0.0f) {
+        const float m = std::max(std::max(rgb[0], rgb[1]), rgb[2]);
+        const float sc = m > c.maxLit ? c.maxLit / m : 1.0f;
+        for (float& v : rgb) v = v * sc;
+      }
       for (int k = 0; k < 3; ++k) sum[k] += wgt * rgb[k];
     }
     for (int k = 0; k < 3; ++k) c.raw[k][i] = sum[k];
@@ -920,7 +925,8 @@ void Lsao::Upsample(const Plane<float>* const in[], Plane<float>* const out[], i
   });
 }
 
-void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats, bool reference) {
+void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats, bool reference,
+                          float maxLit) {
   if (!diffuseReady_) throw std::invalid_argument("LSAO: ResolveDiffuse needs a Run with settings.diffuse");
   const auto t0 = Clock::now();
   const int w = posX_.width(), h = posX_.height();
@@ -938,7 +944,7 @@ void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoS
       reference ? lsao::DownsampleLitRowScalar(r0, r1, out, hw) : lsao::DownsampleLitRow(r0, r1, out, hw);
     });
     Plane<float>* hs[3] = {&halfSs_[0], &halfSs_[1], &halfSs_[2]};
-    half_->ResolveDiffuse(halfLit_, hs, nullptr, reference);
+    half_->ResolveDiffuse(halfLit_, hs, nullptr, reference, maxLit);
     for (int k = 0; k < 3; ++k)
       if (ss[k]->width() != w || ss[k]->height() != h) ss[k]->Allocate(w, h);
     const Plane<float>* in[3] = {&halfSs_[0], &halfSs_[1], &halfSs_[2]};
@@ -971,6 +977,7 @@ void Lsao::ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoS
   dc.winnerWeight = winnerWeight_.data();
   dc.filter = filtered_;
   dc.facing = facing_;
+  dc.maxLit = maxLit;
   tbb::parallel_for(0, h, [&](int y) {
     TraceTask task("lsao.diffuse");
     reference ? lsao::DiffuseRawRowScalar(dc, y) : lsao::DiffuseRawRow(dc, y);

@@ -105,8 +105,10 @@ class Lsao {
   // one radiance L at every occluder it is pi L times the occluded part over the same 9 x 9
   // footprint. 0 where there is no geometry. `ss` (3 planes) is allocated to the frame's size.
   // `reference`: the scalar twins.
+  // `maxLit` > 0 is the firefly clamp: a winner's colour is scaled so that its largest channel
+  // is at most maxLit (the frame passes a multiple of the lit buffer's median).
   void ResolveDiffuse(const Plane<uint32_t>& lit, Plane<float>* ss[3], LsaoStats* stats = nullptr,
-                      bool reference = false);
+                      bool reference = false, float maxLit = 0.0f);
   // The winners of the last Run with settings.diffuse (lsao_kernels.h GatherContext::winner).
   // (With settings.halfResolution, the half-size run's.)
   const std::vector<int32_t>& winners() const { return halfMode_ ? half_->winner_ : winner_; }

@@ -702,6 +702,12 @@ void DiffuseRawRowImpl(const DiffuseContext& c, int y) {
       }
       VF rgb[3];
       gloam::HWY_NAMESPACE::DecodeRgbe(d, hn::BitCast(hn::RebindToUnsigned<DI>(), hn::GatherIndex(di, reinterpret_cast<const int32_t*>(c.lit), at)), rgb);
+      if (c.maxLit > 0.0f) {
+        const VF m = hn::Max(hn::Max(rgb[0], rgb[1]), rgb[2]);
+        const VF cap = hn::Set(d, c.maxLit);
+        const VF sc = hn::IfThenElse(hn::Gt(m, cap), hn::Div(cap, m), hn::Set(d, 1.0f));
+        for (int k = 0; k < 3; ++k) rgb[k] = hn::Mul(rgb[k], sc);
+      }
       for (int k = 0; k < 3; ++k) sum[k] = hn::IfThenElse(hasF, hn::Add(sum[k], hn::Mul(wgt[s], rgb[k])), sum[k]);
     }
     for (int k = 0; k < 3; ++k) hn::Store(sum[k], d, c.raw[k] + i);

@@ -145,6 +145,7 @@ struct DiffuseContext {
   float* raw[3] = {};
   float* sum[4] = {};  // pass 1's output
   bool filter = true, facing = false;
+  float maxLit = 0;  // > 0: a winner's colour is scaled so its largest channel is at most this
   float* out[3] = {};
 };
 void DiffuseRawRowScalar(const DiffuseContext& c, int y);

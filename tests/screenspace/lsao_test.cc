@@ -439,8 +439,13 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
   variants[3].stackSize = 4;
   variants[3].filter = false;
   for (LsaoSettings& v : variants) v.diffuse = true;
+  // The firefly clamp on two of them (the random lit buffer reaches 10): E_ss <= pi x the cap on
+  // the rasterized scenes.
+  const float caps[5] = {0.0f, 2.0f, 0.0f, 0.0f, 2.0f};
   int winners = 0;
+  int input = -1;
   for (const auto& [gb, frame] : inputs) {
+    ++input;
     Plane<uint32_t> lit;
     lit.Allocate(frame.width, frame.height);
     for (int y = 0; y < frame.height; ++y)
@@ -450,18 +455,23 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
         lit.at(x, y) = scalar::EncodeRgbe(rgb[0], rgb[1], rgb[2]);
       }
     const Plane<uint32_t>& litP = lit;
-    for (const LsaoSettings& settings : variants) {
+    for (int vi = 0; vi < 5; ++vi) {
+      const LsaoSettings& settings = variants[vi];
+      const float cap = caps[vi];
       Plane<float> ao, ref[3];
       Plane<float>* refP[3] = {&ref[0], &ref[1], &ref[2]};
       Lsao scalar;
       scalar.Run(gb, frame, settings, &ao, nullptr, true);
-      scalar.ResolveDiffuse(litP, refP, nullptr, true);
+      scalar.ResolveDiffuse(litP, refP, nullptr, true, cap);
       for (int32_t w : scalar.winners()) winners += w >= 0;
       for (int k = 0; k < 3; ++k)
         for (int y = 0; y < frame.height; ++y)
           for (int x = 0; x < frame.width; ++x) {
             const float e = ref[k].at(x, y);
             ASSERT_TRUE(std::isfinite(e) && e >= 0.0f) << x << "," << y << ": " << e;
+            if (cap > 0.0f && input < 3) {  // rasterized scenes (the random normals lie in the view plane)
+              ASSERT_LE(e, 3.1416f * cap * 1.0001f) << x << "," << y;
+            }
             if (!gb.coverage.at(x, y) || !(gb.depth.at(x, y) > 0)) {
               ASSERT_EQ(e, 0.0f);
             }
@@ -472,7 +482,7 @@ TEST(LsaoDiffuse, SimdMatchesScalarBitForBitAndStaysFinite) {
         Plane<float>* ssP[3] = {&ss[0], &ss[1], &ss[2]};
         Lsao simd;
         simd.Run(gb, frame, settings, &aoS);
-        simd.ResolveDiffuse(litP, ssP);
+        simd.ResolveDiffuse(litP, ssP, nullptr, false, cap);
         ASSERT_EQ(simd.winners(), scalar.winners()) << hwy::TargetName(target);
         ASSERT_EQ(simd.winnerWeights(), scalar.winnerWeights()) << hwy::TargetName(target);
         for (int k = 0; k < 3; ++k)
