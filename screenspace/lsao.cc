@@ -10,6 +10,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/bsdf.h"
 #include "core/trace.h"
 #include "screenspace/lsao_kernels.h"
 #include "screenspace/lsao_scalar.h"
@@ -238,7 +239,7 @@ void RenderScreenSpaceDiffuseReference(const GBuffer& gb, const FrameContext& fr
           visible = below;
         }
       }
-      for (int c = 0; c < 3; ++c) out[c]->data()[i] = open > 0.0f ? 3.14159265f * (e[c] / open) : 0.0f;
+      for (int c = 0; c < 3; ++c) out[c]->data()[i] = open > 0.0f ? bsdf::kPi * (e[c] / open) : 0.0f;
     }
   });
 }
@@ -830,7 +831,7 @@ void lsao::DiffuseRawRowScalar(const DiffuseContext& c, int y) {
 }
 
 void lsao::DiffuseFilterPixel(const DiffuseContext& c, int x, int y, bool second) {
-  constexpr float kPi = 3.14159265f;
+  using bsdf::kPi;
   const size_t i = size_t(y) * size_t(c.stride) + size_t(x);
   const Vec3f p = {c.posX[i], c.posY[i], c.posZ[i]};
   const int step = second ? 3 : 1;

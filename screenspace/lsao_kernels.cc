@@ -8,6 +8,7 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include "core/bsdf.h"
 #include "screenspace/lsao.h"
 #include "screenspace/lsao_kernels.h"
 #include "simd/math-inl.h"
@@ -629,6 +630,20 @@ void SetupRowImpl(const SetupContext& c, int y) {
   for (; x < c.width; ++x) SetupPixel(c, x, y);
 }
 
+// FilterTap's twin (lsao_scalar.h) on lanes: the tap at plane index j of centre p (normal n).
+// `take`: the lanes it counts on; returns its weight there.
+HWY_INLINE VF FilterTapV(DF d, const float* const pos[3], const float* const nrm[3], size_t j, V3 p, V3 n, VF tau,
+                         bool centre, MF* take) {
+  const VF zero = hn::Zero(d);
+  const V3 q{hn::LoadU(d, pos[0] + j), hn::LoadU(d, pos[1] + j), hn::LoadU(d, pos[2] + j)};
+  *take = hn::Lt(q.z, zero);
+  if (!centre) *take = hn::And(*take, hn::Lt(hn::Abs(Dot(n, Sub(q, p))), tau));
+  const V3 nq{hn::LoadU(d, nrm[0] + j), hn::LoadU(d, nrm[1] + j), hn::LoadU(d, nrm[2] + j)};
+  const VF cn = hn::Max(zero, Dot(n, nq));
+  const VF c2 = hn::Mul(cn, cn);
+  return centre ? hn::Set(d, 1.0f) : hn::Mul(c2, c2);
+}
+
 void FilterRowImpl(const GatherContext& c, int y) {
   const DF d;
   const int N = int(hn::Lanes(d));
@@ -646,19 +661,15 @@ void FilterRowImpl(const GatherContext& c, int y) {
     if (c.filter) {
       const V3 n{hn::LoadU(d, c.nrmX + i), hn::LoadU(d, c.nrmY + i), hn::LoadU(d, c.nrmZ + i)};
       const VF tau = hn::Mul(hn::Set(d, 0.02f), hn::Neg(p.z));
+      const float* const planePos[3] = {c.posX, c.posY, c.posZ};
+      const float* const planeNrm[3] = {c.nrmX, c.nrmY, c.nrmZ};
       VF sumU = zero, sumV = zero;
       for (int dy = -1; dy <= 1; ++dy) {
         if (y + dy < 0 || y + dy >= c.height) continue;
         for (int dx = -1; dx <= 1; ++dx) {
           const size_t j = size_t(int64_t(i) + int64_t(dy) * c.stride + dx);
-          const V3 q{hn::LoadU(d, c.posX + j), hn::LoadU(d, c.posY + j), hn::LoadU(d, c.posZ + j)};
-          const bool centre = dx == 0 && dy == 0;
-          MF take = hn::Lt(q.z, zero);
-          if (!centre) take = hn::And(take, hn::Lt(hn::Abs(Dot(n, Sub(q, p))), tau));
-          const V3 nq{hn::LoadU(d, c.nrmX + j), hn::LoadU(d, c.nrmY + j), hn::LoadU(d, c.nrmZ + j)};
-          const VF cn = hn::Max(zero, Dot(n, nq));
-          const VF c2 = hn::Mul(cn, cn);
-          const VF wgt = centre ? one : hn::Mul(c2, c2);
+          MF take;
+          const VF wgt = FilterTapV(d, planePos, planeNrm, j, p, n, tau, dx == 0 && dy == 0, &take);
           sumU = hn::IfThenElse(take, hn::Add(sumU, hn::Mul(wgt, hn::LoadU(d, c.unoccluded + j))), sumU);
           sumV = hn::IfThenElse(take, hn::Add(sumV, hn::Mul(wgt, hn::LoadU(d, c.partial + j))), sumV);
         }
@@ -724,7 +735,9 @@ void DiffuseFilterRowImpl(const DiffuseContext& c, int y, bool second) {
   const int reach = c.filter ? 1 : 0;
   const float* in[4] = {second ? c.sum[0] : c.raw[0], second ? c.sum[1] : c.raw[1], second ? c.sum[2] : c.raw[2],
                         second ? c.sum[3] : c.unoccluded};
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), pi = hn::Set(d, 3.14159265f);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), pi = hn::Set(d, bsdf::kPi);
+  const float* const pos[3] = {c.posX, c.posY, c.posZ};
+  const float* const nrm[3] = {c.nrmX, c.nrmY, c.nrmZ};
   int x = 0;
   for (; x < std::min(step, c.width); ++x) DiffuseFilterPixel(c, x, y, second);
   for (; x + N - 1 + step <= c.width - 1; x += N) {
@@ -739,14 +752,9 @@ void DiffuseFilterRowImpl(const DiffuseContext& c, int y, bool second) {
       if (qy < 0 || qy >= c.height) continue;
       for (int dx = -reach; dx <= reach; ++dx) {
         const size_t j = size_t(int64_t(i) + int64_t(dy * step) * c.stride + dx * step);
-        const V3 q{hn::LoadU(d, c.posX + j), hn::LoadU(d, c.posY + j), hn::LoadU(d, c.posZ + j)};
-        const bool centre = dx == 0 && dy == 0;
-        MF take = hn::And(valid, hn::Lt(q.z, zero));
-        if (!centre) take = hn::And(take, hn::Lt(hn::Abs(Dot(n, Sub(q, p))), tau));
-        const V3 nq{hn::LoadU(d, c.nrmX + j), hn::LoadU(d, c.nrmY + j), hn::LoadU(d, c.nrmZ + j)};
-        const VF cn = hn::Max(zero, Dot(n, nq));
-        const VF c2 = hn::Mul(cn, cn);
-        const VF wgt = centre ? one : hn::Mul(c2, c2);
+        MF take;
+        const VF wgt = FilterTapV(d, pos, nrm, j, p, n, tau, dx == 0 && dy == 0, &take);
+        take = hn::And(valid, take);
         for (int k = 0; k < 4; ++k)
           acc[k] = hn::IfThenElse(take, hn::Add(acc[k], hn::Mul(wgt, hn::LoadU(d, in[k] + j))), acc[k]);
       }
