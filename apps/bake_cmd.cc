@@ -256,7 +256,8 @@ void BakeScene(const Scene& scene, const LightSetup& lights, const BakeSettings&
     std::string example;
     for (const auto& entry : std::filesystem::directory_iterator(outDir, ec)) {
       const std::string name = entry.path().filename().string();
-      if (name.rfind("cell_", 0) != 0 || entry.path().extension() != ".gloamgi") continue;
+      ivec3 key;
+      if (ParseGiCellFileName(name, &key) == CellFileName::NotACell) continue;  // the atlas's rule
       if (std::binary_search(written.begin(), written.end(), name)) continue;
       if (!stale++) example = name;
     }

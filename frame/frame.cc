@@ -432,10 +432,14 @@ void FrameRenderer::Render(const FrameSettings& s, FrameOutputs* out) {
     out->planes.push_back({"sun_visibility", &m.sunVisibility});
   }
 
-  // AO, and with it the screen-space diffuse's occluders.
-  const bool ssOn = s.ao && s.ssDiffuse && s.horizonSlices == 0 && s.lsao.interleave && s.lsao.directions == 36;
+  // AO, and with it the screen-space diffuse's occluders (when LSAO's settings allow them:
+  // LsaoSettings::Validate has the rule).
+  LsaoSettings withDiffuse = s.lsao;
+  withDiffuse.diffuse = true;
+  const bool ssOn = s.ao && s.ssDiffuse && s.horizonSlices == 0 && withDiffuse.Validate().empty();
   if (s.ao && s.ssDiffuse && !ssOn)
-    m.Note(out, "the screen-space diffuse needs LSAO with its 3x3 interleave of 36 directions: it is off");
+    m.Note(out, (s.horizonSlices > 0 ? std::string("the screen-space diffuse needs LSAO, not the horizon baseline")
+                                     : withDiffuse.Validate()) + ": it is off");
   if (s.ao) {
     if (s.horizonSlices > 0) {
       ScopedPassTimer t(&times, "ao.horizon");
