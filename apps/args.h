@@ -1,13 +1,11 @@
 // Command-line word cursor shared by the gloam subcommands (header-only: gloam_compare uses it
 // without the renderer's libraries).
 #pragma once
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace gloam::cli {
 
@@ -28,14 +26,6 @@ class ArgCursor {
   size_t next_ = 0;
 };
 
-// A finite number written in decimal ("0.5", "-2", "1e-3"), the whole word: strtod alone also
-// reads hex ("0x10" is 16), "inf", "nan" and leading spaces, none of which an option means.
-inline bool ParseDecimal(const std::string& text, double* x) {
-  if (text.empty() || text.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
-  errno = 0;
-  char* end = nullptr;
-  *x = std::strtod(text.c_str(), &end);
-  return *end == '\0' && end != text.c_str() && errno != ERANGE && std::isfinite(*x);
-}
+using gloam::ParseDecimal;  // core/input_file.h
 
 }  // namespace gloam::cli

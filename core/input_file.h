@@ -10,14 +10,27 @@
 //   `--max-memory MB`; default three quarters of the machine's memory): an error names the file,
 //   the field and the size it would need, where the allocator would otherwise fail or the OOM
 //   killer strike.
+// - Numbers in text (OBJ and MTL components, option values) are decimal: ParseDecimal.
 // Thread safety: the policy is process-wide, set once by the CLI before anything is loaded; the
 // functions are safe to call from any thread.
 #pragma once
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
 namespace gloam {
+
+// A finite number written in decimal ("0.5", "-2", "1e-3"), the whole word: strtod alone also
+// reads hex ("0x10" is 16; tinyobjloader reads "0x2" as 0), "inf", "nan" and leading spaces,
+// none of which a file or an option means. Underflow is accepted (as strtod rounds it).
+inline bool ParseDecimal(const std::string& word, double* x) {
+  if (word.empty() || word.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
+  char* end = nullptr;
+  *x = std::strtod(word.c_str(), &end);
+  return *end == '\0' && end != word.c_str() && std::isfinite(*x);
+}
 
 struct InputPolicy {
   bool allowOutsidePaths = false;

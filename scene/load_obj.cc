@@ -119,11 +119,8 @@ ObjCounts CheckNumbers(std::string& text, const std::string& path, bool mtl) {
       if (token[0] == '#') break;
       if (mtl && count == 0 && token == "spectral") break;  // a spectral curve file: not a number
       if (mtl && count == 0 && token == "xyz") continue;     // CIE XYZ components follow
-      char* stop = nullptr;
-      const double x = std::strtod(token.c_str(), &stop);
-      // Decimal only: strtod also reads hex ("0x2"), which tinyobjloader reads as 0.
-      const bool decimal = token.find_first_not_of("0123456789+-.eE") == std::string::npos;
-      if (!decimal || stop == token.c_str() || *stop != '\0' || !std::isfinite(x) || std::abs(x) > 3.4e38)
+      double x = 0;
+      if (!ParseDecimal(token, &x) || std::abs(x) > 3.4e38)  // core/input_file.h; float's range
         throw InputError(path, "line " + std::to_string(line) + ": \"" + keyword + "\" component \"" + token +
                                    "\" is not a finite number");
       // The ranges of what Gloam reads (the glTF material's): a reflectance in [0, 1], an
